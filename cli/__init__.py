@@ -1,0 +1,1 @@
+"""The ``visiwalk`` command-line interface (I/O, JSON, plots live here)."""

@@ -1,0 +1,84 @@
+"""Entry point of the ``visiwalk`` command.
+
+Each subcommand lives in its own module of this package, exposing
+``register(subparsers)`` which adds its parser and sets ``handler`` to a
+function ``handler(args) -> int``. Errors derived from
+:class:`visiwalk.maps.errors.VisiwalkError` become one line on stderr and their
+exit code; argparse errors become one line and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from visiwalk.maps.errors import VisiwalkError
+
+#: Subcommand modules, in the order ``--help`` lists them.
+COMMAND_MODULES: tuple[str, ...] = (
+)
+
+
+class OneLineArgumentParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line on stderr, exit 2."""
+
+    def error(self, message: str) -> None:  # noqa: D102
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser with every registered subcommand."""
+    parser = OneLineArgumentParser(
+        prog="visiwalk",
+        description="Vision-aware reactive walking for humanoid robots.",
+    )
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logs (-v, -vv)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineArgumentParser)
+    subparsers.required = True
+    for module_name in COMMAND_MODULES:
+        importlib.import_module(module_name).register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI.
+
+    Args:
+        argv: Arguments without the program name (``sys.argv[1:]`` when None).
+
+    Returns:
+        The process exit code: 0 success, 2 bad input, 3 no path, 4 solver
+        failure, 1 internal error.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_request:
+        return int(exit_request.code or 0)
+    level = logging.WARNING - 10 * min(args.verbose, 2)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.handler(args) or 0)
+    except VisiwalkError as error:
+        sys.stderr.write(f"visiwalk {args.command}: {_one_line(str(error))}\n")
+        return error.exit_code
+    except KeyboardInterrupt:
+        sys.stderr.write("visiwalk: interrupted\n")
+        return 130
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def run() -> None:
+    """Console-script wrapper around :func:`main`."""
+    raise SystemExit(main())
+
+
+if __name__ == "__main__":
+    run()

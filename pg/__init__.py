@@ -1,0 +1,1 @@
+"""Walking pattern generator: the Herdt linear MPC driven by a heading field."""

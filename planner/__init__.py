@@ -1,0 +1,1 @@
+"""Planning: optimal FOV-constrained DDR paths, heading fields and the global planner."""
