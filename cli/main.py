@@ -18,6 +18,8 @@ from visiwalk.maps.errors import VisiwalkError
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
+    "visiwalk.cli.map_command",
+    "visiwalk.cli.demo_command",
 )
 
 
@@ -53,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     Returns:
         The process exit code: 0 success, 2 bad input, 3 no path, 4 solver
         failure, 1 internal error.
+
     """
     parser = build_parser()
     try:

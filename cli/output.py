@@ -4,38 +4,29 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
+from visiwalk.maps import io as maps_io
 from visiwalk.maps.errors import InputError
 
 
 def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and an atomic rename.
-
-    Args:
-        path: Destination file.
-        data: Bytes to write.
+    """Write ``data`` to ``path`` atomically (temporary file, then rename).
 
     Raises:
-        InputError: The destination folder does not exist or is not writable.
+        InputError: The destination folder does not exist or is not writable;
+            nothing is left behind.
+
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InputError(f"{path}: output folder {folder} does not exist")
     try:
-        handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+        maps_io.write_atomic(path, data)
     except OSError as error:
-        raise InputError(f"{path}: cannot write ({error.strerror})") from None
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+        raise InputError(f"{path}: cannot write ({error.strerror or error})") from None
 
 
 def write_json_atomic(path: str | os.PathLike, document: Any) -> None:

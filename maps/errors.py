@@ -31,6 +31,7 @@ class MapError(InputError):
         source: File the error is in (or ``"<map>"`` for in-memory maps).
         field: JSON path of the field, e.g. ``"$.obstacles[3].points"``.
         problem: What is wrong, in a few words.
+
     """
 
     def __init__(self, source: str, field: str, problem: str) -> None:
@@ -53,6 +54,7 @@ class NoPathError(PlanningError):
         reason: One of ``"start invalid"``, ``"goal invalid"``,
             ``"no roadmap connection"``, ... (a short machine-readable tag).
         detail: A human sentence with the numbers.
+
     """
 
     def __init__(self, reason: str, detail: str = "") -> None:
@@ -68,6 +70,7 @@ class SolverError(VisiwalkError):
         iteration: MPC iteration index.
         status: Solver status string.
         state: Short description of the state at failure (CoM, support, ...).
+
     """
 
     exit_code = 4

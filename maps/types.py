@@ -16,6 +16,7 @@ def wrap_angle(angle: float) -> float:
 
     Returns:
         The same direction, in [-pi, pi).
+
     """
     wrapped = (angle + math.pi) % (2.0 * math.pi) - math.pi
     return wrapped if wrapped < math.pi else -math.pi
@@ -34,6 +35,7 @@ class Pose2D:
         x: Position along the world x axis, in m.
         y: Position along the world y axis, in m.
         yaw: Heading, in rad, wrapped to [-pi, pi) at construction.
+
     """
 
     x: float

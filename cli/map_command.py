@@ -1,0 +1,99 @@
+"""``visiwalk map validate|show``: check a map file, summarise it, draw it."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from visiwalk.cli.output import save_figure_atomic
+from visiwalk.maps import Map, load_map
+
+
+def register(subparsers) -> None:
+    """Add the ``map`` subcommand and its ``validate`` and ``show`` actions."""
+    parser = subparsers.add_parser(
+        "map",
+        help="validate, summarise and draw map files",
+        description="Validate, summarise and draw map files.",
+        epilog="examples:\n  visiwalk map validate maps/examples/office.yaml\n"
+        "  visiwalk map show maps/examples/office.yaml --plot office.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    actions = parser.add_subparsers(dest="map_action", metavar="ACTION", parser_class=type(parser))
+    actions.required = True
+    validate = actions.add_parser("validate", help="check a map file against the schema and its geometry")
+    validate.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
+    validate.set_defaults(handler=run_validate)
+    show = actions.add_parser("show", help="print a summary and optionally draw the map")
+    show.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
+    show.add_argument("--plot", metavar="FILE", help="write a picture (.png, .svg or .pdf)")
+    show.set_defaults(handler=run_show)
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    """Load the map (schema and geometry checks) and build its free space."""
+    world = load_map(args.map).build_geometry()
+    print(f"{args.map}: valid ({len(world.obstacles)} obstacles, {len(world.landmarks)} landmarks, "
+          f"{len(world.queries)} queries)")
+    return 0
+
+
+def summary(world: Map) -> str:
+    """A human summary of a map: obstacles, landmarks, free area per landmark."""
+    xmin, ymin, xmax, ymax = world.bounds
+    kinds: dict[str, int] = {}
+    for obstacle in world.obstacles:
+        kinds[obstacle.kind] = kinds.get(obstacle.kind, 0) + 1
+    lines = [
+        f"map {world.name!r} ({world.source})",
+        f"  bounds      x [{xmin:g}, {xmax:g}] m, y [{ymin:g}, {ymax:g}] m "
+        f"({(xmax - xmin) * (ymax - ymin):.2f} m²)",
+        f"  robot       radius {world.robot.radius:g} m, sole {world.robot.foot_length:g} x "
+        f"{world.robot.foot_width:g} m",
+        f"  sensor      FOV half-angle {math.degrees(world.sensor.fov_half_angle):.1f}°",
+        f"  obstacles   {len(world.obstacles)}"
+        + (" (" + ", ".join(f"{count} {kind}" for kind, count in sorted(kinds.items())) + ")"
+           if kinds else "")
+        + f", {world.obstacle_geometry.area if world.obstacles else 0.0:.2f} m²",
+        f"  landmarks   {len(world.landmarks)}",
+    ]
+    for index, landmark in enumerate(world.landmarks):
+        lines.append(
+            f"    {landmark.name:<12} at ({landmark.position[0]:g}, {landmark.position[1]:g}), range "
+            f"[{landmark.range_min:g}, {landmark.range_max:g}] m, shadow {world.shadow(index).area:.2f} m², "
+            f"free {world.free_area(index):.2f} m²"
+        )
+    lines.append(f"  queries     {len(world.queries)}")
+    for query in world.queries:
+        lines.append(
+            f"    {query.name:<12} ({query.start.x:g}, {query.start.y:g}, {query.start.yaw:.3g}) -> "
+            f"({query.goal.x:g}, {query.goal.y:g}, {query.goal.yaw:.3g})"
+            + ("" if query.reachable else "  [built to be unreachable]")
+        )
+    return "\n".join(lines)
+
+
+def map_figure(world: Map):
+    """The picture of ``visiwalk map show``: obstacles, inflation, shadows, ranges, queries."""
+    from visiwalk.cli.map_plot import draw_map, new_figure
+
+    figure, axes = new_figure()
+    draw_map(axes, world, free_space=True)
+    for query in world.queries:
+        for pose, marker in ((query.start, "o"), (query.goal, "X")):
+            axes.plot(pose.x, pose.y, marker=marker, color="tab:green", markeredgecolor="black", ls="none")
+            axes.arrow(pose.x, pose.y, 0.35 * math.cos(pose.yaw), 0.35 * math.sin(pose.yaw),
+                       width=0.02, color="tab:green", length_includes_head=True)
+    axes.set_title(f"{world.name}: shadows, inflated obstacles, sensor ranges")
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    return figure
+
+
+def run_show(args: argparse.Namespace) -> int:
+    """Print the summary and write the picture if asked."""
+    world = load_map(args.map).build_geometry()
+    print(summary(world))
+    if args.plot:
+        save_figure_atomic(map_figure(world), args.plot)
+        print(f"wrote {args.plot}")
+    return 0

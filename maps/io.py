@@ -1,0 +1,415 @@
+"""Map files: YAML or JSON documents described by a shipped JSON Schema.
+
+Every problem is reported as a :class:`~visiwalk.maps.errors.MapError`
+naming the file, the field as a JSON path (``$.obstacles[3].points``) and the
+problem. Writing is atomic (temporary file and rename).
+
+Document structure (``schema_version: 1``)::
+
+    name: office
+    bounds: [xmin, ymin, xmax, ymax]            # m
+    robot: {radius: 0.3, foot_length: 0.2172, ...}
+    sensor: {fov_half_angle_deg: 45}            # or fov_half_angle (rad)
+    landmarks: [{name: L1, position: [x, y], range_min: 0.5, range_max: 8}]
+    obstacles:
+      - {type: polygon, points: [[x, y], ...], holes: [[[x, y], ...]]}
+      - {type: rectangle, rect: [cx, cy, half_x, half_y], yaw_deg: 30}
+      - {type: circle, center: [x, y], radius: r}
+      - {type: mesh, file: table.stl, height: 0.5, scale: 1, offset: [x, y], yaw: 0}
+    queries: [{name: main, start: [x, y, yaw], goal: [x, y, yaw]}]
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import fields
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import shapely
+import yaml
+from shapely.geometry import Polygon
+from visiwalk.maps import geometry
+from visiwalk.maps.errors import MapError
+from visiwalk.maps.model import Landmark, Map, Obstacle, Query, RobotSpec, SensorSpec
+from visiwalk.maps.types import Pose2D
+
+SCHEMA_VERSION = 1
+
+#: Grid (m) that mesh cross-section vertices are snapped to before polygonising.
+MESH_SNAP = 1e-6
+
+
+@cache
+def map_schema() -> dict:
+    """The JSON Schema of map documents, as shipped in the package."""
+    text = resources.files("visiwalk.maps").joinpath("schemas/map.schema.json").read_text()
+    return json.loads(text)
+
+
+def load_map(path: str | os.PathLike) -> Map:
+    """Read, validate and build a map file (``.yaml``, ``.yml`` or ``.json``).
+
+    Args:
+        path: The map file.
+
+    Returns:
+        The map, with its geometry not yet built (it is built on first use).
+
+    Raises:
+        MapError: Missing file, syntax error (with line), schema violation or
+            an inconsistent map, with the file and the field named.
+
+    """
+    path = Path(path)
+    source = str(path)
+    if not path.is_file():
+        raise MapError(source, "$", "file not found" if not path.exists() else "not a file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise MapError(source, "$", f"cannot read file ({error})") from None
+    document = parse_document(text, source, suffix=path.suffix.lower())
+    return map_from_document(document, source=source, base_dir=path.parent)
+
+
+def parse_document(text: str, source: str, suffix: str = ".yaml") -> dict:
+    """Parse YAML or JSON text into a document, reporting syntax errors with lines."""
+    if suffix == ".json":
+        try:
+            document = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise MapError(
+                source, "$", f"JSON syntax error at line {error.lineno}, column {error.colno}: {error.msg}"
+            ) from None
+    else:
+        try:
+            document = yaml.safe_load(text)
+        except yaml.MarkedYAMLError as error:
+            mark = error.problem_mark or error.context_mark
+            where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+            raise MapError(source, "$", f"YAML syntax error{where}: {error.problem}") from None
+        except yaml.YAMLError as error:
+            raise MapError(source, "$", f"YAML syntax error: {error}") from None
+    if not isinstance(document, dict):
+        raise MapError(source, "$", "the document must be a mapping with schema_version, bounds, ...")
+    return document
+
+
+def validate_document(document: dict, source: str = "<memory>") -> None:
+    """Check a document against the shipped JSON Schema.
+
+    Raises:
+        MapError: The most relevant schema violation, with its JSON path.
+
+    """
+    validator = jsonschema.Draft202012Validator(map_schema())
+    error = jsonschema.exceptions.best_match(validator.iter_errors(document))
+    if error is not None:
+        raise MapError(source, _json_path(error.absolute_path), _schema_message(error))
+    _reject_nan(document, "$", source)
+
+
+def _schema_message(error: jsonschema.ValidationError) -> str:
+    if error.validator == "additionalProperties":
+        return f"unknown key: {error.message.split('(')[-1].rstrip(')')}"
+    if error.validator == "oneOf":
+        return "give exactly one of fov_half_angle (rad) or fov_half_angle_deg"
+    if error.validator == "not":
+        return "give yaw (rad) or yaw_deg, not both"
+    return error.message
+
+
+def _json_path(parts) -> str:
+    path = "$"
+    for part in parts:
+        path += f"[{part}]" if isinstance(part, int) else f".{part}"
+    return path
+
+
+def _reject_nan(node, path: str, source: str) -> None:
+    if isinstance(node, float) and math.isnan(node):
+        raise MapError(source, path, "NaN is not a number this file may hold")
+    if isinstance(node, dict):
+        for key, value in node.items():
+            _reject_nan(value, f"{path}.{key}", source)
+    elif isinstance(node, list):
+        for index, value in enumerate(node):
+            _reject_nan(value, f"{path}[{index}]", source)
+
+
+def map_from_document(document: dict, source: str = "<memory>", base_dir=None) -> Map:
+    """Validate a document and build the :class:`Map` it describes.
+
+    Args:
+        document: The parsed file.
+        source: Name of the file for error messages.
+        base_dir: Folder that mesh paths are relative to (defaults to the
+            current folder).
+
+    Raises:
+        MapError: As for :func:`load_map`.
+
+    """
+    validate_document(document, source)
+    base_dir = Path(base_dir) if base_dir is not None else Path(".")
+    bounds = tuple(float(value) for value in document["bounds"])
+    _require_finite(bounds, "$.bounds", source)
+    if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
+        raise MapError(source, "$.bounds", "need xmin < xmax and ymin < ymax")
+    robot = _robot(document.get("robot", {}), source)
+    sensor = _sensor(document.get("sensor", {}), source)
+    bounds_polygon = geometry.bounds_box(bounds)
+    obstacles = tuple(
+        _obstacle(spec, f"$.obstacles[{index}]", source, base_dir, bounds_polygon)
+        for index, spec in enumerate(document.get("obstacles", []))
+    )
+    union = shapely.union_all([obstacle.polygon for obstacle in obstacles]) if obstacles else None
+    landmarks = tuple(
+        _landmark(spec, f"$.landmarks[{index}]", source, union)
+        for index, spec in enumerate(document["landmarks"])
+    )
+    _require_unique([lm.name for lm in landmarks], "$.landmarks", "landmark", source)
+    queries = tuple(
+        _query(spec, f"$.queries[{index}]", source, bounds_polygon)
+        for index, spec in enumerate(document.get("queries", []))
+    )
+    _require_unique([query.name for query in queries], "$.queries", "query", source)
+    return Map(
+        bounds=bounds,
+        obstacles=obstacles,
+        landmarks=landmarks,
+        robot=robot,
+        sensor=sensor,
+        queries=queries,
+        name=str(document.get("name", Path(source).stem)),
+        source=source,
+    )
+
+
+def _require_finite(values, path: str, source: str) -> None:
+    if not all(math.isfinite(value) for value in values):
+        raise MapError(source, path, "values must be finite")
+
+
+def _require_unique(names, path: str, what: str, source: str) -> None:
+    seen = set()
+    for index, name in enumerate(names):
+        if name in seen:
+            raise MapError(source, f"{path}[{index}].name", f"duplicate {what} name {name!r}")
+        seen.add(name)
+
+
+def _robot(spec: dict, source: str) -> RobotSpec:
+    for key, value in spec.items():
+        if not (math.isfinite(value) and value > 0):
+            raise MapError(source, f"$.robot.{key}", f"must be a positive finite number, got {value}")
+    return RobotSpec(**{key: float(value) for key, value in spec.items()})
+
+
+def _sensor(spec: dict, source: str) -> SensorSpec:
+    if not spec:
+        return SensorSpec()
+    if "fov_half_angle_deg" in spec:
+        key, value = "fov_half_angle_deg", math.radians(spec["fov_half_angle_deg"])
+        allowed = "(0, 180) degrees"
+    else:
+        key, value = "fov_half_angle", float(spec["fov_half_angle"])
+        allowed = "(0, pi) rad"
+    if not 0.0 < value < math.pi:
+        raise MapError(source, f"$.sensor.{key}", f"FOV half-angle must be in {allowed}, got {spec[key]}")
+    return SensorSpec(fov_half_angle=value)
+
+
+def _obstacle(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon) -> Obstacle:
+    kind = spec["type"]
+    if kind == "polygon":
+        polygon = _polygon(spec, path, source)
+    elif kind == "rectangle":
+        polygon = _rectangle(spec, path, source)
+    elif kind == "circle":
+        _require_finite(spec["center"], f"{path}.center", source)
+        if not spec["radius"] > 0:
+            raise MapError(source, f"{path}.radius", f"must be positive, got {spec['radius']}")
+        polygon = geometry.outer_disk(spec["center"], float(spec["radius"]))
+    else:
+        polygon = _mesh(spec, path, source, base_dir)
+    if not bounds_polygon.covers(polygon):
+        raise MapError(source, path, f"{kind} obstacle lies (partly) outside the bounds")
+    return Obstacle(polygon=polygon, kind=kind, spec=dict(spec))
+
+
+def _polygon(spec: dict, path: str, source: str) -> Polygon:
+    shell = np.asarray(spec["points"], dtype=float)
+    holes = [np.asarray(hole, dtype=float) for hole in spec.get("holes", [])]
+    for ring, ring_path in [(shell, f"{path}.points")] + [
+        (hole, f"{path}.holes[{index}]") for index, hole in enumerate(holes)
+    ]:
+        _require_finite(ring.ravel(), ring_path, source)
+        if len(np.unique(ring, axis=0)) < 3 or np.linalg.matrix_rank(ring - ring.mean(axis=0), tol=1e-9) < 2:
+            raise MapError(source, ring_path, "degenerate ring (fewer than 3 distinct, non-collinear points)")
+        if not shapely.LinearRing(ring).is_simple:
+            raise MapError(source, ring_path, "self-intersecting ring")
+    polygon = Polygon(shell, holes)
+    if not polygon.is_valid:
+        reason = shapely.is_valid_reason(polygon)
+        raise MapError(source, path, f"invalid polygon: {reason}")
+    return shapely.geometry.polygon.orient(polygon)
+
+
+def _rectangle(spec: dict, path: str, source: str) -> Polygon:
+    center_x, center_y, half_x, half_y = (float(value) for value in spec["rect"])
+    _require_finite((center_x, center_y, half_x, half_y), f"{path}.rect", source)
+    if not (half_x > 0 and half_y > 0):
+        raise MapError(source, f"{path}.rect", "half extents must be positive")
+    yaw = math.radians(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))
+    corners = np.array([[half_x, half_y], [-half_x, half_y], [-half_x, -half_y], [half_x, -half_y]])
+    rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    return Polygon(corners @ rotation.T + [center_x, center_y])
+
+
+def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
+    from visiwalk.maps.mesh import MeshSliceError, slice_mesh_file
+
+    mesh_path = base_dir / spec["file"]
+    if not mesh_path.is_file():
+        raise MapError(source, f"{path}.file", f"mesh file not found: {mesh_path}")
+    try:
+        return slice_mesh_file(
+            mesh_path,
+            height=float(spec["height"]),
+            scale=float(spec.get("scale", 1.0)),
+            offset=tuple(spec.get("offset", (0.0, 0.0))),
+            yaw=float(spec.get("yaw", 0.0)),
+            snap=MESH_SNAP,
+        )
+    except MeshSliceError as error:
+        raise MapError(source, f"{path}.file", str(error)) from None
+
+
+def _landmark(spec: dict, path: str, source: str, obstacle_union) -> Landmark:
+    position = tuple(float(value) for value in spec["position"])
+    _require_finite(position, f"{path}.position", source)
+    range_min = float(spec.get("range_min", 0.0))
+    range_max = float(spec.get("range_max", math.inf))
+    if not (math.isfinite(range_min) and range_min >= 0):
+        raise MapError(source, f"{path}.range_min", f"must be >= 0, got {range_min}")
+    if not range_max > range_min:
+        raise MapError(source, f"{path}.range_max", f"must exceed range_min ({range_min}), got {range_max}")
+    if obstacle_union is not None and obstacle_union.distance(shapely.Point(position)) < 1e-9:
+        raise MapError(source, f"{path}.position", f"landmark {spec['name']!r} is inside an obstacle")
+    return Landmark(spec["name"], position, range_min, range_max)
+
+
+def _query(spec: dict, path: str, source: str, bounds_polygon) -> Query:
+    poses = {}
+    for key in ("start", "goal"):
+        values = [float(value) for value in spec[key]]
+        _require_finite(values, f"{path}.{key}", source)
+        if not bounds_polygon.covers(shapely.Point(values[:2])):
+            raise MapError(source, f"{path}.{key}", "pose lies outside the bounds")
+        poses[key] = Pose2D(*values)
+    return Query(spec["name"], poses["start"], poses["goal"], bool(spec.get("reachable", True)))
+
+
+# ---------------------------------------------------------------------- dump
+def map_to_document(world: Map, target_dir=None) -> dict:
+    """The document of a map (inverse of :func:`map_from_document`).
+
+    Args:
+        world: The map.
+        target_dir: Folder the document will be written to; mesh paths are
+            rewritten relative to it so the written file loads again.
+
+    """
+    robot_defaults = RobotSpec()
+    robot = {
+        item.name: getattr(world.robot, item.name)
+        for item in fields(RobotSpec)
+        if getattr(world.robot, item.name) != getattr(robot_defaults, item.name)
+    }
+    document = {
+        "schema_version": SCHEMA_VERSION,
+        "name": world.name,
+        "bounds": list(world.bounds),
+        "robot": robot,
+        "sensor": {"fov_half_angle": world.sensor.fov_half_angle},
+        "landmarks": [_landmark_document(landmark) for landmark in world.landmarks],
+        "obstacles": [_obstacle_document(obstacle, world, target_dir) for obstacle in world.obstacles],
+        "queries": [
+            _query_document(query) for query in world.queries
+        ],
+    }
+    if not robot:
+        del document["robot"]
+    return document
+
+
+def _landmark_document(landmark: Landmark) -> dict:
+    entry = {"name": landmark.name, "position": list(landmark.position), "range_min": landmark.range_min}
+    if math.isfinite(landmark.range_max):
+        entry["range_max"] = landmark.range_max
+    return entry
+
+
+def _query_document(query: Query) -> dict:
+    entry = {
+        "name": query.name,
+        "start": [float(value) for value in query.start.as_array()],
+        "goal": [float(value) for value in query.goal.as_array()],
+    }
+    if not query.reachable:
+        entry["reachable"] = False
+    return entry
+
+
+def _obstacle_document(obstacle: Obstacle, world: Map, target_dir) -> dict:
+    spec = dict(obstacle.spec)
+    if not spec:
+        polygon = obstacle.polygon
+        return {
+            "type": "polygon",
+            "points": [list(point) for point in polygon.exterior.coords[:-1]],
+            "holes": [[list(point) for point in ring.coords[:-1]] for ring in polygon.interiors],
+        }
+    if spec["type"] == "mesh" and target_dir is not None:
+        source_dir = Path(world.source).parent if world.source != "<memory>" else Path(".")
+        absolute = (source_dir / spec["file"]).resolve()
+        spec["file"] = os.path.relpath(absolute, Path(target_dir).resolve())
+    return spec
+
+
+def save_map(world: Map, path: str | os.PathLike) -> None:
+    """Write a map as YAML (``.yaml``/``.yml``) or JSON (``.json``), atomically."""
+    path = Path(path)
+    document = map_to_document(world, target_dir=path.parent)
+    if path.suffix.lower() == ".json":
+        text = json.dumps(document, indent=1, allow_nan=False) + "\n"
+    else:
+        text = yaml.safe_dump(document, sort_keys=False, default_flow_style=None)
+    write_atomic(path, text.encode("utf-8"))
+
+
+def write_atomic(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and an atomic rename.
+
+    Raises:
+        OSError: The folder does not exist or is not writable (nothing is left behind).
+
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(data)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise

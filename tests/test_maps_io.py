@@ -1,0 +1,183 @@
+"""Map files: schema, round trips, shipped examples and every bad-input case."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import jsonschema
+import numpy as np
+import pytest
+import yaml
+from conftest import SHIPPED_MAPS
+from visiwalk.cli.main import main
+from visiwalk.maps import MapError, load_map, map_schema
+
+
+@pytest.mark.parametrize("path", SHIPPED_MAPS, ids=lambda p: p.stem)
+def test_shipped_maps_validate_against_schema_and_load(path):
+    document = yaml.safe_load(path.read_text())
+    jsonschema.validate(document, map_schema())
+    world = load_map(path).build_geometry()
+    assert world.queries, "every shipped map has at least one query"
+    for index in range(len(world.landmarks)):
+        assert world.free_area(index) > 1.0
+
+
+def test_shipped_set_is_complete():
+    names = {path.stem for path in SHIPPED_MAPS}
+    assert {"garcia2013", "office", "corridor", "blocked", "kitchen"} <= names
+    office = load_map(SHIPPED_MAPS[[p.stem for p in SHIPPED_MAPS].index("office")])
+    assert len(office.obstacles) >= 8 and len(office.landmarks) >= 2
+    paper = load_map(SHIPPED_MAPS[[p.stem for p in SHIPPED_MAPS].index("garcia2013")])
+    query = paper.query("paper")
+    assert paper.landmarks[0].position == (0.0, 0.0)
+    assert (query.start.x, query.start.y, query.goal.x, query.goal.y) == (0.5, 2.5, -3.0, 0.0)
+
+
+@pytest.mark.parametrize("path", SHIPPED_MAPS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("suffix", [".yaml", ".json"])
+def test_load_dump_load_round_trip(path, suffix, tmp_path):
+    world = load_map(path)
+    target = tmp_path / f"copy{suffix}"
+    world.to_file(target)
+    again = load_map(target)
+    assert again.bounds == world.bounds
+    assert again.landmarks == world.landmarks
+    assert again.robot == world.robot
+    assert math.isclose(again.sensor.fov_half_angle, world.sensor.fov_half_angle)
+    assert again.queries == world.queries
+    assert len(again.obstacles) == len(world.obstacles)
+    for first, second in zip(world.obstacles, again.obstacles, strict=True):
+        assert first.polygon.symmetric_difference(second.polygon).area < 1e-9
+    rng = np.random.default_rng(0)
+    xmin, ymin, xmax, ymax = world.bounds
+    points = rng.uniform([xmin, ymin], [xmax, ymax], (2000, 2))
+    for index in range(len(world.landmarks)):
+        assert np.array_equal(world.is_free(index, points), again.is_free(index, points))
+
+
+def test_mesh_slicing_keeps_every_loop(examples_dir):
+    world = load_map(examples_dir / "kitchen.yaml")
+    furniture = world.obstacles[0].polygon
+    parts = sorted(furniture.geoms, key=lambda p: p.area)
+    # The L-shaped counter (1.92 m²) and the ring table (annulus 0.8 / 0.35 m, 12-gon).
+    assert math.isclose(parts[1].area, 1.92, rel_tol=1e-6)
+    assert len(parts[0].interiors) == 1
+    assert 1.4 < parts[0].area < math.pi * (0.8**2 - 0.35**2)
+    assert not world.is_free(0, (5.5, 3.5))  # inside the table's hole: too narrow for the robot
+
+
+BASE = {
+    "schema_version": 1,
+    "bounds": [0, 0, 10, 10],
+    "landmarks": [{"name": "L", "position": [1, 1]}],
+    "obstacles": [{"type": "rectangle", "rect": [5, 5, 1, 1]}],
+}
+
+
+def variant(**changes):
+    document = json.loads(json.dumps(BASE))
+    for path, value in changes.items():
+        node = document
+        keys = path.split("__")
+        for key in keys[:-1]:
+            node = node[int(key)] if key.isdigit() else node[key]
+        last = keys[-1]
+        if value is DELETE:
+            del node[last]
+        elif last.isdigit():
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return document
+
+
+DELETE = object()
+
+BAD_DOCUMENTS = {
+    "schema violation": (variant(bounds=[0, 0, 10]), "$.bounds", "too short"),
+    "missing key": (variant(landmarks=DELETE), "$", "'landmarks' is a required property"),
+    "unknown key": (variant(colour="red"), "$", "unknown key"),
+    "self-intersecting": (
+        variant(obstacles=[{"type": "rectangle", "rect": [5, 5, 1, 1]},
+                           {"type": "polygon", "points": [[2, 2], [4, 4], [4, 2], [2, 4]]}]),
+        "$.obstacles[1].points", "self-intersecting",
+    ),
+    "degenerate": (
+        variant(obstacles=[{"type": "polygon", "points": [[2, 2], [3, 3], [4, 4]]}]),
+        "$.obstacles[0].points", "degenerate",
+    ),
+    "overlapping hole": (
+        variant(obstacles=[{"type": "polygon", "points": [[2, 2], [4, 2], [4, 4], [2, 4]],
+                            "holes": [[[3, 3], [5, 3], [5, 3.5]]]}]),
+        "$.obstacles[0]", "invalid polygon",
+    ),
+    "outside bounds": (
+        variant(obstacles=[{"type": "rectangle", "rect": [9.5, 5, 1, 1]}]),
+        "$.obstacles[0]", "outside the bounds",
+    ),
+    "landmark inside obstacle": (variant(landmarks=[{"name": "L", "position": [5, 5]}]),
+                                 "$.landmarks[0].position", "inside an obstacle"),
+    "non-positive radius": (variant(robot={"radius": 0}), "$.robot.radius", "positive"),
+    "non-positive circle": (
+        variant(obstacles=[{"type": "circle", "center": [5, 5], "radius": -1}]),
+        "$.obstacles[0].radius", "positive",
+    ),
+    "fov too wide": (variant(sensor={"fov_half_angle_deg": 190}), "$.sensor.fov_half_angle_deg",
+                     "(0, 180)"),
+    "fov zero": (variant(sensor={"fov_half_angle": 0.0}), "$.sensor.fov_half_angle", "(0, pi)"),
+    "missing mesh": (
+        variant(obstacles=[{"type": "mesh", "file": "nowhere.stl", "height": 0.5}]),
+        "$.obstacles[0].file", "mesh file not found",
+    ),
+    "range order": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 3,
+                                        "range_max": 2}]), "$.landmarks[0].range_max", "exceed"),
+    "query outside": (variant(queries=[{"name": "q", "start": [20, 1, 0], "goal": [2, 2, 0]}]),
+                      "$.queries[0].start", "outside the bounds"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_DOCUMENTS))
+def test_bad_documents_name_file_field_and_problem(case, tmp_path, capsys):
+    document, field, problem = BAD_DOCUMENTS[case]
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(document))
+    with pytest.raises(MapError) as caught:
+        load_map(path)
+    assert caught.value.field == field
+    assert problem in caught.value.problem
+    code = main(["map", "validate", str(path)])
+    captured = capsys.readouterr()
+    assert code == 2
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and field in lines[0] and problem in lines[0]
+    assert "Traceback" not in captured.err
+
+
+def test_syntax_errors_report_the_line(tmp_path, capsys):
+    yaml_path = tmp_path / "bad.yaml"
+    yaml_path.write_text("schema_version: 1\nbounds: [0, 0, 1, 1\nlandmarks: []\n")
+    assert main(["map", "validate", str(yaml_path)]) == 2
+    assert "YAML syntax error at line" in capsys.readouterr().err
+    json_path = tmp_path / "bad.json"
+    json_path.write_text('{\n "schema_version": 1,\n "bounds": [0, 0, 1, 1,]\n}\n')
+    assert main(["map", "validate", str(json_path)]) == 2
+    err = capsys.readouterr().err
+    assert "JSON syntax error at line 3" in err and len(err.strip().splitlines()) == 1
+
+
+def test_missing_file(tmp_path, capsys):
+    assert main(["map", "show", str(tmp_path / "none.yaml")]) == 2
+    assert "file not found" in capsys.readouterr().err
+
+
+def test_show_writes_picture_atomically(examples_dir, tmp_path, capsys):
+    target = tmp_path / "office.png"
+    assert main(["map", "show", str(examples_dir / "office.yaml"), "--plot", str(target)]) == 0
+    out = capsys.readouterr().out
+    assert "free" in out and "poster" in out
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["map", "show", str(examples_dir / "office.yaml"), "--plot",
+                 str(tmp_path / "missing" / "x.png")]) == 2
+    assert list(tmp_path.iterdir()) == [target]
