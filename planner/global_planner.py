@@ -1,0 +1,766 @@
+"""Global planning with visibility constraints (Garcia et al. 2013, Sec. II).
+
+The planner of Hayet et al. (reference [6] of the paper) for a disk-shaped
+differential-drive robot (DDR) that must keep a landmark inside its field of
+view ``|alpha| <= phi`` among obstacles. For landmark l, ``F_l`` is the set of
+robot-centre positions that are collision-free for the disk, in line of sight
+and in range of l, and outside its keep-out disk (:mod:`visiwalk.maps`).
+
+Recursion, for a pair of poses (p, q):
+
+1. For every landmark l that both p and q may use (see *Headings*), compute
+   the optimal FOV-constrained path p -> q of :mod:`visiwalk.planner.synthesis`
+   and **accept** the shortest one that lies entirely in ``F_l``: it becomes a
+   sub-segment (p_s, q_s, l, path). Words ``"S(O)S"`` (through the landmark)
+   are never accepted.
+2. Otherwise take the shortest roadmap path between p and q
+   (:mod:`visiwalk.planner.roadmap`), split it at its arc-length middle m
+   (with a heading at m that keeps the landmark of m's roadmap leg in view)
+   and recurse on (p, m) and (m, q).
+
+The roadmap path is computed once, for (start, goal); the sub-problems
+recurse on its two halves (each half is the shortest roadmap path between its
+ends, so re-querying would return it again). The roadmap is
+landmark-layered: every leg of the path carries a landmark l with the leg
+inside ``F_l``, and the landmark may change only at a roadmap vertex where one
+heading sees both landmarks. A path piece whose legs carry several landmarks
+is split at the landmark change closest to its middle instead of at the
+middle, so that both sides of the switch can be accepted.
+
+Headings. The synthesis leaves the start and goal headings free (turning in
+place costs nothing). A split pose m gets a heading that keeps its leg's
+landmark in view (at a landmark change, both landmarks), as close as possible
+to the direction of travel; m may then be used with every landmark l such
+that m is in ``F_l`` and that heading sees l. Consecutive sub-segments thus
+share their pose (q_s = p_{s+1}) and the in-place rotations at sub-goals
+(arrival heading -> q_s.yaw -> departure heading) stay inside the FOV of the
+landmarks involved. The start and goal poses are the user's: by default
+(``strict_headings=False``) every landmark whose free space contains them
+may be used, and the initial and final in-place rotations are only
+guaranteed to keep the landmark in view if the given yaws do
+(:attr:`PlanStats.start_heading_sees_landmark` tells); with
+``strict_headings=True`` the first and last landmark must be in view at the
+given yaws, or the start/goal is reported invalid.
+
+What is exact. Straight primitives (S) are checked exactly: the segment is
+tested against the polygon ``F_l`` with one ``covers`` predicate. Spirals (T)
+are checked along an inscribed polyline with vertices on the spiral every
+``s`` metres of arc and verified exactly the same way; the arc leaves that
+polyline by at most ``ε = κ_max s² / 8`` with ``κ_max = sin(phi) / rho_min``
+the largest curvature on the arc, and the polyline must keep at least ε away
+from the boundary of ``F_l`` (``s`` is chosen so that ε <= 1e-4 m). In-place
+rotations are checked at their position. Every sample is also checked for
+``|bearing| <= phi``. ``F_l`` itself is conservative (polygonised disks err on
+the safe side, see :mod:`visiwalk.maps.model`).
+
+Termination. Each split halves the arc length of the piece (or cuts at a
+landmark change, of which a piece has finitely many), so after d levels every
+piece is at most ``L / 2^d`` long and carries one landmark l. Its points are
+in ``F_l`` and, generically, at positive distance c from the boundary of
+``F_l`` (roadmap milestones are random interior points and every leg is a
+segment inside ``F_l``). Far from the keep-out disk, the optimal path between
+two points at distance ε is at most ``ε / sin(phi)`` long up to higher-order
+terms, so it stays inside the disk of radius ``~ε / sin(phi)`` around them,
+hence in ``F_l`` as soon as ``ε / sin(phi) < c``; the piece is then accepted.
+Only non-generic pieces (a start or goal on the boundary of ``F_l``, a leg
+grazing it) can defeat this, so the recursion is guarded by a depth limit
+(:data:`MAX_DEPTH`) and a sub-problem count (:data:`MAX_SUBPROBLEMS`) and
+reports :class:`NoPathError` ``"recursion limit"`` instead of looping.
+Note that a straight roadmap leg is *not* a DDR path in general: a DDR
+moving on a line keeps the landmark in view only where
+``rho >= h / sin(phi)`` (h the distance from the landmark to the line); the
+recursion never executes legs directly but replaces them by optimal paths,
+which bend around that band, on pieces short enough to fit in ``F_l``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from visiwalk.maps.errors import NoPathError
+from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
+from visiwalk.planner import roadmap as roadmaps
+from visiwalk.planner.footprints import (
+    STEP_YAW_MAX,
+    Footstep,
+    footprint_reach,
+    footstep_poses,
+    footsteps_along,
+)
+from visiwalk.planner.synthesis import FOV, OptimalPath, optimal_path
+
+#: Default number of roadmap milestones.
+DEFAULT_ROADMAP_SIZE = 2000
+
+#: Deepest recursion level before giving up (pieces shrink by 2 per level).
+MAX_DEPTH = 30
+
+#: Largest number of sub-problems before giving up.
+MAX_SUBPROBLEMS = 5000
+
+#: Largest distance between the spiral sample points that are checked, m.
+CHECK_STEP = 0.05
+
+#: Bound on the distance between a spiral and its checked polyline, m.
+CHORD_TOLERANCE = 1e-4
+
+#: Tolerance on ``|bearing| <= phi`` for samples, rad.
+BEARING_TOLERANCE = 1e-9
+
+#: Spacing of the sampled DDR path of a plan, m and rad.
+PATH_STEP = 0.02
+PATH_ANGLE_STEP = math.radians(5.0)
+
+#: Split headings keep the landmark this far (relative) inside the FOV border.
+HEADING_MARGIN = 1e-6
+
+
+@dataclass(frozen=True)
+class SubSegment:
+    """One locally optimal piece of a plan.
+
+    Attributes:
+        start: p_s, world frame.
+        goal: q_s, world frame (the next sub-segment's start).
+        landmark: Name of the landmark kept in view.
+        path: The optimal FOV-constrained path from p_s to q_s.
+    """
+
+    start: Pose2D
+    goal: Pose2D
+    landmark: str
+    path: OptimalPath
+
+    @property
+    def length(self) -> float:
+        """Path length, m."""
+        return float(self.path.length)
+
+    @property
+    def word(self) -> str:
+        """Primitive word of the path (``"S T*T S"``, ...)."""
+        return self.path.word
+
+
+@dataclass(frozen=True)
+class PlanStats:
+    """Where the planning time went and how hard the problem was.
+
+    Attributes:
+        planning_time: Wall time of :func:`plan`, s.
+        roadmap_time: Wall time spent building the roadmap, s (0 if unused).
+        roadmap_size: Vertices of the roadmap (0 if it was not needed).
+        roadmap_edges: Edges of the roadmap.
+        roadmap_path_length: Length of the roadmap path, m (0 if unused).
+        recursion_depth: Deepest recursion level reached (0: direct path).
+        subproblems: Number of (p, q) pairs examined.
+        optimal_paths: Number of optimal paths synthesised and checked.
+        seed: Roadmap seed.
+        start_heading_sees_landmark: The start yaw keeps the first
+            sub-segment's landmark in view.
+        goal_heading_sees_landmark: The goal yaw keeps the last
+            sub-segment's landmark in view.
+        blind_switches: Sub-goals where the landmark changes and no heading
+            sees both (the robot turns in place from one to the other).
+    """
+
+    planning_time: float
+    roadmap_time: float
+    roadmap_size: int
+    roadmap_edges: int
+    roadmap_path_length: float
+    recursion_depth: int
+    subproblems: int
+    optimal_paths: int
+    seed: int
+    start_heading_sees_landmark: bool
+    goal_heading_sees_landmark: bool
+    blind_switches: int
+
+
+@dataclass(frozen=True, eq=False)
+class GlobalPlan:
+    """A visibility-constrained plan from start to goal.
+
+    Attributes:
+        start: Start pose.
+        goal: Goal pose.
+        subsegments: The sub-segments (p_s, q_s, landmark, path), chained:
+            ``subsegments[0].start == start``, ``subsegments[s].goal ==
+            subsegments[s + 1].start``, ``subsegments[-1].goal == goal``.
+        length: Total path length, m.
+        path: ``(n, 3)`` sampled DDR path ``[x, y, theta]`` (world frame, theta
+            the body heading, continuous), including the in-place rotations
+            at the start, at the sub-goals and at the goal.
+        path_segment: ``(n,)`` index of the sub-segment each row belongs to.
+        footprints: Footsteps along the path (:mod:`visiwalk.planner.footprints`).
+        stats: Timing and effort.
+        roadmap: The roadmap used (None if the direct path was accepted).
+        roadmap_path: The labelled roadmap polyline (None if unused).
+    """
+
+    start: Pose2D
+    goal: Pose2D
+    subsegments: tuple[SubSegment, ...]
+    length: float
+    path: np.ndarray
+    path_segment: np.ndarray
+    footprints: tuple[Footstep, ...]
+    stats: PlanStats
+    roadmap: roadmaps.Roadmap | None = None
+    roadmap_path: roadmaps.LabelledPath | None = None
+
+    @property
+    def subgoals(self) -> tuple[Pose2D, ...]:
+        """The poses q_s of every sub-segment but the last (the intermediate goals)."""
+        return tuple(segment.goal for segment in self.subsegments[:-1])
+
+
+def plan(
+    world,
+    start: Pose2D,
+    goal: Pose2D,
+    *,
+    seed: int = 0,
+    roadmap_size: int = DEFAULT_ROADMAP_SIZE,
+    neighbors: int = roadmaps.DEFAULT_NEIGHBORS,
+    strict_headings: bool = False,
+    landmark_switch: str = "rotate",
+    step_yaw_max: float = STEP_YAW_MAX,
+) -> GlobalPlan:
+    """Plan a visibility-constrained path and its footprints.
+
+    Args:
+        world: The :class:`visiwalk.maps.Map`.
+        start: Start pose (world frame).
+        goal: Goal pose (world frame).
+        seed: Roadmap seed (same seed, same plan).
+        roadmap_size: Milestones of the roadmap, built only if the direct
+            optimal path start -> goal is not valid.
+        neighbors: k of the roadmap's k-nearest connection strategy.
+        strict_headings: Require the start and goal yaws to keep the first
+            and last landmark in view (see the module docstring).
+        landmark_switch: ``"rotate"`` (switch landmarks at any roadmap vertex
+            in both free spaces, turning in place; sight may be lost during
+            that turn, counted in :attr:`PlanStats.blind_switches`) or
+            ``"fov"`` (switch only where one heading sees both landmarks: a
+            landmark is in view at every instant).
+        step_yaw_max: Largest heading change per footstep, rad.
+
+    Returns:
+        The plan.
+
+    Raises:
+        NoPathError: ``"start invalid"``, ``"goal invalid"``, ``"no roadmap
+            connection"``, ``"recursion limit"`` or ``"footstep collision"``,
+            with the numbers in ``detail``.
+    """
+    started = time.perf_counter()
+    start = _as_pose(start)
+    goal = _as_pose(goal)
+    if landmark_switch not in ("rotate", "fov"):
+        raise ValueError(f"landmark_switch must be 'rotate' or 'fov', got {landmark_switch!r}")
+    solver = _Recursion(world, seed, roadmap_size, neighbors, landmark_switch)
+    start_allowed = solver.allowed_at_endpoint(start, "start", strict_headings)
+    goal_allowed = solver.allowed_at_endpoint(goal, "goal", strict_headings)
+    pieces = solver.solve_root(start, start_allowed, goal, goal_allowed)
+    subsegments, blind_switches = solver.chain(start, goal, pieces)
+    path, path_segment = _sample_plan(start, goal, subsegments)
+    footprints = footsteps_along(
+        path,
+        world.robot.foot_separation,
+        world.robot.step_length_max,
+        world.robot.step_period,
+        step_yaw_max=step_yaw_max,
+        start_yaw=start.yaw,
+    )
+    collisions = world.feet_collide(footstep_poses(footprints))
+    if collisions.any():
+        first = int(np.flatnonzero(collisions)[0])
+        reach = footprint_reach(
+            world.robot.foot_length, world.robot.foot_width, world.robot.foot_separation
+        )
+        raise NoPathError(
+            "footstep collision",
+            f"footstep {first} at {footprints[first].pose.xy} touches an obstacle or leaves the"
+            f" map (soles reach {reach:.3f} m from the path, robot radius {world.robot.radius} m)",
+        )
+    first_landmark = world.landmark_index(subsegments[0].landmark)
+    last_landmark = world.landmark_index(subsegments[-1].landmark)
+    built = solver.roadmap
+    stats = PlanStats(
+        planning_time=time.perf_counter() - started,
+        roadmap_time=built.build_time if built is not None else 0.0,
+        roadmap_size=built.size if built is not None else 0,
+        roadmap_edges=int(len(built.edges)) if built is not None else 0,
+        roadmap_path_length=solver.roadmap_path.length if solver.roadmap_path else 0.0,
+        recursion_depth=solver.max_depth,
+        subproblems=solver.subproblems,
+        optimal_paths=solver.optimal_paths,
+        seed=int(seed),
+        start_heading_sees_landmark=solver.sees(first_landmark, start),
+        goal_heading_sees_landmark=solver.sees(last_landmark, goal),
+        blind_switches=blind_switches,
+    )
+    return GlobalPlan(
+        start=start,
+        goal=goal,
+        subsegments=tuple(subsegments),
+        length=float(sum(segment.length for segment in subsegments)),
+        path=path,
+        path_segment=path_segment,
+        footprints=footprints,
+        stats=stats,
+        roadmap=built,
+        roadmap_path=solver.roadmap_path,
+    )
+
+
+def build_map_roadmap(world, size: int = DEFAULT_ROADMAP_SIZE, *, seed: int = 0,
+                      neighbors: int = roadmaps.DEFAULT_NEIGHBORS) -> roadmaps.Roadmap:
+    """The roadmap :func:`plan` builds for ``world`` (e.g. to draw it)."""
+    free_spaces = [world.free_space(index) for index in range(len(world.landmarks))]
+    return roadmaps.build_roadmap(free_spaces, world.bounds, size, seed=seed, neighbors=neighbors)
+
+
+def path_is_valid(world, landmark: int, path: OptimalPath) -> bool:
+    """Whether an optimal path lies in ``F_l`` and keeps the landmark in view.
+
+    See the module docstring for what is exact.
+
+    Args:
+        world: The map.
+        landmark: Landmark index l.
+        path: A path from :func:`visiwalk.planner.synthesis.optimal_path` for
+            that landmark.
+
+    Returns:
+        True if every point of the path is in ``F_l`` and every sample keeps
+        ``|bearing| <= phi``.
+    """
+    return _PathChecker(world).valid(landmark, path)
+
+
+# ----------------------------------------------------------------- internals
+class _PathChecker:
+    """Validity of optimal paths against a map's free spaces (cached geometry)."""
+
+    def __init__(self, world) -> None:
+        self.world = world
+        self.free_spaces = [world.free_space(index) for index in range(len(world.landmarks))]
+        self.phi = world.sensor.fov_half_angle
+        self._boundaries: dict[int, object] = {}
+
+    def boundary(self, landmark: int):
+        if landmark not in self._boundaries:
+            boundary = self.free_spaces[landmark].boundary
+            shapely.prepare(boundary)
+            self._boundaries[landmark] = boundary
+        return self._boundaries[landmark]
+
+    def valid(self, landmark: int, path: OptimalPath) -> bool:
+        if "(O)" in path.word:
+            return False
+        free = self.free_spaces[landmark]
+        position = self.world.landmarks[landmark].position
+        if not path.segments:
+            return bool(free.covers(shapely.Point(path.goal)))
+        rows = []
+        spirals = []
+        for segment in path.segments:
+            kind = segment.kind
+            if kind == "S":
+                end = segment.end
+                piece = np.array([[segment.start.x, segment.start.y, segment.start.yaw],
+                                  [end.x, end.y, end.yaw]])
+            elif kind == "T":
+                radius_min = min(segment.start_radius, _distance(segment.end.xy, position))
+                if radius_min <= 0.0:
+                    return False
+                curvature = math.sin(abs(segment.alpha)) / radius_min
+                step = min(CHECK_STEP, math.sqrt(8.0 * CHORD_TOLERANCE / curvature))
+                piece = segment.sample(step)
+                spirals.append(piece[:, :2])
+            else:
+                piece = segment.sample(1.0, math.radians(5.0))
+            rows.append(piece)
+        samples = np.concatenate(rows)
+        bearings = wrap_angles(
+            np.arctan2(position[1] - samples[:, 1], position[0] - samples[:, 0]) - samples[:, 2]
+        )
+        if np.any(np.abs(bearings) > self.phi + BEARING_TOLERANCE):
+            return False
+        polyline = _dedupe(samples[:, :2])
+        if len(polyline) == 1:
+            if not free.covers(shapely.Point(polyline[0])):
+                return False
+        elif not free.covers(shapely.linestrings(polyline)):
+            return False
+        for spiral in spirals:
+            spiral = _dedupe(spiral)
+            if len(spiral) > 1 and shapely.dwithin(
+                self.boundary(landmark), shapely.linestrings(spiral), CHORD_TOLERANCE
+            ):
+                return False
+        return True
+
+
+class _Recursion:
+    """State of one planning query: map geometry, lazy roadmap, counters."""
+
+    def __init__(self, world, seed: int, roadmap_size: int, neighbors: int, switch: str) -> None:
+        self.world = world
+        self.switch = switch
+        self.seed = int(seed)
+        self.roadmap_size = int(roadmap_size)
+        self.neighbors = int(neighbors)
+        self.checker = _PathChecker(world)
+        self.free_spaces = self.checker.free_spaces
+        self.phi = world.sensor.fov_half_angle
+        self.fov = FOV.symmetric(self.phi)
+        self.positions = np.array([landmark.position for landmark in world.landmarks], dtype=float)
+        self.names = [landmark.name for landmark in world.landmarks]
+        self.roadmap: roadmaps.Roadmap | None = None
+        self.roadmap_path: roadmaps.LabelledPath | None = None
+        self.max_depth = 0
+        self.subproblems = 0
+        self.optimal_paths = 0
+
+    # ------------------------------------------------------------ headings
+    def bearing(self, landmark: int, pose: Pose2D) -> float:
+        lx, ly = self.positions[landmark]
+        return wrap_angle(math.atan2(ly - pose.y, lx - pose.x) - pose.yaw)
+
+    def sees(self, landmark: int, pose: Pose2D) -> bool:
+        return abs(self.bearing(landmark, pose)) <= self.phi + BEARING_TOLERANCE
+
+    def free_landmarks(self, xy) -> list[int]:
+        x, y = float(xy[0]), float(xy[1])
+        return [
+            index
+            for index, free in enumerate(self.free_spaces)
+            if bool(shapely.contains_xy(free, x, y))
+        ]
+
+    def allowed_at_endpoint(self, pose: Pose2D, role: str, strict: bool) -> list[int]:
+        free = self.free_landmarks(pose.xy)
+        if not free:
+            raise NoPathError(f"{role} invalid", self._explain_not_free(pose, role))
+        if not strict:
+            return free
+        seen = [index for index in free if self.sees(index, pose)]
+        if not seen:
+            bearings = ", ".join(
+                f"{self.names[index]} at bearing {self.bearing(index, pose):+.3f} rad"
+                for index in free
+            )
+            raise NoPathError(
+                f"{role} invalid",
+                f"{role} yaw {pose.yaw:.3f} rad keeps no landmark within the FOV"
+                f" ±{self.phi:.3f} rad ({bearings})",
+            )
+        return seen
+
+    def _explain_not_free(self, pose: Pose2D, role: str) -> str:
+        world = self.world
+        xmin, ymin, xmax, ymax = world.bounds
+        if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
+            return f"{role} ({pose.x:.3f}, {pose.y:.3f}) is outside the map bounds {world.bounds}"
+        clearance = float(world.clearance(pose.xy))
+        if clearance < world.robot.radius:
+            return (
+                f"{role} ({pose.x:.3f}, {pose.y:.3f}) is {clearance:.3f} m from an obstacle,"
+                f" closer than the robot radius {world.robot.radius} m"
+            )
+        edge = min(pose.x - xmin, xmax - pose.x, pose.y - ymin, ymax - pose.y)
+        if edge < world.robot.radius:
+            return (
+                f"{role} ({pose.x:.3f}, {pose.y:.3f}) is {edge:.3f} m from the map border,"
+                f" closer than the robot radius {world.robot.radius} m"
+            )
+        reasons = []
+        for index, landmark in enumerate(world.landmarks):
+            distance = _distance(pose.xy, landmark.position)
+            if not world.sees(index, pose.xy):
+                reasons.append(f"{landmark.name} hidden or out of range ({distance:.2f} m)")
+            else:
+                reasons.append(
+                    f"{landmark.name} closer than its keep-out radius"
+                    f" {world.keep_out_radius(index):.2f} m ({distance:.2f} m)"
+                )
+        return f"({pose.x:.3f}, {pose.y:.3f}) is in no landmark's free space: " + "; ".join(
+            reasons
+        )
+
+    def split_heading(
+        self, point: np.ndarray, tangent: float, landmarks: list[int], reversible: bool = True
+    ) -> float:
+        """A heading at ``point`` seeing ``landmarks`` (one or two), nearest ``tangent``.
+
+        With ``reversible`` the reversed tangent is a candidate too (walking
+        backward along the path).
+        """
+        directions = [
+            math.atan2(self.positions[index][1] - point[1], self.positions[index][0] - point[0])
+            for index in landmarks
+        ]
+        centre = directions[0]
+        half_width = self.phi * (1.0 - HEADING_MARGIN)
+        if len(directions) == 2:
+            gap = wrap_angle(directions[1] - directions[0])
+            centre = wrap_angle(directions[0] + gap / 2.0)
+            half_width = max(0.0, half_width - abs(gap) / 2.0)
+        best = None
+        for candidate in (tangent, tangent + math.pi) if reversible else (tangent,):
+            offset = wrap_angle(candidate - centre)
+            clipped = max(-half_width, min(half_width, offset))
+            cost = abs(offset - clipped)
+            if best is None or cost < best[0]:
+                best = (cost, wrap_angle(centre + clipped))
+        return best[1]
+
+    def direction(self, landmark: int, xy) -> float:
+        lx, ly = self.positions[landmark]
+        return math.atan2(ly - xy[1], lx - xy[0])
+
+    def coviewable(self, xy, first: int, second: int) -> bool:
+        gap = wrap_angle(self.direction(first, xy) - self.direction(second, xy))
+        return abs(gap) <= 2.0 * self.phi * (1.0 - HEADING_MARGIN)
+
+    def chain(self, start: Pose2D, goal: Pose2D, pieces) -> tuple[list[SubSegment], int]:
+        """Sub-segments with their poses: yaws at sub-goals from the arrival headings.
+
+        At a sub-goal between landmarks a and b the yaw is the arrival
+        heading if it sees b too, else the heading closest to it that sees
+        both; if none does (a blind switch), the arrival heading.
+        """
+        subsegments: list[SubSegment] = []
+        blind = 0
+        begin = start
+        for index, (landmark, path) in enumerate(pieces):
+            if index == len(pieces) - 1:
+                end = goal
+            else:
+                arrival = wrap_angle(path.goal_heading)
+                following = pieces[index + 1][0]
+                yaw = arrival
+                probe = Pose2D(path.goal[0], path.goal[1], arrival)
+                if following != landmark and not self.sees(following, probe):
+                    if self.coviewable(path.goal, landmark, following):
+                        yaw = self.split_heading(
+                            np.asarray(path.goal), arrival, [landmark, following], reversible=False
+                        )
+                    else:
+                        blind += 1
+                end = Pose2D(path.goal[0], path.goal[1], yaw)
+            subsegments.append(SubSegment(begin, end, self.names[landmark], path))
+            begin = end
+        return subsegments, blind
+
+    def switches(self, built: roadmaps.Roadmap) -> np.ndarray:
+        """Rows (vertex, a, b) where one heading sees both landmarks a and b."""
+        rows = []
+        vertices = built.vertices
+        count = len(self.names)
+        directions = np.arctan2(
+            self.positions[None, :, 1] - vertices[:, None, 1],
+            self.positions[None, :, 0] - vertices[:, None, 0],
+        )
+        limit = 2.0 * self.phi * (1.0 - HEADING_MARGIN) if self.switch == "fov" else math.inf
+        for first in range(count):
+            for second in range(first + 1, count):
+                gap = np.abs(wrap_angles(directions[:, first] - directions[:, second]))
+                usable = (
+                    built.vertex_landmarks[:, first]
+                    & built.vertex_landmarks[:, second]
+                    & (gap <= limit)
+                )
+                for vertex in np.flatnonzero(usable):
+                    rows.append((int(vertex), first, second))
+        return np.array(rows, dtype=np.int64).reshape(-1, 3)
+
+    # ----------------------------------------------------------- recursion
+    def try_direct(self, p, p_allowed, q, q_allowed) -> tuple[int, OptimalPath] | None:
+        best: tuple[float, int, OptimalPath] | None = None
+        for landmark in sorted(set(p_allowed) & set(q_allowed)):
+            path = optimal_path(p.xy, q.xy, self.fov, tuple(self.positions[landmark]))
+            self.optimal_paths += 1
+            if (best is None or path.length < best[0]) and self.checker.valid(landmark, path):
+                best = (path.length, landmark, path)
+        if best is None:
+            return None
+        return best[1], best[2]
+
+    def solve_root(self, start: Pose2D, start_allowed, goal: Pose2D, goal_allowed):
+        self.subproblems += 1
+        direct = self.try_direct(start, start_allowed, goal, goal_allowed)
+        if direct is not None:
+            return [direct]
+        piece = self.shortest_roadmap_path(start, start_allowed, goal, goal_allowed)
+        return self.split_and_solve(start, start_allowed, goal, goal_allowed, piece, 1)
+
+    def solve(self, p, p_allowed, q, q_allowed, piece, depth: int):
+        self.subproblems += 1
+        self.max_depth = max(self.max_depth, depth)
+        if self.subproblems > MAX_SUBPROBLEMS:
+            raise NoPathError(
+                "recursion limit",
+                f"more than {MAX_SUBPROBLEMS} sub-problems; last one from ({p.x:.4f}, {p.y:.4f})"
+                f" to ({q.x:.4f}, {q.y:.4f})",
+            )
+        direct = self.try_direct(p, p_allowed, q, q_allowed)
+        if direct is not None:
+            return [direct]
+        if depth >= MAX_DEPTH:
+            raise NoPathError(
+                "recursion limit",
+                f"no valid optimal path between ({p.x:.4f}, {p.y:.4f}) and ({q.x:.4f}, {q.y:.4f})"
+                f" after {MAX_DEPTH} splits (a piece grazing the free-space boundary?)",
+            )
+        return self.split_and_solve(p, p_allowed, q, q_allowed, piece, depth + 1)
+
+    def split_and_solve(self, p, p_allowed, q, q_allowed, piece, depth: int):
+        point, labels_here, tangent, left, right = _split(piece)
+        viewed = labels_here
+        if len(labels_here) == 2 and not self.coviewable(point, *labels_here):
+            viewed = labels_here[1:]  # "rotate" policy: a blind switch, look ahead
+        heading = self.split_heading(point, tangent, viewed)
+        middle = Pose2D(point[0], point[1], heading)
+        middle_allowed = [
+            index for index in self.free_landmarks(point) if self.sees(index, middle)
+        ]
+        for label in labels_here:
+            if label not in middle_allowed:
+                middle_allowed.append(label)
+        first = self.solve(p, p_allowed, middle, middle_allowed, left, depth)
+        second = self.solve(middle, middle_allowed, q, q_allowed, right, depth)
+        return first + second
+
+    def shortest_roadmap_path(self, start, start_allowed, goal, goal_allowed):
+        built = roadmaps.build_roadmap(
+            self.free_spaces,
+            self.world.bounds,
+            self.roadmap_size,
+            seed=self.seed,
+            neighbors=self.neighbors,
+        )
+        self.roadmap = built
+        start_links = roadmaps.attach(built, start.xy, self.free_spaces, start_allowed)
+        if not len(start_links):
+            raise NoPathError(
+                "no roadmap connection",
+                f"no roadmap vertex ({built.size} milestones) is reachable from the start"
+                f" ({start.x:.3f}, {start.y:.3f}) by a free straight segment",
+            )
+        goal_links = roadmaps.attach(built, goal.xy, self.free_spaces, goal_allowed)
+        if not len(goal_links):
+            raise NoPathError(
+                "no roadmap connection",
+                f"no roadmap vertex ({built.size} milestones) is reachable from the goal"
+                f" ({goal.x:.3f}, {goal.y:.3f}) by a free straight segment",
+            )
+        direct = [
+            index
+            for index in sorted(set(start_allowed) & set(goal_allowed))
+            if self.world.segment_free(index, start.xy, goal.xy)
+        ]
+        found = roadmaps.shortest_labelled_path(
+            built,
+            start.xy,
+            goal.xy,
+            start_links,
+            goal_links,
+            direct_landmarks=direct,
+            switches=self.switches(built),
+        )
+        if found is None:
+            raise NoPathError(
+                "no roadmap connection",
+                f"start ({start.x:.3f}, {start.y:.3f}) and goal ({goal.x:.3f}, {goal.y:.3f}) are"
+                f" in different components of the {built.size}-milestone roadmap",
+            )
+        self.roadmap_path = found
+        return found
+
+
+def _split(piece: roadmaps.LabelledPath):
+    """Split point, its landmarks, travel direction there, and the two halves."""
+    points, labels = piece.points, piece.labels
+    legs = np.hypot(*np.diff(points, axis=0).T)
+    cumulative = np.concatenate([[0.0], np.cumsum(legs)])
+    total = cumulative[-1]
+    changes = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    if len(changes):
+        vertex = int(changes[np.argmin(np.abs(cumulative[changes] - total / 2.0))])
+        point = points[vertex].copy()
+        before, after = points[vertex] - points[vertex - 1], points[vertex + 1] - points[vertex]
+        tangent = math.atan2(*(after if np.hypot(*after) > 0 else before)[::-1])
+        left = _piece(points[: vertex + 1], labels[:vertex])
+        right = _piece(points[vertex:], labels[vertex:])
+        return point, [int(labels[vertex - 1]), int(labels[vertex])], tangent, left, right
+    leg = int(min(np.searchsorted(cumulative, total / 2.0, "right") - 1, len(legs) - 1))
+    fraction = (total / 2.0 - cumulative[leg]) / legs[leg] if legs[leg] > 0 else 0.0
+    point = points[leg] + fraction * (points[leg + 1] - points[leg])
+    direction = points[leg + 1] - points[leg]
+    tangent = math.atan2(direction[1], direction[0])
+    left = _piece(np.vstack([points[: leg + 1], point]), labels[: leg + 1])
+    right = _piece(np.vstack([point, points[leg + 1 :]]), labels[leg:])
+    return point, [int(labels[leg])], tangent, left, right
+
+
+def _piece(points: np.ndarray, labels: np.ndarray) -> roadmaps.LabelledPath:
+    length = float(np.hypot(*np.diff(points, axis=0).T).sum())
+    return roadmaps.LabelledPath(points, labels, length)
+
+
+def _sample_plan(start: Pose2D, goal: Pose2D, subsegments: list[SubSegment]):
+    """The DDR path of the plan with the in-place rotations at the poses."""
+    rows: list[np.ndarray] = []
+    owners: list[np.ndarray] = []
+    heading = start.yaw
+    for index, segment in enumerate(subsegments):
+        samples = segment.path.sample(PATH_STEP, PATH_ANGLE_STEP)
+        samples[:, 2] += heading_offset(heading, samples[0, 2])
+        turn = _rotation_rows(segment.start.xy, heading, samples[0, 2])
+        piece = np.vstack([turn[:-1], samples])
+        arrival = samples[-1, 2]
+        target = arrival + wrap_angle(segment.goal.yaw - arrival)
+        piece = np.vstack([piece, _rotation_rows(segment.goal.xy, arrival, target)[1:]])
+        heading = target
+        if rows:
+            piece = piece[1:]
+        rows.append(piece)
+        owners.append(np.full(len(piece), index, dtype=np.int64))
+    return np.vstack(rows), np.concatenate(owners)
+
+
+def heading_offset(reference: float, heading: float) -> float:
+    """Multiple of 2π to add to ``heading`` to bring it within π of ``reference``."""
+    return 2.0 * math.pi * round((reference - heading) / (2.0 * math.pi))
+
+
+def _rotation_rows(xy, heading_from: float, heading_to: float) -> np.ndarray:
+    """Rows turning in place from one continuous heading to another (both ends)."""
+    heading_to = heading_from + wrap_angle(heading_to - heading_from)
+    count = max(1, math.ceil(abs(heading_to - heading_from) / PATH_ANGLE_STEP - 1e-12))
+    headings = np.linspace(heading_from, heading_to, count + 1)
+    return np.column_stack([np.full(count + 1, xy[0]), np.full(count + 1, xy[1]), headings])
+
+
+def _dedupe(points: np.ndarray) -> np.ndarray:
+    keep = np.concatenate([[True], np.any(np.diff(points, axis=0) != 0.0, axis=1)])
+    return points[keep]
+
+
+def _distance(a, b) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def _as_pose(value) -> Pose2D:
+    if isinstance(value, Pose2D):
+        return value
+    return Pose2D.from_sequence(value)

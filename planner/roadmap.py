@@ -1,0 +1,606 @@
+"""A probabilistic roadmap (OMPL PRM) over the visibility-constrained free space.
+
+The robot centre lives in the plane; landmark ``l`` defines a free space
+``F_l`` (collision-free for the robot disk, in line of sight and in range of
+``l``, outside its keep-out disk; see :mod:`visiwalk.maps.model`). The
+roadmap's milestones are points of ``F = ∪_l F_l`` and its edges are segments
+that lie entirely inside *one* ``F_l``:
+
+    edge (a, b) valid  ⇔  ∃ l : [a, b] ⊂ F_l
+
+checked **exactly** (one shapely ``covers`` test of the segment against the
+polygon per landmark, no discretisation) by a Python ``MotionValidator``.
+For every edge the roadmap records the set of landmarks it is valid for.
+
+Reproducibility: OMPL's global seed is set first (``ou.RNG.setSeed``), but
+OMPL lets a process seed itself only once, so the milestones themselves come
+from a ``ValidStateSampler`` driven by a seeded numpy generator (uniform
+samples of ``F``, rejection by a vectorised point-in-polygon test). The
+milestone count is fixed by ``growRoadmapPtc`` with a termination condition on
+``milestoneCount()``. PRM connects each new milestone to its k nearest
+neighbours (exact k-NN, so the graph does not depend on OMPL's internal
+randomness). The graph is copied out of ``PlannerData`` into numpy arrays at
+once, and all queries (attachment of off-roadmap points, Dijkstra) are done
+here in numpy/scipy on that fixed graph: OMPL's own ``solve`` would add the
+query points as milestones and grow the roadmap by a timing-dependent amount.
+
+This is the only module of visiwalk that imports OMPL. See
+``docs/ompl.md`` for the binding's pitfalls this code avoids (exceptions in
+callbacks abort the process; no Python termination condition in ``solve``;
+``PlannerData`` must be decoupled before the planner goes away).
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from scipy import sparse
+from scipy.sparse import csgraph
+from scipy.spatial import cKDTree
+
+#: Default number of nearest neighbours PRM tries to connect a milestone to.
+DEFAULT_NEIGHBORS = 10
+
+#: Cost (m) of switching landmark at a roadmap vertex: tiny, so that among
+#: equally long paths the one with fewer switches wins, and never zero
+#: (scipy's csgraph drops explicit zeros of sparse matrices).
+SWITCH_COST = 1e-6
+
+#: Largest number of uniform draws per requested milestone before giving up
+#: (a free space covering less than 1/200 of the bounds is degenerate).
+MAX_DRAWS_PER_MILESTONE = 200
+
+#: Points drawn beyond the milestone count, for samples OMPL draws but drops.
+SPARE_SAMPLES = 16
+
+
+@dataclass(frozen=True, eq=False)
+class Roadmap:
+    """A fixed roadmap graph, copied out of OMPL.
+
+    Attributes:
+        vertices: ``(n, 2)`` milestone positions, world frame, m.
+        edges: ``(m, 2)`` vertex indices ``i < j`` of the undirected edges.
+        edge_lengths: ``(m,)`` Euclidean edge lengths, m.
+        edge_landmarks: ``(m, k)`` bool, ``[e, l]`` True iff edge e lies in ``F_l``.
+        vertex_landmarks: ``(n, k)`` bool, ``[v, l]`` True iff vertex v lies in ``F_l``.
+        components: ``(n,)`` connected-component tag of each vertex (OMPL's
+            disjoint sets; connectivity ignoring landmark switches).
+        seed: Seed the roadmap was built with.
+        build_time: Wall time of construction, s.
+        checked_motions: Number of candidate edges the motion validator tested.
+        milestones: PRM's milestone count. OMPL 2.0.1's ``PlannerData`` omits
+            milestones without any edge, so ``size`` may be smaller; an
+            edge-less milestone cannot lie on any path.
+
+    """
+
+    vertices: np.ndarray
+    edges: np.ndarray
+    edge_lengths: np.ndarray
+    edge_landmarks: np.ndarray
+    vertex_landmarks: np.ndarray
+    components: np.ndarray
+    seed: int
+    build_time: float
+    checked_motions: int
+    milestones: int
+
+    @property
+    def size(self) -> int:
+        """Number of vertices of the extracted graph."""
+        return int(len(self.vertices))
+
+    @property
+    def landmark_count(self) -> int:
+        """Number of landmarks the edge masks refer to."""
+        return int(self.vertex_landmarks.shape[1])
+
+
+@dataclass(frozen=True)
+class Attachment:
+    """Links from an off-roadmap point to roadmap vertices.
+
+    Attributes:
+        vertices: ``(a,)`` vertex indices.
+        landmarks: ``(a,)`` landmark index each link is valid for.
+        lengths: ``(a,)`` link lengths, m.
+
+    """
+
+    vertices: np.ndarray
+    landmarks: np.ndarray
+    lengths: np.ndarray
+
+    def __len__(self) -> int:
+        return int(len(self.vertices))
+
+
+@dataclass(frozen=True)
+class LabelledPath:
+    """A polyline of the roadmap with the landmark each leg is valid for.
+
+    Attributes:
+        points: ``(p + 1, 2)`` polyline vertices, world frame, m.
+        labels: ``(p,)`` landmark index of each leg (leg i joins points i, i + 1).
+        length: Total length, m.
+
+    """
+
+    points: np.ndarray
+    labels: np.ndarray
+    length: float
+
+
+def sample_free_points(
+    free_spaces: Sequence,
+    bounds: tuple[float, float, float, float],
+    count: int,
+    rng: np.random.Generator,
+    validity: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
+    """Draw ``count`` uniform samples of ``∪_l F_l`` (and of ``validity``).
+
+    Args:
+        free_spaces: One (prepared) shapely geometry per landmark.
+        bounds: ``(xmin, ymin, xmax, ymax)`` of the sampling box, m.
+        count: Number of samples wanted.
+        rng: Seeded generator.
+        validity: Optional extra predicate on ``(n, 2)`` arrays.
+
+    Returns:
+        ``(c, 2)`` array with ``c <= count`` (fewer only if the free space is
+        too small to hit within ``MAX_DRAWS_PER_MILESTONE * count`` draws).
+
+    """
+    xmin, ymin, xmax, ymax = bounds
+    accepted: list[np.ndarray] = []
+    have, drawn = 0, 0
+    batch = max(256, 2 * count)
+    while have < count and drawn < MAX_DRAWS_PER_MILESTONE * max(count, 1):
+        points = np.column_stack(
+            [rng.uniform(xmin, xmax, batch), rng.uniform(ymin, ymax, batch)]
+        )
+        drawn += batch
+        inside = np.zeros(batch, dtype=bool)
+        for free in free_spaces:
+            inside |= shapely.contains_xy(free, points[:, 0], points[:, 1])
+        if validity is not None:
+            inside &= np.asarray(validity(points), dtype=bool)
+        accepted.append(points[inside])
+        have += int(inside.sum())
+    if not accepted:
+        return np.zeros((0, 2))
+    return np.concatenate(accepted)[:count]
+
+
+def build_roadmap(
+    free_spaces: Sequence,
+    bounds: tuple[float, float, float, float],
+    milestones: int,
+    *,
+    seed: int = 0,
+    neighbors: int = DEFAULT_NEIGHBORS,
+    validity: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> Roadmap:
+    """Grow an OMPL PRM with exactly ``milestones`` milestones.
+
+    Args:
+        free_spaces: One shapely geometry ``F_l`` per landmark (prepared or not).
+        bounds: ``(xmin, ymin, xmax, ymax)``, m.
+        milestones: Number of milestones (fewer only when the free space is
+            empty or degenerate, see :func:`sample_free_points`).
+        seed: Seed of the milestone sampler (and of OMPL's RNG, see the module
+            docstring).
+        neighbors: k of PRM's k-nearest connection strategy.
+        validity: Optional extra predicate on ``(n, 2)`` point arrays.
+
+    Returns:
+        The roadmap, with per-edge landmark masks.
+
+    """
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    started = time.perf_counter()
+    free_spaces = list(free_spaces)
+    for free in free_spaces:
+        shapely.prepare(free)
+    rng = np.random.default_rng(seed)
+    # A few spare points: OMPL may draw a sample it does not keep as a milestone.
+    points = sample_free_points(free_spaces, bounds, milestones + SPARE_SAMPLES, rng, validity)
+    target = min(milestones, len(points))
+    landmark_count = len(free_spaces)
+    if target == 0:
+        return _empty_roadmap(landmark_count, seed, time.perf_counter() - started)
+
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(max(1, int(seed) % (2**31 - 1)))
+    xmin, ymin, xmax, ymax = (float(value) for value in bounds)
+    space = ob.RealVectorStateSpace(2)
+    box = ob.RealVectorBounds(2)
+    box.setLow(0, xmin)
+    box.setHigh(0, xmax)
+    box.setLow(1, ymin)
+    box.setHigh(1, ymax)
+    space.setBounds(box)
+    information = ob.SpaceInformation(space)
+    errors: list[BaseException] = []
+
+    def state_valid(state) -> bool:
+        try:
+            x, y = state[0], state[1]
+            return any(bool(shapely.contains_xy(free, x, y)) for free in free_spaces)
+        except BaseException as error:  # an exception escaping aborts OMPL
+            errors.append(error)
+            return False
+
+    information.setStateValidityChecker(state_valid)
+    point_masks = np.column_stack(
+        [shapely.contains_xy(free, points[:, 0], points[:, 1]) for free in free_spaces]
+    )
+    masks = {(float(x), float(y)): row for (x, y), row in zip(points, point_masks, strict=True)}
+    validator = _SegmentValidator(information, free_spaces, errors, masks)
+    information.setMotionValidator(validator)
+    supplier = _SampleSupplier(points)
+    samplers: list = []
+
+    def allocate_sampler(space_information):
+        sampler = _ListSampler(space_information, supplier, errors)
+        samplers.append(sampler)
+        return sampler
+
+    information.setValidStateSamplerAllocator(allocate_sampler)
+    information.setup()
+    planner = og.PRM(information)
+    planner.setMaxNearestNeighbors(int(neighbors))
+    problem = ob.ProblemDefinition(information)
+    problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(information))
+    planner.setProblemDefinition(problem)
+    planner.setup()
+    condition = ob.PlannerTerminationCondition(
+        lambda: planner.milestoneCount() >= target or supplier.exhausted
+    )
+    planner.growRoadmapPtc(condition)
+    if errors:
+        raise errors[0]
+    data = ob.PlannerData(information)
+    planner.getPlannerData(data)
+    data.decoupleFromPlanner()
+    vertex_count = data.numVertices()
+    vertices = np.empty((vertex_count, 2))
+    components = np.empty(vertex_count, dtype=np.int64)
+    pairs: list[tuple[int, int]] = []
+    for index in range(vertex_count):
+        vertex = data.getVertex(index)
+        state = vertex.getState()
+        vertices[index, 0] = state[0]
+        vertices[index, 1] = state[1]
+        components[index] = vertex.getTag()
+        pairs.extend((index, other) for other in data.getEdges(index) if other > index)
+    checked = validator.checked
+    milestone_count = planner.milestoneCount()
+    edges = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+    edge_lengths = np.hypot(*(vertices[edges[:, 1]] - vertices[edges[:, 0]]).T)
+    vertex_landmarks = np.column_stack(
+        [shapely.contains_xy(free, vertices[:, 0], vertices[:, 1]) for free in free_spaces]
+    ).reshape(vertex_count, landmark_count)
+    edge_landmarks = _edge_landmark_masks(vertices, edges, vertex_landmarks, free_spaces)
+    return Roadmap(
+        vertices=vertices,
+        edges=edges,
+        edge_lengths=edge_lengths,
+        edge_landmarks=edge_landmarks,
+        vertex_landmarks=vertex_landmarks,
+        components=components,
+        seed=int(seed),
+        build_time=time.perf_counter() - started,
+        checked_motions=int(checked),
+        milestones=int(milestone_count),
+    )
+
+
+def attach(
+    roadmap: Roadmap,
+    point,
+    free_spaces: Sequence,
+    landmarks: Sequence[int],
+    *,
+    nearest: int = 15,
+) -> Attachment:
+    """Link an off-roadmap point to its nearest visible roadmap vertices.
+
+    The ``nearest`` closest vertices are tried first; if none of them can be
+    reached by a straight segment inside ``F_l`` for an allowed landmark
+    ``l``, every vertex is tried (vectorised, exact ``covers`` tests).
+
+    Args:
+        roadmap: The roadmap.
+        point: ``(x, y)``, m.
+        free_spaces: ``F_l`` per landmark (the ones the roadmap was built on).
+        landmarks: Landmark indices the links may use.
+        nearest: Number of nearest vertices tried first.
+
+    Returns:
+        All valid links among the vertices tried (possibly none).
+
+    """
+    point = np.asarray(point, dtype=float)
+    empty = Attachment(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+    if roadmap.size == 0 or not len(landmarks):
+        return empty
+    tree = cKDTree(roadmap.vertices)
+    tried: np.ndarray | None = None
+    for count in (min(nearest, roadmap.size), roadmap.size):
+        _, candidates = tree.query(point, k=count)
+        candidates = np.atleast_1d(candidates)
+        if tried is not None:
+            candidates = np.setdiff1d(candidates, tried)
+        tried = candidates if tried is None else np.union1d(tried, candidates)
+        links = _links(roadmap, point, candidates, free_spaces, landmarks)
+        if len(links):
+            return links
+        if count == roadmap.size:
+            break
+    return empty
+
+
+def shortest_labelled_path(
+    roadmap: Roadmap,
+    start,
+    goal,
+    start_links: Attachment,
+    goal_links: Attachment,
+    *,
+    direct_landmarks: Sequence[int] = (),
+    switches: np.ndarray | None = None,
+) -> LabelledPath | None:
+    """Dijkstra on the landmark-layered roadmap graph.
+
+    Nodes are pairs (vertex v, landmark l) with v in ``F_l``; an edge (u, v)
+    valid for l joins (u, l) and (v, l) with its length; a switch (v, a, b)
+    joins (v, a) and (v, b) with cost :data:`SWITCH_COST`. The start and the
+    goal are extra nodes joined through their attachments (and directly if
+    ``direct_landmarks`` says the segment start-goal is valid for some l).
+
+    Args:
+        roadmap: The roadmap.
+        start: ``(x, y)`` of the start, m.
+        goal: ``(x, y)`` of the goal, m.
+        start_links: Attachment of the start.
+        goal_links: Attachment of the goal.
+        direct_landmarks: Landmarks for which the segment start-goal is valid.
+        switches: ``(s, 3)`` int rows (vertex, landmark a, landmark b) where
+            the robot may switch landmark.
+
+    Returns:
+        The shortest labelled polyline from start to goal, or None when the
+        goal node is unreachable.
+
+    """
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    vertex_count, landmark_count = roadmap.size, roadmap.landmark_count
+    start_node = landmark_count * vertex_count
+    goal_node = start_node + 1
+    rows: list[np.ndarray] = []
+    columns: list[np.ndarray] = []
+    weights: list[np.ndarray] = []
+    for landmark in range(landmark_count):
+        mask = roadmap.edge_landmarks[:, landmark]
+        offset = landmark * vertex_count
+        rows.append(roadmap.edges[mask, 0] + offset)
+        columns.append(roadmap.edges[mask, 1] + offset)
+        weights.append(roadmap.edge_lengths[mask])
+    if switches is not None and len(switches):
+        switches = np.asarray(switches, dtype=np.int64)
+        rows.append(switches[:, 1] * vertex_count + switches[:, 0])
+        columns.append(switches[:, 2] * vertex_count + switches[:, 0])
+        weights.append(np.full(len(switches), SWITCH_COST))
+    rows.append(np.full(len(start_links), start_node))
+    columns.append(start_links.landmarks * vertex_count + start_links.vertices)
+    weights.append(np.maximum(start_links.lengths, SWITCH_COST))
+    rows.append(goal_links.landmarks * vertex_count + goal_links.vertices)
+    columns.append(np.full(len(goal_links), goal_node))
+    weights.append(np.maximum(goal_links.lengths, SWITCH_COST))
+    direct_length = float(np.hypot(*(goal - start)))
+    direct = list(direct_landmarks)
+    if direct:
+        rows.append(np.array([start_node]))
+        columns.append(np.array([goal_node]))
+        weights.append(np.array([max(direct_length, SWITCH_COST)]))
+    node_count = goal_node + 1
+    graph = sparse.coo_matrix(
+        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(columns))),
+        shape=(node_count, node_count),
+    ).tocsr()
+    distances, predecessors = csgraph.dijkstra(
+        graph, directed=False, indices=start_node, return_predecessors=True
+    )
+    if not np.isfinite(distances[goal_node]):
+        return None
+    chain = [goal_node]
+    while chain[-1] != start_node:
+        chain.append(int(predecessors[chain[-1]]))
+    chain.reverse()
+    if len(chain) == 2:
+        return LabelledPath(np.array([start, goal]), np.array([direct[0]]), direct_length)
+    inner = np.array(chain[1:-1])
+    inner_vertices, inner_landmarks = inner % vertex_count, inner // vertex_count
+    points = [start]
+    labels = [int(inner_landmarks[0])]
+    for position in range(1, len(inner)):
+        if inner_vertices[position] == inner_vertices[position - 1]:
+            continue  # a landmark switch: same point, new label for the next leg
+        points.append(roadmap.vertices[inner_vertices[position - 1]])
+        labels.append(int(inner_landmarks[position]))
+    points.append(roadmap.vertices[inner_vertices[-1]])
+    labels.append(int(inner_landmarks[-1]))
+    points.append(goal)
+    points_array = np.array(points)
+    length = float(np.hypot(*np.diff(points_array, axis=0).T).sum())
+    return LabelledPath(points_array, np.array(labels, dtype=np.int64), length)
+
+
+# ----------------------------------------------------------------- internals
+def _links(roadmap, point, candidates, free_spaces, landmarks) -> Attachment:
+    found_vertices, found_landmarks, found_lengths = [], [], []
+    if len(candidates) == 0:
+        return Attachment(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+    targets = roadmap.vertices[candidates]
+    lengths = np.hypot(*(targets - point).T)
+    for landmark in landmarks:
+        usable = roadmap.vertex_landmarks[candidates, landmark]
+        if not usable.any():
+            continue
+        segments = shapely.linestrings(
+            np.stack([np.broadcast_to(point, targets[usable].shape), targets[usable]], axis=1)
+        )
+        inside = shapely.covers(free_spaces[landmark], segments)
+        chosen = candidates[usable][inside]
+        found_vertices.append(chosen)
+        found_landmarks.append(np.full(len(chosen), landmark, dtype=np.int64))
+        found_lengths.append(lengths[usable][inside])
+    if not found_vertices:
+        return Attachment(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+    return Attachment(
+        np.concatenate(found_vertices).astype(np.int64),
+        np.concatenate(found_landmarks),
+        np.concatenate(found_lengths),
+    )
+
+
+def _edge_landmark_masks(vertices, edges, vertex_landmarks, free_spaces) -> np.ndarray:
+    masks = np.zeros((len(edges), len(free_spaces)), dtype=bool)
+    if len(edges) == 0:
+        return masks
+    for landmark, free in enumerate(free_spaces):
+        candidates = np.flatnonzero(
+            vertex_landmarks[edges[:, 0], landmark] & vertex_landmarks[edges[:, 1], landmark]
+        )
+        if len(candidates) == 0:
+            continue
+        segments = shapely.linestrings(
+            np.stack([vertices[edges[candidates, 0]], vertices[edges[candidates, 1]]], axis=1)
+        )
+        masks[candidates, landmark] = shapely.covers(free, segments)
+    return masks
+
+
+def _empty_roadmap(landmark_count: int, seed: int, build_time: float) -> Roadmap:
+    return Roadmap(
+        vertices=np.zeros((0, 2)),
+        edges=np.zeros((0, 2), dtype=np.int64),
+        edge_lengths=np.zeros(0),
+        edge_landmarks=np.zeros((0, landmark_count), dtype=bool),
+        vertex_landmarks=np.zeros((0, landmark_count), dtype=bool),
+        components=np.zeros(0, dtype=np.int64),
+        seed=int(seed),
+        build_time=build_time,
+        checked_motions=0,
+        milestones=0,
+    )
+
+
+class _SampleSupplier:
+    """Hands out pre-drawn free points in order."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = points
+        self.next_index = 0
+
+    @property
+    def exhausted(self) -> bool:
+        return self.next_index >= len(self.points)
+
+    def take(self) -> tuple[float, float] | None:
+        if self.exhausted:
+            return None
+        x, y = self.points[self.next_index]
+        self.next_index += 1
+        return float(x), float(y)
+
+
+@functools.cache
+def _make_list_sampler():
+    from ompl import base as ob
+
+    class ListSampler(ob.ValidStateSampler):
+        """OMPL valid-state sampler returning the supplier's points in order."""
+
+        def __init__(self, information, supplier: _SampleSupplier, errors: list) -> None:
+            super().__init__(information)
+            self.supplier = supplier
+            self.errors = errors
+
+        def sample(self, state) -> bool:
+            try:
+                point = self.supplier.take()
+                if point is None:
+                    return False
+                state[0], state[1] = point
+                return True
+            except BaseException as error:  # an exception escaping aborts OMPL
+                self.errors.append(error)
+                return False
+
+        def sampleNear(self, state, near, distance) -> bool:
+            return self.sample(state)
+
+    return ListSampler
+
+
+@functools.cache
+def _make_segment_validator():
+    from ompl import base as ob
+
+    class SegmentValidator(ob.MotionValidator):
+        """Exact motion check: the segment lies inside ``F_l`` for some l."""
+
+        def __init__(self, information, free_spaces: list, errors: list, masks: dict) -> None:
+            super().__init__(information)
+            self.free_spaces = free_spaces
+            self.errors = errors
+            self.masks = masks
+            self.checked = 0
+
+        def checkMotion(self, first, second) -> bool:
+            self.checked += 1
+            try:
+                a, b = (first[0], first[1]), (second[0], second[1])
+                common = self._mask(a) & self._mask(b)
+                if not common.any():
+                    return False
+                segment = shapely.linestrings([a, b])
+                return any(
+                    bool(self.free_spaces[landmark].covers(segment))
+                    for landmark in np.flatnonzero(common)
+                )
+            except BaseException as error:  # an exception escaping aborts OMPL
+                self.errors.append(error)
+                return False
+
+        def _mask(self, point: tuple[float, float]) -> np.ndarray:
+            mask = self.masks.get(point)
+            if mask is None:
+                mask = np.array(
+                    [bool(shapely.contains_xy(free, *point)) for free in self.free_spaces]
+                )
+                self.masks[point] = mask
+            return mask
+
+    return SegmentValidator
+
+
+def _SegmentValidator(information, free_spaces, errors, masks):  # noqa: N802
+    return _make_segment_validator()(information, free_spaces, errors, masks)
+
+
+def _ListSampler(information, supplier, errors):  # noqa: N802
+    return _make_list_sampler()(information, supplier, errors)
