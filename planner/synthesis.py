@@ -589,3 +589,320 @@ def _wide_fov_path(common, psi_q: float, psi_p: float, a: float, b: float,
     side = 1 if cross > 0.0 else -1
     return OptimalPath("S", (inbound, rotation, outbound), length, *common, side, math.nan,
                        (forward, 1.0, 0.0))
+
+
+# ----------------------------------------------------------------------------
+# Vectorised synthesis over many start points (same maths, numpy arrays).
+# ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Synthesis:
+    """Optimal feedback of the synthesis at many start points, towards one goal.
+
+    All arrays have the shape of the start points without their last axis.
+
+    Attributes:
+        length: Optimal path length to the goal, in m.
+        region: Index of the optimal word in :data:`WORDS` (int8), or
+            :data:`UNDEFINED_REGION` at the landmark and at the goal.
+        theta: ``theta_star``, body heading to move with, in rad, wrapped.
+        v: ``v_star``: +1 forward, -1 backward, 0 where undefined.
+        omega: ``omega_star``, yaw rate per metre, in rad/m.
+        side: Turning direction ``sigma`` (+1 counter-clockwise about the
+            landmark, -1 clockwise), by the side of the line landmark-goal.
+    """
+
+    length: np.ndarray
+    region: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    side: np.ndarray
+
+
+def _mixed_roots(k: _Constants, radius_s, radius_t, sign: float, delta):
+    """Vectorised :func:`_mixed_root`: returns (valid mask, h)."""
+    low = radius_t * k.sin
+    high = np.minimum(radius_s * k.sin, radius_t / k.sin)
+    valid = low <= high * (1.0 + _TOLERANCE)
+    high = np.maximum(high, low)
+    orientation = 1.0 if sign > 0.0 else -1.0
+
+    def decreasing(h, r_s, r_t, target):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            value = (k.offset + sign * k.tan * np.log(r_t / (h * k.sin))
+                     + np.arccos(np.minimum(h / r_s, 1.0)) - target)
+        return orientation * value
+
+    g_low = decreasing(low, radius_s, radius_t, delta)
+    g_high = decreasing(high, radius_s, radius_t, delta)
+    valid &= (g_low >= -1e-11) & (g_high <= 1e-11)
+    h = np.full(delta.shape, np.nan)
+    index = np.flatnonzero(valid)
+    if index.size == 0:
+        return valid, h
+    lo, hi = low[index], high[index]
+    gl, gh = g_low[index], g_high[index]
+    r_s, r_t, target = radius_s[index], radius_t[index], delta[index]
+    denominator = gl - gh
+    with np.errstate(divide="ignore", invalid="ignore"):
+        guess = np.where(denominator > 0.0, lo + (hi - lo) * gl / denominator, 0.5 * (lo + hi))
+    guess = np.where(gl <= 0.0, lo, np.where(gh >= 0.0, hi, guess))
+    active = (gl > 0.0) & (gh < 0.0)
+    x = guess
+    for _ in range(_NEWTON_ITERATIONS):
+        where = np.flatnonzero(active)
+        if where.size == 0:
+            break
+        xa = x[where]
+        g = decreasing(xa, r_s[where], r_t[where], target[where])
+        done = np.abs(g) < 1e-14
+        positive = g > 0.0
+        lo[where] = np.where(positive, xa, lo[where])
+        hi[where] = np.where(positive, hi[where], xa)
+        slope = orientation * (-sign * k.tan / xa
+                               - 1.0 / np.sqrt(np.maximum(r_s[where] ** 2 - xa * xa, 1e-300)))
+        step = xa - g / slope
+        inside = (step > lo[where]) & (step < hi[where])
+        step = np.where(inside, step, 0.5 * (lo[where] + hi[where]))
+        done |= np.abs(step - xa) <= 1e-15 * xa
+        x[where] = np.where(done & (np.abs(g) < 1e-14), xa, step)
+        active[where[done]] = False
+    h[index] = x
+    return valid, h
+
+
+def synthesize(starts, goal, fov: FOV, landmark=(0.0, 0.0)) -> Synthesis:
+    """Optimal feedback ``(theta*, v*, omega*)`` and length from many start points.
+
+    The same synthesis as :func:`optimal_path`, vectorised with numpy (no
+    path objects): the heading field evaluates it on a whole grid.
+
+    Args:
+        starts: Array (..., 2) of start positions (x, y), in m.
+        goal: Goal position (x, y) (a yaw is ignored), in m.
+        fov: Field of view.
+        landmark: Landmark position (x, y), in m.
+
+    Returns:
+        :class:`Synthesis` with arrays of shape ``starts.shape[:-1]``.
+
+    Raises:
+        ValueError: The goal is at the landmark.
+    """
+    starts = np.asarray(starts, dtype=float)
+    if starts.shape[-1] != 2:
+        raise ValueError(f"starts must have shape (..., 2), got {starts.shape}")
+    shape = starts.shape[:-1]
+    gx, gy = _as_point(goal, "goal")
+    lx, ly = _as_point(landmark, "landmark")
+    qx = starts[..., 0].ravel() - lx
+    qy = starts[..., 1].ravel() - ly
+    px, py = gx - lx, gy - ly
+    a = np.hypot(qx, qy)
+    b = math.hypot(px, py)
+    scale = max(b, abs(lx), abs(ly), 1.0)
+    if b <= 1e-12 * scale:
+        raise ValueError("goal coincides with the landmark: the bearing is undefined there")
+    psi_q = np.arctan2(qy, qx)
+    psi_p = math.atan2(py, px)
+    swept = wrap_angles(psi_q - psi_p)
+    sigma = np.where(swept <= 0.0, 1, -1).astype(np.int8)
+    delta = np.abs(swept)
+    dx, dy = px - qx, py - qy
+    distance = np.hypot(dx, dy)
+    phi = fov.half_angle
+    count = a.size
+    with np.errstate(divide="ignore", invalid="ignore"):
+        foot = -(qx * dx + qy * dy) / (distance * distance)
+    at_landmark = a <= 1e-12 * scale
+    at_goal = distance <= 1e-12 * scale
+    facing = wrap_angles(psi_q + np.pi)
+    theta = np.zeros(count)
+    v = np.zeros(count)
+    omega = np.zeros(count)
+    region = np.full(count, _S, dtype=np.int8)
+    forward_heading = np.arctan2(dy, dx)
+    backward_heading = wrap_angles(forward_heading + np.pi)
+
+    if phi >= math.pi / 2:
+        length = distance.copy()
+        forward = foot > 1e-12
+        theta = np.where(forward, forward_heading, backward_heading)
+        v = np.where(forward, 1.0, -1.0)
+        behind = (delta >= math.pi - 1e-12) & (foot > 1e-12) & (foot < 1.0 - 1e-12)
+        region[behind] = _BEHIND
+        theta[behind] = facing[behind]
+        v[behind] = 1.0
+        length[behind] = (a + b)[behind]
+    else:
+        k = _constants(phi)
+        candidates = np.full((8, count), np.inf)
+        heights = np.full((8, count), np.nan)
+        # 0: direct line (forward into the wedge, backward out of the lens).
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cos_at_goal = -(px * dx + py * dy) / (distance * b)
+            cos_at_start = (qx * dx + qy * dy) / (distance * a)
+        line_forward = (foot >= 1.0 - 1e-12) & (cos_at_goal >= k.cos - 1e-12)
+        line_backward = (foot <= 1e-12) & (cos_at_start >= k.cos - 1e-12)
+        direct = line_forward | line_backward
+        candidates[0, direct] = distance[direct] * (1.0 - 1e-12)
+        reachable = delta < k.psi_max
+        # 1: T*T, closed form.
+        cusp = np.sqrt(a * b) * np.exp(-0.5 * delta * k.cot)
+        ok = (reachable & (cusp <= np.minimum(a, b) * (1 + _TOLERANCE))
+              & (np.maximum(a, b) * k.sin * k.sin <= cusp * (1 + _TOLERANCE)))
+        candidates[1, ok] = ((a + b - 2.0 * cusp) / k.cos)[ok]
+        heights[1] = cusp / k.sin
+        # 2: S T*T S, closed form.
+        angle = delta + math.pi - k.psi_max
+        chord = np.sqrt(np.maximum(a * a + b * b - 2.0 * a * b * np.cos(angle), 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h = a * b * np.sin(angle) / chord
+            split = np.arccos(np.minimum(h / a, 1.0)) + np.arccos(np.minimum(h / b, 1.0))
+        ok = (reachable & (angle > 0.0) & (angle < math.pi) & (chord > 0.0)
+              & (h <= np.minimum(a, b) * k.sin * (1 + _TOLERANCE)) & (np.abs(split - angle) < 1e-9))
+        candidates[2, ok] = chord[ok]
+        heights[2] = h
+        # 3..6: S T, S T*T, T*T S, T S (one monotone equation each).
+        for row, (radius_s, radius_t, sign) in zip(
+            (3, 4, 5, 6), ((a, b, -1.0), (a, b, 1.0), (b, a, 1.0), (b, a, -1.0)), strict=True
+        ):
+            radius_s_array = np.broadcast_to(radius_s, (count,)).astype(float)
+            radius_t_array = np.broadcast_to(radius_t, (count,)).astype(float)
+            ok, h = _mixed_roots(k, radius_s_array, radius_t_array, sign, delta)
+            ok &= reachable
+            line = np.sqrt(np.maximum(radius_s_array**2 - h * h, 0.0))
+            value = line + sign * (radius_t_array - h * k.sin) / k.cos
+            candidates[row, ok] = value[ok]
+            heights[row] = h
+        # 7: behind the landmark.
+        candidates[7, ~reachable] = (a + b)[~reachable]
+        best = np.argmin(candidates, axis=0)
+        length = candidates[best, np.arange(count)]
+        length[best == 0] = distance[best == 0]
+        h = heights[best, np.arange(count)]
+        region_of_row = np.array([_S, _TT, _STTS, _ST, _STTS_ROT, _TTS, _TS, _BEHIND], dtype=np.int8)
+        region = region_of_row[best]
+        # First arm -> feedback (table "Optimal feedback at a point" of synthesis.md).
+        theta = np.where(line_forward, forward_heading, backward_heading)
+        v = np.where(line_forward, 1.0, -1.0)
+        first_line = (best == 2) | (best == 3) | (best == 4)
+        with np.errstate(invalid="ignore"):
+            gamma = np.arcsin(np.minimum(h / a, 1.0))
+        theta = np.where(first_line, psi_q + np.pi - sigma * gamma, theta)
+        first_spiral_in = (best == 1) | (best == 5)
+        theta = np.where(first_spiral_in, psi_q + np.pi - sigma * phi, theta)
+        first_spiral_out = best == 6
+        theta = np.where(first_spiral_out, psi_q + np.pi + sigma * phi, theta)
+        v = np.where(first_line | first_spiral_in, 1.0, np.where(first_spiral_out, -1.0, v))
+        with np.errstate(divide="ignore"):
+            spiral_rate = sigma * k.sin / a
+        omega = np.where(first_spiral_in | first_spiral_out, spiral_rate, 0.0)
+        behind = best == 7
+        theta = np.where(behind, facing, theta)
+        v = np.where(behind, 1.0, v)
+
+    undefined = at_landmark | at_goal
+    region = np.where(undefined, UNDEFINED_REGION, region).astype(np.int8)
+    theta = np.where(at_goal, facing, np.where(at_landmark, 0.0, theta))
+    v = np.where(undefined, 0.0, v)
+    omega = np.where(undefined, 0.0, omega)
+    length = np.where(at_goal, 0.0, np.where(at_landmark, b, length))
+    return Synthesis(
+        length.reshape(shape), region.reshape(shape), wrap_angles(theta).reshape(shape),
+        v.reshape(shape), omega.reshape(shape), sigma.reshape(shape),
+    )
+
+
+# ----------------------------------------------------------------------------
+# Geometry of the partition: special points and locus of in-place rotations.
+# ----------------------------------------------------------------------------
+
+
+def _to_world(goal, landmark, side: int, radius, angle) -> np.ndarray:
+    """Canonical polar (radius, angle) on side ``sigma`` -> world points (n, 2)."""
+    gx, gy = _as_point(goal, "goal")
+    lx, ly = _as_point(landmark, "landmark")
+    psi_p = math.atan2(gy - ly, gx - lx)
+    world_angle = psi_p + side * np.asarray(angle, dtype=float)
+    radius = np.asarray(radius, dtype=float)
+    return np.stack([lx + radius * np.cos(world_angle), ly + radius * np.sin(world_angle)], axis=-1)
+
+
+def special_points(goal, fov: FOV, landmark=(0.0, 0.0)) -> dict[str, np.ndarray]:
+    """Corners of the partition of synthesis.md, on both sides of the line landmark-goal.
+
+    ``C*`` (where ``T*T``, ``T*T S`` and ``T S`` meet, end of the rotation
+    arc), ``P2`` (``T*T``, ``T*T S``, ``S T*T``, ``S T*T S``) and ``P3``
+    (``T*T``, ``S T``, ``S T*T``), in complex notation with the goal at
+    ``rho_P`` on the real axis: ``C* = rho_P sin^2(phi) e^{-i tau}``,
+    ``P2 = rho_P e^{-2 i tau}``, ``P3 = rho_P / sin^2(phi) e^{-i tau}``.
+
+    Args:
+        goal: Goal (x, y), in m.
+        fov: Field of view with ``phi < pi/2``.
+        landmark: Landmark (x, y), in m.
+
+    Returns:
+        ``{"C*": array (2, 2), "P2": ..., "P3": ...}``: row 0 is the side
+        ``sigma = +1`` (start clockwise of the goal), row 1 ``sigma = -1``.
+
+    """
+    phi = fov.half_angle
+    if phi >= math.pi / 2:
+        raise ValueError("the partition has no special points for phi >= pi/2")
+    k = _constants(phi)
+    gx, gy = _as_point(goal, "goal")
+    lx, ly = _as_point(landmark, "landmark")
+    b = math.hypot(gx - lx, gy - ly)
+    polar = {
+        "C*": (b * k.sin**2, -k.tau),
+        "P2": (b, -2.0 * k.tau),
+        "P3": (b / k.sin**2, -k.tau),
+    }
+    return {
+        name: np.stack([_to_world(goal, landmark, side, radius, angle) for side in (1, -1)])
+        for name, (radius, angle) in polar.items()
+    }
+
+
+def rotation_locus(goal, fov: FOV, landmark=(0.0, 0.0), spacing: float = 0.01) -> tuple:
+    """Locus of the in-place rotations of the optimal paths to ``goal`` (the "eye").
+
+    Per side: the arc of the circle through the landmark O and ``C*`` (cusps
+    of the ``T*T S`` paths, ``h s e^{i(beta - tau - phi)}`` with
+    ``h = rho_P sin(beta)``, ``beta`` in [0, phi]), then the spiral
+    ``rho = rho_P e^{psi cot(phi)}``, ``psi`` in [-tau, 0], from ``C*`` to the
+    goal (cusps of the ``T*T`` paths). For ``phi >= pi/2`` the rotations (half
+    turns at the perpendicular foot) lie on the circle of diameter O-goal.
+
+    Args:
+        goal: Goal (x, y), in m.
+        fov: Field of view.
+        landmark: Landmark (x, y), in m.
+        spacing: Largest distance between consecutive points, in m.
+
+    Returns:
+        ``(side_plus, side_minus)``: arrays (n, 2) of world points from the
+        landmark to the goal, for ``sigma = +1`` and ``sigma = -1``.
+
+    """
+    gx, gy = _as_point(goal, "goal")
+    lx, ly = _as_point(landmark, "landmark")
+    b = math.hypot(gx - lx, gy - ly)
+    phi = fov.half_angle
+    if phi >= math.pi / 2:
+        count = max(8, math.ceil(0.5 * math.pi * b / spacing))
+        beta = np.linspace(0.0, 0.5 * math.pi, count + 1)
+        radius, angle = b * np.sin(beta), beta - 0.5 * math.pi
+    else:
+        k = _constants(phi)
+        arc_count = max(8, math.ceil(b * k.sin * phi / spacing))
+        spiral_count = max(8, math.ceil(b * k.cos / spacing))
+        beta = np.linspace(0.0, phi, arc_count + 1)
+        spiral_angle = np.linspace(-k.tau, 0.0, spiral_count + 1)[1:]
+        radius = np.concatenate([b * k.sin * np.sin(beta), b * np.exp(spiral_angle * k.cot)])
+        angle = np.concatenate([beta - k.tau - phi, spiral_angle])
+    return tuple(_to_world(goal, landmark, side, radius, angle) for side in (1, -1))
