@@ -1,0 +1,382 @@
+"""The closed-loop walking pattern generator: one MPC iteration per sample ``T``.
+
+Each iteration (at sample ``k``) freezes footsteps about to land, lays out
+the support of the predicted samples, solves the orientation QP (trunk and
+footstep yaws), then the position QP (CoM jerks and footstep positions),
+and applies the first jerks. A failed QP is re-solved once with softened
+constraints (reported in the iteration record); if that fails too,
+:class:`visiwalk.maps.errors.SolverError` is raised.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from visiwalk.maps.errors import SolverError
+from visiwalk.maps.types import Pose2D
+from visiwalk.pg import mpc
+from visiwalk.pg.feet import closing_foot, initial_feet, side_sign
+from visiwalk.pg.lipm import PredictionMatrices, center_of_pressure, transition_matrices
+from visiwalk.pg.orientation import fov_bounds, hip_bounds
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.reference import VelocityReference
+from visiwalk.pg.support import NO_STEP, SupportTimeline, horizon_layout
+
+
+class ReferenceSource(Protocol):
+    """What one MPC iteration asks of a reference (constant, field, stop)."""
+
+    mode: str
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Trunk/feet yaw target (N,) in rad, given predicted CoM positions (N, 2)."""
+        ...
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """Velocity-error data given the predicted trunk yaw (N,)."""
+        ...
+
+
+@dataclass(frozen=True)
+class SolveRecord:
+    """Summary of one QP solve kept per iteration (times in s)."""
+
+    build_time: float
+    solve_time: float
+    status: str
+    found: bool
+    softened: bool
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """Everything measured in one MPC iteration.
+
+    Attributes:
+        iteration: Sample index ``k``.
+        time: ``k T`` in s.
+        mode: Reference mode ("constant", "nonholonomic", "lateral", "rotation", "stop").
+        orientation: The orientation QP solve.
+        position: The position QP solve.
+        reference_time: Time spent computing references and layouts, in s.
+        total_time: Wall time of the whole iteration, in s.
+    """
+
+    iteration: int
+    time: float
+    mode: str
+    orientation: SolveRecord
+    position: SolveRecord
+    reference_time: float
+    total_time: float
+
+
+def _record(solution: mpc.Solution, previous: mpc.Solution | None) -> SolveRecord:
+    build, solve = solution.build_time, solution.solve_time
+    status = solution.status
+    if previous is not None:
+        build += previous.build_time
+        solve += previous.solve_time
+        status = f"softened after {previous.status}: {solution.status}"
+    return SolveRecord(build, solve, status, solution.found, solution.softened)
+
+
+class PatternGenerator:
+    """Herdt MPC with automatic footstep placement and a decoupled orientation stage.
+
+    Args:
+        parameters: Walking parameters.
+        start: Initial pose: CoM above the middle of the feet, feet parallel.
+        solver: CasADi conic plugin (see :data:`visiwalk.pg.mpc.SOLVER_OPTIONS`).
+        first_support: Side of the first single-support foot.
+        landmark: Landmark to keep in the field of view (m), or None.
+        fov_half_angle: FOV half-angle φ (rad) for ``landmark``.
+        jit: Compile the QP data functions with a C compiler.
+    """
+
+    def __init__(self, parameters: WalkingParameters, start: Pose2D,
+                 solver: str = mpc.DEFAULT_SOLVER, first_support: str = "left",
+                 landmark=None, fov_half_angle: float | None = None, jit: bool = False):
+        self.parameters = parameters
+        self.solver = solver
+        self.jit = jit
+        n = parameters.horizon
+        self.horizon = n
+        self.position_qp, self.position_layout = mpc.build_position_qp(parameters, solver, jit)
+        self.orientation_qp, self.orientation_layout = mpc.build_orientation_qp(parameters, solver, jit)
+        self.position_qp.reset_warm_start()
+        self.orientation_qp.reset_warm_start()
+        self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
+                                                   parameters.com_height, parameters.gravity)
+        self.state_matrix, self.control_vector = transition_matrices(parameters.sampling_period)
+        self.landmark = None if landmark is None else np.asarray(landmark, dtype=float)
+        self.fov_half_angle = fov_half_angle
+        if self.landmark is not None and fov_half_angle is None:
+            raise ValueError("a landmark needs fov_half_angle")
+        self.timeline = SupportTimeline(parameters.initial_double_support_samples,
+                                        parameters.step_samples, first_support)
+        self.iteration = 0
+        self.com_x = np.array([start.x, 0.0, 0.0])
+        self.com_y = np.array([start.y, 0.0, 0.0])
+        self.trunk = np.array([start.yaw, 0.0, 0.0])
+        feet = initial_feet(parameters, start.xy, start.yaw)
+        other = "right" if first_support == "left" else "left"
+        self.known: dict[int, tuple[float, float, float]] = {
+            0: (*feet[first_support], start.yaw), -1: (*feet[other], start.yaw)}
+        self.last_slots: dict[int, tuple[float, float, float]] = {}
+        self.predicted_xy = np.tile([start.x, start.y], (n, 1))
+        self.stop_sample: int | None = None
+        self.last_jerk = np.zeros(3)
+        self._position_parameters = self.position_qp.parameters
+        self._orientation_parameters = self.orientation_qp.parameters
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def time(self) -> float:
+        """Current time ``k T`` in s."""
+        return round(self.iteration * self.parameters.sampling_period, 9)
+
+    @property
+    def com_xy(self) -> np.ndarray:
+        """Current CoM position (m)."""
+        return np.array([self.com_x[0], self.com_y[0]])
+
+    @property
+    def cop_xy(self) -> np.ndarray:
+        """Current CoP ``c − (h/g) c̈`` (m)."""
+        p = self.parameters
+        return np.array([center_of_pressure(self.com_x[0], self.com_x[2], p.com_height, p.gravity),
+                         center_of_pressure(self.com_y[0], self.com_y[2], p.com_height, p.gravity)])
+
+    @property
+    def stopping(self) -> bool:
+        """Whether a stop was requested."""
+        return self.timeline.closing_step is not None
+
+    @property
+    def finished(self) -> bool:
+        """Whether the robot stands in the final double support long enough."""
+        return self.stop_sample is not None and self.iteration >= self.stop_sample
+
+    def request_stop(self) -> None:
+        """Close the stance: one more free footstep (placed by the QP to stop
+        the CoM), then the closing step beside it, then double support.
+
+        During the initial double support the robot simply stays in it.
+        """
+        if self.stopping:
+            return
+        if self.iteration < self.timeline.double_support_samples:
+            closing = 0
+            settle_from = self.iteration
+        else:
+            free = 1
+            while free in self.known:
+                free += 1
+            closing = free + 1
+            settle_from = self.timeline.landing_sample(closing)
+        self.timeline = self.timeline.with_closing_step(closing)
+        self.stop_sample = max(settle_from, self.iteration) + self.parameters.final_double_support_samples
+        self._pin_closing_step()
+
+    def _pin_closing_step(self) -> None:
+        closing = self.timeline.closing_step
+        if closing is None or closing in self.known or closing - 1 not in self.known:
+            return
+        previous = self.known[closing - 1]
+        xy = closing_foot(self.parameters, previous[:2], previous[2], self.timeline.side(closing))
+        self.known[closing] = (float(xy[0]), float(xy[1]), previous[2])
+
+    def support_yaw(self) -> float:
+        """Yaw (rad, unwrapped) of the current support foot (the closing one when stopping)."""
+        steps, _ = self.timeline.phase(self.iteration)
+        return self.known[steps[1] if steps[1] != NO_STEP else steps[0]][2]
+
+    # ------------------------------------------------------------------ iteration
+
+    def _freeze(self) -> None:
+        """Footsteps landing in fewer than ``freeze_samples`` become known."""
+        threshold = max(self.parameters.freeze_samples, 1)
+        closing = self.timeline.closing_step
+        step = 1
+        while step in self.known:
+            step += 1
+        while self.timeline.landing_sample(step) - self.iteration < threshold:
+            if closing is not None and step >= closing:
+                break
+            previous = self.known[step - 1]
+            fallback = closing_foot(self.parameters, previous[:2], previous[2], self.timeline.side(step))
+            self.known[step] = self.last_slots.get(step, (float(fallback[0]), float(fallback[1]),
+                                                          previous[2]))
+            step += 1
+        self._pin_closing_step()
+
+    def _support_geometry(self, layout):
+        """Per-sample known CoP centre, yaw and half extents, and hip bounds."""
+        p = self.parameters
+        n = self.horizon
+        center = np.zeros((n, 2))
+        yaw = np.zeros(n)
+        half_length = np.full(n, p.cop_half_length)
+        half_width = np.full(n, p.cop_half_width)
+        hip_low = np.zeros(n)
+        hip_high = np.zeros(n)
+        steps = layout.support_steps
+        change = np.flatnonzero(np.any(np.diff(steps, axis=0) != 0, axis=1)) + 1
+        for begin, end in zip(np.r_[0, change], np.r_[change, n], strict=True):
+            first, second = int(steps[begin, 0]), int(steps[begin, 1])
+            if second == NO_STEP:
+                side = self.timeline.side(first)
+                hip_low[begin:end], hip_high[begin:end] = hip_bounds(side, p.hip_yaw_min, p.hip_yaw_max)
+                if first in self.known:
+                    foot = self.known[first]
+                    center[begin:end] = foot[:2]
+                    yaw[begin:end] = foot[2]
+            else:
+                hip_low[begin:end], hip_high[begin:end] = hip_bounds(None, p.hip_yaw_min, p.hip_yaw_max)
+                a, b = self.known[first], self.known[second]
+                center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)
+                yaw[begin:end] = a[2]
+                half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
+        return center, yaw, half_length, half_width, hip_low, hip_high
+
+    def step(self, reference: ReferenceSource, estimate_offset=(0.0, 0.0, 0.0)) -> IterationRecord:
+        """Run one MPC iteration and advance the state by ``T``.
+
+        Args:
+            reference: The reference of this iteration.
+            estimate_offset: Localisation error (estimated − true) of x, y (m)
+                and yaw (rad); it shifts the FOV bounds like the references.
+
+        Returns:
+            The iteration record.
+
+        Raises:
+            SolverError: A QP failed even with softened constraints.
+        """
+        started = time.perf_counter()
+        p = self.parameters
+        n = self.horizon
+        self._freeze()
+        layout = horizon_layout(self.timeline, self.iteration, n, self.known)
+        center, fixed_yaw, half_length, half_width, hip_low, hip_high = self._support_geometry(layout)
+        mask = layout.fixed_mask
+        select = layout.slot_select
+        slot_steps = [int(s) for s in layout.slot_step]
+        used = layout.slot_used
+        previous = self.known[slot_steps[0] - 1]
+        trunk_yaw = float(self.trunk[0])
+
+        # ---------------------------------------------------------- orientation QP
+        yaw_reference = np.asarray(reference.orientation(self.predicted_xy, trunk_yaw), dtype=float)
+        op = self._orientation_parameters
+        ol = self.orientation_layout.slices
+        op[ol["state"]] = self.trunk
+        op[ol["reference"]] = yaw_reference
+        op[ol["select"]] = select.ravel(order="F")
+        op[ol["fixed_yaw"]] = fixed_yaw * mask
+        op[ol["hip_low"]] = hip_low
+        op[ol["hip_high"]] = hip_high
+        op[ol["previous_yaw"]] = previous[2]
+        op[ol["slot_enable"]] = used
+        op[ol["slot_weight"]] = ~used
+        op[ol["slot_nominal"]] = [self.last_slots.get(s, previous)[2] for s in slot_steps]
+        if self.landmark is not None:
+            offset = np.asarray(estimate_offset[:2], dtype=float)
+            low, high = fov_bounds(self.predicted_xy + offset, self.landmark, self.fov_half_angle,
+                                   p.fov_margin, trunk_yaw + estimate_offset[2])
+            op[ol["fov_low"]] = low - estimate_offset[2]
+            op[ol["fov_high"]] = high - estimate_offset[2]
+        else:
+            op[ol["fov_low"]] = -mpc.INFINITY
+            op[ol["fov_high"]] = mpc.INFINITY
+        reference_time = time.perf_counter() - started
+        orientation = self._solve(self.orientation_qp, "orientation", softened_builder=mpc.build_orientation_qp)
+        yaw_jerk = orientation[0].x[:n]
+        slot_yaw = orientation[0].x[n:n + 2]
+        trunk_prediction = self.prediction.Pps @ self.trunk + self.prediction.Ppu @ yaw_jerk
+
+        # ---------------------------------------------------------- position QP
+        reference_started = time.perf_counter()
+        velocity = reference.velocity(trunk_prediction)
+        support_yaw = fixed_yaw * mask + select @ slot_yaw
+        pp = self._position_parameters
+        pl = self.position_layout.slices
+        pp[pl["com_x"]] = self.com_x
+        pp[pl["com_y"]] = self.com_y
+        pp[pl["linearization"]] = velocity.linearization
+        pp[pl["reference_x"]] = velocity.reference_x
+        pp[pl["reference_y"]] = velocity.reference_y
+        pp[pl["select"]] = op[ol["select"]]
+        pp[pl["fixed_x"]] = center[:, 0] * mask
+        pp[pl["fixed_y"]] = center[:, 1] * mask
+        pp[pl["cos"]] = np.cos(support_yaw)
+        pp[pl["sin"]] = np.sin(support_yaw)
+        pp[pl["half_length"]] = half_length
+        pp[pl["half_width"]] = half_width
+        pp[pl["previous_xy"]] = previous[:2]
+        kin_yaw = np.array([previous[2], slot_yaw[0]])
+        pp[pl["kin_cos"]] = np.cos(kin_yaw)
+        pp[pl["kin_sin"]] = np.sin(kin_yaw)
+        pp[pl["kin_mirror"]] = [1.0 if self.timeline.side(s) == "right" else -1.0 for s in slot_steps]
+        pp[pl["kin_enable"]] = used
+        pp[pl["slot_weight"]] = ~used
+        nominal = []
+        for slot, step_index in enumerate(slot_steps):
+            anchor = previous if slot == 0 else self.last_slots.get(slot_steps[0], previous)
+            lateral = side_sign(self.timeline.side(step_index)) * p.feet_distance
+            guess = self.last_slots.get(step_index,
+                                        (anchor[0] - math.sin(anchor[2]) * lateral,
+                                         anchor[1] + math.cos(anchor[2]) * lateral, anchor[2]))
+            nominal.append(guess[:2])
+        nominal = np.asarray(nominal)
+        pp[pl["slot_nominal_x"]] = nominal[:, 0]
+        pp[pl["slot_nominal_y"]] = nominal[:, 1]
+        reference_time += time.perf_counter() - reference_started
+        position = self._solve(self.position_qp, "position", softened_builder=mpc.build_position_qp)
+
+        # ---------------------------------------------------------- apply
+        x = position[0].x
+        jerk_x, jerk_y = float(x[0]), float(x[n + 2])
+        foot_x, foot_y = x[n:n + 2], x[2 * n + 2:2 * n + 4]
+        for slot, step_index in enumerate(slot_steps):
+            if used[slot] or step_index not in self.last_slots:
+                self.last_slots[step_index] = (float(foot_x[slot]), float(foot_y[slot]),
+                                               float(slot_yaw[slot]))
+        positions_x = self.prediction.Pps @ self.com_x + self.prediction.Ppu @ x[:n]
+        positions_y = self.prediction.Pps @ self.com_y + self.prediction.Ppu @ x[n + 2:2 * n + 2]
+        predicted = np.stack([positions_x, positions_y], axis=1)
+        self.predicted_xy = np.vstack([predicted[1:], predicted[-1:]])
+        self.com_x = self.state_matrix @ self.com_x + self.control_vector * jerk_x
+        self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_y
+        self.trunk = self.state_matrix @ self.trunk + self.control_vector * float(yaw_jerk[0])
+        self.last_jerk = np.array([jerk_x, jerk_y, float(yaw_jerk[0])])
+        record = IterationRecord(self.iteration, self.time, reference.mode,
+                                 _record(*orientation), _record(*position), reference_time,
+                                 time.perf_counter() - started)
+        self.iteration += 1
+        return record
+
+    def _solve(self, qp: mpc.ParametricQP, label: str, softened_builder):
+        solution = qp.solve()
+        if solution.found:
+            return solution, None
+        soft, _ = softened_builder(self.parameters, self.solver, self.jit, True)
+        soft.parameters[:] = qp.parameters
+        recovered = soft.solve()
+        if recovered.found and np.all(np.isfinite(recovered.x)):
+            return recovered, solution
+        raise SolverError(f"{label} QP failed, also with softened constraints",
+                          iteration=self.iteration, status=f"{solution.status} / {recovered.status}",
+                          state=(f"t={self.time:.2f}s com=({self.com_x[0]:.3f}, {self.com_y[0]:.3f}) "
+                                 f"trunk_yaw={self.trunk[0]:.3f} support={self.timeline.phase(self.iteration)[0]}"))
+
+    def support_region_steps(self, sample: int) -> tuple[int, int]:
+        """Supporting step indices of ``sample`` (second :data:`NO_STEP` in single support)."""
+        return self.timeline.phase(sample)[0]

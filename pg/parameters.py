@@ -1,0 +1,167 @@
+"""Parameters of the walking pattern generator (HRP-2 defaults of the LAAS lineage)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+
+@dataclass(frozen=True)
+class WalkingParameters:
+    """Everything the pattern generator needs, in SI units.
+
+    Defaults are the HRP-2 values of jrl-walkgen / nmpc_walkgen (see
+    ``docs/mpc.md``). Override with :meth:`with_changes` or keyword arguments.
+
+    Attributes:
+        sampling_period: MPC sampling period ``T`` in s.
+        horizon: Number of predicted samples ``N``.
+        com_height: Constant CoM height ``h`` in m.
+        gravity: ``g`` in m/s².
+        step_period: Duration of one single-support phase in s (a multiple of ``T``).
+        initial_double_support: Double-support duration before the first step, in s.
+        final_double_support: Double-support duration kept after the closing step, in s.
+        control_period: Interpolation period of the output trajectories, in s.
+        sole_length: Sole size along the foot x axis, in m.
+        sole_width: Sole size along the foot y axis, in m.
+        cop_margin_x: Security margin removed from each end of the sole along x, in m.
+        cop_margin_y: Security margin removed from each side of the sole along y, in m.
+        feet_distance: Lateral distance between the foot centres in double support, in m.
+        reachability_x: Vertices x (m) of the polygon where a right foot may land,
+            in the frame of the left support foot (mirrored in y for a left foot).
+        reachability_y: Vertices y (m) of the same polygon, counter-clockwise order.
+        freeze_samples: A footstep is frozen once it lands in fewer than this many samples.
+        velocity_weight: ``α``, weight of the CoM velocity tracking.
+        cop_weight: ``β``, weight of the CoP centring on the support foot.
+        jerk_weight: ``γ``, weight of the CoM jerk.
+        objective_scale: Factor applied to the whole position objective (conditioning).
+        trunk_yaw_weight: Weight of the trunk yaw tracking (orientation QP).
+        feet_yaw_weight: Weight of the support-foot yaw tracking (orientation QP).
+        yaw_jerk_weight: Weight of the trunk yaw jerk (orientation QP).
+        orientation_objective_scale: Factor applied to the orientation objective.
+        feet_yaw_max: Largest yaw of a footstep relative to the previous foot, in rad.
+        hip_yaw_min: Smallest (foot yaw − trunk yaw) of the left foot, in rad; mirrored
+            (trunk yaw − foot yaw) for the right foot.
+        hip_yaw_max: Largest (foot yaw − trunk yaw) of the left foot, in rad; mirrored.
+        trunk_yaw_rate_max: Largest |trunk yaw rate|, in rad/s.
+        fov_margin: The trunk keeps the landmark at least this far inside the FOV, in rad.
+        softening_weight: Penalty (relative to the scaled objective) on constraint
+            violations when a failed QP is re-solved with softened constraints.
+    """
+
+    sampling_period: float = 0.1
+    horizon: int = 16
+    com_height: float = 0.814
+    gravity: float = 9.81
+    step_period: float = 0.8
+    initial_double_support: float = 0.8
+    final_double_support: float = 1.6
+    control_period: float = 0.005
+    sole_length: float = 0.2172
+    sole_width: float = 0.138
+    cop_margin_x: float = 0.04
+    cop_margin_y: float = 0.04
+    feet_distance: float = 0.2
+    reachability_x: tuple[float, ...] = field(default=(-0.28, -0.2, 0.0, 0.2, 0.28))
+    reachability_y: tuple[float, ...] = field(default=(-0.2, -0.3, -0.4, -0.3, -0.2))
+    freeze_samples: int = 3
+    velocity_weight: float = 1.0
+    cop_weight: float = 1e-6
+    jerk_weight: float = 1e-5
+    objective_scale: float = 1e5
+    trunk_yaw_weight: float = 1.0
+    feet_yaw_weight: float = 1.0
+    yaw_jerk_weight: float = 1e-5
+    orientation_objective_scale: float = 1e3
+    feet_yaw_max: float = 0.09
+    hip_yaw_min: float = math.radians(-30.0)
+    hip_yaw_max: float = math.radians(45.0)
+    trunk_yaw_rate_max: float = 0.5
+    fov_margin: float = math.radians(3.0)
+    softening_weight: float = 1e4
+
+    def __post_init__(self) -> None:
+        positive = ("sampling_period", "com_height", "gravity", "step_period", "control_period",
+                    "sole_length", "sole_width", "feet_distance", "objective_scale",
+                    "orientation_objective_scale", "feet_yaw_max", "trunk_yaw_rate_max")
+        for name in positive:
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"WalkingParameters.{name} must be > 0, got {getattr(self, name)}")
+        if self.horizon < 2:
+            raise ValueError("WalkingParameters.horizon must be >= 2")
+        for name in ("step_period", "initial_double_support", "final_double_support"):
+            ratio = getattr(self, name) / self.sampling_period
+            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+                raise ValueError(f"WalkingParameters.{name} must be a positive multiple of "
+                                 f"sampling_period ({self.sampling_period} s)")
+        if self.horizon > 2 * self.step_samples:
+            raise ValueError("the horizon may preview at most two future footsteps "
+                             "(horizon <= 2 * step_period / sampling_period)")
+        interpolation = self.sampling_period / self.control_period
+        if abs(interpolation - round(interpolation)) > 1e-9:
+            raise ValueError("sampling_period must be a multiple of control_period")
+        if 2.0 * self.cop_margin_x >= self.sole_length or 2.0 * self.cop_margin_y >= self.sole_width:
+            raise ValueError("CoP margins leave no room in the sole")
+        if len(self.reachability_x) != len(self.reachability_y) or len(self.reachability_x) < 3:
+            raise ValueError("reachability_x and reachability_y need the same length >= 3")
+        if not self.hip_yaw_min < 0.0 < self.hip_yaw_max:
+            raise ValueError("hip_yaw_min < 0 < hip_yaw_max is required")
+        if not 0 <= self.freeze_samples <= self.step_samples:
+            raise ValueError("freeze_samples must lie in [0, step samples]")
+
+    @property
+    def step_samples(self) -> int:
+        """Samples per single-support phase."""
+        return round(self.step_period / self.sampling_period)
+
+    @property
+    def initial_double_support_samples(self) -> int:
+        """Samples of double support before the first step."""
+        return round(self.initial_double_support / self.sampling_period)
+
+    @property
+    def final_double_support_samples(self) -> int:
+        """Samples of double support kept after the closing step."""
+        return round(self.final_double_support / self.sampling_period)
+
+    @property
+    def interpolation_steps(self) -> int:
+        """Control periods per sampling period."""
+        return round(self.sampling_period / self.control_period)
+
+    @property
+    def cop_half_length(self) -> float:
+        """Half length (m) of the sole shrunk by the margins."""
+        return self.sole_length / 2.0 - self.cop_margin_x
+
+    @property
+    def cop_half_width(self) -> float:
+        """Half width (m) of the sole shrunk by the margins."""
+        return self.sole_width / 2.0 - self.cop_margin_y
+
+    def with_changes(self, **changes) -> WalkingParameters:
+        """Return a copy with some fields replaced (validated again)."""
+        return replace(self, **changes)
+
+    @classmethod
+    def from_robot_spec(cls, robot, **changes) -> WalkingParameters:
+        """Take the robot's dimensions from a ``visiwalk.maps.RobotSpec``.
+
+        Uses ``foot_length``, ``foot_width``, ``foot_separation``, ``step_period``
+        and ``com_height`` when the object has them (SI units); other fields
+        keep their defaults.
+
+        Args:
+            robot: The robot description.
+            **changes: Further overrides, applied last.
+        """
+        mapping = (("foot_length", "sole_length"), ("foot_width", "sole_width"),
+                   ("foot_separation", "feet_distance"), ("step_period", "step_period"),
+                   ("com_height", "com_height"))
+        values = {}
+        for attribute, name in mapping:
+            value = getattr(robot, attribute, None)
+            if value is not None:
+                values[name] = float(value)
+        values.update(changes)
+        return cls(**values)

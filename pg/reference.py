@@ -1,0 +1,146 @@
+"""Velocity and orientation references of the MPC, pure numpy.
+
+The position QP tracks, at each predicted sample ``l``, a velocity error
+that is affine in the predicted CoM (paper Eq. 6)::
+
+    e_x,l = ẋ_l + a_x x_l + b_x y_l − d_x,l
+    e_y,l = ẏ_l + a_y x_l + b_y y_l − d_y,l
+
+- constant reference (Herdt): ``a = b = 0`` and ``d_l = R(θ_l) (v_x, v_y)``
+  with ``θ_l`` the trunk yaw predicted by the orientation stage;
+- heading field: the motion direction ``θ_d(x, y)`` is linearised at the
+  grid node ``(x0, y0)`` nearest the CoM,
+  ``θ_d ≈ θ_d0 + ∂xθ_d (x − x0) + ∂yθ_d (y − y0)``, and with signed speed ``v``
+  ``ẋ_ref ≈ v cos θ_d0 − v sin θ_d0 Δθ``, ``ẏ_ref ≈ v sin θ_d0 + v cos θ_d0 Δθ``,
+  so ``a_x = v sin θ_d0 ∂xθ_d``, ``b_x = v sin θ_d0 ∂yθ_d``,
+  ``a_y = −v cos θ_d0 ∂xθ_d``, ``b_y = −v cos θ_d0 ∂yθ_d`` and
+  ``d_x = v cos θ_d0 + a_x x0 + b_x y0``, ``d_y = v sin θ_d0 + a_y x0 + b_y y0``.
+
+In the non-holonomic mode ``θ_d = θ*`` and ``v = v* · speed`` (``v* = ±1``);
+in the lateral mode (paper Sec. IV) ``θ_d = ψ + ε π/2`` where ``ψ`` is the
+polar angle of the CoM about the landmark, which gives the sideways
+velocity ``ε (−sin ψ, cos ψ)``, and the heading target is ``ψ + π`` (facing
+the landmark). The orientation target is linearised the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from visiwalk.pg.orientation import unwrap_near
+
+#: Largest correction (rad) the linearised heading may add to its node value.
+MAX_LINEAR_CORRECTION = math.pi / 4.0
+
+
+@dataclass(frozen=True)
+class VelocityReference:
+    """Affine velocity-error data of the position QP (see module docstring).
+
+    Attributes:
+        linearization: ``[a_x, b_x, a_y, b_y]`` in 1/s.
+        reference_x: ``d_x`` per predicted sample (N,), in m/s.
+        reference_y: ``d_y`` per predicted sample (N,), in m/s.
+    """
+
+    linearization: np.ndarray
+    reference_x: np.ndarray
+    reference_y: np.ndarray
+
+
+def constant_velocity_reference(velocity_x: float, velocity_y: float,
+                                trunk_yaw: np.ndarray) -> VelocityReference:
+    """Robot-frame velocity ``(v_x, v_y)`` (m/s) rotated by the predicted trunk yaw (N,)."""
+    cosine, sine = np.cos(trunk_yaw), np.sin(trunk_yaw)
+    return VelocityReference(np.zeros(4), velocity_x * cosine - velocity_y * sine,
+                             velocity_x * sine + velocity_y * cosine)
+
+
+def linearized_velocity_reference(direction: float, gradient, speed: float, node_xy,
+                                  horizon: int) -> VelocityReference:
+    """Eq. 6: velocity ``speed · (cos θ_d, sin θ_d)`` with θ_d linearised at ``node_xy``.
+
+    Args:
+        direction: ``θ_d0`` at the node, in rad.
+        gradient: ``(∂θ_d/∂x, ∂θ_d/∂y)`` in rad/m.
+        speed: Signed speed ``v`` in m/s.
+        node_xy: Linearisation node ``(x0, y0)`` in m (in the frame of the MPC state).
+        horizon: ``N``.
+    """
+    cosine, sine = math.cos(direction), math.sin(direction)
+    gradient_x, gradient_y = float(gradient[0]), float(gradient[1])
+    a_x, b_x = speed * sine * gradient_x, speed * sine * gradient_y
+    a_y, b_y = -speed * cosine * gradient_x, -speed * cosine * gradient_y
+    x0, y0 = float(node_xy[0]), float(node_xy[1])
+    d_x = speed * cosine + a_x * x0 + b_x * y0
+    d_y = speed * sine + a_y * x0 + b_y * y0
+    return VelocityReference(np.array([a_x, b_x, a_y, b_y]), np.full(horizon, d_x),
+                             np.full(horizon, d_y))
+
+
+def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarray,
+                       reference_yaw: float) -> np.ndarray:
+    """Heading target θ0 + ∇θ·(c_l − node) at predicted positions (n, 2), in rad,
+    unwrapped near ``reference_yaw``; the correction is clipped to ±π/4."""
+    delta = np.asarray(positions_xy, dtype=float) - np.asarray(node_xy, dtype=float)
+    correction = delta @ np.asarray(gradient, dtype=float)
+    return unwrap_near(heading, reference_yaw) + np.clip(correction, -MAX_LINEAR_CORRECTION,
+                                                         MAX_LINEAR_CORRECTION)
+
+
+@dataclass(frozen=True)
+class FieldGuidance:
+    """What the heading field asks for near the current (estimated) CoM.
+
+    Attributes:
+        mode: "nonholonomic", "lateral" or "rotation" (v* = 0: turn in place).
+        node: Linearisation node ``(x0, y0)`` in m.
+        direction: Motion direction θ_d at the node, in rad.
+        direction_gradient: ``(∂θ_d/∂x, ∂θ_d/∂y)`` in rad/m.
+        speed: Signed speed along ``direction``, in m/s.
+        heading: Orientation target at the node, in rad.
+        heading_gradient: Its gradient, in rad/m.
+    """
+
+    mode: str
+    node: tuple[float, float]
+    direction: float
+    direction_gradient: tuple[float, float]
+    speed: float
+    heading: float
+    heading_gradient: tuple[float, float]
+
+
+def _finite(value: float) -> float:
+    value = float(value)
+    return value if math.isfinite(value) else 0.0
+
+
+def field_guidance(linearization, landmark_xy, speed: float) -> FieldGuidance:
+    """Turn a ``HeadingField.linearization(x, y)`` result into MPC guidance.
+
+    Args:
+        linearization: Object with ``x0, y0, theta0, dtheta_dx, dtheta_dy, v``,
+            ``mode`` ("nonholonomic" | "lateral") and ``lateral_sign`` (ε).
+        landmark_xy: Landmark position (m) the lateral mode turns around.
+        speed: Walking speed (m/s, > 0) for ``|v*| = 1``.
+    """
+    x0, y0 = float(linearization.x0), float(linearization.y0)
+    mode = str(linearization.mode)
+    if mode == "lateral":
+        relative_x, relative_y = x0 - float(landmark_xy[0]), y0 - float(landmark_xy[1])
+        radius_squared = max(relative_x**2 + relative_y**2, 1e-6)
+        polar = math.atan2(relative_y, relative_x)
+        gradient = (-relative_y / radius_squared, relative_x / radius_squared)
+        sign = 1.0 if float(linearization.lateral_sign) >= 0.0 else -1.0
+        return FieldGuidance("lateral", (x0, y0), polar + sign * math.pi / 2.0, gradient, speed,
+                             polar + math.pi, gradient)
+    theta = _finite(linearization.theta0)
+    gradient = (_finite(linearization.dtheta_dx), _finite(linearization.dtheta_dy))
+    velocity = _finite(linearization.v)
+    label = "nonholonomic" if abs(velocity) > 1e-9 else "rotation"
+    return FieldGuidance(label, (x0, y0), theta, gradient, speed * float(np.sign(velocity)),
+                         theta, gradient)

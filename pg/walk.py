@@ -1,0 +1,475 @@
+"""Closed-loop walking simulations: constant references and heading fields.
+
+:func:`simulate` walks through a list of sub-segment heading fields (paper
+Sec. III-C, IV): at every sample the field is linearised at the grid node
+nearest the (estimated) CoM, the orientation QP keeps the landmark in the
+field of view, the position QP places the footsteps; the next sub-segment
+starts when its sub-goal is reached within a tolerance, and the walk stops
+in double support at the final goal. :func:`simulate_constant` is the
+generator alone with a constant robot-frame reference ``(v_x, v_y, ω)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from visiwalk.maps.errors import InputError
+from visiwalk.maps.types import Pose2D, wrap_angles
+from visiwalk.pg import mpc
+from visiwalk.pg.generator import IterationRecord, PatternGenerator
+from visiwalk.pg.lipm import integrate
+from visiwalk.pg.orientation import bearing
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.reference import (
+    FieldGuidance,
+    VelocityReference,
+    constant_velocity_reference,
+    field_guidance,
+    linearized_heading,
+    linearized_velocity_reference,
+)
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """One foot placement.
+
+    Attributes:
+        index: Order of placement (0 and 1 are the initial feet).
+        side: "left" or "right".
+        pose: Foot centre and yaw in the world frame.
+        t_start: Time the foot starts supporting (landing), in s.
+        t_end: Time it lifts off (or the end of the walk), in s.
+    """
+
+    index: int
+    side: str
+    pose: Pose2D
+    t_start: float
+    t_end: float
+
+
+@dataclass(frozen=True)
+class LocalizationNoise:
+    """Gaussian localisation error on the estimated CoM x, y and yaw.
+
+    Attributes:
+        sigma_xy: Standard deviation of x and y, in m (the paper uses 0.2).
+        sigma_yaw: Standard deviation of the yaw, in rad (the paper uses 10°).
+        seed: Seed of the random generator.
+    """
+
+    sigma_xy: float = 0.2
+    sigma_yaw: float = math.radians(10.0)
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class WalkResult:
+    """A simulated walk, world frame, SI units.
+
+    Attributes:
+        footsteps: Every foot placement in order (initial feet first).
+        com: (n, 3) rows ``[t, x, y]`` at every sample ``T``.
+        cop: (n, 3) rows ``[t, x, y]`` of ``c − (h/g) c̈`` at every sample.
+        com_velocity: (n, 3) rows ``[t, ẋ, ẏ]``.
+        com_acceleration: (n, 3) rows ``[t, ẍ, ÿ]``.
+        com_jerk: (n − 1, 3) rows ``[t, x⃛, y⃛]``, jerk applied on ``[t, t + T)``.
+        trunk_yaw: (n, 2) rows ``[t, yaw]``, yaw wrapped to [−π, π).
+        com_fine: CoM rows ``[t, x, y]`` every control period (5 ms).
+        cop_fine: CoP rows ``[t, x, y]`` every control period.
+        iterations: Per-iteration record (timings, statuses, reference mode).
+        subsegment: (n − 1,) index of the sub-segment active at each iteration.
+        parameters: The walking parameters used.
+        solver: The QP solver plugin used.
+        metrics: Summary numbers (see :func:`walk_metrics`).
+    """
+
+    footsteps: tuple[Footstep, ...]
+    com: np.ndarray
+    cop: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+    com_jerk: np.ndarray
+    trunk_yaw: np.ndarray
+    com_fine: np.ndarray
+    cop_fine: np.ndarray
+    iterations: tuple[IterationRecord, ...]
+    subsegment: np.ndarray
+    parameters: WalkingParameters
+    solver: str
+    metrics: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------- references
+
+
+class ConstantReference:
+    """Herdt's constant robot-frame reference ``(v_x, v_y, ω)`` (m/s, m/s, rad/s)."""
+
+    mode = "constant"
+
+    def __init__(self, velocity_x: float, velocity_y: float, yaw_rate: float, parameters: WalkingParameters):
+        self.velocity_x, self.velocity_y, self.yaw_rate = float(velocity_x), float(velocity_y), float(yaw_rate)
+        self._steps = np.arange(1, parameters.horizon + 1) * parameters.sampling_period
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Yaw target ``θ_k + ω l T``."""
+        return trunk_yaw + self.yaw_rate * self._steps
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """World velocity ``R(θ_l)(v_x, v_y)``."""
+        return constant_velocity_reference(self.velocity_x, self.velocity_y, trunk_prediction)
+
+
+class StopReference:
+    """Zero velocity, yaw held at a fixed value (rad), while closing the stance."""
+
+    mode = "stop"
+
+    def __init__(self, yaw: float, parameters: WalkingParameters):
+        self.yaw = float(yaw)
+        self._zeros = np.zeros(parameters.horizon)
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Hold ``yaw``."""
+        return self._zeros + self.yaw
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """Stand still."""
+        return VelocityReference(np.zeros(4), self._zeros, self._zeros)
+
+
+class FieldReference:
+    """Eq. 6 reference from one linearisation of a heading field.
+
+    Args:
+        guidance: The field near the estimated CoM.
+        offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
+        horizon: ``N``.
+    """
+
+    def __init__(self, guidance: FieldGuidance, offset, horizon: int):
+        self.guidance = guidance
+        self.mode = guidance.mode
+        self.offset = np.asarray(offset, dtype=float)
+        self.node_true = np.asarray(guidance.node) - self.offset[:2]
+        self.horizon = horizon
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Heading target linearised at the predicted positions (true frame)."""
+        g = self.guidance
+        return linearized_heading(g.heading, g.heading_gradient, self.node_true, predicted_xy,
+                                  trunk_yaw + self.offset[2]) - self.offset[2]
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """Eq. 6 with the node shifted into the true frame."""
+        g = self.guidance
+        return linearized_velocity_reference(g.direction, g.direction_gradient, g.speed,
+                                             self.node_true, self.horizon)
+
+
+# ---------------------------------------------------------------------- helpers
+
+
+def _first_support(lateral: float, turn: float) -> str:
+    """The foot that does not move first: step away from the motion side."""
+    if abs(lateral) > 1e-6:
+        return "right" if lateral > 0.0 else "left"
+    if abs(turn) > 1e-6:
+        return "right" if turn > 0.0 else "left"
+    return "left"
+
+
+def _fov_half_angle(fov) -> float | None:
+    if fov is None:
+        return None
+    if isinstance(fov, int | float):
+        value = float(fov)
+    else:
+        value = float(getattr(fov, "half_angle", getattr(fov, "phi", math.nan)))
+    if not 0.0 < value < math.pi:
+        raise InputError(f"FOV half-angle must lie in (0, pi) rad, got {value}")
+    return value
+
+
+def _goal_of(subsegment_field) -> Pose2D:
+    goal = getattr(subsegment_field, "goal", None)
+    if goal is None:
+        raise InputError("a heading field without a goal cannot drive the walk")
+    if isinstance(goal, Pose2D):
+        return goal
+    return Pose2D.from_sequence(goal)
+
+
+class _Recorder:
+    """Accumulates the samples of a walk and builds the :class:`WalkResult`."""
+
+    def __init__(self, generator: PatternGenerator):
+        self.generator = generator
+        self.states = [self._state()]
+        self.jerks: list[np.ndarray] = []
+        self.records: list[IterationRecord] = []
+        self.subsegments: list[int] = []
+
+    def _state(self) -> np.ndarray:
+        g = self.generator
+        return np.concatenate([[g.time], g.com_x, g.com_y, g.trunk])
+
+    def add(self, record: IterationRecord, subsegment: int) -> None:
+        self.jerks.append(self.generator.last_jerk.copy())
+        self.states.append(self._state())
+        self.records.append(record)
+        self.subsegments.append(subsegment)
+
+    def result(self, solver: str, extra_metrics: dict) -> WalkResult:
+        g = self.generator
+        p = g.parameters
+        states = np.asarray(self.states)
+        jerks = np.asarray(self.jerks).reshape(-1, 3)
+        t = states[:, 0]
+        ratio = p.com_height / p.gravity
+        com = np.stack([t, states[:, 1], states[:, 4]], axis=1)
+        velocity = np.stack([t, states[:, 2], states[:, 5]], axis=1)
+        acceleration = np.stack([t, states[:, 3], states[:, 6]], axis=1)
+        cop = np.stack([t, states[:, 1] - ratio * states[:, 3], states[:, 4] - ratio * states[:, 6]], axis=1)
+        trunk = np.stack([t, wrap_angles(states[:, 7])], axis=1)
+        com_jerk = np.stack([t[:-1], jerks[:, 0], jerks[:, 1]], axis=1)
+        com_fine, cop_fine = _interpolate(states, jerks, p)
+        footsteps = _footsteps(g, float(t[-1]))
+        result = WalkResult(
+            footsteps=footsteps, com=com, cop=cop, com_velocity=velocity,
+            com_acceleration=acceleration, com_jerk=com_jerk, trunk_yaw=trunk,
+            com_fine=com_fine, cop_fine=cop_fine, iterations=tuple(self.records),
+            subsegment=np.asarray(self.subsegments, dtype=int), parameters=p, solver=solver)
+        metrics = walk_metrics(result)
+        metrics.update(extra_metrics)
+        object.__setattr__(result, "metrics", metrics)
+        for name in ("com", "cop", "com_velocity", "com_acceleration", "com_jerk", "trunk_yaw",
+                     "com_fine", "cop_fine"):
+            if not np.all(np.isfinite(getattr(result, name))):
+                raise ValueError(f"internal error: non-finite values in WalkResult.{name}")
+        return result
+
+
+def _interpolate(states: np.ndarray, jerks: np.ndarray, parameters: WalkingParameters):
+    """CoM and CoP every control period by exact integration of the constant jerks."""
+    steps = parameters.interpolation_steps
+    local = np.arange(steps) * parameters.control_period
+    ratio = parameters.com_height / parameters.gravity
+    rows_com, rows_cop = [], []
+    for index in range(len(jerks)):
+        t0 = states[index, 0]
+        x = integrate(states[index, 1:4], jerks[index, 0], local)
+        y = integrate(states[index, 4:7], jerks[index, 1], local)
+        rows_com.append(np.stack([t0 + local, x[:, 0], y[:, 0]], axis=1))
+        rows_cop.append(np.stack([t0 + local, x[:, 0] - ratio * x[:, 2], y[:, 0] - ratio * y[:, 2]], axis=1))
+    last = states[-1]
+    rows_com.append(np.array([[last[0], last[1], last[4]]]))
+    rows_cop.append(np.array([[last[0], last[1] - ratio * last[3], last[4] - ratio * last[6]]]))
+    return np.vstack(rows_com), np.vstack(rows_cop)
+
+
+def _footsteps(generator: PatternGenerator, end_time: float) -> tuple[Footstep, ...]:
+    timeline = generator.timeline
+    period = generator.parameters.sampling_period
+    steps = []
+    for step in sorted(generator.known):
+        landing = round(timeline.landing_sample(step) * period, 9)
+        if landing > end_time + 1e-9:
+            continue
+        liftoff = timeline.liftoff_sample(step)
+        t_end = end_time if liftoff is None else min(round(liftoff * period, 9), end_time)
+        x, y, yaw = generator.known[step]
+        steps.append(Footstep(step + 1, timeline.side(step), Pose2D(x, y, yaw), landing, t_end))
+    return tuple(steps)
+
+
+def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
+                 fov_half_angle: float | None = None) -> dict:
+    """Summary numbers of a walk.
+
+    Returns:
+        ``duration`` (s), ``footstep_count``, ``distance`` (m, CoM path),
+        ``softened_solves``, ``iteration_median_s``, ``iteration_p90_s`` and,
+        when given, ``final_goal_distance`` (m) and ``fov_fraction`` (share of
+        samples whose landmark bearing from the trunk is within ±φ).
+    """
+    com = result.com
+    totals = np.array([record.total_time for record in result.iterations]) if result.iterations else np.zeros(1)
+    metrics = {
+        "duration": float(com[-1, 0]),
+        "footstep_count": len(result.footsteps),
+        "distance": float(np.sum(np.hypot(np.diff(com[:, 1]), np.diff(com[:, 2])))),
+        "softened_solves": int(sum(record.orientation.softened + record.position.softened
+                                   for record in result.iterations)),
+        "iteration_median_s": float(np.median(totals)),
+        "iteration_p90_s": float(np.percentile(totals, 90)),
+    }
+    if goal is not None:
+        metrics["final_goal_distance"] = float(math.hypot(com[-1, 1] - goal.x, com[-1, 2] - goal.y))
+    if landmark is not None and fov_half_angle is not None:
+        alpha = bearing(com[:, 1:3], result.trunk_yaw[:, 1], landmark)
+        metrics["fov_fraction"] = float(np.mean(np.abs(alpha) <= fov_half_angle + 1e-9))
+        metrics["max_abs_bearing"] = float(np.max(np.abs(alpha)))
+    return metrics
+
+
+# ---------------------------------------------------------------------- simulations
+
+
+def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
+                      start: Pose2D = Pose2D(0.0, 0.0, 0.0),
+                      parameters: WalkingParameters | None = None,
+                      solver: str = mpc.DEFAULT_SOLVER, stop: bool = True, jit: bool = False,
+                      progress: Callable[[float], None] | None = None) -> WalkResult:
+    """Walk with a constant robot-frame reference (Herdt's ``HerdtOnline vx vy ω``).
+
+    Args:
+        velocity: ``(v_x, v_y, ω)`` in m/s, m/s, rad/s, in the trunk frame.
+        duration: Walking time in s before the stop request.
+        start: Initial pose (CoM between the feet).
+        parameters: Walking parameters (HRP-2 defaults).
+        solver: QP solver plugin.
+        stop: After ``duration``, close the stance and stand in double support.
+        jit: Compile the QP data functions.
+        progress: Called with the fraction done after each iteration.
+
+    Returns:
+        The walk.
+
+    Raises:
+        SolverError: A QP failed even with softened constraints.
+    """
+    parameters = parameters or WalkingParameters()
+    if not duration > 0.0:
+        raise InputError(f"duration must be > 0 s, got {duration}")
+    vx, vy, wz = (float(v) for v in velocity)
+    generator = PatternGenerator(parameters, start, solver, _first_support(vy, wz), jit=jit)
+    reference = ConstantReference(vx, vy, wz, parameters)
+    recorder = _Recorder(generator)
+    samples = round(duration / parameters.sampling_period)
+    total = samples + (parameters.step_samples * 2 + parameters.final_double_support_samples if stop else 0)
+    while generator.iteration < samples:
+        recorder.add(generator.step(reference), 0)
+        if progress is not None:
+            progress(min(generator.iteration / total, 1.0))
+    if stop:
+        generator.request_stop()
+        hold = StopReference(generator.support_yaw(), parameters)
+        while not generator.finished:
+            recorder.add(generator.step(hold), 0)
+            if progress is not None:
+                progress(min(generator.iteration / total, 1.0))
+    return recorder.result(solver, {"reference": [vx, vy, wz]})
+
+
+def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed: float = 0.2,
+             parameters: WalkingParameters | None = None, solver: str = mpc.DEFAULT_SOLVER,
+             goal_tolerance: float = 0.05, subgoal_tolerance: float = 0.2,
+             slowdown_radius: float = 0.6, minimum_speed_fraction: float = 0.2,
+             noise: LocalizationNoise | None = None, max_duration: float = 120.0,
+             jit: bool = False, progress: Callable[[float], None] | None = None) -> WalkResult:
+    """Walk through sub-segment heading fields to the last sub-goal (paper Sec. III-C, IV, V).
+
+    Args:
+        fields: One ``visiwalk.planner.field.HeadingField`` per sub-segment, in
+            order; each one's ``goal`` is its sub-goal.
+        start: Initial pose (CoM between the parallel feet).
+        landmark: Landmark (m) kept in the FOV; default: the first field's ``landmark``.
+        fov: FOV (an object with ``half_angle`` or a half-angle in rad); default:
+            the first field's ``fov``. With a landmark, the orientation stage keeps
+            it within ±(φ − margin) of the trunk heading.
+        speed: Walking speed (m/s) for ``|v*| = 1``.
+        parameters: Walking parameters (HRP-2 defaults).
+        solver: QP solver plugin.
+        goal_tolerance: Distance (m) to the final goal that triggers the stop.
+        subgoal_tolerance: Distance (m) to an intermediate sub-goal that switches
+            to the next field.
+        slowdown_radius: Within this distance (m) of the final goal the speed
+            decreases linearly (down to ``minimum_speed_fraction`` of ``speed``).
+        minimum_speed_fraction: Lowest speed fraction near the goal.
+        noise: Localisation noise on the estimate used by the references, the
+            FOV bounds and the sub-goal tests; None for perfect localisation.
+        max_duration: Give up (stop where the robot is) after this time, in s.
+        jit: Compile the QP data functions.
+        progress: Called with the fraction of ``max_duration`` done.
+
+    Returns:
+        The walk; ``metrics`` has ``final_goal_distance``, ``fov_fraction``,
+        ``reached`` (bool) and ``subsegments_completed``.
+
+    Raises:
+        InputError: No fields, or a field without goal, or a bad FOV.
+        SolverError: A QP failed even with softened constraints.
+    """
+    fields = list(fields)
+    if not fields:
+        raise InputError("simulate needs at least one heading field")
+    parameters = parameters or WalkingParameters()
+    if not speed > 0.0:
+        raise InputError(f"speed must be > 0 m/s, got {speed}")
+    goals = [_goal_of(f) for f in fields]
+    if landmark is None:
+        landmark = getattr(fields[0], "landmark", None)
+    if fov is None:
+        fov = getattr(fields[0], "fov", None)
+    half_angle = _fov_half_angle(fov)
+    landmark_xy = None if landmark is None else np.asarray(landmark, dtype=float).reshape(2)
+    rng = np.random.default_rng(noise.seed if noise is not None else 0)
+
+    def estimate_offset() -> np.ndarray:
+        if noise is None:
+            return np.zeros(3)
+        return np.array([rng.normal(0.0, noise.sigma_xy), rng.normal(0.0, noise.sigma_xy),
+                         rng.normal(0.0, noise.sigma_yaw)])
+
+    def guidance(index: int, estimate_xy, scale: float) -> FieldGuidance:
+        linearization = fields[index].linearization(float(estimate_xy[0]), float(estimate_xy[1]))
+        lateral_center = landmark_xy if landmark_xy is not None else np.zeros(2)
+        return field_guidance(linearization, lateral_center, speed * scale)
+
+    offset = estimate_offset()
+    first = guidance(0, start.as_array()[:2] + offset[:2], 1.0)
+    heading_error = math.remainder(first.heading - start.yaw, 2 * math.pi)
+    lateral = first.speed * math.sin(first.direction - start.yaw)
+    generator = PatternGenerator(parameters, start, solver, _first_support(lateral, heading_error),
+                                 landmark=landmark_xy, fov_half_angle=half_angle, jit=jit)
+    recorder = _Recorder(generator)
+    max_samples = round(max_duration / parameters.sampling_period)
+    active = 0
+    reached = False
+    hold: StopReference | None = None
+    while not generator.finished:
+        if generator.iteration >= max_samples and not generator.stopping:
+            generator.request_stop()
+        if generator.stopping:
+            if hold is None:
+                hold = StopReference(generator.support_yaw(), parameters)
+            recorder.add(generator.step(hold, offset), active)
+        else:
+            estimate = generator.com_xy + offset[:2]
+            while active < len(goals) - 1 and math.dist(estimate, goals[active].xy) <= subgoal_tolerance:
+                active += 1
+            distance = math.dist(estimate, goals[active].xy)
+            final = active == len(goals) - 1
+            if final and distance <= goal_tolerance:
+                reached = True
+                generator.request_stop()
+                continue
+            scale = 1.0
+            if final and slowdown_radius > 0.0:
+                scale = min(1.0, max(minimum_speed_fraction, distance / slowdown_radius))
+            reference = FieldReference(guidance(active, estimate, scale), offset, parameters.horizon)
+            recorder.add(generator.step(reference, offset), active)
+        if progress is not None:
+            progress(min(generator.iteration / max_samples, 1.0))
+        offset = estimate_offset()
+    result = recorder.result(solver, {"reached": reached, "subsegments_completed": active + int(reached)})
+    extra = walk_metrics(result, goals[-1], landmark_xy, half_angle)
+    result.metrics.update({k: v for k, v in extra.items() if k not in result.metrics})
+    return result
