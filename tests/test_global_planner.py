@@ -357,6 +357,8 @@ def test_path_checker_rejects_a_path_through_an_obstacle():
        goal=st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
        phi=st.sampled_from([math.radians(30), math.radians(45)]))
 def test_footprints_alternate_and_respect_the_step_limits(start, goal, phi):
+    # Sub-millimetre queries are the synthesis' business (see its own tests).
+    assume(math.dist(start, goal) > 1e-3)
     landmark = (5.0, 5.0)
     path = optimal_path(start, goal, FOV.symmetric(phi), landmark).sample(0.02)
     step_length, separation, period = 0.2, 0.2, 0.8
