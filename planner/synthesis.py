@@ -223,7 +223,8 @@ class OptimalPath:
         if not step > 0.0:
             raise ValueError(f"sampling step must be positive, got {step}")
         if not self.segments:
-            return np.array([[self.goal[0], self.goal[1], self._initial[0]]])
+            heading = self._initial[0]
+            return np.array([[*self.start, heading], [*self.goal, heading]])
         pieces = []
         for index, segment in enumerate(self.segments):
             if isinstance(segment, Rotation):

@@ -1,0 +1,347 @@
+"""Shortest FOV-constrained DDR paths: oracle, exact sampling, partition, feedback."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from oracle_lattice import lattice_distances
+from visiwalk.planner.primitives import Line, Rotation, Spiral
+from visiwalk.planner.synthesis import (
+    FOV,
+    WORDS,
+    OptimalPath,
+    bearing,
+    optimal_path,
+    rotation_locus,
+    special_points,
+    synthesize,
+)
+
+GOAL = (-3.0, 0.0)
+
+
+def _word_index(word: str) -> int:
+    return WORDS.index(word)
+
+
+# ---------------------------------------------------------------------------
+# Independent oracle: log-polar lattice Dijkstra (tests/oracle_lattice.py).
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module", params=[30.0, 45.0, 60.0], ids=lambda deg: f"phi{deg:g}")
+def lattice(request):
+    phi = math.radians(request.param)
+    # Start side sigma = +1 of the goal at polar angle pi: psi in [0, pi + margin].
+    result = lattice_distances(
+        goal_radius=3.0, goal_angle=math.pi, half_angle=phi, step=0.02,
+        radius_range=(0.05, 8.0), angle_range=(-math.pi, 0.05), max_step=8, subdivision=2,
+    )
+    return phi, result
+
+
+def test_analytic_length_never_above_the_lattice_upper_bound(lattice):
+    phi, result = lattice
+    points = result.points()
+    reached = np.isfinite(result.distances)
+    synthesis = synthesize(points, GOAL, FOV(phi))
+    assert reached.sum() > 10_000
+    excess = synthesis.length[reached] - result.distances[reached]
+    assert excess.max() <= 1e-9, f"analytic length above an admissible path by {excess.max():.3g}"
+
+
+def test_gap_to_the_lattice_is_small_on_resolved_nodes(lattice):
+    phi, result = lattice
+    fov = FOV(phi)
+    points = result.points()
+    goal_i = int(np.argmin(np.abs(result.log_radii - math.log(3.0))))
+    goal_j = int(np.argmin(np.abs(result.polar_angles - math.pi)))
+    # Nodes an even number of steps away from the goal: the T*T cusp is a node.
+    stride_r, stride_psi = 8, 16
+    gaps, words = [], set()
+    for i in range(goal_i % stride_r, result.log_radii.size, stride_r):
+        if not 1.0 <= math.exp(result.log_radii[i]) <= 7.0:
+            continue
+        for j in range(goal_j % stride_psi, result.polar_angles.size, stride_psi):
+            if math.pi - result.polar_angles[j] > fov.max_sweep - 0.05:
+                continue  # near or behind the landmark: the lattice cannot reach r = -inf
+            path = optimal_path(points[i, j], GOAL, fov)
+            if path.length < 1e-9:
+                continue
+            words.add(path.word)
+            gaps.append((result.distances[i, j] - path.length) / path.length)
+    gaps = np.array(gaps)
+    assert gaps.size > 100
+    assert gaps.min() >= -1e-12
+    assert gaps.max() < 1e-3, f"relative gap {gaps.max():.2e}"
+    assert {"S", "S T", "S T*T S", "T*T", "T*T S", "T S"} <= words
+
+
+def test_vectorised_synthesis_matches_optimal_path():
+    rng = np.random.default_rng(3)
+    for degrees in (15.0, 30.0, 50.0, 75.0, 120.0):
+        fov = FOV(math.radians(degrees))
+        landmark = tuple(rng.uniform(-2.0, 2.0, 2))
+        goal = tuple(rng.uniform(-4.0, 4.0, 2))
+        starts = rng.uniform(-7.0, 7.0, (400, 2))
+        many = synthesize(starts, goal, fov, landmark)
+        for index, start in enumerate(starts):
+            path = optimal_path(start, goal, fov, landmark)
+            theta, v, omega = path.initial_control
+            assert many.length[index] == pytest.approx(path.length, rel=1e-9, abs=1e-12)
+            assert WORDS[many.region[index]] == path.word
+            assert math.remainder(many.theta[index] - theta, 2 * math.pi) == pytest.approx(
+                0.0, abs=1e-7)
+            assert many.v[index] == v
+            assert many.omega[index] == pytest.approx(omega, abs=1e-9)
+
+
+# ---------------------------------------------------------------------------
+# Exact sampled paths (hypothesis).
+# ---------------------------------------------------------------------------
+
+coordinates = st.floats(-8.0, 8.0, allow_nan=False)
+narrow = st.floats(math.radians(5.0), math.radians(89.0))
+wide = st.floats(math.radians(90.0), math.radians(175.0))
+
+
+def _check_path(path: OptimalPath, start, goal, landmark, phi: float) -> None:
+    assert path.word in WORDS
+    step = max(path.length, 1e-3) / 3000.0
+    rows = path.sample(step)
+    assert rows.shape[1] == 3
+    assert tuple(rows[0, :2]) == tuple(map(float, start))
+    assert tuple(rows[-1, :2]) == tuple(map(float, goal))
+    rho = np.hypot(rows[:, 0] - landmark[0], rows[:, 1] - landmark[1])
+    away = rho > 1e-9 * (1.0 + path.length)
+    if path.word != "S(O)S":
+        assert away.all()
+    assert np.abs(bearing(rows[away, :2], rows[away, 2], landmark)).max() <= phi + 1e-9
+    steps = np.hypot(*np.diff(rows[:, :2], axis=0).T)
+    assert steps.max(initial=0.0) <= step * (1 + 1e-9) + 1e-12
+    assert steps.sum() == pytest.approx(path.length, rel=1e-6, abs=1e-9)
+    assert sum(segment.length for segment in path.segments) == pytest.approx(path.length, rel=1e-12)
+    # Consecutive segments join exactly, headings included.
+    for before, after in zip(path.segments, path.segments[1:], strict=False):
+        assert math.hypot(before.end.x - after.start.x, before.end.y - after.start.y) <= 1e-9 * (
+            1 + path.length)
+        assert abs(math.remainder(before.end.yaw - after.start.yaw, 2 * math.pi)) <= 1e-8
+    # The velocity is direction * (cos theta, sin theta): backward moves opposite to the heading.
+    for segment in path.segments:
+        if isinstance(segment, Rotation) or segment.length < 1e-6:
+            continue
+        piece = segment.sample(segment.length / 50.0)
+        motion = np.diff(piece[:, :2], axis=0)
+        heading = np.stack([np.cos(piece[:-1, 2]), np.sin(piece[:-1, 2])], axis=-1)
+        cosine = np.sum(motion * heading, axis=1) / np.hypot(*motion.T)
+        assert (segment.direction * cosine > 0.99).all()
+    theta, v, _ = path.initial_control
+    if path.segments:
+        assert abs(math.remainder(theta - rows[0, 2], 2 * math.pi)) <= 1e-9
+        assert v == path.segments[0].direction
+
+
+@settings(max_examples=250, deadline=None)
+@given(coordinates, coordinates, coordinates, coordinates, coordinates, coordinates,
+       st.one_of(narrow, wide))
+def test_sampled_paths_are_exact_and_keep_the_landmark_in_view(qx, qy, gx, gy, lx, ly, phi):
+    start, goal, landmark = (qx, qy), (gx, gy), (lx, ly)
+    if math.hypot(gx - lx, gy - ly) < 1e-3 or math.hypot(qx - lx, qy - ly) < 1e-3:
+        return
+    path = optimal_path(start, goal, FOV(phi), landmark)
+    _check_path(path, start, goal, landmark, phi)
+    assert path.length >= math.hypot(gx - qx, gy - qy) * (1 - 1e-12) - 1e-10
+    if path.word == "S(O)S":
+        assert path.length == pytest.approx(
+            math.hypot(qx - lx, qy - ly) + math.hypot(gx - lx, gy - ly))
+
+
+@settings(max_examples=150, deadline=None)
+@given(coordinates, coordinates, coordinates, coordinates, narrow, st.floats(0.2, 5.0),
+       st.floats(-math.pi, math.pi))
+def test_length_is_invariant_under_similarities_and_mirrors(qx, qy, gx, gy, phi, scale, turn):
+    if math.hypot(gx, gy) < 1e-2 or math.hypot(qx, qy) < 1e-2:
+        return
+    fov = FOV(phi)
+    reference = optimal_path((qx, qy), (gx, gy), fov)
+    mirrored = optimal_path((qx, -qy), (gx, -gy), fov)
+    assert mirrored.length == pytest.approx(reference.length, rel=1e-9, abs=1e-12)
+    cos_t, sin_t = math.cos(turn), math.sin(turn)
+    offset = (1.7, -2.3)
+
+    def move(x, y):
+        return (offset[0] + scale * (cos_t * x - sin_t * y), offset[1] + scale * (sin_t * x + cos_t * y))
+
+    moved = optimal_path(move(qx, qy), move(gx, gy), fov, offset)
+    assert moved.length == pytest.approx(scale * reference.length, rel=1e-8, abs=1e-9)
+
+
+def test_reversed_path_has_the_same_length():
+    rng = np.random.default_rng(11)
+    fov = FOV(math.radians(40.0))
+    for _ in range(300):
+        start, goal = rng.uniform(-5, 5, 2), rng.uniform(-5, 5, 2)
+        forward = optimal_path(start, goal, fov)
+        backward = optimal_path(goal, start, fov)
+        assert backward.length == pytest.approx(forward.length, rel=1e-9)
+
+
+def test_wide_fov_gives_the_straight_segment():
+    fov = FOV(math.radians(100.0))
+    path = optimal_path((-2.0, 0.5), (2.0, 0.5), fov)
+    assert path.word == "S"
+    assert path.length == pytest.approx(4.0)
+    assert [type(segment) for segment in path.segments] == [Line, Rotation, Line]
+    _check_path(path, (-2.0, 0.5), (2.0, 0.5), (0.0, 0.0), fov.half_angle)
+
+
+def test_degenerate_queries():
+    fov = FOV(math.radians(30.0))
+    same = optimal_path((1.0, 2.0), (1.0, 2.0), fov)
+    assert same.length == 0.0 and same.segments == ()
+    assert same.sample(0.1).shape == (2, 3)
+    with pytest.raises(ValueError, match="goal coincides with the landmark"):
+        optimal_path((1.0, 0.0), (0.0, 0.0), fov)
+    with pytest.raises(ValueError, match="start coincides with the landmark"):
+        optimal_path((2.0, 1.0), (1.0, 1.0), fov, landmark=(2.0, 1.0))
+    with pytest.raises(ValueError, match="half angle"):
+        FOV.symmetric(math.pi)
+    with pytest.raises(ValueError, match="asymmetric"):
+        FOV.from_limits(-0.3, 0.5)
+    assert FOV.from_limits(-0.4, 0.4) == FOV(0.4)
+    # On the spiral through the goal: the single-spiral word.
+    k = 1.0 / math.tan(fov.half_angle)
+    rho = 3.0 * math.exp(0.3 * k)  # T_in spiral rho = rho_P e^{(psi_P - psi) cot(phi)}
+    start = (rho * math.cos(math.pi - 0.3), rho * math.sin(math.pi - 0.3))
+    single = optimal_path(start, GOAL, fov)
+    assert single.word == "T"
+    assert single.length == pytest.approx((rho - 3.0) / math.cos(fov.half_angle))
+    assert isinstance(single.segments[0], Spiral)
+
+
+def test_behind_the_landmark_is_reported_as_its_own_word():
+    fov = FOV(math.radians(30.0))
+    path = optimal_path((3.0, 0.2), GOAL, fov)
+    assert path.word == "S(O)S"
+    assert path.length == pytest.approx(math.hypot(3.0, 0.2) + 3.0)
+    theta, v, omega = path.initial_control
+    assert v == 1.0 and omega == 0.0
+    assert abs(bearing(np.array([3.0, 0.2]), theta, (0.0, 0.0))) < 1e-12  # faces the landmark
+
+
+# ---------------------------------------------------------------------------
+# Partition of the plane and locus of in-place rotations.
+# ---------------------------------------------------------------------------
+
+#: synthesis.md, "Numbers to test against" (upper side), goal (-3, 0).
+TABLE = {
+    30.0: {"C*": (-0.522, 0.538), "P2": (0.090, 2.999), "P3": (-8.357, 8.611)},
+    45.0: {"C*": (-1.154, 0.958), "P2": (-0.550, 2.949), "P3": (-4.615, 3.834)},
+    60.0: {"C*": (-1.976, 1.075), "P2": (-1.630, 2.519), "P3": (-3.514, 1.912)},
+}
+TAU = {30.0: 45.86, 45.0: 39.71, 60.0: 28.55}
+MEETING = {
+    "C*": {"T*T", "T*T S", "T S"},
+    "P2": {"T*T", "T*T S", "S T*T", "S T*T S"},
+    "P3": {"T*T", "S T", "S T*T"},
+}
+
+
+@pytest.mark.parametrize("degrees", [30.0, 45.0, 60.0])
+def test_special_points_match_the_table_and_lie_where_regions_meet(degrees):
+    fov = FOV(math.radians(degrees))
+    assert math.degrees(fov.spiral_sweep) == pytest.approx(TAU[degrees], abs=0.01)
+    points = special_points(GOAL, fov)
+    angles = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    for name, expected in TABLE[degrees].items():
+        upper = points[name][np.argmax(points[name][:, 1])]
+        assert upper == pytest.approx(expected, abs=1.5e-3)
+        for point in points[name]:
+            radius = 1e-3 * max(1.0, math.hypot(*point))
+            words = {WORDS[code] for code in synthesize(point + radius * ring, GOAL, fov).region}
+            assert words == MEETING[name], name
+
+
+@pytest.mark.parametrize("degrees", [30.0, 45.0, 60.0])
+def test_cusps_lie_on_the_locus_of_in_place_rotations(degrees):
+    fov = FOV(math.radians(degrees))
+    phi, rho_goal = fov.half_angle, 3.0
+    tau = fov.spiral_sweep
+    rng = np.random.default_rng(5)
+    # Circle of synthesis.md (side sigma = +1 in the frame where the goal is on +x).
+    centre = np.sin(phi) ** 2 * np.exp(-1j * tau) * rho_goal / 2 * (1 + 1j / math.tan(phi))
+    radius = rho_goal * math.sin(phi) / 2
+    cusps = 0
+    locus = np.concatenate(rotation_locus(GOAL, fov, spacing=1e-3))
+    for start in rng.uniform(-6.0, 6.0, (600, 2)):
+        path = optimal_path(start, GOAL, fov)
+        for segment in path.segments:
+            if not isinstance(segment, Rotation) or path.word == "S(O)S":
+                continue
+            cusps += 1
+            # Canonical frame: goal on +x axis (rotate by -pi), side sigma = +1 (mirror if needed).
+            z = complex(segment.start.x, segment.start.y) * np.exp(-1j * math.pi)
+            if path.side < 0:
+                z = z.conjugate()
+            on_circle = abs(abs(z - centre) - radius) < 1e-9
+            on_spiral = abs(abs(z) - rho_goal * math.exp(np.angle(z) / math.tan(phi))) < 1e-9
+            assert on_circle or on_spiral
+            # Paths ending with a line turn on the arc, those ending with a spiral on the spiral.
+            if path.word.endswith("T*T S"):
+                assert on_circle
+            else:
+                assert on_spiral and path.word.endswith("T*T")
+            assert np.hypot(*(locus - (segment.start.x, segment.start.y)).T).min() < 2e-3
+    assert cusps > 50
+
+
+# ---------------------------------------------------------------------------
+# Closed-loop feedback: re-solve at every step, apply (theta*, v*).
+# ---------------------------------------------------------------------------
+
+
+def _starts_by_word(fov: FOV, count: int = 4000) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(7)
+    candidates = rng.uniform(-12.0, 12.0, (count, 2))
+    candidates = candidates[np.hypot(*candidates.T) > 0.3]
+    synthesis = synthesize(candidates, GOAL, fov)
+    starts = {}
+    for word in ("S", "S T", "S T*T", "S T*T S", "T*T", "T*T S", "T S"):
+        # Well inside the region: all 8 neighbours at 5 cm share the word.
+        for start in candidates[synthesis.region == _word_index(word)]:
+            offsets = 0.05 * np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [-1, -1], [1, -1],
+                                       [-1, 1]])
+            if (synthesize(start + offsets, GOAL, fov).region == _word_index(word)).all():
+                starts[word] = start
+                break
+    return starts
+
+
+@pytest.mark.parametrize("degrees", [30.0, 45.0, 60.0])
+def test_closed_loop_resolving_reproduces_the_optimal_length(degrees):
+    fov = FOV(math.radians(degrees))
+    starts = _starts_by_word(fov)
+    assert set(starts) == {"S", "S T", "S T*T", "S T*T S", "T*T", "T*T S", "T S"}
+    for word, start in starts.items():
+        optimal = optimal_path(start, GOAL, fov).length
+        step = optimal / 1500.0
+        position = np.array(start, dtype=float)
+        travelled = 0.0
+        for _ in range(4000):
+            remaining = math.hypot(position[0] - GOAL[0], position[1] - GOAL[1])
+            if remaining <= step:
+                travelled += remaining
+                break
+            path = optimal_path(position, GOAL, fov)
+            theta, v, _ = path.initial_control
+            assert abs(bearing(position, theta, (0.0, 0.0))) <= fov.half_angle + 1e-9
+            position = position + v * step * np.array([math.cos(theta), math.sin(theta)])
+            travelled += step
+        else:
+            pytest.fail(f"{word}: closed loop from {start} did not reach the goal")
+        assert travelled == pytest.approx(optimal, rel=5e-3), word
