@@ -321,16 +321,21 @@ class HeadingField:
             bool(self.derivative_valid[iy, ix]), (iy, ix),
         )
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the field to a ``.npz`` file atomically (temporary file + rename)."""
+    def to_npz_bytes(self) -> bytes:
+        """The compressed ``.npz`` content :meth:`save` writes (grids and metadata)."""
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **self._arrays())
+        return buffer.getvalue()
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the field to a ``.npz`` file atomically (temporary file + rename)."""
+        data = self.to_npz_bytes()
         path = Path(path)
         folder = path.parent if str(path.parent) else Path(".")
         handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
         try:
             with os.fdopen(handle, "wb") as stream:
-                stream.write(buffer.getvalue())
+                stream.write(data)
             os.replace(temporary, path)
         except BaseException:
             Path(temporary).unlink(missing_ok=True)
