@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from visiwalk.pg.parameters import WalkingParameters
 
 SIDES = ("left", "right")
@@ -58,7 +57,8 @@ def halfplanes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def reachability_vertices(parameters: WalkingParameters, side: str) -> np.ndarray:
     """Vertices (m, counter-clockwise) of the region where a foot of ``side`` may
-    land, in the frame of the previous (opposite) foot."""
+    land, in the frame of the previous (opposite) foot.
+    """
     vertices = np.stack([parameters.reachability_x, parameters.reachability_y], axis=1).astype(float)
     if side == "left":
         vertices = vertices * np.array([1.0, -1.0])

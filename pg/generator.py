@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc

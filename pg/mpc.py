@@ -44,7 +44,6 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-
 from visiwalk.maps.errors import InputError
 from visiwalk.pg.feet import reachability_halfplanes
 from visiwalk.pg.lipm import PredictionMatrices
@@ -320,8 +319,10 @@ def position_problem(parameters: WalkingParameters):
     weight = block["slot_weight"]
     regularisation = ca.sum1(weight * ((foot_x - block["slot_nominal_x"]) ** 2
                                        + (foot_y - block["slot_nominal_y"]) ** 2))
+    mean_error_x, mean_error_y = ca.sum1(error_x) / n, ca.sum1(error_y) / n
     objective = 0.5 * parameters.objective_scale * (
         parameters.velocity_weight * (ca.sumsqr(error_x) + ca.sumsqr(error_y))
+        + parameters.average_velocity_weight * n * (mean_error_x**2 + mean_error_y**2)
         + parameters.cop_weight * (ca.sumsqr(offset_x) + ca.sumsqr(offset_y))
         + parameters.jerk_weight * (ca.sumsqr(jerk_x) + ca.sumsqr(jerk_y))
         + regularisation)

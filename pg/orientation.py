@@ -16,7 +16,6 @@ continuous values.
 from __future__ import annotations
 
 import numpy as np
-
 from visiwalk.maps.types import wrap_angles
 
 
@@ -42,7 +41,8 @@ def hip_bounds(side: str | None, hip_min: float, hip_max: float) -> tuple[float,
 
 def landmark_directions(positions_xy: np.ndarray, landmark_xy, reference: float) -> np.ndarray:
     """Direction ψ (rad) from each position (n, 2) to the landmark, unwrapped
-    sample after sample starting near ``reference``."""
+    sample after sample starting near ``reference``.
+    """
     delta = np.asarray(landmark_xy, dtype=float) - np.asarray(positions_xy, dtype=float)
     directions = np.arctan2(delta[:, 1], delta[:, 0])
     directions = np.unwrap(directions)

@@ -32,6 +32,8 @@ class WalkingParameters:
         reachability_y: Vertices y (m) of the same polygon, counter-clockwise order.
         freeze_samples: A footstep is frozen once it lands in fewer than this many samples.
         velocity_weight: ``α``, weight of the CoM velocity tracking.
+        average_velocity_weight: Weight of the error of the *mean* CoM velocity over
+            the horizon (nmpc_walkgen's ``b`` term, 0 there).
         cop_weight: ``β``, weight of the CoP centring on the support foot.
         jerk_weight: ``γ``, weight of the CoM jerk.
         objective_scale: Factor applied to the whole position objective (conditioning).
@@ -66,6 +68,7 @@ class WalkingParameters:
     reachability_y: tuple[float, ...] = field(default=(-0.2, -0.3, -0.4, -0.3, -0.2))
     freeze_samples: int = 3
     velocity_weight: float = 1.0
+    average_velocity_weight: float = 0.0
     cop_weight: float = 1e-6
     jerk_weight: float = 1e-5
     objective_scale: float = 1e5

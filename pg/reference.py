@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from visiwalk.pg.orientation import unwrap_near
 
 #: Largest correction (rad) the linearised heading may add to its node value.
@@ -84,7 +83,8 @@ def linearized_velocity_reference(direction: float, gradient, speed: float, node
 def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarray,
                        reference_yaw: float) -> np.ndarray:
     """Heading target θ0 + ∇θ·(c_l − node) at predicted positions (n, 2), in rad,
-    unwrapped near ``reference_yaw``; the correction is clipped to ±π/4."""
+    unwrapped near ``reference_yaw``; the correction is clipped to ±π/4.
+    """
     delta = np.asarray(positions_xy, dtype=float) - np.asarray(node_xy, dtype=float)
     correction = delta @ np.asarray(gradient, dtype=float)
     return unwrap_near(heading, reference_yaw) + np.clip(correction, -MAX_LINEAR_CORRECTION,

@@ -16,7 +16,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from visiwalk.maps.errors import InputError
 from visiwalk.maps.types import Pose2D, wrap_angles
 from visiwalk.pg import mpc
@@ -127,21 +126,35 @@ class ConstantReference:
 
 
 class StopReference:
-    """Zero velocity, yaw held at a fixed value (rad), while closing the stance."""
+    """Closing the stance: yaw held (rad); zero velocity, or, with a target,
+    the affine velocity ``k (target − c)`` that settles the CoM on it (m).
+
+    Args:
+        yaw: Heading target in rad.
+        parameters: Walking parameters.
+        target_xy: Where the CoM should come to rest (true frame, m), or None.
+        gain: ``k`` in 1/s.
+    """
 
     mode = "stop"
 
-    def __init__(self, yaw: float, parameters: WalkingParameters):
+    def __init__(self, yaw: float, parameters: WalkingParameters, target_xy=None, gain: float = 0.0):
         self.yaw = float(yaw)
         self._zeros = np.zeros(parameters.horizon)
+        if target_xy is None or gain <= 0.0:
+            self._velocity = VelocityReference(np.zeros(4), self._zeros, self._zeros)
+        else:
+            k = float(gain)
+            self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]), self._zeros + k * float(target_xy[0]),
+                                               self._zeros + k * float(target_xy[1]))
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
         """Hold ``yaw``."""
         return self._zeros + self.yaw
 
     def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
-        """Stand still."""
-        return VelocityReference(np.zeros(4), self._zeros, self._zeros)
+        """Stand still (or settle on the target)."""
+        return self._velocity
 
 
 class FieldReference:
@@ -171,6 +184,49 @@ class FieldReference:
         g = self.guidance
         return linearized_velocity_reference(g.direction, g.direction_gradient, g.speed,
                                              self.node_true, self.horizon)
+
+
+class ApproachReference:
+    """Final approach: velocity ``k (goal − c)`` (affine in the predicted CoM,
+    like Eq. 6) and a heading along or against the motion, whichever keeps
+    the landmark closer to the optical axis (the FOV bounds clip it).
+
+    Args:
+        goal_xy: Goal position (m), estimated frame.
+        estimate_xy: Estimated CoM position (m).
+        gain: ``k`` in 1/s.
+        landmark_xy: Landmark (m) or None.
+        offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
+        horizon: ``N``.
+    """
+
+    mode = "approach"
+
+    def __init__(self, goal_xy, estimate_xy, gain: float, landmark_xy, offset, horizon: int):
+        self.offset = np.asarray(offset, dtype=float)
+        self.goal_true = np.asarray(goal_xy, dtype=float) - self.offset[:2]
+        self.gain = float(gain)
+        self.horizon = horizon
+        delta = np.asarray(goal_xy, dtype=float) - np.asarray(estimate_xy, dtype=float)
+        direction = math.atan2(delta[1], delta[0])
+        self.heading = direction
+        if landmark_xy is not None:
+            to_landmark = np.asarray(landmark_xy, dtype=float) - np.asarray(estimate_xy, dtype=float)
+            landmark_direction = math.atan2(to_landmark[1], to_landmark[0])
+            if abs(math.remainder(landmark_direction - direction, 2 * math.pi)) > math.pi / 2:
+                self.heading = direction + math.pi
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Constant heading target, unwrapped near the trunk yaw."""
+        estimated_yaw = trunk_yaw + self.offset[2]
+        target = estimated_yaw + math.remainder(self.heading - estimated_yaw, 2 * math.pi)
+        return np.full(self.horizon, target - self.offset[2])
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """``e = ċ + k c − k goal``: ``a_x = b_y = k``, ``d = k goal``."""
+        k = self.gain
+        return VelocityReference(np.array([k, 0.0, 0.0, k]), np.full(self.horizon, k * self.goal_true[0]),
+                                 np.full(self.horizon, k * self.goal_true[1]))
 
 
 # ---------------------------------------------------------------------- helpers
@@ -371,7 +427,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
 def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed: float = 0.2,
              parameters: WalkingParameters | None = None, solver: str = mpc.DEFAULT_SOLVER,
              goal_tolerance: float = 0.05, subgoal_tolerance: float = 0.2,
-             slowdown_radius: float = 0.6, minimum_speed_fraction: float = 0.2,
+             approach_radius: float = 0.5,
              noise: LocalizationNoise | None = None, max_duration: float = 120.0,
              jit: bool = False, progress: Callable[[float], None] | None = None) -> WalkResult:
     """Walk through sub-segment heading fields to the last sub-goal (paper Sec. III-C, IV, V).
@@ -390,9 +446,9 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         goal_tolerance: Distance (m) to the final goal that triggers the stop.
         subgoal_tolerance: Distance (m) to an intermediate sub-goal that switches
             to the next field.
-        slowdown_radius: Within this distance (m) of the final goal the speed
-            decreases linearly (down to ``minimum_speed_fraction`` of ``speed``).
-        minimum_speed_fraction: Lowest speed fraction near the goal.
+        approach_radius: Within this distance (m) of the final goal the field is
+            replaced by the approach reference ``(speed / approach_radius) (goal − c)``
+            (see :class:`ApproachReference`); 0 disables it.
         noise: Localisation noise on the estimate used by the references, the
             FOV bounds and the sub-goal tests; None for perfect localisation.
         max_duration: Give up (stop where the robot is) after this time, in s.
@@ -449,7 +505,9 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
             generator.request_stop()
         if generator.stopping:
             if hold is None:
-                hold = StopReference(generator.support_yaw(), parameters)
+                target = np.asarray(goals[-1].xy) - offset[:2] if reached else None
+                hold = StopReference(generator.support_yaw(), parameters, target,
+                                     speed / approach_radius if approach_radius > 0 else 0.0)
             recorder.add(generator.step(hold, offset), active)
         else:
             estimate = generator.com_xy + offset[:2]
@@ -461,10 +519,11 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
                 reached = True
                 generator.request_stop()
                 continue
-            scale = 1.0
-            if final and slowdown_radius > 0.0:
-                scale = min(1.0, max(minimum_speed_fraction, distance / slowdown_radius))
-            reference = FieldReference(guidance(active, estimate, scale), offset, parameters.horizon)
+            if final and distance <= approach_radius:
+                reference = ApproachReference(goals[active].xy, estimate, speed / approach_radius,
+                                              landmark_xy, offset, parameters.horizon)
+            else:
+                reference = FieldReference(guidance(active, estimate, 1.0), offset, parameters.horizon)
             recorder.add(generator.step(reference, offset), active)
         if progress is not None:
             progress(min(generator.iteration / max_samples, 1.0))
