@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "visiwalk.cli.map_command",
     "visiwalk.cli.demo_command",
     "visiwalk.cli.field_command",
+    "visiwalk.cli.pg_command",
 )
 
 

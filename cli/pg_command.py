@@ -1,0 +1,73 @@
+"""``visiwalk pg``: the walking pattern generator alone, constant reference, flat ground."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from visiwalk.cli.output import save_figure_atomic, write_json_atomic
+from visiwalk.cli.walk_json import walk_result_to_json
+from visiwalk.maps.errors import InputError
+from visiwalk.maps.types import Pose2D
+
+
+def register(subparsers) -> None:
+    """Add the ``pg`` subcommand."""
+    from visiwalk.pg.mpc import DEFAULT_SOLVER, SOLVER_OPTIONS
+
+    parser = subparsers.add_parser(
+        "pg",
+        help="run the walking pattern generator with a constant velocity reference",
+        description="Run the Herdt walking MPC (CasADi, automatic footsteps) with a constant "
+        "robot-frame reference (vx, vy, wz), like jrl-walkgen's 'HerdtOnline 0.2 0 0'. "
+        "Starts and stops in double support.",
+        epilog="examples:\n  visiwalk pg --vref 0.2 0 0 --duration 10 -o pg.json --plot pg.png\n"
+        "  visiwalk pg --vref 0.15 0 0.2 --duration 8 --solver qpoases -o turn.json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--vref", nargs=3, type=float, required=True, metavar=("VX", "VY", "WZ"),
+                        help="reference velocity in the trunk frame (m/s, m/s, rad/s)")
+    parser.add_argument("--duration", type=float, required=True, metavar="S",
+                        help="walking time before the stop, in s")
+    parser.add_argument("--solver", default=DEFAULT_SOLVER, choices=sorted(SOLVER_OPTIONS),
+                        help=f"QP solver (CasADi conic plugin, default {DEFAULT_SOLVER})")
+    parser.add_argument("--start", nargs=3, type=float, default=(0.0, 0.0, 0.0),
+                        metavar=("X", "Y", "YAW"), help="initial pose (m, m, rad), default 0 0 0")
+    parser.add_argument("--no-stop", action="store_true",
+                        help="end after DURATION without closing the stance")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE", help="JSON result file")
+    parser.add_argument("--plot", metavar="FILE", help="also draw the walk (.png, .svg or .pdf)")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Simulate, write the JSON (and the plot), print a summary line."""
+    from visiwalk.pg.walk import simulate_constant
+
+    if not all(math.isfinite(value) for value in args.vref):
+        raise InputError("--vref values must be finite numbers")
+    if not (math.isfinite(args.duration) and 0.0 < args.duration <= 3600.0):
+        raise InputError(f"--duration must lie in (0, 3600] s, got {args.duration}")
+    if args.plot is not None and Path(args.plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise InputError(f"{args.plot}: plot format must be .png, .svg or .pdf")
+    result = simulate_constant(tuple(args.vref), args.duration, start=Pose2D(*args.start),
+                               solver=args.solver, stop=not args.no_stop)
+    document = walk_result_to_json(result, {"command": "pg", "reference": list(args.vref),
+                                            "duration": args.duration})
+    figure = None
+    if args.plot is not None:
+        from visiwalk.cli.pg_plot import walk_figure
+
+        vx, vy, wz = args.vref
+        figure = walk_figure(result, title=f"visiwalk pg --vref {vx:g} {vy:g} {wz:g} "
+                                           f"({args.solver})")
+    write_json_atomic(args.output, document)
+    if figure is not None:
+        save_figure_atomic(figure, args.plot)
+    metrics = result.metrics
+    print(f"{len(result.footsteps)} footsteps over {metrics['duration']:.1f} s, "
+          f"CoM path {metrics['distance']:.2f} m, iteration median "
+          f"{metrics['iteration_median_s'] * 1e6:.0f} us ({args.solver}), "
+          f"{metrics['softened_solves']} softened solves -> {args.output}")
+    return 0
