@@ -1,0 +1,102 @@
+"""``visiwalk plan``: global plan with visibility constraints, as JSON (and a figure)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from visiwalk.cli.common import add_pose_arguments, resolve_poses
+from visiwalk.cli.output import save_figure_atomic, write_json_atomic
+from visiwalk.maps import load_map
+from visiwalk.maps.errors import InputError
+from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, build_map_roadmap, plan
+
+#: Largest roadmap accepted on the command line.
+MAX_ROADMAP_SIZE = 200_000
+
+EXAMPLES = """examples:
+  visiwalk plan maps/examples/garcia2013.yaml --query paper -o plan.json --plot plan.png
+  visiwalk plan maps/examples/office.yaml --start 1.5 4 0 --goal 11 4 0 -o office.json
+  visiwalk plan maps/examples/office.yaml --query diagonal --seed 3 --roadmap-size 3000 \\
+      -o diagonal.json --plot diagonal.svg --plot-roadmap
+
+exit codes: 0 plan found, 3 no path (the reason on one line), 2 bad input."""
+
+
+def register(subparsers) -> None:
+    """Add the ``plan`` subcommand."""
+    parser = subparsers.add_parser(
+        "plan",
+        help="plan a path that keeps a landmark in view, with footprints",
+        description=(
+            "Plan a path for a disk-shaped differential-drive robot that keeps a landmark in its "
+            "field of view among obstacles (Garcia et al. 2013, Sec. II): optimal FOV-constrained "
+            "primitives between sub-goals found on an OMPL roadmap, and baseline footprints."
+        ),
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
+    add_pose_arguments(parser)
+    parser.add_argument("--seed", type=int, default=0, help="roadmap seed (default 0)")
+    parser.add_argument("--roadmap-size", type=int, default=DEFAULT_ROADMAP_SIZE, metavar="N",
+                        help=f"roadmap milestones (default {DEFAULT_ROADMAP_SIZE})")
+    parser.add_argument("--switch", choices=("rotate", "fov"), default="rotate",
+                        help="landmark changes: 'rotate' anywhere both are usable (turning in place), "
+                             "'fov' only where one heading sees both (default rotate)")
+    parser.add_argument("--strict-headings", action="store_true",
+                        help="the start and goal yaws must keep a landmark in view")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE", help="plan file (.json)")
+    parser.add_argument("--plot", metavar="FILE", help="write a figure (.png, .svg or .pdf)")
+    parser.add_argument("--plot-roadmap", action="store_true", help="draw the roadmap on the figure")
+    parser.set_defaults(handler=run)
+
+
+def _check_output(path: str, suffixes: tuple[str, ...], what: str) -> None:
+    target = Path(path)
+    if target.suffix.lower() not in suffixes:
+        raise InputError(f"{path}: {what} must end with " + " or ".join(suffixes))
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{path}: output folder {folder} does not exist")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, write the JSON (and the figure); exit code 0, or raise."""
+    from visiwalk.cli.plan_json import plan_to_json
+
+    _check_output(args.output, (".json",), "the plan file")
+    if args.plot:
+        _check_output(args.plot, (".png", ".svg", ".pdf"), "the figure")
+    if not 1 <= args.roadmap_size <= MAX_ROADMAP_SIZE:
+        raise InputError(f"--roadmap-size must be in [1, {MAX_ROADMAP_SIZE}], got {args.roadmap_size}")
+    if args.seed < 0:
+        raise InputError(f"--seed must be >= 0, got {args.seed}")
+    world = load_map(args.map).build_geometry()
+    start, goal = resolve_poses(args, world)
+    result = plan(world, start, goal, seed=args.seed, roadmap_size=args.roadmap_size,
+                  strict_headings=args.strict_headings, landmark_switch=args.switch)
+    parameters = {"seed": args.seed, "roadmap_size": args.roadmap_size, "switch": args.switch,
+                  "strict_headings": bool(args.strict_headings)}
+    document = plan_to_json(result, world, parameters)
+    figure = None
+    if args.plot:
+        from visiwalk.cli.plan_plot import plan_figure
+
+        roadmap = None
+        if args.plot_roadmap:
+            roadmap = result.roadmap or build_map_roadmap(world, args.roadmap_size, seed=args.seed)
+        figure = plan_figure(world, result, roadmap=roadmap)
+    write_json_atomic(args.output, document)
+    print(
+        f"{world.name}: {len(result.subsegments)} sub-segments "
+        f"({', '.join(segment.word for segment in result.subsegments[:5])}"
+        f"{', ...' if len(result.subsegments) > 5 else ''}), {result.length:.3f} m, "
+        f"{len(result.footprints)} footsteps, roadmap {result.stats.roadmap_size} vertices, "
+        f"depth {result.stats.recursion_depth}, {result.stats.planning_time * 1e3:.0f} ms"
+    )
+    print(f"wrote {args.output}")
+    if figure is not None:
+        save_figure_atomic(figure, args.plot)
+        print(f"wrote {args.plot}")
+    return 0

@@ -1,0 +1,100 @@
+"""Drawing a global plan: map, shadows, roadmap, sub-goals, primitives, footprints.
+
+matplotlib is imported lazily (inside the functions) and no GUI backend is
+selected: figures are ``matplotlib.figure.Figure`` objects. Colours: each
+sub-segment's path takes its landmark's colour (as in the map figures), left
+soles red, right soles blue.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from visiwalk.cli.map_plot import LANDMARK_COLOURS, draw_map, new_figure
+
+LEFT_COLOUR = "tab:red"
+RIGHT_COLOUR = "tab:blue"
+
+
+def draw_roadmap(axes, roadmap, *, colour: str = "0.6") -> None:
+    """Draw every roadmap edge as a thin line and the milestones as dots."""
+    from matplotlib.collections import LineCollection
+
+    if roadmap is None or roadmap.size == 0:
+        return
+    segments = np.stack([roadmap.vertices[roadmap.edges[:, 0]], roadmap.vertices[roadmap.edges[:, 1]]],
+                        axis=1)
+    axes.add_collection(LineCollection(segments, colors=colour, linewidths=0.25, alpha=0.6, zorder=1,
+                                       label=f"roadmap ({roadmap.size} milestones)"))
+    axes.plot(roadmap.vertices[:, 0], roadmap.vertices[:, 1], ".", color=colour, markersize=1.0,
+              zorder=1)
+
+
+def draw_soles(axes, footprints, foot_length: float, foot_width: float) -> None:
+    """Draw the sole rectangles at their yaw (left red, right blue)."""
+    from matplotlib.patches import Polygon
+
+    half_length, half_width = foot_length / 2.0, foot_width / 2.0
+    local = np.array([[half_length, half_width], [-half_length, half_width],
+                      [-half_length, -half_width], [half_length, -half_width]])
+    labelled = set()
+    for step in footprints:
+        c, s = math.cos(step.pose.yaw), math.sin(step.pose.yaw)
+        corners = np.column_stack([step.pose.x + c * local[:, 0] - s * local[:, 1],
+                                   step.pose.y + s * local[:, 0] + c * local[:, 1]])
+        colour = LEFT_COLOUR if step.side == "left" else RIGHT_COLOUR
+        label = None if step.side in labelled else f"{step.side} sole"
+        labelled.add(step.side)
+        axes.add_patch(Polygon(corners, closed=True, facecolor=colour, alpha=0.25, edgecolor=colour,
+                               lw=0.6, zorder=4, label=label))
+
+
+def plan_figure(world, result, *, roadmap=None, title: str | None = None):
+    """The picture of ``visiwalk plan --plot``.
+
+    Args:
+        world: The :class:`visiwalk.maps.Map`.
+        result: The :class:`visiwalk.planner.global_planner.GlobalPlan`.
+        roadmap: A roadmap to draw (``--plot-roadmap``), or None.
+        title: Figure title (a default summary otherwise).
+
+    Returns:
+        A ``matplotlib.figure.Figure``.
+
+    """
+    figure, axes = new_figure(8.0, 6.5)
+    draw_map(axes, world)
+    draw_roadmap(axes, roadmap)
+    if result.roadmap_path is not None:
+        points = result.roadmap_path.points
+        axes.plot(points[:, 0], points[:, 1], color="0.25", lw=0.9, ls=":", zorder=3,
+                  label="shortest roadmap path")
+    drawn = set()
+    for segment in result.subsegments:
+        index = world.landmark_index(segment.landmark)
+        colour = LANDMARK_COLOURS[index % len(LANDMARK_COLOURS)]
+        rows = segment.path.sample(0.02)
+        label = None if segment.landmark in drawn else f"primitives keeping {segment.landmark} in view"
+        drawn.add(segment.landmark)
+        axes.plot(rows[:, 0], rows[:, 1], color=colour, lw=1.8, zorder=5, label=label)
+    draw_soles(axes, result.footprints, world.robot.foot_length, world.robot.foot_width)
+    arrow = 0.3
+    for position, pose in enumerate(result.subgoals):
+        axes.plot(pose.x, pose.y, "o", color="white", markeredgecolor="black", markersize=5, zorder=7,
+                  label="sub-goal q_s" if position == 0 else None)
+        axes.arrow(pose.x, pose.y, arrow * math.cos(pose.yaw), arrow * math.sin(pose.yaw), width=0.012,
+                   color="black", length_includes_head=True, zorder=7)
+    for pose, marker, name in ((result.start, "o", "start"), (result.goal, "X", "goal")):
+        axes.plot(pose.x, pose.y, marker=marker, color="tab:green", markeredgecolor="black",
+                  markersize=9, ls="none", zorder=8, label=name)
+        axes.arrow(pose.x, pose.y, 1.5 * arrow * math.cos(pose.yaw), 1.5 * arrow * math.sin(pose.yaw),
+                   width=0.02, color="tab:green", length_includes_head=True, zorder=8)
+    if title is None:
+        words = ", ".join(segment.word for segment in result.subsegments[:6])
+        more = ", ..." if len(result.subsegments) > 6 else ""
+        title = (f"{world.name}: {len(result.subsegments)} sub-segments ({words}{more}), "
+                 f"{result.length:.2f} m, {len(result.footprints)} footsteps")
+    axes.set_title(title, fontsize=9)
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    return figure
