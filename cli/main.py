@@ -20,6 +20,7 @@ from visiwalk.maps.errors import VisiwalkError
 COMMAND_MODULES: tuple[str, ...] = (
     "visiwalk.cli.map_command",
     "visiwalk.cli.demo_command",
+    "visiwalk.cli.plan_command",
     "visiwalk.cli.field_command",
     "visiwalk.cli.pg_command",
 )
