@@ -56,8 +56,9 @@ def halfplanes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def reachability_vertices(parameters: WalkingParameters, side: str) -> np.ndarray:
-    """Vertices (m, counter-clockwise) of the region where a foot of ``side`` may
-    land, in the frame of the previous (opposite) foot.
+    """Vertices (m, counter-clockwise) of the landing region of a foot of ``side``.
+
+    The region is expressed in the frame of the previous (opposite) foot.
     """
     vertices = np.stack([parameters.reachability_x, parameters.reachability_y], axis=1).astype(float)
     if side == "left":

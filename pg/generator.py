@@ -164,10 +164,10 @@ class PatternGenerator:
         return self.stop_sample is not None and self.iteration >= self.stop_sample
 
     def request_stop(self) -> None:
-        """Close the stance: one more free footstep (placed by the QP to stop
-        the CoM), then the closing step beside it, then double support.
+        """Close the stance: one more free footstep, then the closing step beside it.
 
-        During the initial double support the robot simply stays in it.
+        The free footstep is placed by the QP to stop the CoM; double support
+        follows the closing step. During the initial double support the robot simply stays in it.
         """
         if self.stopping:
             return
@@ -296,7 +296,8 @@ class PatternGenerator:
             op[ol["fov_low"]] = -mpc.INFINITY
             op[ol["fov_high"]] = mpc.INFINITY
         reference_time = time.perf_counter() - started
-        orientation = self._solve(self.orientation_qp, "orientation", softened_builder=mpc.build_orientation_qp)
+        orientation = self._solve(self.orientation_qp, "orientation",
+                                  softened_builder=mpc.build_orientation_qp)
         yaw_jerk = orientation[0].x[:n]
         slot_yaw = orientation[0].x[n:n + 2]
         trunk_prediction = self.prediction.Pps @ self.trunk + self.prediction.Ppu @ yaw_jerk
@@ -374,7 +375,8 @@ class PatternGenerator:
         raise SolverError(f"{label} QP failed, also with softened constraints",
                           iteration=self.iteration, status=f"{solution.status} / {recovered.status}",
                           state=(f"t={self.time:.2f}s com=({self.com_x[0]:.3f}, {self.com_y[0]:.3f}) "
-                                 f"trunk_yaw={self.trunk[0]:.3f} support={self.timeline.phase(self.iteration)[0]}"))
+                                 f"trunk_yaw={self.trunk[0]:.3f} "
+                                 f"support={self.timeline.phase(self.iteration)[0]}"))
 
     def support_region_steps(self, sample: int) -> tuple[int, int]:
         """Supporting step indices of ``sample`` (second :data:`NO_STEP` in single support)."""

@@ -1,13 +1,13 @@
-"""Cart-table (linear inverted pendulum) model with piecewise-constant CoM jerk.
+r"""Cart-table (linear inverted pendulum) model with piecewise-constant CoM jerk.
 
 One horizontal axis at a time, state ``ĉ = (c, ċ, c̈)`` (m, m/s, m/s²), input
 the CoM jerk ``c⃛`` (m/s³), constant over each sampling period ``T``:
 
 .. math::
 
-    ĉ_{k+1} = A ĉ_k + B c⃛_k, \\qquad
-    A = \\begin{bmatrix} 1 & T & T^2/2 \\\\ 0 & 1 & T \\\\ 0 & 0 & 1 \\end{bmatrix}, \\qquad
-    B = \\begin{bmatrix} T^3/6 \\\\ T^2/2 \\\\ T \\end{bmatrix}
+    ĉ_{k+1} = A ĉ_k + B c⃛_k, \qquad
+    A = \begin{bmatrix} 1 & T & T^2/2 \\ 0 & 1 & T \\ 0 & 0 & 1 \end{bmatrix}, \qquad
+    B = \begin{bmatrix} T^3/6 \\ T^2/2 \\ T \end{bmatrix}
 
 and the centre of pressure (CoP) of a CoM at constant height ``h`` is
 ``z = c − (h/g) c̈``. Stacking ``N`` steps gives the prediction matrices of

@@ -40,8 +40,9 @@ def hip_bounds(side: str | None, hip_min: float, hip_max: float) -> tuple[float,
 
 
 def landmark_directions(positions_xy: np.ndarray, landmark_xy, reference: float) -> np.ndarray:
-    """Direction ψ (rad) from each position (n, 2) to the landmark, unwrapped
-    sample after sample starting near ``reference``.
+    """Direction ψ (rad) from each position (n, 2) to the landmark.
+
+    Unwrapped sample after sample, starting near ``reference``.
     """
     delta = np.asarray(landmark_xy, dtype=float) - np.asarray(positions_xy, dtype=float)
     directions = np.arctan2(delta[:, 1], delta[:, 0])

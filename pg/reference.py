@@ -82,8 +82,9 @@ def linearized_velocity_reference(direction: float, gradient, speed: float, node
 
 def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarray,
                        reference_yaw: float) -> np.ndarray:
-    """Heading target θ0 + ∇θ·(c_l − node) at predicted positions (n, 2), in rad,
-    unwrapped near ``reference_yaw``; the correction is clipped to ±π/4.
+    """Heading target θ0 + ∇θ·(c_l − node) at predicted positions (n, 2), in rad.
+
+    Unwrapped near ``reference_yaw``; the correction is clipped to ±π/4.
     """
     delta = np.asarray(positions_xy, dtype=float) - np.asarray(node_xy, dtype=float)
     correction = delta @ np.asarray(gradient, dtype=float)

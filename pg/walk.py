@@ -113,7 +113,8 @@ class ConstantReference:
     mode = "constant"
 
     def __init__(self, velocity_x: float, velocity_y: float, yaw_rate: float, parameters: WalkingParameters):
-        self.velocity_x, self.velocity_y, self.yaw_rate = float(velocity_x), float(velocity_y), float(yaw_rate)
+        self.velocity_x, self.velocity_y = float(velocity_x), float(velocity_y)
+        self.yaw_rate = float(yaw_rate)
         self._steps = np.arange(1, parameters.horizon + 1) * parameters.sampling_period
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
@@ -126,8 +127,9 @@ class ConstantReference:
 
 
 class StopReference:
-    """Closing the stance: yaw held (rad); zero velocity, or, with a target,
-    the affine velocity ``k (target − c)`` that settles the CoM on it (m).
+    """Closing the stance: yaw held, zero velocity or settling on a target.
+
+    With a target (m), the velocity reference is ``k (target − c)``.
 
     Args:
         yaw: Heading target in rad.
@@ -145,7 +147,8 @@ class StopReference:
             self._velocity = VelocityReference(np.zeros(4), self._zeros, self._zeros)
         else:
             k = float(gain)
-            self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]), self._zeros + k * float(target_xy[0]),
+            self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]),
+                                               self._zeros + k * float(target_xy[0]),
                                                self._zeros + k * float(target_xy[1]))
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
@@ -187,9 +190,11 @@ class FieldReference:
 
 
 class ApproachReference:
-    """Final approach: velocity ``k (goal − c)`` (affine in the predicted CoM,
-    like Eq. 6) and a heading along or against the motion, whichever keeps
-    the landmark closer to the optical axis (the FOV bounds clip it).
+    """Final approach: velocity ``k (goal − c)``, heading along or against the motion.
+
+    The velocity is affine in the predicted CoM, like Eq. 6; the heading is
+    the one of the two that keeps the landmark closer to the optical axis
+    (the FOV bounds clip it).
 
     Args:
         goal_xy: Goal position (m), estimated frame.
@@ -356,7 +361,7 @@ def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
         samples whose landmark bearing from the trunk is within ±φ).
     """
     com = result.com
-    totals = np.array([record.total_time for record in result.iterations]) if result.iterations else np.zeros(1)
+    totals = np.array([record.total_time for record in result.iterations] or [0.0])
     metrics = {
         "duration": float(com[-1, 0]),
         "footstep_count": len(result.footsteps),
@@ -379,7 +384,7 @@ def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
 
 
 def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
-                      start: Pose2D = Pose2D(0.0, 0.0, 0.0),
+                      start: Pose2D | None = None,
                       parameters: WalkingParameters | None = None,
                       solver: str = mpc.DEFAULT_SOLVER, stop: bool = True, jit: bool = False,
                       progress: Callable[[float], None] | None = None) -> WalkResult:
@@ -388,7 +393,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
     Args:
         velocity: ``(v_x, v_y, ω)`` in m/s, m/s, rad/s, in the trunk frame.
         duration: Walking time in s before the stop request.
-        start: Initial pose (CoM between the feet).
+        start: Initial pose (CoM between the feet), default the origin facing x.
         parameters: Walking parameters (HRP-2 defaults).
         solver: QP solver plugin.
         stop: After ``duration``, close the stance and stand in double support.
@@ -402,6 +407,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         SolverError: A QP failed even with softened constraints.
     """
     parameters = parameters or WalkingParameters()
+    start = start if start is not None else Pose2D(0.0, 0.0, 0.0)
     if not duration > 0.0:
         raise InputError(f"duration must be > 0 s, got {duration}")
     vx, vy, wz = (float(v) for v in velocity)

@@ -1,0 +1,53 @@
+"""``visiwalk pg`` end to end: files, JSON schema, exit codes."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import jsonschema
+import numpy as np
+from visiwalk.cli.main import main
+from visiwalk.cli.walk_json import walk_result_to_json, walk_schema
+from visiwalk.pg.walk import simulate_constant
+
+
+def test_pg_command_writes_valid_json_and_plot(tmp_path, capsys):
+    output = tmp_path / "pg.json"
+    plot = tmp_path / "pg.png"
+    code = main(["pg", "--vref", "0.2", "0", "0", "--duration", "3", "-o", str(output), "--plot", str(plot)])
+    assert code == 0
+    assert "footsteps" in capsys.readouterr().out
+    document = json.loads(output.read_text())
+    jsonschema.validate(document, walk_schema())
+    assert document["frame"] == "world" and document["solver"] == "daqp"
+    assert plot.stat().st_size > 10_000
+    com = np.array(document["com"])
+    assert np.allclose(np.diff(com[:, 0]), 0.1)
+    assert len(document["timings"]) == len(com) - 1
+    steps = document["footsteps"]
+    assert [step["index"] for step in steps] == list(range(len(steps)))
+    assert {step["side"] for step in steps} == {"left", "right"}
+    assert all(timing["position"]["status"] for timing in document["timings"])
+
+
+def test_pg_command_rejects_bad_input_and_writes_nothing(tmp_path, capsys):
+    output = tmp_path / "pg.json"
+    assert main(["pg", "--vref", "0.2", "0", "0", "--duration", "-1", "-o", str(output)]) == 2
+    assert "duration" in capsys.readouterr().err
+    assert main(["pg", "--vref", "0.2", "0", "0", "--duration", "2", "-o", str(output),
+                 "--plot", str(tmp_path / "pg.bmp")]) == 2
+    assert main(["pg", "--vref", "0.2", "0", "0", "--duration", "2", "--solver", "nope",
+                 "-o", str(output)]) == 2
+    assert not output.exists()
+
+
+def test_walk_json_roundtrip_matches_result():
+    result = simulate_constant((0.1, 0.05, 0.0), 2.0)
+    document = json.loads(json.dumps(walk_result_to_json(result), allow_nan=False))
+    jsonschema.validate(document, walk_schema())
+    assert len(document["footsteps"]) == len(result.footsteps)
+    np.testing.assert_allclose(np.array(document["cop"]), result.cop, atol=1e-9)
+    for step, row in zip(result.footsteps, document["footsteps"], strict=True):
+        assert math.isclose(row["yaw"], step.pose.yaw, abs_tol=1e-9)
+        assert row["t_end"] >= row["t_start"]

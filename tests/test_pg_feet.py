@@ -1,0 +1,79 @@
+"""Foot geometry against shapely (independent polygon code)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import MultiPoint, Point, Polygon
+from visiwalk.pg.feet import (
+    double_support_region,
+    halfplanes,
+    reachability_halfplanes,
+    reachability_vertices,
+    rotation,
+    single_support_region,
+)
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.support import SupportTimeline, horizon_layout
+
+PARAMETERS = WalkingParameters()
+# mpc.md: right foot relative to a left support.
+RIGHT_POLYGON = Polygon([(-0.28, -0.2), (-0.2, -0.3), (0.0, -0.4), (0.2, -0.3), (0.28, -0.2)])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-0.5, 0.5), st.floats(-0.6, 0.6), st.sampled_from(["left", "right"]))
+def test_reachability_halfplanes_match_polygon(x, y, side):
+    normals, offsets = reachability_halfplanes(PARAMETERS, side)
+    point = np.array([x, y])
+    mirrored = Polygon([(px, -py) for px, py in RIGHT_POLYGON.exterior.coords])
+    polygon = RIGHT_POLYGON if side == "right" else mirrored
+    inside = bool(np.all(normals @ point <= offsets + 1e-12))
+    distance = polygon.exterior.distance(Point(x, y))
+    if distance > 1e-9:
+        assert inside == polygon.contains(Point(x, y))
+
+
+def test_reachability_vertices_are_mirrored():
+    right = reachability_vertices(PARAMETERS, "right")
+    left = reachability_vertices(PARAMETERS, "left")
+    assert Polygon(right).equals(RIGHT_POLYGON)
+    assert np.isclose(Polygon(left).area, RIGHT_POLYGON.area)
+    assert np.all(left[:, 1] >= 0.2 - 1e-12)
+
+
+def test_halfplanes_reject_clockwise():
+    with pytest.raises(ValueError):
+        halfplanes(np.array([[0, 0], [0, 1], [1, 1], [1, 0]]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-3.1, 3.1))
+def test_double_support_is_convex_hull_of_soles(x, y, yaw):
+    left = np.array([x, y]) + rotation(yaw) @ np.array([0.0, 0.1])
+    right = np.array([x, y]) - rotation(yaw) @ np.array([0.0, 0.1])
+    region = double_support_region(PARAMETERS, left, right, yaw)
+    soles = [single_support_region(PARAMETERS, foot, yaw).corners() for foot in (left, right)]
+    hull = MultiPoint(np.vstack(soles)).convex_hull
+    assert Polygon(region.corners()).symmetric_difference(hull).area < 1e-9
+
+
+def test_timeline_and_layout():
+    timeline = SupportTimeline(8, 8, "left")
+    assert timeline.phase(0)[0] == (-1, 0)
+    assert timeline.phase(8)[0][0] == 0
+    assert timeline.phase(16)[0][0] == 1
+    assert timeline.side(1) == "right" and timeline.side(2) == "left" and timeline.side(-1) == "right"
+    layout = horizon_layout(timeline, 12, 16, {-1, 0})
+    # samples 13..28: 3 on step 0 (known), 8 on step 1 (slot 0), 5 on step 2 (slot 1)
+    assert layout.fixed_mask.sum() == 3
+    assert layout.slot_select[:, 0].sum() == 8 and layout.slot_select[:, 1].sum() == 5
+    assert list(layout.slot_step) == [1, 2]
+    layout = horizon_layout(timeline, 12, 16, {-1, 0, 1})
+    assert layout.fixed_mask.sum() == 11 and not layout.slot_used[1]
+    closing = timeline.with_closing_step(2)
+    layout = horizon_layout(closing, 12, 16, {-1, 0})
+    # the final double support on (1, 2) with 2 not pinned yet is the sole of slot 0
+    assert layout.slot_select[:, 0].sum() == 13 and not layout.slot_used[1]
