@@ -28,19 +28,32 @@ is split at the landmark change closest to its middle instead of at the
 middle, so that both sides of the switch can be accepted.
 
 Headings. The synthesis leaves the start and goal headings free (turning in
-place costs nothing). A split pose m gets a heading that keeps its leg's
-landmark in view (at a landmark change, both landmarks), as close as possible
-to the direction of travel; m may then be used with every landmark l such
-that m is in ``F_l`` and that heading sees l. Consecutive sub-segments thus
-share their pose (q_s = p_{s+1}) and the in-place rotations at sub-goals
-(arrival heading -> q_s.yaw -> departure heading) stay inside the FOV of the
-landmarks involved. The start and goal poses are the user's: by default
-(``strict_headings=False``) every landmark whose free space contains them
-may be used, and the initial and final in-place rotations are only
-guaranteed to keep the landmark in view if the given yaws do
-(:attr:`PlanStats.start_heading_sees_landmark` tells); with
-``strict_headings=True`` the first and last landmark must be in view at the
-given yaws, or the start/goal is reported invalid.
+place costs nothing). During the recursion a split point m gets a heading
+that keeps its leg's landmark in view (at a landmark change, both landmarks
+when one heading can see both), as close as possible to the direction of
+travel; the halves meeting at m may use every landmark l such that m is in
+``F_l`` and that heading sees l (plus the landmarks of the legs at m). Once
+the chain is known, each sub-goal q_s = p_{s+1} gets its final yaw: the
+arrival heading of sub-segment s when it also sees the landmark of s + 1,
+else the heading nearest to it that sees both. The in-place rotations at a
+sub-goal (arrival heading -> q_s.yaw -> departure heading) then stay inside
+the FOV of the landmarks involved.
+
+Landmark switches (``landmark_switch``). With ``"fov"``, the roadmap path may
+change landmark only at a vertex where one heading sees both landmarks
+(their directions are at most 2 phi apart), so some landmark is in view at
+every instant. With ``"rotate"`` (default), it may change at any vertex in
+both free spaces; where no heading sees both, the robot turns in place from
+one landmark to the other and sight is lost during that turn. Such
+sub-goals are counted in :attr:`PlanStats.blind_switches`. (Two landmarks
+at opposite ends of a corridor can only be chained this way.)
+
+Start and goal yaws are the user's: by default (``strict_headings=False``)
+every landmark whose free space contains the start (goal) may be used, and
+the initial and final in-place rotations keep the landmark in view only if
+the given yaws do (:attr:`PlanStats.start_heading_sees_landmark` tells);
+with ``strict_headings=True`` the first and last landmark must be in view at
+the given yaws, or the start/goal is reported invalid.
 
 What is exact. Straight primitives (S) are checked exactly: the segment is
 tested against the polygon ``F_l`` with one ``covers`` predicate. Spirals (T)
@@ -64,8 +77,9 @@ terms, so it stays inside the disk of radius ``~ε / sin(phi)`` around them,
 hence in ``F_l`` as soon as ``ε / sin(phi) < c``; the piece is then accepted.
 Only non-generic pieces (a start or goal on the boundary of ``F_l``, a leg
 grazing it) can defeat this, so the recursion is guarded by a depth limit
-(:data:`MAX_DEPTH`) and a sub-problem count (:data:`MAX_SUBPROBLEMS`) and
-reports :class:`NoPathError` ``"recursion limit"`` instead of looping.
+(:data:`MAX_DEPTH`), a shortest splittable piece (:data:`MIN_SPLIT_LENGTH`)
+and a sub-problem count (:data:`MAX_SUBPROBLEMS`) and reports
+:class:`NoPathError` ``"recursion limit"`` instead of looping.
 Note that a straight roadmap leg is *not* a DDR path in general: a DDR
 moving on a line keeps the landmark in view only where
 ``rho >= h / sin(phi)`` (h the distance from the landmark to the line); the
@@ -101,6 +115,9 @@ MAX_DEPTH = 30
 
 #: Largest number of sub-problems before giving up.
 MAX_SUBPROBLEMS = 5000
+
+#: Pieces shorter than this (m) are not split further.
+MIN_SPLIT_LENGTH = 1e-6
 
 #: Largest distance between the spiral sample points that are checked, m.
 CHECK_STEP = 0.05
@@ -615,11 +632,11 @@ class _Recursion:
         direct = self.try_direct(p, p_allowed, q, q_allowed)
         if direct is not None:
             return [direct]
-        if depth >= MAX_DEPTH:
+        if depth >= MAX_DEPTH or piece.length < MIN_SPLIT_LENGTH:
             raise NoPathError(
                 "recursion limit",
                 f"no valid optimal path between ({p.x:.4f}, {p.y:.4f}) and ({q.x:.4f}, {q.y:.4f})"
-                f" after {MAX_DEPTH} splits (a piece grazing the free-space boundary?)",
+                f" after {depth} splits (a piece grazing the free-space boundary?)",
             )
         return self.split_and_solve(p, p_allowed, q, q_allowed, piece, depth + 1)
 
