@@ -63,7 +63,9 @@ polyline by at most ``ε = κ_max s² / 8`` with ``κ_max = sin(phi) / rho_min``
 the largest curvature on the arc, and the polyline must keep at least ε away
 from the boundary of ``F_l`` (``s`` is chosen so that ε <= 1e-4 m). In-place
 rotations are checked at their position. Every sample is also checked for
-``|bearing| <= phi``. ``F_l`` itself is conservative (polygonised disks err on
+``|bearing| <= phi`` (on a line at constant heading the bearing is monotone,
+so checking its two ends is exact; spirals hold ``|alpha| = phi`` by
+construction, rotations are sampled every 5°). ``F_l`` itself is conservative (polygonised disks err on
 the safe side, see :mod:`visiwalk.maps.model`).
 
 Termination. Each split halves the arc length of the piece (or cuts at a
@@ -697,8 +699,9 @@ class _Recursion:
         if found is None:
             raise NoPathError(
                 "no roadmap connection",
-                f"start ({start.x:.3f}, {start.y:.3f}) and goal ({goal.x:.3f}, {goal.y:.3f}) are"
-                f" in different components of the {built.size}-milestone roadmap",
+                f"no path from start ({start.x:.3f}, {start.y:.3f}) to goal ({goal.x:.3f},"
+                f" {goal.y:.3f}) on the {built.size}-milestone roadmap with landmark switches"
+                f" '{self.switch}'",
             )
         self.roadmap_path = found
         return found
