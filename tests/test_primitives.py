@@ -1,0 +1,89 @@
+"""Line, Spiral and Rotation: exact poses, lengths, bearings and curvature."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from visiwalk.maps.types import Pose2D
+from visiwalk.planner.primitives import Line, Rotation, Spiral
+
+
+def _bearing(rows: np.ndarray, landmark) -> np.ndarray:
+    direction = np.arctan2(landmark[1] - rows[:, 1], landmark[0] - rows[:, 0])
+    return (direction - rows[:, 2] + np.pi) % (2 * np.pi) - np.pi
+
+
+def test_line_moves_along_its_heading_forward_and_backward():
+    forward = Line(Pose2D(1.0, 2.0, math.pi / 6), 2.0, 1)
+    backward = Line(Pose2D(1.0, 2.0, math.pi / 6), 2.0, -1)
+    assert (forward.end.x, forward.end.y) == pytest.approx((1.0 + math.sqrt(3), 3.0))
+    assert (backward.end.x, backward.end.y) == pytest.approx((1.0 - math.sqrt(3), 1.0))
+    assert backward.end.yaw == pytest.approx(math.pi / 6)
+    rows = backward.sample(0.3)
+    assert rows.shape == (8, 3)
+    assert np.allclose(rows[:, 2], math.pi / 6)
+    assert np.hypot(*np.diff(rows[:, :2], axis=0).T).sum() == pytest.approx(2.0)
+    assert tuple(rows[-1, :2]) == pytest.approx((backward.end.x, backward.end.y))
+    assert backward.velocity_heading == pytest.approx(math.pi / 6 + math.pi)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(0.3, 6.0), st.floats(-math.pi, math.pi), st.floats(0.05, 1.5),
+    st.sampled_from([1, -1]), st.sampled_from([1, -1]), st.floats(0.0, 1.0),
+)
+def test_spiral_keeps_a_constant_bearing_and_matches_its_kinematics(rho0, psi0, phi, sign,
+                                                                     direction, fraction):
+    landmark = (0.7, -1.2)
+    alpha = sign * phi
+    heading = psi0 + math.pi - alpha
+    start = Pose2D(landmark[0] + rho0 * math.cos(psi0), landmark[1] + rho0 * math.sin(psi0), heading)
+    # A forward spiral reaches the landmark after rho0 / cos(alpha): stay short of it.
+    limit = rho0 / math.cos(alpha) if direction > 0 else 3.0 * rho0
+    length = 0.9 * fraction * limit
+    spiral = Spiral(start, length, direction, alpha, landmark)
+    s = np.linspace(0.0, length, 400)
+    rows = spiral.at(s)
+    assert np.abs(_bearing(rows, landmark) - alpha).max() < 1e-9
+    rho = np.hypot(rows[:, 0] - landmark[0], rows[:, 1] - landmark[1])
+    assert rho == pytest.approx(rho0 - direction * math.cos(alpha) * s, abs=1e-9)
+    if length > 1e-3:
+        fine = spiral.at(np.linspace(0.0, length, 4001))
+        polyline = np.hypot(*np.diff(fine[:, :2], axis=0).T).sum()
+        assert polyline == pytest.approx(length, rel=1e-6)
+        # Motion is direction * (cos theta, sin theta); yaw rate per metre v sin(alpha) / rho.
+        motion = np.diff(fine[:, :2], axis=0)
+        cosine = np.sum(motion * np.stack([np.cos(fine[:-1, 2]), np.sin(fine[:-1, 2])], 1), 1)
+        assert (direction * cosine > 0).all()
+        # Heading change = integral of v sin(alpha) / rho ds = -tan(alpha) ln(rho / rho0).
+        rho_fine = np.hypot(fine[:, 0] - landmark[0], fine[:, 1] - landmark[1])
+        turned = fine[:, 2] - fine[0, 2]
+        assert turned == pytest.approx(-math.tan(alpha) * np.log(rho_fine / rho0), abs=1e-8)
+        midpoint = 0.5 * (rho_fine[1:] + rho_fine[:-1])
+        rate = np.diff(fine[:, 2]) / (length / 4000)
+        assert rate == pytest.approx(direction * math.sin(alpha) / midpoint, rel=1e-3, abs=1e-6)
+    assert spiral.curvature == pytest.approx(direction * math.sin(alpha) / rho0)
+    end = spiral.end
+    assert (end.x, end.y) == pytest.approx(tuple(rows[-1, :2]), abs=1e-9)
+    sampled = spiral.sample(0.05)
+    assert tuple(sampled[0, :2]) == pytest.approx((start.x, start.y))
+    assert tuple(sampled[-1, :2]) == pytest.approx((end.x, end.y), abs=1e-12)
+
+
+def test_rotation_turns_in_place():
+    rotation = Rotation(Pose2D(1.0, -1.0, 3.0), 1.0)
+    assert rotation.length == 0.0
+    assert rotation.end.yaw == pytest.approx(4.0 - 2 * math.pi)
+    rows = rotation.sample(0.1, angle_step=0.25)
+    assert rows.shape == (5, 3)
+    assert np.allclose(rows[:, :2], (1.0, -1.0))
+    assert rows[-1, 2] - rows[0, 2] == pytest.approx(1.0)
+
+
+def test_bad_sampling_step_is_rejected():
+    with pytest.raises(ValueError, match="positive"):
+        Line(Pose2D(0.0, 0.0, 0.0), 1.0, 1).sample(0.0)
