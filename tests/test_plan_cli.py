@@ -153,3 +153,24 @@ def test_the_schema_rejects_what_it_must(tmp_path, capsys):
 def test_help_lists_examples(capsys):
     assert main(["plan", "--help"]) == 0
     assert "examples:" in capsys.readouterr().out
+
+
+def test_another_process_writes_the_same_plan(tmp_path, capsys):
+    import subprocess
+    import sys
+
+    here, there = tmp_path / "here.json", tmp_path / "there.json"
+    arguments = [str(EXAMPLES / "office.yaml"), "--query", "across", "--seed", "11",
+                 "--roadmap-size", "700"]
+    assert run(capsys, *arguments, "-o", here)[0] == 0
+    completed = subprocess.run(
+        [sys.executable, "-c", "import sys; from visiwalk.cli.main import main; sys.exit(main(sys.argv[1:]))",
+         "plan", *arguments, "-o", str(there)],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert completed.returncode == 0, completed.stderr
+    assert "leaked" not in completed.stderr
+    documents = [json.loads(path.read_text()) for path in (here, there)]
+    for document in documents:
+        document["stats"] = {key: value for key, value in document["stats"].items() if "time" not in key}
+    assert documents[0] == documents[1]
