@@ -95,19 +95,19 @@ class PatternGenerator:
         first_support: Side of the first single-support foot.
         landmark: Landmark to keep in the field of view (m), or None.
         fov_half_angle: FOV half-angle φ (rad) for ``landmark``.
-        jit: Compile the QP data functions with a C compiler.
+        compiled: Compile the QP data functions (C code generation, cached on disk).
     """
 
     def __init__(self, parameters: WalkingParameters, start: Pose2D,
                  solver: str = mpc.DEFAULT_SOLVER, first_support: str = "left",
-                 landmark=None, fov_half_angle: float | None = None, jit: bool = False):
+                 landmark=None, fov_half_angle: float | None = None, compiled: bool = True):
         self.parameters = parameters
         self.solver = solver
-        self.jit = jit
+        self.compiled = compiled
         n = parameters.horizon
         self.horizon = n
-        self.position_qp, self.position_layout = mpc.build_position_qp(parameters, solver, jit)
-        self.orientation_qp, self.orientation_layout = mpc.build_orientation_qp(parameters, solver, jit)
+        self.position_qp, self.position_layout = mpc.build_position_qp(parameters, solver, compiled)
+        self.orientation_qp, self.orientation_layout = mpc.build_orientation_qp(parameters, solver, compiled)
         self.position_qp.reset_warm_start()
         self.orientation_qp.reset_warm_start()
         self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
@@ -131,8 +131,10 @@ class PatternGenerator:
         self.predicted_xy = np.tile([start.x, start.y], (n, 1))
         self.stop_sample: int | None = None
         self.last_jerk = np.zeros(3)
-        self._position_parameters = self.position_qp.parameters
-        self._orientation_parameters = self.orientation_qp.parameters
+        self._position_views = {name: self.position_qp.parameters[part]
+                                for name, part in self.position_layout.slices.items()}
+        self._orientation_views = {name: self.orientation_qp.parameters[part]
+                                   for name, part in self.orientation_layout.slices.items()}
 
     # ------------------------------------------------------------------ state
 
@@ -226,10 +228,7 @@ class PatternGenerator:
         half_width = np.full(n, p.cop_half_width)
         hip_low = np.zeros(n)
         hip_high = np.zeros(n)
-        steps = layout.support_steps
-        change = np.flatnonzero(np.any(np.diff(steps, axis=0) != 0, axis=1)) + 1
-        for begin, end in zip(np.r_[0, change], np.r_[change, n], strict=True):
-            first, second = int(steps[begin, 0]), int(steps[begin, 1])
+        for begin, end, (first, second) in layout.segments:
             if second == NO_STEP:
                 side = self.timeline.side(first)
                 hip_low[begin:end], hip_high[begin:end] = hip_bounds(side, p.hip_yaw_min, p.hip_yaw_max)
@@ -262,101 +261,103 @@ class PatternGenerator:
         started = time.perf_counter()
         p = self.parameters
         n = self.horizon
+        timeline = self.timeline
         self._freeze()
-        layout = horizon_layout(self.timeline, self.iteration, n, self.known)
+        layout = horizon_layout(timeline, self.iteration, n, self.known)
         center, fixed_yaw, half_length, half_width, hip_low, hip_high = self._support_geometry(layout)
         mask = layout.fixed_mask
         select = layout.slot_select
-        slot_steps = [int(s) for s in layout.slot_step]
+        first_slot = int(layout.slot_step[0])
+        slot_steps = (first_slot, first_slot + 1)
         used = layout.slot_used
-        previous = self.known[slot_steps[0] - 1]
+        unused = ~used
+        previous = self.known[first_slot - 1]
         trunk_yaw = float(self.trunk[0])
+        fixed_yaw *= mask
 
         # ---------------------------------------------------------- orientation QP
-        yaw_reference = np.asarray(reference.orientation(self.predicted_xy, trunk_yaw), dtype=float)
-        op = self._orientation_parameters
-        ol = self.orientation_layout.slices
-        op[ol["state"]] = self.trunk
-        op[ol["reference"]] = yaw_reference
-        op[ol["select"]] = select.ravel(order="F")
-        op[ol["fixed_yaw"]] = fixed_yaw * mask
-        op[ol["hip_low"]] = hip_low
-        op[ol["hip_high"]] = hip_high
-        op[ol["previous_yaw"]] = previous[2]
-        op[ol["slot_enable"]] = used
-        op[ol["slot_weight"]] = ~used
-        op[ol["slot_nominal"]] = [self.last_slots.get(s, previous)[2] for s in slot_steps]
+        o = self._orientation_views
+        o["state"][:] = self.trunk
+        o["reference"][:] = reference.orientation(self.predicted_xy, trunk_yaw)
+        o["select"][:] = select.T.ravel()
+        o["fixed_yaw"][:] = fixed_yaw
+        o["hip_low"][:] = hip_low
+        o["hip_high"][:] = hip_high
+        o["previous_yaw"][0] = previous[2]
+        o["slot_enable"][:] = used
+        o["slot_weight"][:] = unused
+        last_slots = self.last_slots
+        o["slot_nominal"][:] = (last_slots.get(slot_steps[0], previous)[2],
+                                last_slots.get(slot_steps[1], previous)[2])
         if self.landmark is not None:
-            offset = np.asarray(estimate_offset[:2], dtype=float)
-            low, high = fov_bounds(self.predicted_xy + offset, self.landmark, self.fov_half_angle,
-                                   p.fov_margin, trunk_yaw + estimate_offset[2])
-            op[ol["fov_low"]] = low - estimate_offset[2]
-            op[ol["fov_high"]] = high - estimate_offset[2]
-        else:
-            op[ol["fov_low"]] = -mpc.INFINITY
-            op[ol["fov_high"]] = mpc.INFINITY
+            low, high = fov_bounds(self.predicted_xy + estimate_offset[:2], self.landmark,
+                                   self.fov_half_angle, p.fov_margin, trunk_yaw + estimate_offset[2])
+            o["fov_low"][:] = low - estimate_offset[2]
+            o["fov_high"][:] = high - estimate_offset[2]
+        else:  # the QP objects are shared between generators: always overwrite
+            o["fov_low"][:] = -mpc.INFINITY
+            o["fov_high"][:] = mpc.INFINITY
         reference_time = time.perf_counter() - started
         orientation = self._solve(self.orientation_qp, "orientation",
                                   softened_builder=mpc.build_orientation_qp)
-        yaw_jerk = orientation[0].x[:n]
-        slot_yaw = orientation[0].x[n:n + 2]
+        yaw_solution = orientation[0].x
+        yaw_jerk = yaw_solution[:n]
+        slot_yaw = yaw_solution[n:n + 2]
         trunk_prediction = self.prediction.Pps @ self.trunk + self.prediction.Ppu @ yaw_jerk
 
         # ---------------------------------------------------------- position QP
         reference_started = time.perf_counter()
         velocity = reference.velocity(trunk_prediction)
-        support_yaw = fixed_yaw * mask + select @ slot_yaw
-        pp = self._position_parameters
-        pl = self.position_layout.slices
-        pp[pl["com_x"]] = self.com_x
-        pp[pl["com_y"]] = self.com_y
-        pp[pl["linearization"]] = velocity.linearization
-        pp[pl["reference_x"]] = velocity.reference_x
-        pp[pl["reference_y"]] = velocity.reference_y
-        pp[pl["select"]] = op[ol["select"]]
-        pp[pl["fixed_x"]] = center[:, 0] * mask
-        pp[pl["fixed_y"]] = center[:, 1] * mask
-        pp[pl["cos"]] = np.cos(support_yaw)
-        pp[pl["sin"]] = np.sin(support_yaw)
-        pp[pl["half_length"]] = half_length
-        pp[pl["half_width"]] = half_width
-        pp[pl["previous_xy"]] = previous[:2]
-        kin_yaw = np.array([previous[2], slot_yaw[0]])
-        pp[pl["kin_cos"]] = np.cos(kin_yaw)
-        pp[pl["kin_sin"]] = np.sin(kin_yaw)
-        pp[pl["kin_mirror"]] = [1.0 if self.timeline.side(s) == "right" else -1.0 for s in slot_steps]
-        pp[pl["kin_enable"]] = used
-        pp[pl["slot_weight"]] = ~used
-        nominal = []
+        support_yaw = fixed_yaw + select @ slot_yaw
+        v = self._position_views
+        v["com_x"][:] = self.com_x
+        v["com_y"][:] = self.com_y
+        v["linearization"][:] = velocity.linearization
+        v["reference_x"][:] = velocity.reference_x
+        v["reference_y"][:] = velocity.reference_y
+        v["select"][:] = o["select"]
+        v["fixed_x"][:] = center[:, 0] * mask
+        v["fixed_y"][:] = center[:, 1] * mask
+        np.cos(support_yaw, out=v["cos"])
+        np.sin(support_yaw, out=v["sin"])
+        v["half_length"][:] = half_length
+        v["half_width"][:] = half_width
+        v["previous_xy"][:] = previous[:2]
+        kin_yaw = (previous[2], float(slot_yaw[0]))
+        v["kin_cos"][:] = (math.cos(kin_yaw[0]), math.cos(kin_yaw[1]))
+        v["kin_sin"][:] = (math.sin(kin_yaw[0]), math.sin(kin_yaw[1]))
+        sides = (timeline.side(slot_steps[0]), timeline.side(slot_steps[1]))
+        v["kin_mirror"][:] = (1.0 if sides[0] == "right" else -1.0, 1.0 if sides[1] == "right" else -1.0)
+        v["kin_enable"][:] = used
+        v["slot_weight"][:] = unused
+        anchor = previous
         for slot, step_index in enumerate(slot_steps):
-            anchor = previous if slot == 0 else self.last_slots.get(slot_steps[0], previous)
-            lateral = side_sign(self.timeline.side(step_index)) * p.feet_distance
-            guess = self.last_slots.get(step_index,
-                                        (anchor[0] - math.sin(anchor[2]) * lateral,
-                                         anchor[1] + math.cos(anchor[2]) * lateral, anchor[2]))
-            nominal.append(guess[:2])
-        nominal = np.asarray(nominal)
-        pp[pl["slot_nominal_x"]] = nominal[:, 0]
-        pp[pl["slot_nominal_y"]] = nominal[:, 1]
+            guess = last_slots.get(step_index)
+            if guess is None:
+                lateral = side_sign(sides[slot]) * p.feet_distance
+                guess = (anchor[0] - math.sin(anchor[2]) * lateral, anchor[1] + math.cos(anchor[2]) * lateral)
+            v["slot_nominal_x"][slot] = guess[0]
+            v["slot_nominal_y"][slot] = guess[1]
+            anchor = last_slots.get(step_index, previous)
         reference_time += time.perf_counter() - reference_started
         position = self._solve(self.position_qp, "position", softened_builder=mpc.build_position_qp)
 
         # ---------------------------------------------------------- apply
         x = position[0].x
-        jerk_x, jerk_y = float(x[0]), float(x[n + 2])
-        foot_x, foot_y = x[n:n + 2], x[2 * n + 2:2 * n + 4]
+        jerk_x, jerk_y, jerk_yaw = float(x[0]), float(x[n + 2]), float(yaw_jerk[0])
         for slot, step_index in enumerate(slot_steps):
-            if used[slot] or step_index not in self.last_slots:
-                self.last_slots[step_index] = (float(foot_x[slot]), float(foot_y[slot]),
-                                               float(slot_yaw[slot]))
-        positions_x = self.prediction.Pps @ self.com_x + self.prediction.Ppu @ x[:n]
-        positions_y = self.prediction.Pps @ self.com_y + self.prediction.Ppu @ x[n + 2:2 * n + 2]
-        predicted = np.stack([positions_x, positions_y], axis=1)
-        self.predicted_xy = np.vstack([predicted[1:], predicted[-1:]])
+            if used[slot] or step_index not in last_slots:
+                last_slots[step_index] = (float(x[n + slot]), float(x[2 * n + 2 + slot]),
+                                          float(slot_yaw[slot]))
+        prediction = self.prediction
+        predicted = self.predicted_xy
+        predicted[:-1, 0] = (prediction.Pps @ self.com_x + prediction.Ppu @ x[:n])[1:]
+        predicted[:-1, 1] = (prediction.Pps @ self.com_y + prediction.Ppu @ x[n + 2:2 * n + 2])[1:]
+        predicted[-1] = predicted[-2]
         self.com_x = self.state_matrix @ self.com_x + self.control_vector * jerk_x
         self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_y
-        self.trunk = self.state_matrix @ self.trunk + self.control_vector * float(yaw_jerk[0])
-        self.last_jerk = np.array([jerk_x, jerk_y, float(yaw_jerk[0])])
+        self.trunk = self.state_matrix @ self.trunk + self.control_vector * jerk_yaw
+        self.last_jerk = np.array([jerk_x, jerk_y, jerk_yaw])
         record = IterationRecord(self.iteration, self.time, reference.mode,
                                  _record(*orientation), _record(*position), reference_time,
                                  time.perf_counter() - started)
@@ -367,7 +368,7 @@ class PatternGenerator:
         solution = qp.solve()
         if solution.found:
             return solution, None
-        soft, _ = softened_builder(self.parameters, self.solver, self.jit, True)
+        soft, _ = softened_builder(self.parameters, self.solver, self.compiled, True)
         soft.parameters[:] = qp.parameters
         recovered = soft.solve()
         if recovered.found and np.all(np.isfinite(recovered.x)):

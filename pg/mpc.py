@@ -37,10 +37,16 @@ the paper's foot-yaw jerks.
 from __future__ import annotations
 
 import functools
+import hashlib
+import logging
 import math
+import os
 import shutil
+import subprocess
+import tempfile
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -63,6 +69,8 @@ SOLVER_OPTIONS: dict[str, dict] = {
 
 #: Default solver: the fastest accurate one in ``benchmarks/mpc.py``.
 DEFAULT_SOLVER = "daqp"
+
+logger = logging.getLogger(__name__)
 
 #: Value standing for "no bound" in constraint bounds.
 INFINITY = 1e20
@@ -129,9 +137,53 @@ class ParameterLayout:
         return np.zeros(self.size)
 
 
-def compiler_available() -> bool:
-    """Whether a C compiler is on the PATH for CasADi's JIT."""
-    return shutil.which("gcc") is not None or shutil.which("cc") is not None
+def compiler() -> str | None:
+    """The C compiler used to compile QP data functions (``$CC``, gcc or cc), or None."""
+    for candidate in (os.environ.get("CC"), "gcc", "cc"):
+        if candidate and shutil.which(candidate):
+            return shutil.which(candidate)
+    return None
+
+
+def cache_directory() -> Path:
+    """Where compiled QP data functions are kept (``$VISIWALK_CACHE_DIR`` or the user cache)."""
+    configured = os.environ.get("VISIWALK_CACHE_DIR")
+    if configured:
+        return Path(configured)
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "visiwalk" / f"casadi-{ca.__version__}"
+
+
+def compile_function(function: ca.Function) -> ca.Function:
+    """Compile an SX function to a shared library (cached by content hash) and load it.
+
+    The C code comes from CasADi's code generator; the library name holds a
+    hash of the serialised function, so a change in the formulation or the
+    parameters builds a new one. Falls back to ``function`` itself (CasADi's
+    virtual machine) when no compiler is available or compilation fails.
+    """
+    cc = compiler()
+    if cc is None:
+        return function
+    digest = hashlib.sha256(function.serialize().encode()).hexdigest()[:20]
+    name = f"{function.name()}_{digest}"
+    try:
+        directory = cache_directory()
+        directory.mkdir(parents=True, exist_ok=True)
+        library = directory / f"{name}.so"
+        if not library.exists():
+            with tempfile.TemporaryDirectory(dir=directory) as scratch:
+                generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+                generator.add(function)
+                generator.generate(f"{scratch}{os.sep}")
+                built = Path(scratch) / f"{name}.so"
+                subprocess.run([cc, "-O1", "-fPIC", "-shared", str(Path(scratch) / f"{name}.c"),
+                                "-o", str(built)], check=True, capture_output=True)
+                os.replace(built, library)
+        return ca.external(function.name(), str(library))
+    except (OSError, subprocess.CalledProcessError, RuntimeError) as error:
+        logger.warning("cannot compile %s (%s); using CasADi's virtual machine", function.name(), error)
+        return function
 
 
 class ParametricQP:
@@ -147,7 +199,8 @@ class ParametricQP:
         upper: SX column, upper bounds of ``constraints``.
         solver: CasADi conic plugin name.
         options: Extra plugin options (merged over :data:`SOLVER_OPTIONS`).
-        jit: Compile the QP data function to machine code (needs a C compiler).
+        compiled: Compile the QP data function to machine code (C code
+            generation, cached on disk, see :func:`compile_function`).
         soften_weight: If set, build the softened QP instead: a free slack
             per constraint row, penalised by ``soften_weight/2 ‖ξ‖²``, so
             that ``lower ≤ constraints − ξ ≤ upper`` is always feasible.
@@ -155,7 +208,8 @@ class ParametricQP:
 
     def __init__(self, name: str, variables: ca.SX, parameters: ca.SX, objective: ca.SX,
                  constraints: ca.SX, lower: ca.SX, upper: ca.SX, solver: str = DEFAULT_SOLVER,
-                 options: dict | None = None, jit: bool = False, soften_weight: float | None = None):
+                 options: dict | None = None, compiled: bool = True,
+                 soften_weight: float | None = None):
         if solver not in SOLVER_OPTIONS:
             raise InputError(f"unknown QP solver {solver!r}; choose one of {', '.join(SOLVER_OPTIONS)}")
         started = time.perf_counter()
@@ -174,13 +228,10 @@ class ParametricQP:
         jacobian = ca.jacobian(constraints, variables)
         offset = ca.substitute(constraints, variables, zero)
         hessian = ca.densify(hessian) if hessian.nnz() == hessian.numel() else hessian
-        function_options = {}
-        if jit and compiler_available():
-            function_options = {"jit": True, "compiler": "shell",
-                                "jit_options": {"flags": ["-O2"], "verbose": False}}
         self.data = ca.Function(f"{name}_data", [parameters],
-                                [hessian, gradient0, jacobian, lower - offset, upper - offset],
-                                function_options)
+                                [hessian, gradient0, jacobian, lower - offset, upper - offset])
+        if compiled:
+            self.data = compile_function(self.data)
         plugin_options = dict(SOLVER_OPTIONS[solver])
         plugin_options.update(options or {})
         plugin_options["error_on_fail"] = False
@@ -382,22 +433,30 @@ def orientation_problem(parameters: WalkingParameters):
 
 
 @functools.lru_cache(maxsize=16)
-def build_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
-                      jit: bool = False, softened: bool = False) -> tuple[ParametricQP, ParameterLayout]:
-    """Build (once per arguments, cached) the position QP and its parameter layout."""
+def build_position_qp(
+    parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
+    softened: bool = False,
+) -> tuple[ParametricQP, ParameterLayout]:
+    """Build (once per arguments, cached) the position QP and its parameter layout.
+
+    The softened variant (a slack per row) is never compiled: it only runs
+    after a failure.
+    """
     u, p, objective, rows, lower, upper, layout = position_problem(parameters)
     weight = parameters.softening_weight * parameters.objective_scale if softened else None
-    qp = ParametricQP("position", u, p, objective, rows, lower, upper, solver, jit=jit,
-                      soften_weight=weight)
+    qp = ParametricQP("position", u, p, objective, rows, lower, upper, solver,
+                      compiled=compiled and not softened, soften_weight=weight)
     return qp, layout
 
 
 @functools.lru_cache(maxsize=16)
-def build_orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
-                         jit: bool = False, softened: bool = False) -> tuple[ParametricQP, ParameterLayout]:
+def build_orientation_qp(
+    parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
+    softened: bool = False,
+) -> tuple[ParametricQP, ParameterLayout]:
     """Build (once per arguments, cached) the orientation QP and its parameter layout."""
     u, p, objective, rows, lower, upper, layout = orientation_problem(parameters)
     weight = parameters.softening_weight * parameters.orientation_objective_scale if softened else None
-    qp = ParametricQP("orientation", u, p, objective, rows, lower, upper, solver, jit=jit,
-                      soften_weight=weight)
+    qp = ParametricQP("orientation", u, p, objective, rows, lower, upper, solver,
+                      compiled=compiled and not softened, soften_weight=weight)
     return qp, layout

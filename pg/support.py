@@ -110,6 +110,8 @@ class HorizonLayout:
         slot_step: (2,) step index of each slot.
         slot_used: (2,) whether the slot supports at least one predicted sample.
         slot_landing: (2,) landing sample of each slot's step.
+        segments: ``(begin, end, steps)`` runs of samples with the same support
+            (offsets in the horizon, end exclusive; ``steps`` as in ``support_steps``).
     """
 
     slot_select: np.ndarray
@@ -118,6 +120,7 @@ class HorizonLayout:
     slot_step: np.ndarray
     slot_used: np.ndarray
     slot_landing: np.ndarray
+    segments: tuple[tuple[int, int, tuple[int, int]], ...] = ()
 
 
 def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
@@ -141,6 +144,7 @@ def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
     slot_select = np.zeros((horizon, 2))
     fixed_mask = np.zeros(horizon)
     support_steps = np.full((horizon, 2), NO_STEP, dtype=int)
+    segments = []
     for begin, end, steps in timeline.segments(iteration + 1, horizon):
         if steps[0] in known_steps and (steps[1] == NO_STEP or steps[1] in known_steps):
             fixed_mask[begin:end] = 1.0
@@ -153,6 +157,8 @@ def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
         else:
             raise ValueError(f"sample support {steps} is neither known nor a footstep slot")
         support_steps[begin:end] = steps
+        segments.append((begin, end, steps))
     slot_used = slot_select.sum(axis=0) > 0.0
-    landing = np.array([timeline.landing_sample(int(step)) for step in slot_step])
-    return HorizonLayout(slot_select, fixed_mask, support_steps, slot_step, slot_used, landing)
+    landing = np.array([timeline.landing_sample(first_free), timeline.landing_sample(first_free + 1)])
+    return HorizonLayout(slot_select, fixed_mask, support_steps, slot_step, slot_used, landing,
+                         tuple(segments))

@@ -386,7 +386,7 @@ def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
 def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
                       start: Pose2D | None = None,
                       parameters: WalkingParameters | None = None,
-                      solver: str = mpc.DEFAULT_SOLVER, stop: bool = True, jit: bool = False,
+                      solver: str = mpc.DEFAULT_SOLVER, stop: bool = True, compiled: bool = True,
                       progress: Callable[[float], None] | None = None) -> WalkResult:
     """Walk with a constant robot-frame reference (Herdt's ``HerdtOnline vx vy ω``).
 
@@ -397,7 +397,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         parameters: Walking parameters (HRP-2 defaults).
         solver: QP solver plugin.
         stop: After ``duration``, close the stance and stand in double support.
-        jit: Compile the QP data functions.
+        compiled: Compile the QP data functions (cached on disk; needs a C compiler).
         progress: Called with the fraction done after each iteration.
 
     Returns:
@@ -411,7 +411,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
     if not duration > 0.0:
         raise InputError(f"duration must be > 0 s, got {duration}")
     vx, vy, wz = (float(v) for v in velocity)
-    generator = PatternGenerator(parameters, start, solver, _first_support(vy, wz), jit=jit)
+    generator = PatternGenerator(parameters, start, solver, _first_support(vy, wz), compiled=compiled)
     reference = ConstantReference(vx, vy, wz, parameters)
     recorder = _Recorder(generator)
     samples = round(duration / parameters.sampling_period)
@@ -435,7 +435,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
              goal_tolerance: float = 0.05, subgoal_tolerance: float = 0.2,
              approach_radius: float = 0.5,
              noise: LocalizationNoise | None = None, max_duration: float = 120.0,
-             jit: bool = False, progress: Callable[[float], None] | None = None) -> WalkResult:
+             compiled: bool = True, progress: Callable[[float], None] | None = None) -> WalkResult:
     """Walk through sub-segment heading fields to the last sub-goal (paper Sec. III-C, IV, V).
 
     Args:
@@ -458,7 +458,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         noise: Localisation noise on the estimate used by the references, the
             FOV bounds and the sub-goal tests; None for perfect localisation.
         max_duration: Give up (stop where the robot is) after this time, in s.
-        jit: Compile the QP data functions.
+        compiled: Compile the QP data functions (cached on disk; needs a C compiler).
         progress: Called with the fraction of ``max_duration`` done.
 
     Returns:
@@ -500,7 +500,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
     heading_error = math.remainder(first.heading - start.yaw, 2 * math.pi)
     lateral = first.speed * math.sin(first.direction - start.yaw)
     generator = PatternGenerator(parameters, start, solver, _first_support(lateral, heading_error),
-                                 landmark=landmark_xy, fov_half_angle=half_angle, jit=jit)
+                                 landmark=landmark_xy, fov_half_angle=half_angle, compiled=compiled)
     recorder = _Recorder(generator)
     max_samples = round(max_duration / parameters.sampling_period)
     active = 0

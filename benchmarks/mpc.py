@@ -1,0 +1,113 @@
+"""Whole MPC iteration time per solver, and its ratio to a bare daqp solve of the same position QP.
+
+A closed-loop straight walk at 0.2 m/s (the HerdtOnline 0.2 0 0 case) and a
+field-like curved reference (Eq. 6, coupled Hessian) are run with every
+solver; every iteration (references, orientation QP, position QP, build +
+solve) is timed. In the same run, each position QP is exported as dense
+numpy matrices and solved by the daqp Python package directly (the "bare"
+solve). Accuracy: the largest footstep deviation from the daqp walk.
+
+Usage: python benchmarks/mpc.py [--iterations N] [--solvers daqp qpoases ...] [--no-compile]
+Last line: ``mpc_iteration_median_us <value>`` for the default solver.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from ctypes import c_int
+
+import daqp
+import numpy as np
+from visiwalk.maps.errors import SolverError
+from visiwalk.maps.types import Pose2D
+from visiwalk.pg import mpc
+from visiwalk.pg.generator import PatternGenerator
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.reference import linearized_heading, linearized_velocity_reference
+from visiwalk.pg.walk import ConstantReference
+
+
+class CurvedReference:
+    mode = "nonholonomic"
+
+    def __init__(self, horizon):
+        self.horizon = horizon
+
+    def orientation(self, predicted_xy, trunk_yaw):
+        return linearized_heading(0.0, (0.0, 0.25), (0.0, 0.0), predicted_xy, trunk_yaw)
+
+    def velocity(self, trunk_prediction):
+        return linearized_velocity_reference(0.0, (0.0, 0.25), 0.2, (0.0, 0.0), self.horizon)
+
+
+def bare_daqp_seconds(matrices: mpc.QPMatrices, repeats: int = 5) -> float:
+    upper = np.minimum(matrices.uba, 1e30)
+    lower = np.maximum(matrices.lba, -1e30)
+    sense = np.zeros(len(upper), dtype=c_int)
+    hessian = np.ascontiguousarray(matrices.H)
+    constraint = np.ascontiguousarray(matrices.A)
+    best = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        daqp.solve(hessian, matrices.g, constraint, upper, lower, sense)
+        best.append(time.perf_counter() - started)
+    return float(np.median(best))
+
+
+def run(solver: str, reference_name: str, iterations: int, compiled: bool):
+    parameters = WalkingParameters()
+    generator = PatternGenerator(parameters, Pose2D(0.0, 0.0, 0.0), solver, "left",
+                                 compiled=compiled)
+    reference = (ConstantReference(0.2, 0.0, 0.0, parameters) if reference_name == "straight"
+                 else CurvedReference(parameters.horizon))
+    totals, saved, statuses = [], [], set()
+    for _ in range(iterations):
+        record = generator.step(reference)
+        totals.append(record.total_time)
+        statuses.add(record.position.status)
+        saved.append(generator.position_qp.parameters.copy())
+    # Bare solves after the loop, so that they do not disturb the timed iterations.
+    qp = generator.position_qp
+    bares = [bare_daqp_seconds(qp.matrices(parameters)) for parameters in saved]
+    footsteps = np.array([generator.known[step][:2] for step in sorted(generator.known)])
+    return np.array(totals[20:]), np.array(bares[20:]), footsteps, statuses
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=300)
+    parser.add_argument("--solvers", nargs="+",
+                        default=["daqp", "qpoases", "proxqp", "highs", "osqp", "qrqp"])
+    parser.add_argument("--no-compile", action="store_true",
+                        help="evaluate the QP data with CasADi's virtual machine instead of compiled C")
+    args = parser.parse_args()
+    default_median = None
+    for reference_name in ("straight", "curved"):
+        reference_steps = None
+        print(f"== {reference_name} reference, {args.iterations} iterations (first 20 discarded)")
+        print(f"{'solver':<9} {'median_us':>10} {'p90_us':>9} {'bare_daqp_us':>13} {'ratio':>6} "
+              f"{'max_footstep_dev_m':>19}  status")
+        for solver in args.solvers:
+            try:
+                totals, bares, steps, statuses = run(solver, reference_name, args.iterations,
+                                                     not args.no_compile)
+            except SolverError as error:
+                print(f"{solver:<9} failed: {error}")
+                continue
+            if reference_steps is None:
+                reference_steps = steps
+            count = min(len(steps), len(reference_steps))
+            deviation = float(np.max(np.abs(steps[:count] - reference_steps[:count])))
+            median = float(np.median(totals)) * 1e6
+            p90 = float(np.percentile(totals, 90)) * 1e6
+            bare_median = float(np.median(bares)) * 1e6
+            print(f"{solver:<9} {median:10.1f} {p90:9.1f} {bare_median:13.1f} {median / bare_median:6.2f} "
+                  f"{deviation:19.2e}  {','.join(sorted(statuses))[:40]}")
+            if solver == mpc.DEFAULT_SOLVER and reference_name == "straight":
+                default_median = median
+    print(f"mpc_iteration_median_us {default_median:.1f}")
+
+
+if __name__ == "__main__":
+    main()
