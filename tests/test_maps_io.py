@@ -181,3 +181,18 @@ def test_show_writes_picture_atomically(examples_dir, tmp_path, capsys):
     assert main(["map", "show", str(examples_dir / "office.yaml"), "--plot",
                  str(tmp_path / "missing" / "x.png")]) == 2
     assert list(tmp_path.iterdir()) == [target]
+
+
+@pytest.mark.parametrize("path", SHIPPED_MAPS, ids=lambda p: p.stem)
+def test_shipped_query_poses_are_free_and_face_a_landmark(path):
+    world = load_map(path)
+    for query in world.queries:
+        for pose in (query.start, query.goal):
+            facing = [
+                index
+                for index, landmark in enumerate(world.landmarks)
+                if world.is_free(index, pose.xy)
+                and abs(math.remainder(math.atan2(landmark.position[1] - pose.y, landmark.position[0] - pose.x)
+                                       - pose.yaw, 2 * math.pi)) <= world.sensor.fov_half_angle
+            ]
+            assert facing, (query.name, pose)

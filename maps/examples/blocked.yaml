@@ -13,4 +13,4 @@ obstacles:
   - {type: rectangle, name: wall_south, rect: [5.0, 1.4, 0.15, 1.4]}
   - {type: rectangle, name: wall_north, rect: [5.0, 4.6, 0.15, 1.4]}
 queries:
-  - {name: through_slot, start: [3.0, 3.0, 0.0], goal: [7.5, 3.0, 0.0], reachable: false}
+  - {name: through_slot, start: [3.0, 3.0, 3.1], goal: [7.5, 3.0, 3.1], reachable: false}

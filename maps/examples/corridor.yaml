@@ -14,4 +14,4 @@ obstacles:
   - {type: rectangle, name: pillar_3, rect: [12.0, 0.25, 0.25, 0.25]}
   - {type: circle, name: bin, center: [6.0, 2.6], radius: 0.2}
 queries:
-  - {name: end_to_end, start: [1.5, 1.5, 0.0], goal: [14.5, 1.5, 0.0]}
+  - {name: end_to_end, start: [1.5, 1.5, 3.1], goal: [14.5, 1.5, 0.0]}

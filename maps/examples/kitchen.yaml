@@ -12,4 +12,4 @@ obstacles:
   - {type: mesh, name: furniture, file: kitchen.obj, height: 0.5}
   - {type: rectangle, name: island, rect: [3.5, 4.5, 0.5, 0.3]}
 queries:
-  - {name: to_window, start: [1.5, 4.0, 0.0], goal: [7.0, 1.0, 0.0]}
+  - {name: to_window, start: [1.5, 4.0, 2.25], goal: [7.0, 1.0, 2.55]}

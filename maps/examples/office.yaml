@@ -1,3 +1,4 @@
+# Query yaws face a landmark, so the robot sees one from the first instant.
 # An open-plan office, 12 x 8 m, with desks, columns, a cabinet, a planter
 # (a polygon with a hole) and shelves; two landmarks on the walls.
 schema_version: 1
@@ -25,5 +26,5 @@ obstacles:
   - {type: rectangle, name: shelf, rect: [11.5, 6.5, 0.3, 1.2]}
   - {type: rectangle, name: partition, rect: [6.0, 7.2, 0.1, 0.8]}
 queries:
-  - {name: across, start: [1.5, 4.0, 0.0], goal: [11.0, 4.0, 0.0]}
-  - {name: diagonal, start: [3.0, 4.5, 0.0], goal: [10.5, 7.0, 1.57]}
+  - {name: across, start: [1.5, 4.0, 1.37], goal: [11.0, 4.0, -1.95]}
+  - {name: diagonal, start: [3.0, 4.5, 0.0], goal: [10.5, 7.0, -1.66]}
