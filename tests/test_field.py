@@ -1,0 +1,284 @@
+"""HeadingField: grid values, border-aware derivatives, lateral band, I/O and the CLI."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.ndimage import maximum_filter, minimum_filter
+from scipy.spatial import cKDTree
+from visiwalk.cli.main import main
+from visiwalk.maps.errors import InputError
+from visiwalk.planner.field import LOCUS_REGIONS, HeadingField
+from visiwalk.planner.synthesis import FOV, WORDS, optimal_path, synthesize
+
+GOAL = (-3.0, 0.0, 0.4)
+EXTENT = (-6.0, 3.0, -3.5, 3.5)
+
+
+@pytest.fixture(scope="module", params=[30.0, 45.0, 60.0], ids=lambda deg: f"phi{deg:g}")
+def field(request) -> HeadingField:
+    return HeadingField.compute(goal=GOAL, fov=FOV(math.radians(request.param)),
+                                landmark=(0.0, 0.0), extent=EXTENT, resolution=0.05,
+                                lateral_width=0.4)
+
+
+def _labels(field: HeadingField) -> np.ndarray:
+    return np.where(field.region >= 0, field.region.astype(int) * 3 + field.v.astype(int) + 1, -1)
+
+
+def test_grid_layout_and_values_match_the_synthesis(field):
+    assert field.shape == (field.y.size, field.x.size) == (141, 181)
+    assert field.x[0] == EXTENT[0] and field.x[-1] == pytest.approx(EXTENT[1])
+    assert field.goal.yaw == pytest.approx(0.4)
+    rng = np.random.default_rng(2)
+    for iy, ix in zip(rng.integers(0, field.shape[0], 60), rng.integers(0, field.shape[1], 60),
+                      strict=True):
+        start = (field.x[ix], field.y[iy])
+        if field.region[iy, ix] < 0:
+            continue
+        path = optimal_path(start, GOAL[:2], field.fov)
+        theta, v, omega = path.initial_control
+        assert field.length[iy, ix] == pytest.approx(path.length, rel=1e-9)
+        assert WORDS[field.region[iy, ix]] == path.word
+        assert math.remainder(field.theta[iy, ix] - theta, 2 * math.pi) == pytest.approx(0, abs=1e-7)
+        assert (field.v[iy, ix], field.omega[iy, ix]) == pytest.approx((v, omega))
+    goal_index = field.nearest_index(*GOAL[:2])
+    assert field.region[goal_index] == -1 and not field.derivative_valid[goal_index]
+
+
+def _check_derivatives_inside_smooth_regions(field: HeadingField) -> np.ndarray:
+    """Grid derivatives vs central differences (1e-6 m) of the exact synthesis."""
+    grid_x, grid_y = np.meshgrid(field.x, field.y)
+    labels = _labels(field)
+    # "Inside": the 7 x 7 neighbourhood is one smooth piece (theta* has a square-root
+    # profile at some borders, e.g. S T | T*T, where no grid derivative is accurate).
+    interior = (minimum_filter(labels, 7, mode="nearest") == maximum_filter(labels, 7, mode="nearest"))
+    interior &= labels >= 0
+    interior &= np.hypot(grid_x - field.landmark[0], grid_y - field.landmark[1]) > 0.3
+    assert field.derivative_valid[interior].all()
+    points = np.stack([grid_x[interior], grid_y[interior]], axis=-1)
+    epsilon = 1e-6
+    for offset, grid in (((epsilon, 0.0), field.dtheta_dx), ((0.0, epsilon), field.dtheta_dy)):
+        plus = synthesize(points + offset, field.goal.xy, field.fov, field.landmark)
+        minus = synthesize(points - np.array(offset), field.goal.xy, field.fov, field.landmark)
+        exact = np.remainder(plus.theta - minus.theta + np.pi, 2 * np.pi) - np.pi
+        exact /= 2 * epsilon
+        error = np.abs(grid[interior] - exact)
+        assert (error <= 0.03 * np.abs(exact) + 0.035).all(), error.max()
+    return interior
+
+
+def test_derivatives_agree_with_finite_differences_inside_smooth_regions(field):
+    interior = _check_derivatives_inside_smooth_regions(field)
+    assert interior.sum() > 15_000
+
+
+def test_derivatives_unwrap_the_heading_where_it_crosses_pi():
+    # Goal (3, 0): theta* ~ pi in the forward wedge beyond it (x > 3), wrapping to -pi.
+    field = HeadingField.compute(goal=(3.0, 0.0, 0.0), fov=FOV(math.radians(45.0)),
+                                 landmark=(0.0, 0.0), extent=(2.0, 7.0, -2.0, 2.0), resolution=0.05)
+    interior = _check_derivatives_inside_smooth_regions(field)
+    crossing = interior & (np.abs(field.theta) > math.pi - 0.05)
+    assert crossing.sum() > 50
+    assert (field.theta[crossing] > 0).any() and (field.theta[crossing] < 0).any()
+
+
+def test_derivatives_are_never_taken_across_a_discontinuity(field):
+    labels = _labels(field)
+    # Both x-neighbours in another piece: no x-derivative, so the cell is marked invalid.
+    isolated_x = np.zeros(labels.shape, dtype=bool)
+    isolated_x[:, 1:-1] = (labels[:, 1:-1] != labels[:, 2:]) & (labels[:, 1:-1] != labels[:, :-2])
+    isolated_y = np.zeros(labels.shape, dtype=bool)
+    isolated_y[1:-1] = (labels[1:-1] != labels[2:]) & (labels[1:-1] != labels[:-2])
+    assert not field.derivative_valid[isolated_x | isolated_y].any()
+    # Across the locus of in-place rotations theta* jumps by ~2 phi: the pieces differ.
+    jumps = np.abs(np.remainder(np.diff(field.theta, axis=1) + np.pi, 2 * np.pi) - np.pi)
+    big = jumps > 0.5
+    assert big.any()
+    assert (labels[:, 1:][big] != labels[:, :-1][big]).all() or (
+        np.hypot(*np.meshgrid(field.x[1:], field.y))[big] < 0.6).all()
+    valid = field.derivative_valid
+    assert np.abs(field.dtheta_dx[valid]).max() < 1.0 / field.resolution
+    assert (field.dtheta_dx[~valid] == 0).all() and (field.dtheta_dy[~valid] == 0).all()
+
+
+def _doc_locus(field: HeadingField, count: int = 20000) -> np.ndarray:
+    """The eye of synthesis.md from its own formulas (circle arc and spiral), world frame."""
+    phi = field.fov.half_angle
+    tau = -2 * math.tan(phi) * math.log(math.sin(phi))
+    rho_goal = 3.0
+    centre = math.sin(phi) ** 2 * np.exp(-1j * tau) * rho_goal / 2 * (1 + 1j / math.tan(phi))
+    radius = rho_goal * math.sin(phi) / 2
+    circle = centre + radius * np.exp(1j * np.linspace(0, 2 * math.pi, count))
+    angle = np.angle(circle)
+    arc = circle[(angle >= -tau - phi - 1e-12) & (angle <= -tau + 1e-12)]
+    psi = np.linspace(-tau, 0.0, count)
+    spiral = rho_goal * np.exp(psi / math.tan(phi)) * np.exp(1j * psi)
+    canonical = np.concatenate([arc, spiral])
+    world = np.concatenate([canonical, canonical.conjugate()]) * np.exp(1j * math.pi)
+    return np.stack([world.real, world.imag], axis=-1)
+
+
+def test_lateral_band_surrounds_the_locus_and_points_to_the_goal_side(field):
+    grid_x, grid_y = np.meshgrid(field.x, field.y)
+    locus = _doc_locus(field)
+    near = np.isin(field.region, LOCUS_REGIONS)
+    cells = np.stack([grid_x[near], grid_y[near]], axis=-1)
+    distance, _ = cKDTree(locus).query(cells)
+    lateral = field.lateral[near]
+    assert lateral.sum() > 100
+    half = 0.5 * field.lateral_width
+    assert (distance[lateral] <= half + 0.01).all()
+    assert (distance[~lateral] >= half - 0.01).all()
+    assert not field.lateral[~near].any()
+    assert (field.lateral_sign[field.lateral] == field.side[field.lateral]).all()
+    assert (field.lateral_sign[~field.lateral] == 0).all()
+    # Walking eps (-sin psi, cos psi) reduces the polar angle left to sweep to the goal.
+    band_x, band_y = grid_x[field.lateral], grid_y[field.lateral]
+    sign = field.lateral_sign[field.lateral]
+    psi = np.arctan2(band_y, band_x)
+    moved = psi + sign * 1e-3 / np.hypot(band_x, band_y)
+    before = np.abs(np.remainder(psi - math.pi + np.pi, 2 * np.pi) - np.pi)
+    after = np.abs(np.remainder(moved - math.pi + np.pi, 2 * np.pi) - np.pi)
+    assert (after < before).all()
+
+
+def test_linearization_modes(field):
+    band_iy, band_ix = np.argwhere(field.lateral)[len(np.argwhere(field.lateral)) // 2]
+    x, y = field.x[band_ix] + 0.01, field.y[band_iy] - 0.02
+    lateral = field.linearization(x, y)
+    assert lateral.mode == "lateral" and lateral.index == (band_iy, band_ix)
+    assert lateral.v == 0.0 and lateral.lateral_sign in (1, -1)
+    psi = math.atan2(lateral.y0, lateral.x0)
+    # Faces the landmark; heading derivatives are those of atan2(y, x) + pi.
+    facing = math.atan2(-lateral.y0, -lateral.x0)
+    assert math.remainder(lateral.theta0 - facing, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    rho2 = lateral.x0**2 + lateral.y0**2
+    assert (lateral.dtheta_dx, lateral.dtheta_dy) == pytest.approx((-lateral.y0 / rho2,
+                                                                    lateral.x0 / rho2))
+    assert lateral.velocity_direction == pytest.approx(
+        (-lateral.lateral_sign * math.sin(psi), lateral.lateral_sign * math.cos(psi)))
+    plain = field.linearization(-5.0, 1.0)
+    iy, ix = plain.index
+    assert plain.mode == "nonholonomic" and plain.lateral_sign == 0
+    assert abs(plain.x0 + 5.0) <= field.resolution / 2 and abs(plain.y0 - 1.0) <= field.resolution / 2
+    assert (plain.theta0, plain.dtheta_dx, plain.dtheta_dy, plain.v) == (
+        field.theta[iy, ix], field.dtheta_dx[iy, ix], field.dtheta_dy[iy, ix], field.v[iy, ix])
+    assert plain.velocity_direction == pytest.approx(
+        (plain.v * math.cos(plain.theta0), plain.v * math.sin(plain.theta0)))
+    assert field.theta_at(-5.0, 1.0) == plain.theta0
+    assert field.theta_at(np.array([-5.0, 0.0]), np.array([1.0, 3.0])).shape == (2,)
+    assert field.contains(0.0, 0.0) and not field.contains(3.5, 0.0)
+    assert field.contains(np.array([0.0, 9.0]), np.array([0.0, 0.0])).tolist() == [True, False]
+
+
+def test_width_zero_disables_the_band():
+    fov = FOV(math.radians(45.0))
+    field = HeadingField.compute(goal=GOAL, fov=fov, extent=(-4, 1, -2, 2), resolution=0.1,
+                                 lateral_width=0.0)
+    assert not field.lateral.any()
+
+
+def test_save_load_round_trip(field, tmp_path):
+    path = tmp_path / "field.npz"
+    field.save(path)
+    loaded = HeadingField.load(path)
+    for name in ("x", "y", "theta", "dtheta_dx", "dtheta_dy", "derivative_valid", "v", "omega",
+                 "length", "region", "side", "locus_distance", "lateral", "lateral_sign"):
+        original, copy = getattr(field, name), getattr(loaded, name)
+        assert copy.dtype == original.dtype and np.array_equal(copy, original), name
+    assert loaded.goal == field.goal and loaded.landmark == field.landmark
+    assert loaded.fov == field.fov and loaded.resolution == field.resolution
+    assert loaded.lateral_width == field.lateral_width
+    assert loaded.linearization(-1.0, 0.7) == field.linearization(-1.0, 0.7)
+
+
+def test_load_rejects_bad_files(tmp_path):
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a zip")
+    with pytest.raises(InputError, match="cannot read heading field"):
+        HeadingField.load(junk)
+    other = tmp_path / "other.npz"
+    np.savez(other, theta=np.zeros((2, 2)))
+    with pytest.raises(InputError, match="not a heading field"):
+        HeadingField.load(other)
+    with pytest.raises(InputError):
+        HeadingField.load(tmp_path / "missing.npz")
+
+
+def test_compute_rejects_bad_values():
+    fov = FOV(math.radians(30.0))
+    with pytest.raises(ValueError, match="resolution"):
+        HeadingField.compute(goal=GOAL, fov=fov, extent=EXTENT, resolution=0.0)
+    with pytest.raises(ValueError, match="xmin < xmax"):
+        HeadingField.compute(goal=GOAL, fov=fov, extent=(1, 0, 0, 1))
+    with pytest.raises(ValueError, match="goal coincides with the landmark"):
+        HeadingField.compute(goal=(1.0, 1.0, 0.0), fov=fov, landmark=(1.0, 1.0), extent=EXTENT)
+    with pytest.raises(ValueError, match="too large"):
+        HeadingField.compute(goal=GOAL, fov=fov, extent=(-1e3, 1e3, -1e3, 1e3), resolution=0.01)
+
+
+def test_wide_fov_field_is_straight_lines():
+    field = HeadingField.compute(goal=GOAL, fov=FOV(math.radians(120.0)), extent=(-5, 2, -2, 2),
+                                 resolution=0.1)
+    defined = field.region >= 0
+    assert set(np.unique(field.region[defined]).tolist()) <= {WORDS.index("S"), WORDS.index("S(O)S")}
+    grid_x, grid_y = np.meshgrid(field.x, field.y)
+    # Collinear behind-the-landmark nodes have length rho_Q + rho_P: also the distance.
+    assert field.length[defined] == pytest.approx(np.hypot(grid_x + 3, grid_y)[defined], abs=1e-9)
+
+
+# ---------------------------------------------------------------------------
+# CLI
+# ---------------------------------------------------------------------------
+
+
+def test_cli_writes_the_field_and_the_plot(tmp_path, capsys):
+    output, picture = tmp_path / "field.npz", tmp_path / "field.png"
+    code = main(["field", "--goal", "-3", "0", "0.4", "--landmark", "0", "0", "--fov", "30",
+                 "--extent", "-5", "2", "-2", "2", "--resolution", "0.05", "--lateral-width",
+                 "0.3", "-o", str(output), "--plot", str(picture), "--lateral"])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "heading field 141 x 81 nodes" in text and "wrote" in text
+    loaded = HeadingField.load(output)
+    assert loaded.lateral_width == 0.3 and loaded.goal.yaw == pytest.approx(0.4)
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--fov", "0"], "--fov must be a half angle in (0, 180)"),
+        (["--fov", "180"], "--fov must be a half angle in (0, 180)"),
+        (["--fov", "30", "--resolution", "0"], "--resolution must be > 0"),
+        (["--fov", "30", "--resolution", "-1"], "--resolution must be > 0"),
+        (["--fov", "30", "--lateral-width", "-0.1"], "--lateral-width must be >= 0"),
+        (["--fov", "30", "--extent", "1", "0", "0", "1"], "--extent must satisfy"),
+        (["--fov", "nan"], "finite"),
+    ],
+)
+def test_cli_rejects_bad_values_with_one_line(tmp_path, capsys, arguments, message):
+    output = tmp_path / "field.npz"
+    code = main(["field", "--goal", "-3", "0", "0", "--landmark", "0", "0", *arguments,
+                 "-o", str(output)])
+    assert code == 2
+    error = capsys.readouterr().err
+    assert message in error and error.count("\n") == 1
+    assert not output.exists()
+
+
+def test_cli_rejects_goal_at_landmark_and_bad_outputs(tmp_path, capsys):
+    base = ["field", "--landmark", "1", "1", "--fov", "30"]
+    assert main([*base, "--goal", "1", "1", "0", "-o", str(tmp_path / "f.npz")]) == 2
+    assert "at the landmark" in capsys.readouterr().err
+    assert main([*base, "--goal", "0", "0", "0", "-o", str(tmp_path / "f.txt")]) == 2
+    assert "must end with .npz" in capsys.readouterr().err
+    assert main([*base, "--goal", "0", "0", "0", "-o", str(tmp_path / "f.npz"), "--plot",
+                 str(tmp_path / "f.gif")]) == 2
+    assert "plot must end with" in capsys.readouterr().err
+    assert main([*base, "--goal", "0", "0", "0", "-o", str(tmp_path / "nowhere" / "f.npz")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
