@@ -58,6 +58,15 @@ def _check_derivatives_inside_smooth_regions(field: HeadingField) -> np.ndarray:
     interior &= labels >= 0
     interior &= np.hypot(grid_x - field.landmark[0], grid_y - field.landmark[1]) > 0.3
     assert field.derivative_valid[interior].all()
+    # Inside, the grid uses central differences of the unwrapped heading.
+    inner = interior[1:-1, 1:-1]
+    theta = field.theta
+    central_x = np.remainder(theta[1:-1, 2:] - theta[1:-1, :-2] + np.pi, 2 * np.pi) - np.pi
+    central_y = np.remainder(theta[2:, 1:-1] - theta[:-2, 1:-1] + np.pi, 2 * np.pi) - np.pi
+    assert field.dtheta_dx[1:-1, 1:-1][inner] == pytest.approx(
+        central_x[inner] / (2 * field.resolution), abs=1e-9)
+    assert field.dtheta_dy[1:-1, 1:-1][inner] == pytest.approx(
+        central_y[inner] / (2 * field.resolution), abs=1e-9)
     points = np.stack([grid_x[interior], grid_y[interior]], axis=-1)
     epsilon = 1e-6
     for offset, grid in (((epsilon, 0.0), field.dtheta_dx), ((0.0, epsilon), field.dtheta_dy)):
