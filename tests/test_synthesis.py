@@ -123,7 +123,10 @@ def _check_path(path: OptimalPath, start, goal, landmark, phi: float) -> None:
     assert np.abs(bearing(rows[away, :2], rows[away, 2], landmark)).max() <= phi + 1e-9
     steps = np.hypot(*np.diff(rows[:, :2], axis=0).T)
     assert steps.max(initial=0.0) <= step * (1 + 1e-9) + 1e-12
-    assert steps.sum() == pytest.approx(path.length, rel=1e-6, abs=1e-9)
+    # Chords of a spiral of curvature sin(phi)/rho are shorter by (kappa step)^2 / 24.
+    chord_error = (step / rho[away].min()) ** 2 / 12.0 if path.word != "S(O)S" else 0.0
+    assert steps.sum() <= path.length * (1 + 1e-12) + 1e-12
+    assert steps.sum() == pytest.approx(path.length, rel=1e-9 + chord_error, abs=1e-9)
     assert sum(segment.length for segment in path.segments) == pytest.approx(path.length, rel=1e-12)
     # Consecutive segments join exactly, headings included.
     for before, after in zip(path.segments, path.segments[1:], strict=False):
