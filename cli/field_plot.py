@@ -20,7 +20,7 @@ CATEGORIES: tuple[tuple[str, str], ...] = (
     ("S forward (wedge)", "#ffffbf"),
     ("S backward (lens)", "#d9ef8b"),
     ("S T", "#fdae61"),
-    ("S T*T", "#f46d43"),
+    ("S T*T", "#c2a5cf"),
     ("S T*T S", "#e34a33"),
     ("T*T", "#abd9e9"),
     ("T*T S", "#74add1"),
@@ -123,7 +123,9 @@ def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0)
                 if xmin <= point[0] <= xmax and ymin <= point[1] <= ymax:
                     axes.plot(point[0], point[1], "o", color="black", markersize=3.5, zorder=6)
                     axes.annotate(name, point, xytext=(4, 4), textcoords="offset points",
-                                  fontsize=8, zorder=6)
+                                  fontsize=8, zorder=6,
+                                  bbox=dict(boxstyle="round,pad=0.15", facecolor="white",
+                                            edgecolor="none", alpha=0.75))
     axes.plot(*field.landmark, marker="*", markersize=16, color="#ffd700",
               markeredgecolor="black", zorder=7, linestyle="none")
     axes.plot(*goal, marker="o", markersize=8, color="#d7191c", markeredgecolor="black", zorder=7)
