@@ -20,7 +20,11 @@ which separates the region borders, the locus of in-place rotations and the
 goal), one-sided (second order when possible) next to a border, and marked
 invalid (:attr:`HeadingField.derivative_valid` False, value 0) where no
 neighbour on an axis is in the same piece, at the goal, at the landmark and
-in the two cells around the landmark where ``theta*`` is singular.
+in the two cells around the landmark where ``theta*`` is singular. Note that
+``theta*`` is continuous but has a square-root profile (infinite slope) on
+some borders, e.g. ``S T`` | ``T*T`` where the line of ``S T`` shrinks to
+zero: derivatives within a few cells of such a border are one-sided and only
+indicative (about 3 % accurate from three cells away at 0.05 m).
 
 Lateral band (Sec. IV): cells of the regions touching the locus (``T S``,
 ``T*T``, ``T*T S``) whose distance to the locus is at most half the

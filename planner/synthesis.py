@@ -907,3 +907,9 @@ def rotation_locus(goal, fov: FOV, landmark=(0.0, 0.0), spacing: float = 0.01) -
         radius = np.concatenate([b * k.sin * np.sin(beta), b * np.exp(spiral_angle * k.cot)])
         angle = np.concatenate([beta - k.tau - phi, spiral_angle])
     return tuple(_to_world(goal, landmark, side, radius, angle) for side in (1, -1))
+
+
+__all__ = [
+    "FOV", "OptimalPath", "Synthesis", "UNDEFINED_REGION", "WORDS", "bearing", "optimal_path",
+    "rotation_locus", "special_points", "synthesize",
+]
