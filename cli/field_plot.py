@@ -46,36 +46,30 @@ def _categories(field: HeadingField) -> np.ndarray:
     return category
 
 
-def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0):
-    """The Fig. 3 style picture of a heading field.
+def draw_field(axes, field: HeadingField, *, lateral: bool = False, arrow_width: float = 0.0031,
+               alpha: float = 1.0, special: bool = True) -> np.ndarray:
+    """Draw a heading field on existing axes: regions, θ* arrows, the rotation locus.
 
     Args:
+        axes: Matplotlib axes.
         field: The field to draw.
-        lateral: Draw the lateral band and its lateral-motion arrows
-            (Fig. 3(b)) instead of theta* inside the band.
-        width: Figure width, in inches.
+        lateral: Draw the lateral band and its lateral-motion arrows (Fig. 3(b)).
+        arrow_width: Quiver shaft width, as a fraction of the axes width.
+        alpha: Opacity of the region colours (lower it to draw a walk on top).
+        special: Mark the special points C*, P2, P3.
 
     Returns:
-        A ``matplotlib.figure.Figure``.
-
+        The display category of every node (for legends).
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
     xmin, xmax, ymin, ymax = field.extent
     half = 0.5 * field.resolution
-    aspect = (ymax - ymin) / (xmax - xmin)
-    figure = Figure(figsize=(width, max(3.0, min(width * aspect * 0.78, 2.0 * width))))
-    axes = figure.subplots()
-    axes.set_aspect("equal")
-
     category = _categories(field)
     colours = [colour for _, colour in CATEGORIES]
     colour_map = ListedColormap(colours)
     norm = BoundaryNorm(np.arange(len(colours) + 1) - 0.5, len(colours))
-    axes.imshow(category, origin="lower", cmap=colour_map, norm=norm, interpolation="nearest",
+    axes.imshow(category, origin="lower", cmap=colour_map, norm=norm, interpolation="nearest", alpha=alpha,
                 extent=(xmin - half, xmax + half, ymin - half, ymax + half))
 
     band = field.lateral if lateral else np.zeros(field.shape, dtype=bool)
@@ -92,7 +86,7 @@ def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0)
                          indexing="ij")
     keep = (field.region[iy, ix] >= 0) & ~band[iy, ix]
     arrow_style = dict(angles="xy", scale_units="xy", scale=1.0 / (0.75 * spacing), pivot="mid",
-                       width=0.0022 * width / 9.0 * 1.4, headwidth=4.0, headlength=4.5,
+                       width=arrow_width, headwidth=4.0, headlength=4.5,
                        headaxislength=4.0)
     for forward, face, edge in ((True, "black", "black"), (False, "white", "black")):
         chosen = keep & ((field.v[iy, ix] > 0) == forward)
@@ -117,7 +111,7 @@ def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0)
     for points in rotation_locus(goal, field.fov, field.landmark,
                                  spacing=0.2 * field.resolution):
         axes.plot(points[:, 0], points[:, 1], color="#111111", linewidth=2.2, zorder=5)
-    if field.fov.half_angle < math.pi / 2:
+    if special and field.fov.half_angle < math.pi / 2:
         for name, points in special_points(goal, field.fov, field.landmark).items():
             for point in points:
                 if xmin <= point[0] <= xmax and ymin <= point[1] <= ymax:
@@ -126,6 +120,34 @@ def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0)
                                   fontsize=8, zorder=6,
                                   bbox=dict(boxstyle="round,pad=0.15", facecolor="white",
                                             edgecolor="none", alpha=0.75))
+    return category
+
+
+def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0):
+    """The Fig. 3 style picture of a heading field.
+
+    Args:
+        field: The field to draw.
+        lateral: Draw the lateral band and its lateral-motion arrows
+            (Fig. 3(b)) instead of theta* inside the band.
+        width: Figure width, in inches.
+
+    Returns:
+        A ``matplotlib.figure.Figure``.
+
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    xmin, xmax, ymin, ymax = field.extent
+    half = 0.5 * field.resolution
+    aspect = (ymax - ymin) / (xmax - xmin)
+    figure = Figure(figsize=(width, max(3.0, min(width * aspect * 0.78, 2.0 * width))))
+    axes = figure.subplots()
+    axes.set_aspect("equal")
+    category = draw_field(axes, field, lateral=lateral, arrow_width=0.0022 * width / 9.0 * 1.4)
+    goal = field.goal.xy
     axes.plot(*field.landmark, marker="*", markersize=16, color="#ffd700",
               markeredgecolor="black", zorder=7, linestyle="none")
     axes.plot(*goal, marker="o", markersize=8, color="#d7191c", markeredgecolor="black", zorder=7)
