@@ -19,7 +19,7 @@ import numpy as np
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
-from visiwalk.pg.feet import closing_foot, initial_feet, side_sign
+from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, side_sign
 from visiwalk.pg.lipm import PredictionMatrices, center_of_pressure, transition_matrices
 from visiwalk.pg.orientation import fov_bounds, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
@@ -177,8 +177,11 @@ class PatternGenerator:
             closing = 0
             settle_from = self.iteration
         else:
+            # The last free step must still be optimised after the request: skip
+            # the steps that are known or about to be frozen.
+            threshold = max(self.parameters.freeze_samples, 1)
             free = 1
-            while free in self.known:
+            while free in self.known or self.timeline.landing_sample(free) - self.iteration < threshold:
                 free += 1
             closing = free + 1
             settle_from = self.timeline.landing_sample(closing)
@@ -193,6 +196,22 @@ class PatternGenerator:
         previous = self.known[closing - 1]
         xy = closing_foot(self.parameters, previous[:2], previous[2], self.timeline.side(closing))
         self.known[closing] = (float(xy[0]), float(xy[1]), previous[2])
+
+    def final_stance(self):
+        """The CoP region of the final double support once the closing step is pinned, else None."""
+        closing = self.timeline.closing_step
+        if closing is None or closing not in self.known:
+            return None
+        a, b = self.known[closing - 1], self.known[closing]
+        left, right = (a, b) if self.timeline.side(closing - 1) == "left" else (b, a)
+        return double_support_region(self.parameters, left[:2], right[:2], a[2])
+
+    def set_landmark(self, landmark, fov_half_angle: float | None) -> None:
+        """Change the landmark kept in view (None: no FOV constraint)."""
+        if landmark is not None and fov_half_angle is None:
+            raise ValueError("a landmark needs fov_half_angle")
+        self.landmark = None if landmark is None else np.asarray(landmark, dtype=float)
+        self.fov_half_angle = fov_half_angle
 
     def support_yaw(self) -> float:
         """Yaw (rad, unwrapped) of the current support foot (the closing one when stopping)."""
@@ -219,7 +238,7 @@ class PatternGenerator:
         self._pin_closing_step()
 
     def _support_geometry(self, layout):
-        """Per-sample known CoP centre, yaw and half extents, and hip bounds."""
+        """Per-sample known CoP centre, yaw and half extents, hip bounds, closing segments."""
         p = self.parameters
         n = self.horizon
         center = np.zeros((n, 2))
@@ -228,8 +247,16 @@ class PatternGenerator:
         half_width = np.full(n, p.cop_half_width)
         hip_low = np.zeros(n)
         hip_high = np.zeros(n)
+        closing = []
         for begin, end, (first, second) in layout.segments:
-            if second == NO_STEP:
+            if second != NO_STEP and second not in self.known:
+                # final stance around a free footstep: hull centre offset by half the
+                # feet distance towards the closing foot, set once the slot yaw is known
+                hip_low[begin:end], hip_high[begin:end] = hip_bounds(None, p.hip_yaw_min, p.hip_yaw_max)
+                half_width[begin:end] = p.cop_half_width + p.feet_distance / 2.0
+                slot = first - int(layout.slot_step[0])
+                closing.append((begin, end, slot, side_sign(self.timeline.side(second)) * p.feet_distance / 2.0))
+            elif second == NO_STEP:
                 side = self.timeline.side(first)
                 hip_low[begin:end], hip_high[begin:end] = hip_bounds(side, p.hip_yaw_min, p.hip_yaw_max)
                 if first in self.known:
@@ -242,7 +269,7 @@ class PatternGenerator:
                 center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)
                 yaw[begin:end] = a[2]
                 half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
-        return center, yaw, half_length, half_width, hip_low, hip_high
+        return center, yaw, half_length, half_width, hip_low, hip_high, closing
 
     def step(self, reference: ReferenceSource, estimate_offset=(0.0, 0.0, 0.0)) -> IterationRecord:
         """Run one MPC iteration and advance the state by ``T``.
@@ -264,7 +291,8 @@ class PatternGenerator:
         timeline = self.timeline
         self._freeze()
         layout = horizon_layout(timeline, self.iteration, n, self.known)
-        center, fixed_yaw, half_length, half_width, hip_low, hip_high = self._support_geometry(layout)
+        geometry = self._support_geometry(layout)
+        center, fixed_yaw, half_length, half_width, hip_low, hip_high, closing = geometry
         mask = layout.fixed_mask
         select = layout.slot_select
         first_slot = int(layout.slot_step[0])
@@ -318,6 +346,9 @@ class PatternGenerator:
         v["select"][:] = o["select"]
         v["fixed_x"][:] = center[:, 0] * mask
         v["fixed_y"][:] = center[:, 1] * mask
+        for begin, end, slot, lateral in closing:
+            v["fixed_x"][begin:end] = -math.sin(slot_yaw[slot]) * lateral
+            v["fixed_y"][begin:end] = math.cos(slot_yaw[slot]) * lateral
         np.cos(support_yaw, out=v["cos"])
         np.sin(support_yaw, out=v["sin"])
         v["half_length"][:] = half_length
@@ -330,6 +361,13 @@ class PatternGenerator:
         v["kin_mirror"][:] = (1.0 if sides[0] == "right" else -1.0, 1.0 if sides[1] == "right" else -1.0)
         v["kin_enable"][:] = used
         v["slot_weight"][:] = unused
+        cop_weight = v["cop_weight"]
+        cop_weight[:] = p.cop_weight
+        if timeline.closing_step is not None:
+            closing_step = timeline.closing_step
+            for begin, end, (_, second) in layout.segments:
+                if second == closing_step:
+                    cop_weight[begin:end] = p.stance_cop_weight
         anchor = previous
         for slot, step_index in enumerate(slot_steps):
             guess = last_slots.get(step_index)

@@ -14,7 +14,7 @@ jerks and the two previewed footsteps, ``u = [X⃛, F_x, Y⃛, F_y]``::
 
     J = s/2 ( α‖e_x‖² + α‖e_y‖² + β‖Z_x − Z_x^ref‖² + β‖Z_y − Z_y^ref‖² + γ‖X⃛‖² + γ‖Y⃛‖² )
     e_x = Ċ_x + a_x C_x + b_x C_y − d_x,   e_y = Ċ_y + a_y C_x + b_y C_y − d_y
-    Z^ref = fixed centre (known feet) + U F (footstep slots)
+    Z^ref = fixed centre (known feet) + U F (footstep slots); β may vary per sample
     −h ≤ R(θ_i)ᵀ (z_i − z_i^ref) ≤ h            (CoP in the shrunk support, 2 rows/sample)
     A_kin R(θ_{j−1})ᵀ (F_j − F_{j−1}) ≤ b_kin     (reachability, 5 rows/step)
 
@@ -321,7 +321,7 @@ def position_layout(horizon: int) -> ParameterLayout:
         ("select", 2 * n), ("fixed_x", n), ("fixed_y", n), ("cos", n), ("sin", n),
         ("half_length", n), ("half_width", n), ("previous_xy", 2), ("kin_cos", 2),
         ("kin_sin", 2), ("kin_mirror", 2), ("kin_enable", 2), ("slot_weight", 2),
-        ("slot_nominal_x", 2), ("slot_nominal_y", 2),
+        ("slot_nominal_x", 2), ("slot_nominal_y", 2), ("cop_weight", n),
     ])
 
 
@@ -374,7 +374,7 @@ def position_problem(parameters: WalkingParameters):
     objective = 0.5 * parameters.objective_scale * (
         parameters.velocity_weight * (ca.sumsqr(error_x) + ca.sumsqr(error_y))
         + parameters.average_velocity_weight * n * (mean_error_x**2 + mean_error_y**2)
-        + parameters.cop_weight * (ca.sumsqr(offset_x) + ca.sumsqr(offset_y))
+        + ca.dot(block["cop_weight"], offset_x**2 + offset_y**2)
         + parameters.jerk_weight * (ca.sumsqr(jerk_x) + ca.sumsqr(jerk_y))
         + regularisation)
     cosine, sine = block["cos"], block["sin"]

@@ -35,6 +35,10 @@ class WalkingParameters:
         average_velocity_weight: Weight of the error of the *mean* CoM velocity over
             the horizon (nmpc_walkgen's ``b`` term, 0 there).
         cop_weight: ``β``, weight of the CoP centring on the support foot.
+        stance_cop_weight: ``β`` on the samples of the final double support
+            once a stop is requested: centring the CoP there makes the last
+            free footstep land under the CoM and the CoM come to rest above the
+            middle of the stance instead of at its border.
         jerk_weight: ``γ``, weight of the CoM jerk.
         objective_scale: Factor applied to the whole position objective (conditioning).
         trunk_yaw_weight: Weight of the trunk yaw tracking (orientation QP).
@@ -70,6 +74,7 @@ class WalkingParameters:
     velocity_weight: float = 1.0
     average_velocity_weight: float = 0.0
     cop_weight: float = 1e-6
+    stance_cop_weight: float = 1.0
     jerk_weight: float = 1e-5
     objective_scale: float = 1e5
     trunk_yaw_weight: float = 1.0
@@ -85,6 +90,8 @@ class WalkingParameters:
 
     def __post_init__(self) -> None:
         positive = ("sampling_period", "com_height", "gravity", "step_period", "control_period",
+                    "cop_weight", "stance_cop_weight", "jerk_weight", "yaw_jerk_weight",
+                    "trunk_yaw_weight", "feet_yaw_weight",
                     "sole_length", "sole_width", "feet_distance", "objective_scale",
                     "orientation_objective_scale", "feet_yaw_max", "trunk_yaw_rate_max")
         for name in positive:

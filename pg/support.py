@@ -149,11 +149,11 @@ def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
         if steps[0] in known_steps and (steps[1] == NO_STEP or steps[1] in known_steps):
             fixed_mask[begin:end] = 1.0
         elif steps[0] - first_free in (0, 1) and (steps[1] == NO_STEP or steps[1] not in known_steps):
-            # Single support on a free footstep; a final double support whose
-            # closing step is not pinned yet is restricted to the free foot's
-            # sole (a subset of the future double-support hull).
+            # Single support on a free footstep, or the final double support
+            # whose closing step is not pinned yet: the closing foot lands
+            # beside the free one, so the hull moves with the free footstep
+            # (the generator adds the lateral offset of the hull centre).
             slot_select[begin:end, steps[0] - first_free] = 1.0
-            steps = (steps[0], NO_STEP)
         else:
             raise ValueError(f"sample support {steps} is neither known nor a footstep slot")
         support_steps[begin:end] = steps

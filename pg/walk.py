@@ -19,6 +19,7 @@ import numpy as np
 from visiwalk.maps.errors import InputError
 from visiwalk.maps.types import Pose2D, wrap_angles
 from visiwalk.pg import mpc
+from visiwalk.pg.feet import rotation
 from visiwalk.pg.generator import IterationRecord, PatternGenerator
 from visiwalk.pg.lipm import integrate
 from visiwalk.pg.orientation import bearing
@@ -127,36 +128,54 @@ class ConstantReference:
 
 
 class StopReference:
-    """Closing the stance: yaw held, zero velocity or settling on a target.
+    """Closing the stance: yaw held, zero velocity, then settling in the final stance.
 
-    With a target (m), the velocity reference is ``k (target − c)``.
+    Until the closing footstep is pinned the velocity reference is zero;
+    then :meth:`settle_inside` switches to ``k (target − c)`` with the target
+    inside the final double support (a standing CoM must lie above it).
 
     Args:
         yaw: Heading target in rad.
         parameters: Walking parameters.
-        target_xy: Where the CoM should come to rest (true frame, m), or None.
+        settle_target: Preferred resting point of the CoM (true frame, m);
+            None means the middle of the final stance.
         gain: ``k`` in 1/s.
     """
 
     mode = "stop"
 
-    def __init__(self, yaw: float, parameters: WalkingParameters, target_xy=None, gain: float = 0.0):
+    def __init__(self, yaw: float, parameters: WalkingParameters, settle_target=None, gain: float = 1.0):
         self.yaw = float(yaw)
         self._zeros = np.zeros(parameters.horizon)
-        if target_xy is None or gain <= 0.0:
-            self._velocity = VelocityReference(np.zeros(4), self._zeros, self._zeros)
-        else:
-            k = float(gain)
-            self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]),
-                                               self._zeros + k * float(target_xy[0]),
-                                               self._zeros + k * float(target_xy[1]))
+        self._settle_target = None if settle_target is None else np.asarray(settle_target, dtype=float)
+        self._gain = float(gain)
+        self._settled = False
+        self._velocity = VelocityReference(np.zeros(4), self._zeros, self._zeros)
+
+    def settle_inside(self, region, core: float = 0.5) -> None:
+        """Rest the CoM at the point of the stance core nearest to the settle target.
+
+        The core is ``region`` scaled by ``core`` about its centre: the CoM
+        comes to rest away from the hull border, where it would diverge.
+        """
+        if self._settled:
+            return
+        self._settled = True
+        center = np.asarray(region.center, dtype=float)
+        wanted = center if self._settle_target is None else self._settle_target
+        extent = np.array([region.half_length, region.half_width]) * core
+        local = np.clip(rotation(region.yaw).T @ (wanted - center), -extent, extent)
+        target = center + rotation(region.yaw) @ local
+        k = self._gain
+        self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]), self._zeros + k * target[0],
+                                           self._zeros + k * target[1])
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
         """Hold ``yaw``."""
         return self._zeros + self.yaw
 
     def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
-        """Stand still (or settle on the target)."""
+        """Stand still, then settle."""
         return self._velocity
 
 
@@ -256,6 +275,33 @@ def _fov_half_angle(fov) -> float | None:
     if not 0.0 < value < math.pi:
         raise InputError(f"FOV half-angle must lie in (0, pi) rad, got {value}")
     return value
+
+
+def _landmark_of(value):
+    if value is None:
+        return None
+    point = np.asarray(value, dtype=float).reshape(-1)
+    if point.shape != (2,) or not np.all(np.isfinite(point)):
+        raise InputError(f"a landmark is a finite (x, y) pair in m, got {value!r}")
+    return (float(point[0]), float(point[1]))
+
+
+def _per_field(value, fields, attribute: str, convert) -> list:
+    """One value per field: each field's own (None), one list entry per field, or one for all.
+
+    A list counts as "one entry per field" when it has one item per field and
+    its items are themselves sequences, FOV objects or None (so a single
+    landmark ``(x, y)`` is never mistaken for two entries).
+    """
+    if value is None:
+        return [convert(getattr(f, attribute, None)) for f in fields]
+    nested = (list, tuple, np.ndarray)
+    per_field = (isinstance(value, list | tuple) and len(value) == len(fields)
+                 and all(item is None or hasattr(item, "half_angle") or isinstance(item, nested)
+                         for item in value))
+    if per_field:
+        return [convert(item) for item in value]
+    return [convert(value)] * len(fields)
 
 
 def _goal_of(subsegment_field) -> Pose2D:
@@ -358,7 +404,9 @@ def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
         ``duration`` (s), ``footstep_count``, ``distance`` (m, CoM path),
         ``softened_solves``, ``iteration_median_s``, ``iteration_p90_s`` and,
         when given, ``final_goal_distance`` (m) and ``fov_fraction`` (share of
-        samples whose landmark bearing from the trunk is within ±φ).
+        samples whose landmark bearing from the trunk is within ±φ) with
+        ``max_abs_bearing`` (rad). ``landmark`` may be one (x, y) or one row per
+        sample, ``fov_half_angle`` one value or one per sample.
     """
     com = result.com
     totals = np.array([record.total_time for record in result.iterations] or [0.0])
@@ -375,7 +423,7 @@ def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
         metrics["final_goal_distance"] = float(math.hypot(com[-1, 1] - goal.x, com[-1, 2] - goal.y))
     if landmark is not None and fov_half_angle is not None:
         alpha = bearing(com[:, 1:3], result.trunk_yaw[:, 1], landmark)
-        metrics["fov_fraction"] = float(np.mean(np.abs(alpha) <= fov_half_angle + 1e-9))
+        metrics["fov_fraction"] = float(np.mean(np.abs(alpha) <= np.asarray(fov_half_angle) + 1e-9))
         metrics["max_abs_bearing"] = float(np.max(np.abs(alpha)))
     return metrics
 
@@ -424,6 +472,9 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         generator.request_stop()
         hold = StopReference(generator.support_yaw(), parameters)
         while not generator.finished:
+            stance = generator.final_stance()
+            if stance is not None:
+                hold.settle_inside(stance)
             recorder.add(generator.step(hold), 0)
             if progress is not None:
                 progress(min(generator.iteration / total, 1.0))
@@ -442,10 +493,12 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         fields: One ``visiwalk.planner.field.HeadingField`` per sub-segment, in
             order; each one's ``goal`` is its sub-goal.
         start: Initial pose (CoM between the parallel feet).
-        landmark: Landmark (m) kept in the FOV; default: the first field's ``landmark``.
-        fov: FOV (an object with ``half_angle`` or a half-angle in rad); default:
-            the first field's ``fov``. With a landmark, the orientation stage keeps
-            it within ±(φ − margin) of the trunk heading.
+        landmark: Landmark ``(x, y)`` (m) kept in the FOV, for every sub-segment,
+            or a list with one per field; default: each field's ``landmark``.
+        fov: FOV (an object with ``half_angle`` or a half-angle in rad), or a
+            list with one per field; default: each field's ``fov``. With a
+            landmark, the orientation stage keeps it within ±(φ − margin) of
+            the trunk heading.
         speed: Walking speed (m/s) for ``|v*| = 1``.
         parameters: Walking parameters (HRP-2 defaults).
         solver: QP solver plugin.
@@ -476,12 +529,10 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
     if not speed > 0.0:
         raise InputError(f"speed must be > 0 m/s, got {speed}")
     goals = [_goal_of(f) for f in fields]
-    if landmark is None:
-        landmark = getattr(fields[0], "landmark", None)
-    if fov is None:
-        fov = getattr(fields[0], "fov", None)
-    half_angle = _fov_half_angle(fov)
-    landmark_xy = None if landmark is None else np.asarray(landmark, dtype=float).reshape(2)
+    landmarks = _per_field(landmark, fields, "landmark", _landmark_of)
+    half_angles = _per_field(fov, fields, "fov", _fov_half_angle)
+    if fields[0].contains(start.x, start.y) is False:
+        raise InputError(f"start ({start.x:g}, {start.y:g}) lies outside the first heading field")
     rng = np.random.default_rng(noise.seed if noise is not None else 0)
 
     def estimate_offset() -> np.ndarray:
@@ -490,20 +541,24 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         return np.array([rng.normal(0.0, noise.sigma_xy), rng.normal(0.0, noise.sigma_xy),
                          rng.normal(0.0, noise.sigma_yaw)])
 
-    def guidance(index: int, estimate_xy, scale: float) -> FieldGuidance:
+    def guidance(index: int, estimate_xy) -> FieldGuidance:
         linearization = fields[index].linearization(float(estimate_xy[0]), float(estimate_xy[1]))
-        lateral_center = landmark_xy if landmark_xy is not None else np.zeros(2)
-        return field_guidance(linearization, lateral_center, speed * scale)
+        center = getattr(fields[index], "landmark", None)
+        if center is None:
+            center = landmarks[index] if landmarks[index] is not None else (0.0, 0.0)
+        return field_guidance(linearization, center, speed)
 
     offset = estimate_offset()
-    first = guidance(0, start.as_array()[:2] + offset[:2], 1.0)
+    first = guidance(0, start.as_array()[:2] + offset[:2])
     heading_error = math.remainder(first.heading - start.yaw, 2 * math.pi)
     lateral = first.speed * math.sin(first.direction - start.yaw)
     generator = PatternGenerator(parameters, start, solver, _first_support(lateral, heading_error),
-                                 landmark=landmark_xy, fov_half_angle=half_angle, compiled=compiled)
+                                 landmark=landmarks[0], fov_half_angle=half_angles[0],
+                                 compiled=compiled)
     recorder = _Recorder(generator)
     max_samples = round(max_duration / parameters.sampling_period)
     active = 0
+    outside = 0
     reached = False
     hold: StopReference | None = None
     while not generator.finished:
@@ -512,13 +567,21 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         if generator.stopping:
             if hold is None:
                 target = np.asarray(goals[-1].xy) - offset[:2] if reached else None
-                hold = StopReference(generator.support_yaw(), parameters, target,
-                                     speed / approach_radius if approach_radius > 0 else 0.0)
+                # At the goal the trunk turns to the goal yaw as far as the hip and
+                # FOV limits allow (the feet stay parallel in the final stance).
+                yaw = generator.support_yaw()
+                if reached:
+                    yaw += math.remainder(goals[-1].yaw - offset[2] - yaw, 2 * math.pi)
+                hold = StopReference(yaw, parameters, target)
+            stance = generator.final_stance()
+            if stance is not None:
+                hold.settle_inside(stance)
             recorder.add(generator.step(hold, offset), active)
         else:
             estimate = generator.com_xy + offset[:2]
             while active < len(goals) - 1 and math.dist(estimate, goals[active].xy) <= subgoal_tolerance:
                 active += 1
+                generator.set_landmark(landmarks[active], half_angles[active])
             distance = math.dist(estimate, goals[active].xy)
             final = active == len(goals) - 1
             if final and distance <= goal_tolerance:
@@ -527,14 +590,23 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
                 continue
             if final and distance <= approach_radius:
                 reference = ApproachReference(goals[active].xy, estimate, speed / approach_radius,
-                                              landmark_xy, offset, parameters.horizon)
+                                              landmarks[active], offset, parameters.horizon)
             else:
-                reference = FieldReference(guidance(active, estimate, 1.0), offset, parameters.horizon)
+                if fields[active].contains(*estimate) is False:
+                    outside += 1
+                reference = FieldReference(guidance(active, estimate), offset, parameters.horizon)
             recorder.add(generator.step(reference, offset), active)
         if progress is not None:
             progress(min(generator.iteration / max_samples, 1.0))
         offset = estimate_offset()
-    result = recorder.result(solver, {"reached": reached, "subsegments_completed": active + int(reached)})
-    extra = walk_metrics(result, goals[-1], landmark_xy, half_angle)
+    result = recorder.result(solver, {"reached": reached, "subsegments_completed": active + int(reached),
+                                      "samples_outside_field": outside})
+    sample_subsegment = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0)
+    if all(point is not None for point in landmarks) and all(a is not None for a in half_angles):
+        sample_landmarks = np.asarray(landmarks, dtype=float)[sample_subsegment]
+        sample_half_angles = np.asarray(half_angles, dtype=float)[sample_subsegment]
+    else:
+        sample_landmarks = sample_half_angles = None
+    extra = walk_metrics(result, goals[-1], sample_landmarks, sample_half_angles)
     result.metrics.update({k: v for k, v in extra.items() if k not in result.metrics})
     return result

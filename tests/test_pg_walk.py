@@ -130,7 +130,8 @@ def test_straight_walk_tracks_reference(straight):
     # stops in double support: the last two feet side by side
     last, before = straight.footsteps[-1], straight.footsteps[-2]
     assert last.side != before.side and abs(last.pose.x - before.pose.x) < 1e-9
-    assert np.max(np.abs(straight.com_velocity[-5:, 1:])) < 1e-3
+    middle = ((last.pose.x + before.pose.x) / 2, (last.pose.y + before.pose.y) / 2)
+    assert math.dist(straight.com[-1, 1:], middle) < 0.03  # settling above the middle of the stance
 
 
 def test_turning_reference_turns(turning):
@@ -241,3 +242,39 @@ def test_noisy_walk_is_reproducible_and_finite(paper_field):
     assert np.all(np.isfinite(first.cop))
     assert_cop_in_support(first)
     assert_reachable(first)
+
+
+def assert_at_rest_in_final_stance(result, parameters=PARAMETERS):
+    """The walk ends standing: slow CoM whose capture point lies in the last double support."""
+    assert np.max(np.abs(result.com_velocity[-1, 1:])) < 0.02
+    omega = math.sqrt(parameters.gravity / parameters.com_height)
+    capture = result.com[-1, 1:] + result.com_velocity[-1, 1:] / omega
+    last = [step for step in result.footsteps if abs(step.t_end - result.com[-1, 0]) < 1e-9]
+    assert len(last) == 2
+    hull = MultiPoint(np.vstack([shrunk_sole(step, parameters) for step in last])).convex_hull
+    assert hull.distance(Point(*capture)) <= 1e-6
+
+
+def test_field_walks_end_at_rest(paper_walk, straight):
+    assert_at_rest_in_final_stance(paper_walk)
+    assert_at_rest_in_final_stance(straight)
+
+
+def test_two_subsegments_switch_and_reach_the_last_goal():
+    from visiwalk.planner.field import HeadingField
+    from visiwalk.planner.synthesis import FOV
+
+    fov = FOV.symmetric(math.radians(45.0))
+    first = HeadingField.compute(goal=(-1.5, 1.5, 0.0), fov=fov, landmark=(0.0, 0.0),
+                                 extent=(-2.5, 1.5, 0.0, 3.5), resolution=0.04)
+    second = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=fov, landmark=(0.0, 0.0),
+                                  extent=(-4.0, -0.5, -1.5, 2.5), resolution=0.04)
+    result = simulate([first, second], Pose2D(0.5, 2.5, -1.7))
+    assert result.metrics["reached"] and result.metrics["subsegments_completed"] == 2
+    switch = int(np.argmax(result.subsegment == 1))
+    assert switch > 0 and np.all(result.subsegment[switch:] == 1)
+    assert math.dist(result.com[switch, 1:], (-1.5, 1.5)) <= 0.2 + 1e-9
+    assert math.dist(result.com[-1, 1:], (-3.0, 0.0)) <= 0.1
+    assert result.metrics["fov_fraction"] >= 0.99
+    assert_at_rest_in_final_stance(result)
+    assert_cop_in_support(result)
