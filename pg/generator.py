@@ -255,7 +255,8 @@ class PatternGenerator:
                 hip_low[begin:end], hip_high[begin:end] = hip_bounds(None, p.hip_yaw_min, p.hip_yaw_max)
                 half_width[begin:end] = p.cop_half_width + p.feet_distance / 2.0
                 slot = first - int(layout.slot_step[0])
-                closing.append((begin, end, slot, side_sign(self.timeline.side(second)) * p.feet_distance / 2.0))
+                lateral = side_sign(self.timeline.side(second)) * p.feet_distance / 2.0
+                closing.append((begin, end, slot, lateral))
             elif second == NO_STEP:
                 side = self.timeline.side(first)
                 hip_low[begin:end], hip_high[begin:end] = hip_bounds(side, p.hip_yaw_min, p.hip_yaw_max)
