@@ -29,6 +29,25 @@ def write_atomic(path: str | os.PathLike, data: bytes) -> None:
         raise InputError(f"{path}: cannot write ({error.strerror or error})") from None
 
 
+def check_output_path(path: str | os.PathLike, suffixes: tuple[str, ...], what: str) -> None:
+    """Refuse an output path with the wrong suffix or a missing folder, before any work.
+
+    Args:
+        path: The output file.
+        suffixes: Accepted lower-case suffixes, e.g. ``(".png", ".svg", ".pdf")``.
+        what: What the file is, for the message ("the plan file").
+
+    Raises:
+        InputError: With one line naming the file and the problem.
+    """
+    target = Path(path)
+    if target.suffix.lower() not in suffixes:
+        raise InputError(f"{path}: {what} must end with " + " or ".join(suffixes))
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{path}: output folder {folder} does not exist")
+
+
 def write_json_atomic(path: str | os.PathLike, document: Any) -> None:
     """Serialise ``document`` as indented JSON and write it atomically."""
     write_atomic(path, (json.dumps(document, indent=1, allow_nan=False) + "\n").encode())

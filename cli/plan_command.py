@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from visiwalk.cli.common import add_pose_arguments, resolve_poses
-from visiwalk.cli.output import save_figure_atomic, write_json_atomic
+from visiwalk.cli.output import check_output_path, save_figure_atomic, write_json_atomic
 from visiwalk.maps import load_map
 from visiwalk.maps.errors import InputError
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, build_map_roadmap, plan
@@ -52,22 +51,13 @@ def register(subparsers) -> None:
     parser.set_defaults(handler=run)
 
 
-def _check_output(path: str, suffixes: tuple[str, ...], what: str) -> None:
-    target = Path(path)
-    if target.suffix.lower() not in suffixes:
-        raise InputError(f"{path}: {what} must end with " + " or ".join(suffixes))
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"{path}: output folder {folder} does not exist")
-
-
 def run(args: argparse.Namespace) -> int:
     """Plan, write the JSON (and the figure); exit code 0, or raise."""
     from visiwalk.cli.plan_json import plan_to_json
 
-    _check_output(args.output, (".json",), "the plan file")
+    check_output_path(args.output, (".json",), "the plan file")
     if args.plot:
-        _check_output(args.plot, (".png", ".svg", ".pdf"), "the figure")
+        check_output_path(args.plot, (".png", ".svg", ".pdf"), "the figure")
     if not 1 <= args.roadmap_size <= MAX_ROADMAP_SIZE:
         raise InputError(f"--roadmap-size must be in [1, {MAX_ROADMAP_SIZE}], got {args.roadmap_size}")
     if args.seed < 0:
