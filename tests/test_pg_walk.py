@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
@@ -278,3 +280,16 @@ def test_two_subsegments_switch_and_reach_the_last_goal():
     assert result.metrics["fov_fraction"] >= 0.99
     assert_at_rest_in_final_stance(result)
     assert_cop_in_support(result)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(-0.15, 0.25), st.floats(-0.1, 0.1), st.floats(-0.15, 0.15), st.floats(-3.1, 3.1))
+def test_random_constant_references_keep_balance_and_kinematics(vx, vy, wz, yaw):
+    result = simulate_constant((vx, vy, wz), 3.0, start=Pose2D(1.0, -2.0, yaw))
+    assert_cop_in_support(result)
+    assert_reachable(result)
+    assert_at_rest_in_final_stance(result)
+    steps = sorted(result.footsteps, key=lambda step: step.index)
+    for previous, step in zip(steps[1:], steps[2:], strict=False):
+        turn = abs(math.remainder(step.pose.yaw - previous.pose.yaw, 2 * math.pi))
+        assert turn <= PARAMETERS.feet_yaw_max + 1e-6
