@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from visiwalk.cli.output import save_figure_atomic, write_atomic
+from visiwalk.cli.output import check_output_path, save_figure_atomic, write_atomic
 from visiwalk.maps.errors import InputError
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.synthesis import FOV, WORDS
@@ -72,16 +72,6 @@ def default_extent(goal: tuple[float, float], landmark: tuple[float, float]):
     )
 
 
-def _check_output(path: str, suffixes: tuple[str, ...], what: str) -> Path:
-    path = Path(path)
-    if path.suffix.lower() not in suffixes:
-        raise InputError(f"{path}: {what} must end with {' or '.join(suffixes)}")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"{path}: output folder {folder} does not exist")
-    return path
-
-
 def validated_inputs(args: argparse.Namespace):
     """Check the arguments; return ``(goal, landmark, fov, extent)``.
 
@@ -114,8 +104,12 @@ def validated_inputs(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     """Compute the field, write the npz (and the plot), print a summary."""
     goal, landmark, fov, extent = validated_inputs(args)
-    output = _check_output(args.output, (".npz",), "the field file")
-    plot = _check_output(args.plot, (".png", ".svg", ".pdf"), "the plot") if args.plot else None
+    check_output_path(args.output, (".npz",), "the field file")
+    output = Path(args.output)
+    plot = None
+    if args.plot:
+        check_output_path(args.plot, (".png", ".svg", ".pdf"), "the plot")
+        plot = Path(args.plot)
     started = time.perf_counter()
     try:
         field = HeadingField.compute(goal=goal, fov=fov, landmark=landmark, extent=extent,
