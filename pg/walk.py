@@ -67,6 +67,10 @@ class LocalizationNoise:
     sigma_yaw: float = math.radians(10.0)
     seed: int = 0
 
+    def __post_init__(self) -> None:
+        if not (self.sigma_xy >= 0.0 and self.sigma_yaw >= 0.0):
+            raise InputError("localisation noise standard deviations must be >= 0")
+
 
 @dataclass(frozen=True)
 class WalkResult:
@@ -275,6 +279,11 @@ def _fov_half_angle(fov) -> float | None:
     if not 0.0 < value < math.pi:
         raise InputError(f"FOV half-angle must lie in (0, pi) rad, got {value}")
     return value
+
+
+def _inside(subsegment_field, x: float, y: float) -> bool:
+    contains = getattr(subsegment_field, "contains", None)
+    return True if contains is None else bool(contains(float(x), float(y)))
 
 
 def _landmark_of(value):
@@ -531,7 +540,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
     goals = [_goal_of(f) for f in fields]
     landmarks = _per_field(landmark, fields, "landmark", _landmark_of)
     half_angles = _per_field(fov, fields, "fov", _fov_half_angle)
-    if fields[0].contains(start.x, start.y) is False:
+    if not _inside(fields[0], start.x, start.y):
         raise InputError(f"start ({start.x:g}, {start.y:g}) lies outside the first heading field")
     rng = np.random.default_rng(noise.seed if noise is not None else 0)
 
@@ -592,7 +601,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
                 reference = ApproachReference(goals[active].xy, estimate, speed / approach_radius,
                                               landmarks[active], offset, parameters.horizon)
             else:
-                if fields[active].contains(*estimate) is False:
+                if not _inside(fields[active], *estimate):
                     outside += 1
                 reference = FieldReference(guidance(active, estimate), offset, parameters.horizon)
             recorder.add(generator.step(reference, offset), active)

@@ -77,3 +77,18 @@ def test_timeline_and_layout():
     layout = horizon_layout(closing, 12, 16, {-1, 0})
     # the final double support on (1, 2) with 2 not pinned yet is the sole of slot 0
     assert layout.slot_select[:, 0].sum() == 13 and not layout.slot_used[1]
+
+
+def test_parameters_from_robot_spec_and_validation():
+    from visiwalk.maps.model import RobotSpec
+
+    spec = RobotSpec(foot_length=0.25, foot_width=0.15, foot_separation=0.22)
+    parameters = WalkingParameters.from_robot_spec(spec, horizon=12)
+    assert parameters.sole_length == 0.25 and parameters.sole_width == 0.15
+    assert parameters.feet_distance == 0.22 and parameters.horizon == 12
+    with pytest.raises(ValueError):
+        WalkingParameters(step_period=0.85)
+    with pytest.raises(ValueError):
+        WalkingParameters(cop_margin_x=0.2)
+    with pytest.raises(ValueError):
+        WalkingParameters(horizon=17)
