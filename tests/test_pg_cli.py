@@ -51,3 +51,10 @@ def test_walk_json_roundtrip_matches_result():
     for step, row in zip(result.footsteps, document["footsteps"], strict=True):
         assert math.isclose(row["yaw"], step.pose.yaw, abs_tol=1e-9)
         assert row["t_end"] >= row["t_start"]
+
+
+def test_pg_command_checks_outputs_before_work(tmp_path, capsys):
+    assert main(["pg", "--vref", "0.2", "0", "0", "--duration", "2", "-o", str(tmp_path / "pg.txt")]) == 2
+    assert main(["pg", "--vref", "0.2", "0", "0", "--duration", "2",
+                 "-o", str(tmp_path / "missing" / "pg.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err
