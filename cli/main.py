@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "visiwalk.cli.plan_command",
     "visiwalk.cli.field_command",
     "visiwalk.cli.pg_command",
+    "visiwalk.cli.walk_command",
 )
 
 
