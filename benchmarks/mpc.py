@@ -1,19 +1,22 @@
 """Whole MPC iteration time per solver, and its ratio to a bare daqp solve of the same position QP.
 
-A closed-loop straight walk at 0.2 m/s (the HerdtOnline 0.2 0 0 case) and a
-field-like curved reference (Eq. 6, coupled Hessian) are run with every
-solver; every iteration (references, orientation QP, position QP, build +
-solve) is timed. In the same run, each position QP is exported as dense
-numpy matrices and solved by the daqp Python package directly (the "bare"
-solve). Accuracy: the largest footstep deviation from the daqp walk.
+A closed-loop straight walk at 0.2 m/s (the HerdtOnline 0.2 0 0 case), a
+curved Eq. 6 reference (coupled Hessian) and the paper scene's heading field
+(field lookup, FOV bounds) are run with every solver; every iteration
+(references, orientation QP, position QP, build + solve) is timed. In the
+same run, each position QP is exported as dense numpy matrices and solved by
+the daqp Python package directly (the "bare" solve), after the loop so that
+it does not disturb the timed iterations. Accuracy: the largest footstep
+deviation from the daqp walk.
 
 Usage: python benchmarks/mpc.py [--iterations N] [--solvers daqp qpoases ...] [--no-compile]
-Last line: ``mpc_iteration_median_us <value>`` for the default solver.
+Last line: ``mpc_iteration_median_us <value>`` for the default solver (straight walk).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from ctypes import c_int
 
@@ -24,8 +27,8 @@ from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.reference import linearized_heading, linearized_velocity_reference
-from visiwalk.pg.walk import ConstantReference
+from visiwalk.pg.reference import FieldLookup, linearized_heading, linearized_velocity_reference
+from visiwalk.pg.walk import ConstantReference, FieldReference
 
 
 class CurvedReference:
@@ -55,15 +58,46 @@ def bare_daqp_seconds(matrices: mpc.QPMatrices, repeats: int = 5) -> float:
     return float(np.median(best))
 
 
+_FIELD = None
+
+
+def paper_field():
+    """The paper scene's heading field (goal (-3, 0), landmark at the origin, FOV 45 deg)."""
+    global _FIELD
+    if _FIELD is None:
+        from visiwalk.planner.field import HeadingField
+        from visiwalk.planner.synthesis import FOV
+
+        _FIELD = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
+                                      landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0),
+                                      resolution=0.02)
+    return _FIELD
+
+
 def run(solver: str, reference_name: str, iterations: int, compiled: bool):
     parameters = WalkingParameters()
-    generator = PatternGenerator(parameters, Pose2D(0.0, 0.0, 0.0), solver, "left",
-                                 compiled=compiled)
+    if reference_name == "field":
+        field = paper_field()
+        lookup = FieldLookup(field)
+        generator = PatternGenerator(parameters, Pose2D(0.5, 2.5, -1.7), solver, "right",
+                                     landmark=field.landmark,
+                                     fov_half_angle=field.fov.half_angle, compiled=compiled)
+    else:
+        generator = PatternGenerator(parameters, Pose2D(0.0, 0.0, 0.0), solver, "left",
+                                     compiled=compiled)
     reference = (ConstantReference(0.2, 0.0, 0.0, parameters) if reference_name == "straight"
                  else CurvedReference(parameters.horizon))
     totals, saved, statuses = [], [], set()
+    zeros = np.zeros(3)
     for _ in range(iterations):
-        record = generator.step(reference)
+        if reference_name == "field":
+            # the field lookup is part of the iteration (preparation_time)
+            started = time.perf_counter()
+            guidance = lookup.guidance(*generator.com_xy, 0.2)
+            reference = FieldReference(guidance, zeros, parameters.horizon)
+            record = generator.step(reference, zeros, time.perf_counter() - started)
+        else:
+            record = generator.step(reference)
         totals.append(record.total_time)
         statuses.add(record.position.status)
         saved.append(generator.position_qp.parameters.copy())
@@ -83,7 +117,7 @@ def main() -> None:
                         help="evaluate the QP data with CasADi's virtual machine instead of compiled C")
     args = parser.parse_args()
     default_median = None
-    for reference_name in ("straight", "curved"):
+    for reference_name in ("straight", "curved", "field"):
         reference_steps = None
         print(f"== {reference_name} reference, {args.iterations} iterations (first 20 discarded)")
         print(f"{'solver':<9} {'median_us':>10} {'p90_us':>9} {'bare_daqp_us':>13} {'ratio':>6} "

@@ -272,13 +272,16 @@ class PatternGenerator:
                 half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
         return center, yaw, half_length, half_width, hip_low, hip_high, closing
 
-    def step(self, reference: ReferenceSource, estimate_offset=(0.0, 0.0, 0.0)) -> IterationRecord:
+    def step(self, reference: ReferenceSource, estimate_offset=(0.0, 0.0, 0.0),
+             preparation_time: float = 0.0) -> IterationRecord:
         """Run one MPC iteration and advance the state by ``T``.
 
         Args:
             reference: The reference of this iteration.
             estimate_offset: Localisation error (estimated − true) of x, y (m)
                 and yaw (rad); it shifts the FOV bounds like the references.
+            preparation_time: Time (s) the caller spent building ``reference``
+                (e.g. the field lookup); added to the reference and total times.
 
         Returns:
             The iteration record.
@@ -398,8 +401,9 @@ class PatternGenerator:
         self.trunk = self.state_matrix @ self.trunk + self.control_vector * jerk_yaw
         self.last_jerk = np.array([jerk_x, jerk_y, jerk_yaw])
         record = IterationRecord(self.iteration, self.time, reference.mode,
-                                 _record(*orientation), _record(*position), reference_time,
-                                 time.perf_counter() - started)
+                                 _record(*orientation), _record(*position),
+                                 reference_time + preparation_time,
+                                 time.perf_counter() - started + preparation_time)
         self.iteration += 1
         return record
 

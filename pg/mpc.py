@@ -72,6 +72,9 @@ DEFAULT_SOLVER = "daqp"
 
 logger = logging.getLogger(__name__)
 
+#: Status of a successful solve (CasADi's unified return status).
+SUCCESS_STATUS = "SOLVER_RET_SUCCESS"
+
 #: Value standing for "no bound" in constraint bounds.
 INFINITY = 1e20
 
@@ -186,6 +189,22 @@ def compile_function(function: ca.Function) -> ca.Function:
         return function
 
 
+def _failure_status(buffer, error: Exception) -> str:
+    """The solver's own return status after a failed solve, else the error's last line."""
+    try:
+        if "process failed" not in str(error):
+            raise RuntimeError("the solver did not run")
+        stats = buffer.stats()
+        status = stats.get("return_status")
+        unified = stats.get("unified_return_status", "")
+        if status is not None and not stats.get("success", False):
+            return f"{status} ({unified})" if unified else str(status)
+    except RuntimeError:
+        pass
+    lines = str(error).strip().splitlines()
+    return lines[-1] if lines else type(error).__name__
+
+
 class ParametricQP:
     """A QP built once with CasADi and solved many times for new parameters.
 
@@ -234,7 +253,9 @@ class ParametricQP:
             self.data = compile_function(self.data)
         plugin_options = dict(SOLVER_OPTIONS[solver])
         plugin_options.update(options or {})
-        plugin_options["error_on_fail"] = False
+        # A failed solve raises inside CasADi: success needs no stats lookup, and
+        # the solver's own status is read from the stats only on failure.
+        plugin_options["error_on_fail"] = True
         self.solver = ca.conic(name, solver, {"h": hessian.sparsity(), "a": jacobian.sparsity()},
                                plugin_options)
         self.size = int(variables.numel())
@@ -287,13 +308,20 @@ class ParametricQP:
         started = time.perf_counter()
         if parameters is not None:
             self.parameters[:] = parameters
-        self._data_eval()
-        built = time.perf_counter()
-        self._solver_eval()
+        status = SUCCESS_STATUS
+        try:
+            self._data_eval()
+            built = time.perf_counter()
+            self._solver_eval()
+            found = True
+        except RuntimeError as error:
+            built = locals().get("built", started)
+            found = False
+            status = _failure_status(self._solver_buffer, error)
         solved = time.perf_counter()
-        stats = self._solver_buffer.stats()
         x_solution, cost, lam_a, lam_x = self._solution
-        found = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x_solution)))
+        if found and not np.all(np.isfinite(x_solution)):
+            found, status = False, "non-finite solution"
         if found:
             x = x_solution.copy()
             self._warm[0][:] = x_solution
@@ -303,7 +331,7 @@ class ParametricQP:
             self.reset_warm_start()
             x = np.zeros(self.size)
         return Solution(x=x[: self.variable_count] if self.softened else x, found=found,
-                        status=str(stats.get("return_status", "unknown")),
+                        status=status,
                         objective=float(cost[0]) if found else math.nan,
                         build_time=built - started, solve_time=solved - built,
                         softened=self.softened, constraint_duals=lam_a.copy(),

@@ -40,14 +40,10 @@ def hip_bounds(side: str | None, hip_min: float, hip_max: float) -> tuple[float,
 
 
 def landmark_directions(positions_xy: np.ndarray, landmark_xy, reference: float) -> np.ndarray:
-    """Direction ψ (rad) from each position (n, 2) to the landmark.
-
-    Unwrapped sample after sample, starting near ``reference``.
-    """
+    """Direction ψ (rad) from each position (n, 2) to the landmark, each within π of ``reference``."""
     delta = np.asarray(landmark_xy, dtype=float) - np.asarray(positions_xy, dtype=float)
-    directions = np.arctan2(delta[:, 1], delta[:, 0])
-    directions = np.unwrap(directions)
-    return directions + (unwrap_near(directions[0], reference) - directions[0])
+    relative = np.arctan2(delta[:, 1], delta[:, 0]) - reference
+    return reference + (relative + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def fov_bounds(positions_xy: np.ndarray, landmark_xy, half_angle: float, margin: float,

@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from visiwalk.pg.orientation import unwrap_near
 
 #: Largest correction (rad) the linearised heading may add to its node value.
 MAX_LINEAR_CORRECTION = math.pi / 4.0
@@ -86,10 +85,10 @@ def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarr
 
     Unwrapped near ``reference_yaw``; the correction is clipped to ±π/4.
     """
-    delta = np.asarray(positions_xy, dtype=float) - np.asarray(node_xy, dtype=float)
-    correction = delta @ np.asarray(gradient, dtype=float)
-    return unwrap_near(heading, reference_yaw) + np.clip(correction, -MAX_LINEAR_CORRECTION,
-                                                         MAX_LINEAR_CORRECTION)
+    correction = ((positions_xy[:, 0] - node_xy[0]) * gradient[0]
+                  + (positions_xy[:, 1] - node_xy[1]) * gradient[1])
+    base = reference_yaw + math.remainder(heading - reference_yaw, 2.0 * math.pi)
+    return base + np.clip(correction, -MAX_LINEAR_CORRECTION, MAX_LINEAR_CORRECTION)
 
 
 @dataclass(frozen=True)
@@ -120,6 +119,39 @@ def _finite(value: float) -> float:
     return value if math.isfinite(value) else 0.0
 
 
+def guidance_at_node(x0: float, y0: float, theta0: float, dtheta_dx: float, dtheta_dy: float,
+                     v: float, lateral: bool, lateral_sign: float, landmark_xy,
+                     speed: float) -> FieldGuidance:
+    """MPC guidance from the field values at one grid node.
+
+    Args:
+        x0: Node x in m.
+        y0: Node y in m.
+        theta0: θ* at the node, in rad.
+        dtheta_dx: ∂θ*/∂x in rad/m (0 where invalid).
+        dtheta_dy: ∂θ*/∂y in rad/m.
+        v: v* (+1, −1 or 0).
+        lateral: Whether the node lies in the lateral band.
+        lateral_sign: ε of the band (±1).
+        landmark_xy: Landmark (m) the lateral motion turns around.
+        speed: Walking speed (m/s, > 0) for ``|v*| = 1``.
+    """
+    if lateral:
+        relative_x, relative_y = x0 - float(landmark_xy[0]), y0 - float(landmark_xy[1])
+        radius_squared = max(relative_x**2 + relative_y**2, 1e-6)
+        polar = math.atan2(relative_y, relative_x)
+        gradient = (-relative_y / radius_squared, relative_x / radius_squared)
+        sign = 1.0 if lateral_sign >= 0.0 else -1.0
+        return FieldGuidance("lateral", (x0, y0), polar + sign * math.pi / 2.0, gradient, speed,
+                             polar + math.pi, gradient)
+    theta = _finite(theta0)
+    gradient = (_finite(dtheta_dx), _finite(dtheta_dy))
+    velocity = _finite(v)
+    label = "nonholonomic" if abs(velocity) > 1e-9 else "rotation"
+    signed = speed * (1.0 if velocity > 0.0 else -1.0 if velocity < 0.0 else 0.0)
+    return FieldGuidance(label, (x0, y0), theta, gradient, signed, theta, gradient)
+
+
 def field_guidance(linearization, landmark_xy, speed: float) -> FieldGuidance:
     """Turn a ``HeadingField.linearization(x, y)`` result into MPC guidance.
 
@@ -129,19 +161,44 @@ def field_guidance(linearization, landmark_xy, speed: float) -> FieldGuidance:
         landmark_xy: Landmark position (m) the lateral mode turns around.
         speed: Walking speed (m/s, > 0) for ``|v*| = 1``.
     """
-    x0, y0 = float(linearization.x0), float(linearization.y0)
-    mode = str(linearization.mode)
-    if mode == "lateral":
-        relative_x, relative_y = x0 - float(landmark_xy[0]), y0 - float(landmark_xy[1])
-        radius_squared = max(relative_x**2 + relative_y**2, 1e-6)
-        polar = math.atan2(relative_y, relative_x)
-        gradient = (-relative_y / radius_squared, relative_x / radius_squared)
-        sign = 1.0 if float(linearization.lateral_sign) >= 0.0 else -1.0
-        return FieldGuidance("lateral", (x0, y0), polar + sign * math.pi / 2.0, gradient, speed,
-                             polar + math.pi, gradient)
-    theta = _finite(linearization.theta0)
-    gradient = (_finite(linearization.dtheta_dx), _finite(linearization.dtheta_dy))
-    velocity = _finite(linearization.v)
-    label = "nonholonomic" if abs(velocity) > 1e-9 else "rotation"
-    return FieldGuidance(label, (x0, y0), theta, gradient, speed * float(np.sign(velocity)),
-                         theta, gradient)
+    return guidance_at_node(float(linearization.x0), float(linearization.y0),
+                            float(linearization.theta0), float(linearization.dtheta_dx),
+                            float(linearization.dtheta_dy), float(linearization.v),
+                            str(linearization.mode) == "lateral", float(linearization.lateral_sign),
+                            landmark_xy, speed)
+
+
+class FieldLookup:
+    """Nearest-node reads of a heading field with little per-call overhead.
+
+    Same node choice as ``HeadingField.nearest_index`` (round half to even,
+    clipped to the grid) and the same values as ``HeadingField.linearization``,
+    read from one contiguous ``(ny, nx, 6)`` table built once per field.
+
+    Args:
+        field: A ``visiwalk.planner.field.HeadingField`` (grids ``x, y, theta,
+            dtheta_dx, dtheta_dy, v, lateral, lateral_sign``, ``resolution``).
+        landmark_xy: Landmark (m) of the lateral mode; default ``field.landmark``.
+    """
+
+    def __init__(self, field, landmark_xy=None):
+        self.x_first = float(field.x[0])
+        self.y_first = float(field.y[0])
+        self.resolution = float(field.resolution)
+        self.x_nodes = np.asarray(field.x, dtype=float)
+        self.y_nodes = np.asarray(field.y, dtype=float)
+        self.last_x = self.x_nodes.size - 1
+        self.last_y = self.y_nodes.size - 1
+        self.table = np.ascontiguousarray(np.stack([
+            field.theta, field.dtheta_dx, field.dtheta_dy, field.v,
+            np.asarray(field.lateral, dtype=float), np.asarray(field.lateral_sign, dtype=float),
+        ], axis=-1), dtype=float)
+        self.landmark = tuple(field.landmark) if landmark_xy is None else tuple(landmark_xy)
+
+    def guidance(self, x: float, y: float, speed: float) -> FieldGuidance:
+        """Guidance at the node nearest to ``(x, y)`` (m) for ``speed`` (m/s)."""
+        ix = min(max(round((x - self.x_first) / self.resolution), 0), self.last_x)
+        iy = min(max(round((y - self.y_first) / self.resolution), 0), self.last_y)
+        theta, gradient_x, gradient_y, v, lateral, sign = self.table[iy, ix].tolist()
+        return guidance_at_node(float(self.x_nodes[ix]), float(self.y_nodes[iy]), theta, gradient_x,
+                                gradient_y, v, lateral > 0.5, sign, self.landmark, speed)

@@ -12,6 +12,7 @@ generator alone with a constant robot-frame reference ``(v_x, v_y, ω)``.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -26,6 +27,7 @@ from visiwalk.pg.orientation import bearing
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.reference import (
     FieldGuidance,
+    FieldLookup,
     VelocityReference,
     constant_velocity_reference,
     field_guidance,
@@ -279,6 +281,14 @@ def _fov_half_angle(fov) -> float | None:
     if not 0.0 < value < math.pi:
         raise InputError(f"FOV half-angle must lie in (0, pi) rad, got {value}")
     return value
+
+
+def _lookup(subsegment_field, center) -> FieldLookup | None:
+    """A :class:`FieldLookup` for grid fields, None for other objects with ``linearization``."""
+    try:
+        return FieldLookup(subsegment_field, center)
+    except (AttributeError, TypeError, ValueError):
+        return None
 
 
 def _inside(subsegment_field, x: float, y: float) -> bool:
@@ -550,12 +560,19 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         return np.array([rng.normal(0.0, noise.sigma_xy), rng.normal(0.0, noise.sigma_xy),
                          rng.normal(0.0, noise.sigma_yaw)])
 
-    def guidance(index: int, estimate_xy) -> FieldGuidance:
-        linearization = fields[index].linearization(float(estimate_xy[0]), float(estimate_xy[1]))
-        center = getattr(fields[index], "landmark", None)
+    centers = []
+    for index, subsegment_field in enumerate(fields):
+        center = getattr(subsegment_field, "landmark", None)
         if center is None:
             center = landmarks[index] if landmarks[index] is not None else (0.0, 0.0)
-        return field_guidance(linearization, center, speed)
+        centers.append(center)
+    lookups = [_lookup(item, center) for item, center in zip(fields, centers, strict=True)]
+
+    def guidance(index: int, estimate_xy) -> FieldGuidance:
+        x, y = float(estimate_xy[0]), float(estimate_xy[1])
+        if lookups[index] is not None:
+            return lookups[index].guidance(x, y, speed)
+        return field_guidance(fields[index].linearization(x, y), centers[index], speed)
 
     offset = estimate_offset()
     first = guidance(0, start.as_array()[:2] + offset[:2])
@@ -587,6 +604,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
                 hold.settle_inside(stance)
             recorder.add(generator.step(hold, offset), active)
         else:
+            prepared = time.perf_counter()
             estimate = generator.com_xy + offset[:2]
             while active < len(goals) - 1 and math.dist(estimate, goals[active].xy) <= subgoal_tolerance:
                 active += 1
@@ -604,7 +622,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
                 if not _inside(fields[active], *estimate):
                     outside += 1
                 reference = FieldReference(guidance(active, estimate), offset, parameters.horizon)
-            recorder.add(generator.step(reference, offset), active)
+            recorder.add(generator.step(reference, offset, time.perf_counter() - prepared), active)
         if progress is not None:
             progress(min(generator.iteration / max_samples, 1.0))
         offset = estimate_offset()

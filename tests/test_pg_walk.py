@@ -293,3 +293,17 @@ def test_random_constant_references_keep_balance_and_kinematics(vx, vy, wz, yaw)
     for previous, step in zip(steps[1:], steps[2:], strict=False):
         turn = abs(math.remainder(step.pose.yaw - previous.pose.yaw, 2 * math.pi))
         assert turn <= PARAMETERS.feet_yaw_max + 1e-6
+
+
+def test_field_lookup_equals_field_linearization(paper_field):
+    from visiwalk.pg.reference import FieldLookup, field_guidance
+
+    lookup = FieldLookup(paper_field)
+    rng = np.random.default_rng(7)
+    points = np.column_stack([rng.uniform(-5.0, 2.5, 400), rng.uniform(-2.5, 4.5, 400)])
+    modes = set()
+    for x, y in points:
+        expected = field_guidance(paper_field.linearization(x, y), paper_field.landmark, 0.2)
+        assert lookup.guidance(x, y, 0.2) == expected
+        modes.add(expected.mode)
+    assert {"lateral", "nonholonomic"} <= modes
