@@ -58,3 +58,22 @@ def test_pg_command_checks_outputs_before_work(tmp_path, capsys):
     assert main(["pg", "--vref", "0.2", "0", "0", "--duration", "2",
                  "-o", str(tmp_path / "missing" / "pg.json")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_field_walk_json_and_plot(tmp_path):
+    from visiwalk.cli.output import save_figure_atomic
+    from visiwalk.cli.pg_plot import walk_figure
+    from visiwalk.maps.types import Pose2D
+    from visiwalk.pg.walk import simulate
+    from visiwalk.planner.field import HeadingField
+    from visiwalk.planner.synthesis import FOV
+
+    field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
+                                 landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.05)
+    result = simulate([field], Pose2D(0.5, 2.5, -1.7), max_duration=12.0)
+    document = walk_result_to_json(result, {"command": "walk"})
+    jsonschema.validate(document, walk_schema())
+    assert {timing["mode"] for timing in document["timings"]} >= {"nonholonomic", "stop"}
+    figure = walk_figure(result, landmark=field.landmark, fov_half_angle=field.fov.half_angle, title="field")
+    save_figure_atomic(figure, tmp_path / "walk.svg")
+    assert (tmp_path / "walk.svg").stat().st_size > 10_000
