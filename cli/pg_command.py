@@ -22,7 +22,7 @@ def register(subparsers) -> None:
         "robot-frame reference (vx, vy, wz), like jrl-walkgen's 'HerdtOnline 0.2 0 0'. "
         "Starts and stops in double support.",
         epilog="examples:\n  visiwalk pg --vref 0.2 0 0 --duration 10 -o pg.json --plot pg.png\n"
-        "  visiwalk pg --vref 0.15 0 0.2 --duration 8 --solver qpoases -o turn.json",
+        "  visiwalk pg --vref 0.15 0 0.1 --duration 8 --solver qpoases -o turn.json",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--vref", nargs=3, type=float, required=True, metavar=("VX", "VY", "WZ"),

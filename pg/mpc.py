@@ -56,10 +56,12 @@ from visiwalk.pg.lipm import PredictionMatrices
 from visiwalk.pg.parameters import WalkingParameters
 
 #: Solver plugins accepted by :class:`ParametricQP`, with their default options.
+#: Measured in ``benchmarks/mpc.py``: daqp, qpoases, proxqp and highs agree to
+#: < 1e-4 m on the footsteps; osqp and qrqp fail on these QPs (iteration limits).
 SOLVER_OPTIONS: dict[str, dict] = {
     "daqp": {},
     "qpoases": {"printLevel": "none", "sparse": False, "enableRegularisation": True},
-    "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "polish": True,
+    "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "polish": False,
                       "max_iter": 20000}},
     "proxqp": {"proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0}},
     "highs": {"highs": {"output_flag": False}},
