@@ -421,7 +421,3 @@ class PatternGenerator:
                           state=(f"t={self.time:.2f}s com=({self.com_x[0]:.3f}, {self.com_y[0]:.3f}) "
                                  f"trunk_yaw={self.trunk[0]:.3f} "
                                  f"support={self.timeline.phase(self.iteration)[0]}"))
-
-    def support_region_steps(self, sample: int) -> tuple[int, int]:
-        """Supporting step indices of ``sample`` (second :data:`NO_STEP` in single support)."""
-        return self.timeline.phase(sample)[0]

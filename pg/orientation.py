@@ -19,11 +19,6 @@ import numpy as np
 from visiwalk.maps.types import wrap_angles
 
 
-def unwrap_near(angles, reference: float) -> np.ndarray:
-    """Shift ``angles`` (rad) by multiples of 2π to lie within π of ``reference``."""
-    return reference + wrap_angles(np.asarray(angles, dtype=float) - reference)
-
-
 def hip_bounds(side: str | None, hip_min: float, hip_max: float) -> tuple[float, float]:
     """Bounds of ``θ_foot − θ_trunk`` (rad) for a support side (None: double support).
 
