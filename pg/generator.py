@@ -101,6 +101,8 @@ class PatternGenerator:
     def __init__(self, parameters: WalkingParameters, start: Pose2D,
                  solver: str = mpc.DEFAULT_SOLVER, first_support: str = "left",
                  landmark=None, fov_half_angle: float | None = None, compiled: bool = True):
+        if first_support not in ("left", "right"):
+            raise ValueError(f"first_support must be 'left' or 'right', got {first_support!r}")
         self.parameters = parameters
         self.solver = solver
         self.compiled = compiled
