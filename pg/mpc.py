@@ -16,6 +16,7 @@ jerks and the two previewed footsteps, ``u = [X⃛, F_x, Y⃛, F_y]``::
     e_x = Ċ_x + a_x C_x + b_x C_y − d_x,   e_y = Ċ_y + a_y C_x + b_y C_y − d_y
     Z^ref = fixed centre (known feet) + U F (footstep slots); β may vary per sample
     −h ≤ R(θ_i)ᵀ (z_i − z_i^ref) ≤ h            (CoP in the shrunk support, 2 rows/sample)
+    −h ≤ R(θ_N)ᵀ (ξ_N − z_N^ref) ≤ h            (capture point ξ = c + ċ/ω at the horizon end)
     A_kin R(θ_{j−1})ᵀ (F_j − F_{j−1}) ≤ b_kin     (reachability, 5 rows/step)
 
 The scalars ``a, b`` and vectors ``d`` are the linearised heading field of
@@ -413,6 +414,19 @@ def position_problem(parameters: WalkingParameters):
     rows = [along, across]
     lower = [-block["half_length"], -block["half_width"]]
     upper = [block["half_length"], block["half_width"]]
+    # Capturability at the end of the horizon: the capture point ξ = c + ċ/ω of
+    # the last predicted sample lies in that sample's support region, so that
+    # the plan can always be stopped (no terminal divergence of the CoM).
+    omega = math.sqrt(parameters.gravity / parameters.com_height)
+    last = n - 1
+    capture_x = (position_x[last] + velocity_x[last] / omega - block["fixed_x"][last]
+                 - ca.mtimes(select[last, :], foot_x))
+    capture_y = (position_y[last] + velocity_y[last] / omega - block["fixed_y"][last]
+                 - ca.mtimes(select[last, :], foot_y))
+    rows.append(ca.vertcat(cosine[last] * capture_x + sine[last] * capture_y,
+                           -sine[last] * capture_x + cosine[last] * capture_y))
+    lower.append(ca.vertcat(-block["half_length"][last], -block["half_width"][last]))
+    upper.append(ca.vertcat(block["half_length"][last], block["half_width"][last]))
     kin_a, kin_b = reachability_halfplanes(parameters, "right")
     previous_x = ca.vertcat(block["previous_xy"][0], foot_x[0])
     previous_y = ca.vertcat(block["previous_xy"][1], foot_y[0])

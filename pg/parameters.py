@@ -33,7 +33,13 @@ class WalkingParameters:
         freeze_samples: A footstep is frozen once it lands in fewer than this many samples.
         velocity_weight: ``α``, weight of the CoM velocity tracking.
         average_velocity_weight: Weight of the error of the *mean* CoM velocity over
-            the horizon (nmpc_walkgen's ``b`` term, 0 there).
+            the horizon (nmpc_walkgen's ``b`` term, 0 there). With the
+            instantaneous term alone the lateral sway dominates and sideways
+            references are barely followed (mean 0.012 m/s for 0.1 m/s); 5
+            gives 0.105 m/s (0.052 for 0.05), keeps 0.2 m/s forward within
+            0.3 %, and the paper-scene walk takes 35 s instead of 43 s with 5
+            instead of 15 lateral/non-holonomic switches. 0 is the plain
+            Herdt cost.
         cop_weight: ``β``, weight of the CoP centring on the support foot.
         stance_cop_weight: ``β`` on the samples of the final double support
             once a stop is requested: centring the CoP there makes the last
@@ -72,7 +78,7 @@ class WalkingParameters:
     reachability_y: tuple[float, ...] = field(default=(-0.2, -0.3, -0.4, -0.3, -0.2))
     freeze_samples: int = 3
     velocity_weight: float = 1.0
-    average_velocity_weight: float = 0.0
+    average_velocity_weight: float = 5.0
     cop_weight: float = 1e-6
     stance_cop_weight: float = 1.0
     jerk_weight: float = 1e-5

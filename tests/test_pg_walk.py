@@ -307,3 +307,26 @@ def test_field_lookup_equals_field_linearization(paper_field):
         assert lookup.guidance(x, y, 0.2) == expected
         modes.add(expected.mode)
     assert {"lateral", "nonholonomic"} <= modes
+
+
+def test_lateral_reference_is_tracked_on_average():
+    result = simulate_constant((0.0, 0.1, 0.0), 13.0, stop=False)
+    window = (result.com_velocity[:, 0] >= 4.0) & (result.com_velocity[:, 0] < 12.0)  # five strides
+    assert abs(result.com_velocity[window, 2].mean() - 0.1) <= 0.015
+    assert abs(result.com_velocity[window, 1].mean()) <= 1e-3
+
+
+@pytest.mark.parametrize("seed", [0, 6, 19])
+def test_noisy_paper_walks_stay_balanced(paper_field, seed):
+    """σ = 0.2 m, 10° (the paper's noise): bounded CoM speed, balance and kinematics kept."""
+    noise = LocalizationNoise(sigma_xy=0.2, sigma_yaw=math.radians(10.0), seed=seed)
+    result = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), noise=noise)
+    assert result.metrics["reached"]
+    assert np.max(np.abs(result.com_velocity[:, 1:])) < 0.8
+    assert_cop_in_support(result)
+    assert_reachable(result)
+    assert_at_rest_in_final_stance(result)
+    softened = [record for record in result.iterations
+                if record.orientation.softened or record.position.softened]
+    assert all("softened after" in (record.orientation.status + record.position.status)
+               for record in softened)
