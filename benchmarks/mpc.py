@@ -22,6 +22,7 @@ from ctypes import c_int
 
 import daqp
 import numpy as np
+
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
@@ -260,7 +261,7 @@ class PatternGenerator:
                 lateral = side_sign(self.timeline.side(second)) * p.feet_distance / 2.0
                 closing.append((begin, end, slot, lateral))
             elif second == NO_STEP:
-                side = self.timeline.side(first)
+                side = None if p.hip_limits_both_legs else self.timeline.side(first)
                 hip_low[begin:end], hip_high[begin:end] = hip_bounds(side, p.hip_yaw_min, p.hip_yaw_max)
                 if first in self.known:
                     foot = self.known[first]

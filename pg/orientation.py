@@ -16,6 +16,7 @@ continuous values.
 from __future__ import annotations
 
 import numpy as np
+
 from visiwalk.maps.types import wrap_angles
 
 

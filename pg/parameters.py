@@ -55,6 +55,13 @@ class WalkingParameters:
         hip_yaw_min: Smallest (foot yaw − trunk yaw) of the left foot, in rad; mirrored
             (trunk yaw − foot yaw) for the right foot.
         hip_yaw_max: Largest (foot yaw − trunk yaw) of the left foot, in rad; mirrored.
+        hip_limits_both_legs: Keep the trunk within the hip range of both legs at
+            every sample, i.e. the intersection ``[max(min, −max), min(max, −min)]``
+            relative to the support foot (the feet yaws differ by at most
+            ``feet_yaw_max``). With False only the support leg's window applies;
+            it alternates every step by ``max + min`` (15°), and a trunk pinned
+            against it (feet lagging a fast heading change) swings at the rate
+            limit at every step.
         trunk_yaw_rate_max: Largest |trunk yaw rate|, in rad/s.
         fov_margin: The trunk keeps the landmark at least this far inside the FOV, in rad.
         softening_weight: Penalty (relative to the scaled objective) on constraint
@@ -90,6 +97,7 @@ class WalkingParameters:
     feet_yaw_max: float = 0.09
     hip_yaw_min: float = math.radians(-30.0)
     hip_yaw_max: float = math.radians(45.0)
+    hip_limits_both_legs: bool = True
     trunk_yaw_rate_max: float = 0.5
     fov_margin: float = math.radians(3.0)
     softening_weight: float = 1e4

@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+
 from visiwalk.pg.feet import other_side
 
 #: Marker of "no step" in step-index arrays.

@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from visiwalk.maps.errors import InputError
 from visiwalk.maps.types import Pose2D, wrap_angles
 from visiwalk.pg import mpc
@@ -219,7 +220,9 @@ class ApproachReference:
 
     The velocity is affine in the predicted CoM, like Eq. 6; the heading is
     the one of the two that keeps the landmark closer to the optical axis
-    (the FOV bounds clip it).
+    (the FOV bounds clip it). Near the goal the direction to it swings with
+    the CoM sway, so the caller passes the heading chosen when the approach
+    began (``heading``) to hold it.
 
     Args:
         goal_xy: Goal position (m), estimated frame.
@@ -228,15 +231,20 @@ class ApproachReference:
         landmark_xy: Landmark (m) or None.
         offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
         horizon: ``N``.
+        heading: Heading target (rad) to hold; None chooses it from the motion.
     """
 
     mode = "approach"
 
-    def __init__(self, goal_xy, estimate_xy, gain: float, landmark_xy, offset, horizon: int):
+    def __init__(self, goal_xy, estimate_xy, gain: float, landmark_xy, offset, horizon: int,
+                 heading: float | None = None):
         self.offset = np.asarray(offset, dtype=float)
         self.goal_true = np.asarray(goal_xy, dtype=float) - self.offset[:2]
         self.gain = float(gain)
         self.horizon = horizon
+        if heading is not None:
+            self.heading = float(heading)
+            return
         delta = np.asarray(goal_xy, dtype=float) - np.asarray(estimate_xy, dtype=float)
         direction = math.atan2(delta[1], delta[0])
         self.heading = direction
@@ -585,6 +593,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
     max_samples = round(max_duration / parameters.sampling_period)
     active = 0
     outside = 0
+    approach_heading: float | None = None
     reached = False
     hold: StopReference | None = None
     while not generator.finished:
@@ -617,7 +626,9 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
                 continue
             if final and distance <= approach_radius:
                 reference = ApproachReference(goals[active].xy, estimate, speed / approach_radius,
-                                              landmarks[active], offset, parameters.horizon)
+                                              landmarks[active], offset, parameters.horizon,
+                                              approach_heading)
+                approach_heading = reference.heading
             else:
                 if not _inside(fields[active], *estimate):
                     outside += 1

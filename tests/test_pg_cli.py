@@ -7,6 +7,7 @@ import math
 
 import jsonschema
 import numpy as np
+
 from visiwalk.cli.main import main
 from visiwalk.cli.walk_json import walk_result_to_json, walk_schema
 from visiwalk.pg.walk import simulate_constant

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon
+
 from visiwalk.pg.feet import (
     double_support_region,
     halfplanes,

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import quadprog
+
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
 from visiwalk.pg.generator import PatternGenerator

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon
+
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
