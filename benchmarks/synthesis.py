@@ -13,6 +13,7 @@ import statistics
 import time
 
 import numpy as np
+
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.synthesis import FOV, optimal_path, synthesize
 

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 from visiwalk.cli.output import check_output_path, save_figure_atomic, write_atomic
 from visiwalk.maps.errors import InputError
 from visiwalk.planner.field import HeadingField

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.synthesis import WORDS, rotation_locus, special_points
 

@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 import shapely
+
 from visiwalk.maps.types import wrap_angle, wrap_angles
 
 ROTATION_RATE_MIN = 0.1

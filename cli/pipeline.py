@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
 from visiwalk.cli.metrics import walk_metrics
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.errors import InputError

@@ -26,6 +26,7 @@ import math
 from importlib import resources
 
 import numpy as np
+
 from visiwalk.maps.types import wrap_angles
 
 #: Version of the layout; bump on incompatible changes.

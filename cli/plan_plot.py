@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from visiwalk.cli.map_plot import LANDMARK_COLOURS, draw_map, new_figure
 
 LEFT_COLOUR = "tab:red"

@@ -6,6 +6,7 @@ import argparse
 import math
 
 import numpy as np
+
 from visiwalk.cli.common import add_pose_arguments, resolve_poses
 from visiwalk.cli.output import check_output_path, save_figure_atomic, write_json_atomic
 from visiwalk.cli.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, run_walk

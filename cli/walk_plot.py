@@ -9,6 +9,7 @@ matplotlib is imported lazily; no GUI backend is ever selected.
 from __future__ import annotations
 
 import numpy as np
+
 from visiwalk.cli.field_plot import draw_field
 from visiwalk.cli.map_plot import draw_map
 from visiwalk.cli.pg_plot import draw_velocities, draw_walk

@@ -35,6 +35,7 @@ import numpy as np
 import shapely
 import yaml
 from shapely.geometry import Polygon
+
 from visiwalk.maps import geometry
 from visiwalk.maps.errors import MapError
 from visiwalk.maps.model import Landmark, Map, Obstacle, Query, RobotSpec, SensorSpec

@@ -24,6 +24,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
+
 from visiwalk.maps import geometry
 from visiwalk.maps.types import Pose2D
 

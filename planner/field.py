@@ -49,6 +49,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
 from visiwalk.maps.errors import InputError
 from visiwalk.maps.types import Pose2D, wrap_angles
 from visiwalk.planner.synthesis import (

@@ -39,6 +39,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from visiwalk.maps.types import Pose2D
 
 #: Default largest change of heading per step, rad (turning steps of HRP-2

@@ -97,6 +97,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+
 from visiwalk.maps.errors import NoPathError
 from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
 from visiwalk.planner import roadmap as roadmaps

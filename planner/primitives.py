@@ -32,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from visiwalk.maps.types import Pose2D
 
 

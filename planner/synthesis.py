@@ -52,6 +52,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
 from visiwalk.planner.primitives import Line, Primitive, Rotation, Spiral
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.ndimage import maximum_filter, minimum_filter
 from scipy.spatial import cKDTree
+
 from visiwalk.cli.main import main
 from visiwalk.maps.errors import InputError
 from visiwalk.planner.field import LOCUS_REGIONS, HeadingField

@@ -11,6 +11,7 @@ from conftest import EXAMPLES, SHIPPED_MAPS
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
+
 from visiwalk.maps import Map, load_map
 from visiwalk.maps.errors import MapError, NoPathError
 from visiwalk.maps.types import Pose2D

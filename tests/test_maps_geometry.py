@@ -9,6 +9,7 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
+
 from visiwalk.maps import Map
 from visiwalk.maps.geometry import conservative_buffer, outer_disk
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 from conftest import SHIPPED_MAPS
+
 from visiwalk.cli.main import main
 from visiwalk.maps import MapError, load_map, map_schema
 
@@ -192,7 +193,8 @@ def test_shipped_query_poses_are_free_and_face_a_landmark(path):
                 index
                 for index, landmark in enumerate(world.landmarks)
                 if world.is_free(index, pose.xy)
-                and abs(math.remainder(math.atan2(landmark.position[1] - pose.y, landmark.position[0] - pose.x)
+                and abs(math.remainder(math.atan2(landmark.position[1] - pose.y,
+                                                  landmark.position[0] - pose.x)
                                        - pose.yaw, 2 * math.pi)) <= world.sensor.fov_half_angle
             ]
             assert facing, (query.name, pose)

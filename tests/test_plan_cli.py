@@ -9,6 +9,7 @@ import jsonschema
 import numpy as np
 import pytest
 from conftest import EXAMPLES, SHIPPED_MAPS
+
 from visiwalk.cli.main import main
 from visiwalk.cli.plan_json import plan_schema
 from visiwalk.maps import load_map

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner.primitives import Line, Rotation, Spiral
 

@@ -11,6 +11,7 @@ import shapely
 from conftest import EXAMPLES
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from visiwalk.maps import load_map
 from visiwalk.planner import roadmap as roadmaps
 

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracle_lattice import lattice_distances
+
 from visiwalk.planner.primitives import Line, Rotation, Spiral
 from visiwalk.planner.synthesis import (
     FOV,
