@@ -24,6 +24,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "visiwalk.cli.field_command",
     "visiwalk.cli.pg_command",
     "visiwalk.cli.walk_command",
+    "visiwalk.cli.paper_command",
 )
 
 
