@@ -1,4 +1,10 @@
-"""``visiwalk demo``: the paper scene, end to end, into ``./visiwalk-demo/``."""
+"""``visiwalk demo``: the paper scene end to end, into ``./visiwalk-demo/``.
+
+Loads the shipped scene of Garcia et al. 2013 (landmark (0, 0), start
+(0.5, 2.5), goal (-3, 0)), plans, builds the heading field and walks with
+the MPC (lateral motion near the rotation locus), then writes ``map.png``,
+``walk.json``, ``walk.png`` and ``walk-velocities.png``.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +13,11 @@ from importlib import resources
 from pathlib import Path
 
 from visiwalk.cli.map_command import map_figure, summary
-from visiwalk.cli.output import save_figure_atomic
+from visiwalk.cli.output import save_figure_atomic, write_json_atomic
+from visiwalk.cli.pipeline import WalkSettings, run_walk
+from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
+from visiwalk.maps.errors import InputError
 
 
 def paper_map_path() -> Path:
@@ -20,8 +29,8 @@ def register(subparsers) -> None:
     """Add the ``demo`` subcommand."""
     parser = subparsers.add_parser(
         "demo",
-        help="run the paper scene (Garcia et al. 2013) and write its outputs",
-        description="Load the shipped paper scene, summarise it and write its outputs.",
+        help="walk the paper scene (Garcia et al. 2013) end to end and write its outputs",
+        description="Plan and walk the shipped paper scene; write the map, the walk JSON and figures.",
         epilog="example:\n  visiwalk demo -o visiwalk-demo",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -31,12 +40,28 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Write the demo outputs."""
-    world = load_map(paper_map_path()).build_geometry()
+    """Walk the paper scene and write the demo outputs."""
+    from visiwalk.cli.walk_command import describe, walk_document
+    from visiwalk.cli.walk_plot import velocity_figure, walk_figure
+
     output = Path(args.output)
-    output.mkdir(parents=True, exist_ok=True)
+    if output.exists() and not output.is_dir():
+        raise InputError(f"{output}: exists and is not a folder")
+    world = load_map(paper_map_path()).build_geometry()
     print(summary(world))
-    picture = output / "map.png"
-    save_figure_atomic(map_figure(world), picture)
-    print(f"wrote {picture}")
+    query = world.query("paper")
+    settings = WalkSettings()
+    with progress_bar(not args.quiet) as bars:
+        task = bars.add_task("walking", total=1.0)
+        outcome = run_walk(world, query.start, query.goal, settings,
+                           progress=lambda stage, fraction: bars.update(task, description=stage,
+                                                                        completed=fraction))
+    output.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(output / "walk.json", walk_document(world, outcome, settings))
+    title = "Garcia et al. 2013 scene: lateral field, no noise"
+    save_figure_atomic(map_figure(world), output / "map.png")
+    save_figure_atomic(walk_figure(world, outcome, title=title), output / "walk.png")
+    save_figure_atomic(velocity_figure(outcome, title=title), output / "walk-velocities.png")
+    print(f"walk: {describe(outcome)}")
+    print(f"wrote {output}/map.png, walk.json, walk.png, walk-velocities.png")
     return 0
