@@ -42,13 +42,33 @@ def build_parser() -> argparse.ArgumentParser:
         prog="visiwalk",
         description="Vision-aware reactive walking for humanoid robots.",
     )
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logs (-v, -vv)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    _add_global_options(parser)
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineArgumentParser)
     subparsers.required = True
     for module_name in COMMAND_MODULES:
         importlib.import_module(module_name).register(subparsers)
+    for subparser in _all_subparsers(subparsers):
+        _add_global_options(subparser, default=argparse.SUPPRESS)
     return parser
+
+
+def _add_global_options(parser: argparse.ArgumentParser, default=None) -> None:
+    """``-v`` and ``--quiet``, accepted before and after the subcommand."""
+    parser.add_argument("-v", "--verbose", action="count",
+                        default=0 if default is None else default, help="more logs (-v, -vv)")
+    parser.add_argument("--quiet", action="store_true",
+                        default=False if default is None else default, help="no progress bars")
+
+
+def _all_subparsers(action) -> list[argparse.ArgumentParser]:
+    found = []
+    for subparser in action.choices.values():
+        nested = [item for item in subparser._actions if isinstance(item, argparse._SubParsersAction)]
+        if nested:
+            found.extend(_all_subparsers(nested[0]))
+        else:
+            found.append(subparser)
+    return found
 
 
 def main(argv: list[str] | None = None) -> int:

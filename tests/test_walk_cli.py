@@ -1,0 +1,158 @@
+"""``visiwalk walk``, ``paper`` and ``demo`` end to end, checked independently of the pipeline."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import jsonschema
+import numpy as np
+import pytest
+import shapely
+from conftest import EXAMPLES
+
+from visiwalk.cli.main import main
+from visiwalk.cli.paper_command import TABLE_METRICS
+from visiwalk.cli.walk_json import walk_schema
+from visiwalk.maps import load_map
+
+WALK_METRICS = {key for key, _, _ in TABLE_METRICS} | {"final_com_error_m", "reached"}
+
+
+def sole_polygons(document, world):
+    half_length, half_width = world.robot.foot_length / 2, world.robot.foot_width / 2
+    polygons = []
+    for step in document["footsteps"]:
+        c, s = math.cos(step["yaw"]), math.sin(step["yaw"])
+        corners = [(step["x"] + c * dx - s * dy, step["y"] + s * dx + c * dy)
+                   for dx, dy in ((half_length, half_width), (-half_length, half_width),
+                                  (-half_length, -half_width), (half_length, -half_width))]
+        polygons.append(shapely.Polygon(corners))
+    return polygons
+
+
+def check_walk(document, world, goal_xy, *, fov_fraction_min: float):
+    jsonschema.validate(document, walk_schema())
+    assert document["command"] == "walk" and WALK_METRICS <= set(document["metrics"])
+    # Footsteps never touch an obstacle (independent sole rectangles).
+    if world.obstacles:
+        union = shapely.union_all([obstacle.polygon for obstacle in world.obstacles])
+        assert not any(union.intersects(polygon) for polygon in sole_polygons(document, world))
+    # The landmark of the active sub-segment stays in the FOV of the trunk.
+    com = np.array(document["com"])
+    yaw = np.array(document["trunk_yaw"])[:, 1]
+    landmarks = {segment["landmark"] for segment in document["segments"]}
+    positions = {lm.name: lm.position for lm in world.landmarks if lm.name in landmarks}
+    visible = np.zeros(len(com), dtype=bool)
+    for position in positions.values():
+        bearing = np.arctan2(position[1] - com[:, 2], position[0] - com[:, 1]) - yaw
+        wrapped = np.remainder(bearing + math.pi, 2 * math.pi) - math.pi
+        visible |= np.abs(wrapped) <= world.sensor.fov_half_angle + 1e-9
+    assert visible.mean() >= fov_fraction_min
+    # The last two footsteps stand at the goal.
+    last = document["footsteps"][-2:]
+    middle = np.mean([[step["x"], step["y"]] for step in last], axis=0)
+    assert math.dist(middle, goal_xy) <= 0.15
+    # Times are consistent: footsteps in order, CoM sampled at T.
+    starts = [step["t_start"] for step in document["footsteps"]]
+    assert starts == sorted(starts)
+    assert np.allclose(np.diff(com[:, 0]), document["parameters"]["sampling_period"])
+
+
+@pytest.mark.parametrize(("map_name", "query", "fov_fraction_min"),
+                         [("garcia2013", "paper", 1.0), ("office", "diagonal", 1.0),
+                          ("office", "across", 0.9)])
+def test_walk_end_to_end(map_name, query, fov_fraction_min, tmp_path, capsys):
+    output = tmp_path / "walk.json"
+    plot = tmp_path / "walk.png"
+    velocities = tmp_path / "velocities.svg"
+    code = main(["walk", str(EXAMPLES / f"{map_name}.yaml"), "--query", query, "-o", str(output),
+                 "--plot", str(plot), "--plot-velocities", str(velocities)])
+    assert code == 0, capsys.readouterr().err
+    world = load_map(EXAMPLES / f"{map_name}.yaml")
+    document = json.loads(output.read_text())
+    check_walk(document, world, world.query(query).goal.xy, fov_fraction_min=fov_fraction_min)
+    assert plot.read_bytes()[:4] == b"\x89PNG" and b"<svg" in velocities.read_bytes()[:400]
+
+
+def test_noisy_walk_is_reproducible(tmp_path):
+    paths = [tmp_path / "a.json", tmp_path / "b.json"]
+    for path in paths:
+        assert main(["walk", str(EXAMPLES / "garcia2013.yaml"), "--query", "paper", "--noise-xy", "0.2",
+                     "--noise-yaw", "10", "--seed", "4", "-o", str(path), "--quiet"]) == 0
+    first, second = (json.loads(path.read_text()) for path in paths)
+    assert first["footsteps"] == second["footsteps"]
+    assert first["com"] == second["com"]
+
+
+def write_map(tmp_path, **changes):
+    document = {
+        "schema_version": 1,
+        "bounds": [0, 0, 10, 6],
+        "sensor": {"fov_half_angle_deg": 45},
+        "landmarks": [{"name": "L", "position": [1, 3], "range_min": 0.5, "range_max": 9}],
+        "obstacles": [{"type": "rectangle", "rect": [5, 3, 0.5, 1.0]}],
+    }
+    document.update(changes)
+    path = tmp_path / "map.json"
+    path.write_text(json.dumps(document))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("arguments", "expected_code", "message"),
+    [
+        (["--start", "5", "3", "0", "--goal", "8", "1", "0"], 3, "start invalid"),
+        (["--start", "2", "3", "0", "--goal", "7", "3", "3.1"], 3, "goal invalid"),
+        (["--start", "2", "3", "0"], 2, "--goal"),
+        (["--query", "nope"], 2, "no query named"),
+        (["--start", "2", "3", "0", "--goal", "8", "1", "0", "--speed", "-1"], 2, "--speed"),
+        (["--start", "2", "3", "0", "--goal", "8", "1", "0", "--frobnicate"], 2, "unrecognized"),
+    ],
+)
+def test_walk_bad_input_one_line_and_no_output(arguments, expected_code, message, tmp_path, capsys):
+    map_path = write_map(tmp_path)
+    output = tmp_path / "out" / "walk.json"
+    output.parent.mkdir()
+    code = main(["walk", str(map_path), *arguments, "-o", str(output),
+                 "--plot", str(tmp_path / "out" / "w.png")])
+    captured = capsys.readouterr()
+    assert code == expected_code
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], captured.err
+    assert "Traceback" not in captured.err
+    assert list(output.parent.iterdir()) == []
+
+
+def test_walk_bad_map_file(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("schema_version: 1\nbounds: [0, 0, 1]\nlandmarks: [{name: L, position: [0, 0]}]\n")
+    output = tmp_path / "walk.json"
+    assert main(["walk", str(bad), "--start", "0", "0", "0", "--goal", "1", "1", "0", "-o", str(output)]) == 2
+    err = capsys.readouterr().err
+    assert "$.bounds" in err and len(err.strip().splitlines()) == 1
+    assert not output.exists()
+
+
+def test_paper_experiments_three_seeds(tmp_path, capsys):
+    assert main(["paper", "-o", str(tmp_path), "--seeds", "3", "--quiet"]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(metrics["experiments"]) == {"1-noiseless", "2-noise-nonholonomic", "3-noise-lateral"}
+    for key, experiment in metrics["experiments"].items():
+        assert len(experiment["runs"]) == (1 if key == "1-noiseless" else 3)
+        for run in experiment["runs"]:
+            assert WALK_METRICS <= set(run)
+        for metric, _, _ in TABLE_METRICS:
+            assert set(experiment["summary"][metric]) == {"mean", "std", "min", "max", "count"}
+    assert {"in_place_rotations", "peak_foot_yaw_rate_rad_s", "holds"} <= set(metrics["claim"])
+    table = (tmp_path / "metrics.md").read_text()
+    assert "in-place rotations" in table and ("**holds**" in table or "**does not hold**" in table)
+    for name in ("1-noiseless.png", "2-noise-nonholonomic.png", "3-noise-lateral-velocities.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_demo_writes_its_outputs(tmp_path, capsys):
+    assert main(["demo", "-o", str(tmp_path / "demo"), "--quiet"]) == 0
+    names = sorted(path.name for path in (tmp_path / "demo").iterdir())
+    assert names == ["map.png", "walk-velocities.png", "walk.json", "walk.png"]
+    jsonschema.validate(json.loads((tmp_path / "demo" / "walk.json").read_text()), walk_schema())
