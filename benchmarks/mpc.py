@@ -141,6 +141,9 @@ def main() -> None:
                   f"{deviation:19.2e}  {','.join(sorted(statuses))[:40]}")
             if solver == mpc.DEFAULT_SOLVER and reference_name == "straight":
                 default_median = median
+    if default_median is None:
+        print(f"({mpc.DEFAULT_SOLVER} not run: no default-solver line)")
+        return
     print(f"mpc_iteration_median_us {default_median:.1f}")
 
 

@@ -59,14 +59,15 @@ from visiwalk.pg.parameters import WalkingParameters
 
 #: Solver plugins accepted by :class:`ParametricQP`, with their default options.
 #: Measured in ``benchmarks/mpc.py``: daqp, qpoases, proxqp and highs agree to
-#: < 1e-4 m on the footsteps; osqp and qrqp fail on these QPs (iteration limits).
+#: < 1e-4 m on the footsteps; osqp and qrqp fail on these QPs (iteration limits);
+#: highs needs its time limit (it otherwise stalled for minutes on one QP).
 SOLVER_OPTIONS: dict[str, dict] = {
     "daqp": {},
     "qpoases": {"printLevel": "none", "sparse": False, "enableRegularisation": True},
     "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "polish": False,
                       "max_iter": 20000}},
     "proxqp": {"proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0}},
-    "highs": {"highs": {"output_flag": False}},
+    "highs": {"highs": {"output_flag": False, "time_limit": 0.5, "qp_iteration_limit": 20000}},
     "qrqp": {"print_iter": False, "print_header": False, "print_info": False,
              "print_problem": False},
 }
