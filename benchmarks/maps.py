@@ -8,24 +8,14 @@ Run: python benchmarks/maps.py
 
 from __future__ import annotations
 
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
+from timing import median_seconds
 
 from visiwalk.maps import load_map
 
 OFFICE = Path(__file__).resolve().parents[1] / "maps" / "examples" / "office.yaml"
-
-
-def median_seconds(function, repeat: int) -> float:
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        function()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples)
 
 
 def main() -> None:

@@ -11,23 +11,14 @@ Run: python benchmarks/planner.py [--repeat N]
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from pathlib import Path
+
+from timing import timed_median as median_seconds
 
 from visiwalk.maps import load_map
 from visiwalk.planner.global_planner import build_map_roadmap, plan
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "maps" / "examples"
-
-
-def median_seconds(function, repeat: int) -> tuple[float, object]:
-    samples, value = [], None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        value = function()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples), value
 
 
 def report(name: str, seconds: float, target: float | None = None, note: str = "") -> None:

@@ -13,6 +13,7 @@ import statistics
 import time
 
 import numpy as np
+from timing import median_seconds
 
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.synthesis import FOV, optimal_path, synthesize
@@ -20,15 +21,6 @@ from visiwalk.planner.synthesis import FOV, optimal_path, synthesize
 GOAL = (-3.0, 0.0, 0.0)
 FIELD_TARGET_S = 1.0
 PATH_TARGET_S = 50e-6
-
-
-def median_seconds(function, repeat: int) -> float:
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        function()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples)
 
 
 def main() -> None:

@@ -44,13 +44,12 @@ from __future__ import annotations
 import io
 import math
 import os
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from visiwalk.maps.errors import InputError
+from visiwalk.maps.io import write_atomic
 from visiwalk.maps.types import Pose2D, wrap_angles
 from visiwalk.planner.synthesis import (
     FOV,
@@ -334,17 +333,7 @@ class HeadingField:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the field to a ``.npz`` file atomically (temporary file + rename)."""
-        data = self.to_npz_bytes()
-        path = Path(path)
-        folder = path.parent if str(path.parent) else Path(".")
-        handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(handle, "wb") as stream:
-                stream.write(data)
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
+        write_atomic(path, self.to_npz_bytes())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> HeadingField:
