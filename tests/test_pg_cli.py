@@ -72,7 +72,7 @@ def test_field_walk_json_and_plot(tmp_path):
     field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
                                  landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.05)
     result = simulate([field], Pose2D(0.5, 2.5, -1.7), max_duration=12.0)
-    document = walk_result_to_json(result, {"command": "walk"})
+    document = walk_result_to_json(result, {"command": "pg"})
     jsonschema.validate(document, walk_schema())
     assert {timing["mode"] for timing in document["timings"]} >= {"nonholonomic", "stop"}
     figure = walk_figure(result, landmark=field.landmark, fov_half_angle=field.fov.half_angle, title="field")
