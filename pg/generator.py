@@ -334,7 +334,7 @@ class PatternGenerator:
             o["fov_high"][:] = mpc.INFINITY
         reference_time = time.perf_counter() - started
         orientation = self._solve(self.orientation_qp, "orientation",
-                                  softened_builder=mpc.build_orientation_qp)
+                                  softened_builder=mpc.build_orientation_qp, stages=("fov", True))
         yaw_solution = orientation[0].x
         yaw_jerk = yaw_solution[:n]
         slot_yaw = yaw_solution[n:n + 2]
@@ -410,15 +410,21 @@ class PatternGenerator:
         self.iteration += 1
         return record
 
-    def _solve(self, qp: mpc.ParametricQP, label: str, softened_builder):
+    def _solve(self, qp: mpc.ParametricQP, label: str, softened_builder, stages=(True,)):
+        """Solve; on failure re-solve with softened constraints, stage by stage.
+
+        ``stages`` are the ``softened`` arguments of ``softened_builder`` tried
+        in order (e.g. the field-of-view rows only, then every row).
+        """
         solution = qp.solve()
         if solution.found:
             return solution, None
-        soft, _ = softened_builder(self.parameters, self.solver, self.compiled, True)
-        soft.parameters[:] = qp.parameters
-        recovered = soft.solve()
-        if recovered.found and np.all(np.isfinite(recovered.x)):
-            return recovered, solution
+        for stage in stages:
+            soft, _ = softened_builder(self.parameters, self.solver, self.compiled, stage)
+            soft.parameters[:] = qp.parameters
+            recovered = soft.solve()
+            if recovered.found and np.all(np.isfinite(recovered.x)):
+                return recovered, solution
         raise SolverError(f"{label} QP failed, also with softened constraints",
                           iteration=self.iteration, status=f"{solution.status} / {recovered.status}",
                           state=(f"t={self.time:.2f}s com=({self.com_x[0]:.3f}, {self.com_y[0]:.3f}) "

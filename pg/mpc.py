@@ -226,14 +226,16 @@ class ParametricQP:
         compiled: Compile the QP data function to machine code (C code
             generation, cached on disk, see :func:`compile_function`).
         soften_weight: If set, build the softened QP instead: a free slack
-            per constraint row, penalised by ``soften_weight/2 ‖ξ‖²``, so
-            that ``lower ≤ constraints − ξ ≤ upper`` is always feasible.
+            per softened constraint row, penalised by ``soften_weight/2 ‖ξ‖²``,
+            so that ``lower ≤ constraints − ξ ≤ upper`` holds on those rows.
+        soft_rows: Indices of the rows that get a slack (all rows when None);
+            the other rows stay hard.
     """
 
     def __init__(self, name: str, variables: ca.SX, parameters: ca.SX, objective: ca.SX,
                  constraints: ca.SX, lower: ca.SX, upper: ca.SX, solver: str = DEFAULT_SOLVER,
                  options: dict | None = None, compiled: bool = True,
-                 soften_weight: float | None = None):
+                 soften_weight: float | None = None, soft_rows: tuple[int, ...] | None = None):
         if solver not in SOLVER_OPTIONS:
             raise InputError(f"unknown QP solver {solver!r}; choose one of {', '.join(SOLVER_OPTIONS)}")
         started = time.perf_counter()
@@ -242,9 +244,13 @@ class ParametricQP:
         self.softened = soften_weight is not None
         self.variable_count = int(variables.numel())
         if self.softened:
-            slack = ca.SX.sym("slack", constraints.numel())
+            rows = range(constraints.numel()) if soft_rows is None else soft_rows
+            slack = ca.SX.sym("slack", len(rows))
+            selection = ca.DM.zeros(constraints.numel(), len(rows))
+            for column, row in enumerate(rows):
+                selection[row, column] = 1.0
             objective = objective + 0.5 * soften_weight * ca.sumsqr(slack)
-            constraints = constraints - slack
+            constraints = constraints - ca.mtimes(selection, slack)
             variables = ca.vertcat(variables, slack)
         hessian, gradient = ca.hessian(objective, variables)
         zero = ca.DM.zeros(variables.numel())
@@ -458,6 +464,7 @@ def orientation_problem(parameters: WalkingParameters):
     u = ca.vertcat(jerk, foot)
     trunk = ca.mtimes(ca.DM(prediction.Pps), block["state"]) + ca.mtimes(ca.DM(prediction.Ppu), jerk)
     rate = ca.mtimes(ca.DM(prediction.Pvs), block["state"]) + ca.mtimes(ca.DM(prediction.Pvu), jerk)
+    acceleration = ca.mtimes(ca.DM(prediction.Pas), block["state"]) + ca.mtimes(ca.DM(prediction.Pau), jerk)
     select = ca.reshape(block["select"], n, 2)
     support = block["fixed_yaw"] + ca.mtimes(select, foot)
     reference = block["reference"]
@@ -467,12 +474,16 @@ def orientation_problem(parameters: WalkingParameters):
         + parameters.yaw_jerk_weight * ca.sumsqr(jerk)
         + ca.sum1(block["slot_weight"] * (foot - block["slot_nominal"]) ** 2))
     limit = parameters.feet_yaw_max
-    rows = ca.vertcat(rate, support - trunk, foot[0] - block["previous_yaw"], foot[1] - foot[0], trunk)
+    rows = ca.vertcat(rate, acceleration, support - trunk, foot[0] - block["previous_yaw"],
+                      foot[1] - foot[0], trunk)
     enable = block["slot_enable"]
-    lower = ca.vertcat(ca.DM.zeros(n) - parameters.trunk_yaw_rate_max, block["hip_low"],
+    acceleration_max = parameters.trunk_yaw_acceleration_max
+    lower = ca.vertcat(ca.DM.zeros(n) - parameters.trunk_yaw_rate_max, ca.DM.zeros(n) - acceleration_max,
+                       block["hip_low"],
                        _enable(enable[0], -limit, -INFINITY), _enable(enable[1], -limit, -INFINITY),
                        block["fov_low"])
-    upper = ca.vertcat(ca.DM.zeros(n) + parameters.trunk_yaw_rate_max, block["hip_high"],
+    upper = ca.vertcat(ca.DM.zeros(n) + parameters.trunk_yaw_rate_max, ca.DM.zeros(n) + acceleration_max,
+                       block["hip_high"],
                        _enable(enable[0], limit, INFINITY), _enable(enable[1], limit, INFINITY),
                        block["fov_high"])
     return u, p, objective, rows, lower, upper, layout
@@ -498,11 +509,20 @@ def build_position_qp(
 @functools.lru_cache(maxsize=16)
 def build_orientation_qp(
     parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
-    softened: bool = False,
+    softened: bool | str = False,
 ) -> tuple[ParametricQP, ParameterLayout]:
-    """Build (once per arguments, cached) the orientation QP and its parameter layout."""
+    """Build (once per arguments, cached) the orientation QP and its parameter layout.
+
+    ``softened="fov"`` puts a slack on the field-of-view rows only (the rows a
+    noisy localisation can make infeasible; the yaw-rate, hip and feet-yaw
+    limits stay hard); ``softened=True`` on every row.
+    """
     u, p, objective, rows, lower, upper, layout = orientation_problem(parameters)
     weight = parameters.softening_weight * parameters.orientation_objective_scale if softened else None
+    soft_rows = None
+    if softened == "fov":
+        total, horizon = int(rows.numel()), parameters.horizon
+        soft_rows = tuple(range(total - horizon, total))
     qp = ParametricQP("orientation", u, p, objective, rows, lower, upper, solver,
-                      compiled=compiled and not softened, soften_weight=weight)
+                      compiled=compiled and not softened, soften_weight=weight, soft_rows=soft_rows)
     return qp, layout

@@ -63,6 +63,9 @@ class WalkingParameters:
             against it (feet lagging a fast heading change) swings at the rate
             limit at every step.
         trunk_yaw_rate_max: Largest |trunk yaw rate|, in rad/s.
+        trunk_yaw_acceleration_max: Largest |trunk yaw acceleration|, in rad/s². The
+            acceleration is piecewise linear, so this bounds it between samples too and
+            keeps the rate from bulging past ``trunk_yaw_rate_max`` within a sample.
         fov_margin: The trunk keeps the landmark at least this far inside the FOV, in rad.
         softening_weight: Penalty (relative to the scaled objective) on constraint
             violations when a failed QP is re-solved with softened constraints.
@@ -99,6 +102,7 @@ class WalkingParameters:
     hip_yaw_max: float = math.radians(45.0)
     hip_limits_both_legs: bool = True
     trunk_yaw_rate_max: float = 0.5
+    trunk_yaw_acceleration_max: float = 5.0
     fov_margin: float = math.radians(3.0)
     softening_weight: float = 1e4
 
@@ -107,7 +111,8 @@ class WalkingParameters:
                     "cop_weight", "stance_cop_weight", "jerk_weight", "yaw_jerk_weight",
                     "trunk_yaw_weight", "feet_yaw_weight",
                     "sole_length", "sole_width", "feet_distance", "objective_scale",
-                    "orientation_objective_scale", "feet_yaw_max", "trunk_yaw_rate_max")
+                    "orientation_objective_scale", "feet_yaw_max", "trunk_yaw_rate_max",
+                    "trunk_yaw_acceleration_max")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"WalkingParameters.{name} must be > 0, got {getattr(self, name)}")

@@ -331,3 +331,26 @@ def test_noisy_paper_walks_stay_balanced(paper_field, seed):
                 if record.orientation.softened or record.position.softened]
     assert all("softened after" in (record.orientation.status + record.position.status)
                for record in softened)
+    assert_feet_yaw_within_limit(result)
+
+
+def assert_feet_yaw_within_limit(result, parameters=PARAMETERS, tolerance=1e-6):
+    """Every footstep turns at most ``feet_yaw_max`` from the previous foot (a hard limit)."""
+    steps = sorted(result.footsteps, key=lambda step: step.index)
+    for previous, step in zip(steps[1:], steps[2:], strict=False):
+        turn = abs(math.remainder(step.pose.yaw - previous.pose.yaw, 2 * math.pi))
+        assert turn <= parameters.feet_yaw_max + tolerance, f"footstep {step.index} turns {turn:.4f} rad"
+
+
+def test_softening_under_noise_relaxes_only_the_field_of_view(paper_field):
+    """With the paper's noise the FOV window can be infeasible; the kinematic limits never give."""
+    noise = LocalizationNoise(sigma_xy=0.2, sigma_yaw=math.radians(10.0), seed=2)
+    result = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), noise=noise)
+    assert any(record.orientation.softened for record in result.iterations)
+    assert_feet_yaw_within_limit(result)
+    # Mean rate over each sample: the rate is bounded at the samples and, the
+    # acceleration being bounded too, can bulge by at most a_max T / 4 in between.
+    trunk = np.unwrap(result.trunk_yaw[:, 1])
+    rate = np.diff(trunk) / PARAMETERS.sampling_period
+    bulge = PARAMETERS.trunk_yaw_acceleration_max * PARAMETERS.sampling_period / 4
+    assert np.max(np.abs(rate)) <= PARAMETERS.trunk_yaw_rate_max + bulge + 1e-6
