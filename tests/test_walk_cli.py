@@ -61,7 +61,9 @@ def check_walk(document, world, goal_xy, *, fov_fraction_min: float):
 
 @pytest.mark.parametrize(("map_name", "query", "fov_fraction_min"),
                          [("garcia2013", "paper", 1.0), ("office", "diagonal", 1.0),
-                          ("office", "across", 0.9)])
+                          # across switches landmarks where no heading sees both (a "blind
+                          # switch"): the feet turn at most 0.09 rad a step meanwhile.
+                          ("office", "across", 0.75)])
 def test_walk_end_to_end(map_name, query, fov_fraction_min, tmp_path, capsys):
     output = tmp_path / "walk.json"
     plot = tmp_path / "walk.png"
