@@ -13,6 +13,9 @@ Pure functions of the walk's arrays (no I/O). Definitions:
   distance); an episode is a maximal run of such samples lasting at least
   :data:`ROTATION_DURATION_MIN` (0.3 s). Velocities are central differences
   of the CoM and trunk-yaw samples.
+* ``in_place_rotations_en_route``: those episodes that lie between the first
+  lift-off and the landing of the final stance, i.e. not the alignment turns
+  standing on both feet at the start and at the goal.
 * ``peak_foot_yaw_rate_rad_s``: the largest |yaw change| of a foot between two
   consecutive placements of that foot, divided by the swing time between them
   (lift-off of the earlier placement to touch-down of the later).
@@ -116,11 +119,18 @@ def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, lan
     if world is not None and world.obstacles:
         poses = np.array([[step.pose.x, step.pose.y, step.pose.yaw] for step in footsteps])
         clearance = float(np.min(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses))))
+    episodes = in_place_rotation_episodes(com, trunk_yaw)
+    steps = list(footsteps)
+    first_liftoff = min(step.t_end for step in steps[:2])
+    final_landing = max(step.t_start for step in steps[-2:])
+    en_route = [episode for episode in episodes
+                if episode[0] >= first_liftoff - 1e-9 and episode[1] <= final_landing + 1e-9]
     return {
         "steps": max(0, len(footsteps) - 2),
         "walking_time_s": float(com[-1, 0]),
         "path_length_m": float(np.sum(np.hypot(*np.diff(com[:, 1:], axis=0).T))),
-        "in_place_rotations": len(in_place_rotation_episodes(com, trunk_yaw)),
+        "in_place_rotations": len(episodes),
+        "in_place_rotations_en_route": len(en_route),
         "peak_foot_yaw_rate_rad_s": float(peak_foot_yaw_rate(footsteps)),
         "final_position_error_m": float(math.dist(middle, (goal.x, goal.y))),
         "final_com_error_m": float(math.dist(com[-1, 1:], (goal.x, goal.y))),

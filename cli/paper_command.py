@@ -38,6 +38,7 @@ TABLE_METRICS = (
     ("walking_time_s", "walking time", "s"),
     ("path_length_m", "CoM path length", "m"),
     ("in_place_rotations", "in-place rotations", ""),
+    ("in_place_rotations_en_route", "in-place rotations en route", ""),
     ("peak_foot_yaw_rate_rad_s", "peak foot yaw rate", "rad/s"),
     ("final_position_error_m", "final position error", "m"),
     ("final_yaw_error_rad", "final yaw error", "rad"),
@@ -110,10 +111,14 @@ def summarise(values: list) -> dict:
 
 
 def claim_check(runs: dict[str, list[dict]]) -> dict:
-    """The paper's claim: (3) has fewer in-place rotations and a lower peak foot yaw rate than (2)."""
+    """The paper's claim: (3) has fewer in-place rotations and a lower peak foot yaw rate than (2).
+
+    In-place rotations are counted en route (the alignment turns standing at
+    the start and at the goal are the same task in both experiments).
+    """
     nonholonomic, lateral = runs["2-noise-nonholonomic"], runs["3-noise-lateral"]
     result = {}
-    for key in ("in_place_rotations", "peak_foot_yaw_rate_rad_s"):
+    for key in ("in_place_rotations_en_route", "peak_foot_yaw_rate_rad_s"):
         before = summarise([run[key] for run in nonholonomic])["mean"]
         after = summarise([run[key] for run in lateral])["mean"]
         wins = sum(b[key] > a[key] for b, a in zip(nonholonomic, lateral, strict=True))
@@ -143,7 +148,7 @@ def markdown_table(summaries: dict[str, dict], chosen: tuple[Experiment, ...], s
         cells = [_cell(summaries[experiment.key][key], unit, experiment.noisy) for experiment in chosen]
         label = f"{name} ({unit})" if unit and unit != "fraction" else name
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    rotations = claim["in_place_rotations"]
+    rotations = claim["in_place_rotations_en_route"]
     yaw_rate = claim["peak_foot_yaw_rate_rad_s"]
     lines += [
         "",
@@ -152,7 +157,7 @@ def markdown_table(summaries: dict[str, dict], chosen: tuple[Experiment, ...], s
         "",
         "Paper claim, (3) has fewer in-place rotations and a lower peak foot yaw rate than (2): "
         f"**{'holds' if claim['holds'] else 'does not hold'}** here "
-        f"(rotations {rotations['experiment_2_mean']:.2f} → {rotations['experiment_3_mean']:.2f}, "
+        f"(en-route rotations {rotations['experiment_2_mean']:.2f} → {rotations['experiment_3_mean']:.2f}, "
         f"lower in {rotations['seeds_where_3_is_lower']}/{rotations['seeds']} seeds; "
         f"peak foot yaw rate {yaw_rate['experiment_2_mean']:.3f} → "
         f"{yaw_rate['experiment_3_mean']:.3f} rad/s, "

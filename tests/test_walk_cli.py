@@ -146,7 +146,7 @@ def test_paper_experiments_three_seeds(tmp_path, capsys):
             assert WALK_METRICS <= set(run)
         for metric, _, _ in TABLE_METRICS:
             assert set(experiment["summary"][metric]) == {"mean", "std", "min", "max", "count"}
-    assert {"in_place_rotations", "peak_foot_yaw_rate_rad_s", "holds"} <= set(metrics["claim"])
+    assert {"in_place_rotations_en_route", "peak_foot_yaw_rate_rad_s", "holds"} <= set(metrics["claim"])
     table = (tmp_path / "metrics.md").read_text()
     assert "in-place rotations" in table and ("**holds**" in table or "**does not hold**" in table)
     for name in ("1-noiseless.png", "2-noise-nonholonomic.png", "3-noise-lateral-velocities.png"):

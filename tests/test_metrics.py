@@ -1,0 +1,69 @@
+"""Walk metrics on synthetic trajectories whose answers are known by construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from visiwalk.cli.metrics import in_place_rotation_episodes, peak_foot_yaw_rate, walk_metrics
+from visiwalk.maps.types import Pose2D
+
+T = 0.1
+
+
+@dataclass(frozen=True)
+class Step:
+    side: str
+    pose: Pose2D
+    t_start: float
+    t_end: float
+
+
+def trajectory(segments):
+    """CoM rows and trunk yaw rows from (duration, speed, yaw_rate) pieces, heading along yaw."""
+    times, xs, ys, yaws = [0.0], [0.0], [0.0], [0.0]
+    for duration, speed, yaw_rate in segments:
+        for _ in range(round(duration / T)):
+            yaw = yaws[-1] + yaw_rate * T
+            xs.append(xs[-1] + speed * T * math.cos(yaw))
+            ys.append(ys[-1] + speed * T * math.sin(yaw))
+            yaws.append(yaw)
+            times.append(times[-1] + T)
+    times = np.array(times)
+    return np.column_stack([times, xs, ys]), np.column_stack([times, yaws])
+
+
+def test_rotation_episodes_are_turns_on_the_spot_long_enough():
+    com, yaw = trajectory([(2.0, 0.2, 0.0), (1.5, 0.0, 0.5), (2.0, 0.2, 0.0),  # one turn on the spot
+                           (0.2, 0.0, 0.5),  # too short to count
+                           (2.0, 0.2, 0.0), (2.0, 0.2, 0.3),  # arc of radius 0.67 m: not in place
+                           (1.0, 0.0, -0.4), (1.0, 0.2, 0.0)])  # second turn, other way
+    episodes = in_place_rotation_episodes(com, yaw)
+    assert len(episodes) == 2
+    assert abs(episodes[0][0] - 2.0) <= 0.2 and abs(episodes[0][1] - 3.5) <= 0.2
+
+
+def test_peak_foot_yaw_rate_uses_same_foot_swings():
+    steps = [Step("left", Pose2D(0, 0.1, 0.0), 0.0, 0.8), Step("right", Pose2D(0, -0.1, 0.0), 0.0, 1.6),
+             Step("left", Pose2D(0.1, 0.1, 0.2), 1.6, 2.4), Step("right", Pose2D(0.2, -0.1, 0.3), 2.4, 3.2)]
+    # left: 0.2 rad in 0.8 s of swing; right: 0.3 rad in 0.8 s.
+    assert math.isclose(peak_foot_yaw_rate(steps), 0.3 / 0.8)
+
+
+def test_walk_metrics_fov_and_final_errors():
+    com, yaw = trajectory([(3.0, 0.2, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.6),
+             Step("left", Pose2D(0.6, 0.1, 0), 1.6, 3.0), Step("right", Pose2D(0.6, -0.1, 0), 2.4, 3.0)]
+    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.6, 0.0, 0.1), landmark_xy=(5.0, 0.0),
+                           fov_half_angle=math.radians(30))
+    assert metrics["steps"] == 2
+    assert math.isclose(metrics["final_position_error_m"], 0.0, abs_tol=1e-12)
+    assert math.isclose(metrics["final_yaw_error_rad"], 0.1)
+    assert metrics["landmark_in_fov_fraction"] == 1.0
+    assert math.isclose(metrics["path_length_m"], 0.6, rel_tol=1e-9)
+    behind = walk_metrics(steps, com, yaw, goal=Pose2D(0.6, 0.0, 0.0), landmark_xy=(-5.0, 0.0),
+                          fov_half_angle=math.radians(30))
+    assert behind["landmark_in_fov_fraction"] == 0.0
+    assert behind["in_place_rotations"] == 0 and behind["min_clearance_m"] is None
