@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracle_lattice import lattice_distances
+from shapely.geometry import LineString, Point
 
 from visiwalk.planner.primitives import Line, Rotation, Spiral
 from visiwalk.planner.synthesis import (
@@ -156,6 +157,8 @@ def test_sampled_paths_are_exact_and_keep_the_landmark_in_view(qx, qy, gx, gy, l
     start, goal, landmark = (qx, qy), (gx, gy), (lx, ly)
     if math.hypot(gx - lx, gy - ly) < 1e-3 or math.hypot(qx - lx, qy - ly) < 1e-3:
         return
+    if phi >= math.pi / 2 and LineString([start, goal]).distance(Point(landmark)) < 1e-6:
+        return  # the straight optimal path runs through the landmark: the bearing is undefined there
     path = optimal_path(start, goal, FOV(phi), landmark)
     _check_path(path, start, goal, landmark, phi)
     assert path.length >= math.hypot(gx - qx, gy - qy) * (1 - 1e-12) - 1e-10
