@@ -32,6 +32,9 @@ from visiwalk.maps.errors import InputError
 PAPER_NOISE_XY = 0.2
 PAPER_NOISE_YAW = math.radians(10.0)
 
+#: Differences below this are ties in the claim check (both metrics are O(1)).
+CLAIM_TOLERANCE = 1e-6
+
 #: Metrics reported in the table, with their display names and units.
 TABLE_METRICS = (
     ("steps", "steps", ""),
@@ -121,9 +124,9 @@ def claim_check(runs: dict[str, list[dict]]) -> dict:
     for key in ("in_place_rotations_en_route", "peak_foot_yaw_rate_rad_s"):
         before = summarise([run[key] for run in nonholonomic])["mean"]
         after = summarise([run[key] for run in lateral])["mean"]
-        wins = sum(b[key] > a[key] for b, a in zip(nonholonomic, lateral, strict=True))
+        wins = sum(b[key] > a[key] + CLAIM_TOLERANCE for b, a in zip(nonholonomic, lateral, strict=True))
         result[key] = {"experiment_2_mean": before, "experiment_3_mean": after,
-                       "lower_in_3": after < before, "seeds_where_3_is_lower": wins,
+                       "lower_in_3": after < before - CLAIM_TOLERANCE, "seeds_where_3_is_lower": wins,
                        "seeds": len(lateral)}
     result["holds"] = all(item["lower_in_3"] for item in result.values())
     return result

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import jsonschema
 import numpy as np
@@ -198,3 +199,11 @@ def test_shipped_query_poses_are_free_and_face_a_landmark(path):
                                        - pose.yaw, 2 * math.pi)) <= world.sensor.fov_half_angle
             ]
             assert facing, (query.name, pose)
+
+
+def test_written_files_get_the_usual_permissions(examples_dir, tmp_path):
+    target = tmp_path / "copy.yaml"
+    load_map(examples_dir / "office.yaml").to_file(target)
+    mask = os.umask(0)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask
