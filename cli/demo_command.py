@@ -12,12 +12,12 @@ import argparse
 from importlib import resources
 from pathlib import Path
 
+from visiwalk.cli.folders import prepare_output_folder
 from visiwalk.cli.map_command import map_figure, summary
 from visiwalk.cli.output import save_figure_atomic, write_json_atomic
 from visiwalk.cli.pipeline import WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
-from visiwalk.maps.errors import InputError
 
 
 def paper_map_path() -> Path:
@@ -44,9 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from visiwalk.cli.walk_command import describe, walk_document
     from visiwalk.cli.walk_plot import velocity_figure, walk_figure
 
-    output = Path(args.output)
-    if output.exists() and not output.is_dir():
-        raise InputError(f"{output}: exists and is not a folder")
+    output = prepare_output_folder(args.output)
     world = load_map(paper_map_path()).build_geometry()
     print(summary(world))
     query = world.query("paper")
@@ -56,7 +54,6 @@ def run(args: argparse.Namespace) -> int:
         outcome = run_walk(world, query.start, query.goal, settings,
                            progress=lambda stage, fraction: bars.update(task, description=stage,
                                                                         completed=fraction))
-    output.mkdir(parents=True, exist_ok=True)
     write_json_atomic(output / "walk.json", walk_document(world, outcome, settings))
     title = "Garcia et al. 2013 scene: lateral field, no noise"
     save_figure_atomic(map_figure(world), output / "map.png")

@@ -19,6 +19,10 @@ Pure functions of the walk's arrays (no I/O). Definitions:
 * ``peak_foot_yaw_rate_rad_s``: the largest |yaw change| of a foot between two
   consecutive placements of that foot, divided by the swing time between them
   (lift-off of the earlier placement to touch-down of the later).
+* ``foot_yaw_travel_rad``: sum over the swings of the |yaw change| of the
+  swinging foot; ``mean_foot_yaw_rate_rad_s``: its mean rate over the swings.
+  Unlike the peak (capped by the feet-yaw limit of the orientation stage),
+  these grow with every unnecessary turn.
 * ``final_position_error_m``: distance from the midpoint of the last two
   footsteps to the goal; ``final_com_error_m``: from the last CoM sample.
 * ``final_yaw_error_rad``: |wrap(mean yaw of the last two footsteps − goal yaw)|.
@@ -72,18 +76,27 @@ def in_place_rotation_episodes(com: np.ndarray, trunk_yaw: np.ndarray) -> list[t
     return episodes
 
 
-def peak_foot_yaw_rate(footsteps) -> float:
-    """Largest foot yaw rate over the swings, in rad/s (0 with no swing)."""
-    peak = 0.0
+def foot_swings(footsteps) -> list[tuple[float, float]]:
+    """Every swing as (|yaw change| in rad, swing duration in s).
+
+    A swing goes from the lift-off of one placement of a foot to the
+    touch-down of the next placement of the same foot.
+    """
+    swings = []
     previous: dict[str, object] = {}
     for step in footsteps:
         earlier = previous.get(step.side)
         if earlier is not None:
-            swing = step.t_start - earlier.t_end
-            if swing > 1e-9:
-                peak = max(peak, abs(wrap_angle(step.pose.yaw - earlier.pose.yaw)) / swing)
+            duration = step.t_start - earlier.t_end
+            if duration > 1e-9:
+                swings.append((abs(wrap_angle(step.pose.yaw - earlier.pose.yaw)), duration))
         previous[step.side] = step
-    return peak
+    return swings
+
+
+def peak_foot_yaw_rate(footsteps) -> float:
+    """Largest foot yaw rate over the swings, in rad/s (0 with no swing)."""
+    return max((turn / duration for turn, duration in foot_swings(footsteps)), default=0.0)
 
 
 def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, landmark_xy,
@@ -121,6 +134,7 @@ def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, lan
         clearance = float(np.min(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses))))
     episodes = in_place_rotation_episodes(com, trunk_yaw)
     steps = list(footsteps)
+    swings = foot_swings(steps)
     first_liftoff = min(step.t_end for step in steps[:2])
     final_landing = max(step.t_start for step in steps[-2:])
     en_route = [episode for episode in episodes
@@ -132,6 +146,9 @@ def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, lan
         "in_place_rotations": len(episodes),
         "in_place_rotations_en_route": len(en_route),
         "peak_foot_yaw_rate_rad_s": float(peak_foot_yaw_rate(footsteps)),
+        "mean_foot_yaw_rate_rad_s": float(np.mean([turn / duration for turn, duration in swings]))
+        if swings else 0.0,
+        "foot_yaw_travel_rad": float(sum(turn for turn, _ in swings)),
         "final_position_error_m": float(math.dist(middle, (goal.x, goal.y))),
         "final_com_error_m": float(math.dist(com[-1, 1:], (goal.x, goal.y))),
         "final_yaw_error_rad": abs(wrap_angle(mean_yaw - goal.yaw)),

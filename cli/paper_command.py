@@ -19,9 +19,9 @@ import argparse
 import math
 import statistics
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 from visiwalk.cli.demo_command import paper_map_path
+from visiwalk.cli.folders import prepare_output_folder
 from visiwalk.cli.output import write_atomic, write_json_atomic
 from visiwalk.cli.pipeline import WalkOutcome, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
@@ -43,6 +43,8 @@ TABLE_METRICS = (
     ("in_place_rotations", "in-place rotations", ""),
     ("in_place_rotations_en_route", "in-place rotations en route", ""),
     ("peak_foot_yaw_rate_rad_s", "peak foot yaw rate", "rad/s"),
+    ("mean_foot_yaw_rate_rad_s", "mean foot yaw rate", "rad/s"),
+    ("foot_yaw_travel_rad", "foot yaw travel", "rad"),
     ("final_position_error_m", "final position error", "m"),
     ("final_yaw_error_rad", "final yaw error", "rad"),
     ("landmark_in_fov_fraction", "landmark in FOV", "fraction"),
@@ -129,6 +131,13 @@ def claim_check(runs: dict[str, list[dict]]) -> dict:
                        "lower_in_3": after < before - CLAIM_TOLERANCE, "seeds_where_3_is_lower": wins,
                        "seeds": len(lateral)}
     result["holds"] = all(item["lower_in_3"] for item in result.values())
+    travel = "foot_yaw_travel_rad"
+    result["supplementary"] = {
+        travel: {"experiment_2_mean": summarise([run[travel] for run in nonholonomic])["mean"],
+                 "experiment_3_mean": summarise([run[travel] for run in lateral])["mean"],
+                 "seeds_where_3_is_lower": sum(b[travel] > a[travel] + CLAIM_TOLERANCE
+                                               for b, a in zip(nonholonomic, lateral, strict=True))},
+    }
     return result
 
 
@@ -152,6 +161,7 @@ def markdown_table(summaries: dict[str, dict], chosen: tuple[Experiment, ...], s
         label = f"{name} ({unit})" if unit and unit != "fraction" else name
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     rotations = claim["in_place_rotations_en_route"]
+    travel = claim["supplementary"]["foot_yaw_travel_rad"]
     yaw_rate = claim["peak_foot_yaw_rate_rad_s"]
     lines += [
         "",
@@ -165,6 +175,10 @@ def markdown_table(summaries: dict[str, dict], chosen: tuple[Experiment, ...], s
         f"peak foot yaw rate {yaw_rate['experiment_2_mean']:.3f} → "
         f"{yaw_rate['experiment_3_mean']:.3f} rad/s, "
         f"lower in {yaw_rate['seeds_where_3_is_lower']}/{yaw_rate['seeds']} seeds).",
+        "",
+        f"Supplementary: total foot yaw travel {travel['experiment_2_mean']:.3f} → "
+        f"{travel['experiment_3_mean']:.3f} rad, lower in {travel['seeds_where_3_is_lower']}/"
+        f"{yaw_rate['seeds']} seeds.",
     ]
     return "\n".join(lines) + "\n"
 
@@ -187,9 +201,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures and tables."""
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
-    output = Path(args.output)
-    if output.exists() and not output.is_dir():
-        raise InputError(f"{output}: exists and is not a folder")
+    output = prepare_output_folder(args.output)
     world = load_map(paper_map_path()).build_geometry()
     chosen = experiments()
     total = 1 + 2 * args.seeds
@@ -202,7 +214,6 @@ def run(args: argparse.Namespace) -> int:
                  for key, items in runs.items()}
     claim = claim_check(runs)
     figures = _figures(world, chosen, outcomes)
-    output.mkdir(parents=True, exist_ok=True)
     document = {
         "schema_version": 1,
         "scene": {"map": world.name, "start": [0.5, 2.5], "landmark": [0.0, 0.0], "goal": [-3.0, 0.0],

@@ -109,6 +109,7 @@ def walk_document(world, outcome, settings: WalkSettings) -> dict:
             for segment in outcome.plan.subsegments
         ],
         "velocities": np.round(velocities, 9).tolist(),
+        "com_segment": outcome.active_segment.tolist(),
         "stage_times": dict(outcome.stage_times),
         "metrics": dict(outcome.metrics),
     }

@@ -41,13 +41,14 @@ def check_walk(document, world, goal_xy, *, fov_fraction_min: float):
     # The landmark of the active sub-segment stays in the FOV of the trunk.
     com = np.array(document["com"])
     yaw = np.array(document["trunk_yaw"])[:, 1]
-    landmarks = {segment["landmark"] for segment in document["segments"]}
-    positions = {lm.name: lm.position for lm in world.landmarks if lm.name in landmarks}
-    visible = np.zeros(len(com), dtype=bool)
-    for position in positions.values():
-        bearing = np.arctan2(position[1] - com[:, 2], position[0] - com[:, 1]) - yaw
-        wrapped = np.remainder(bearing + math.pi, 2 * math.pi) - math.pi
-        visible |= np.abs(wrapped) <= world.sensor.fov_half_angle + 1e-9
+    positions = {lm.name: lm.position for lm in world.landmarks}
+    active = [positions[document["segments"][index]["landmark"]] for index in document["com_segment"]]
+    assert len(active) == len(com)
+    active = np.array(active)
+    bearing = np.arctan2(active[:, 1] - com[:, 2], active[:, 0] - com[:, 1]) - yaw
+    wrapped = np.remainder(bearing + math.pi, 2 * math.pi) - math.pi
+    visible = np.abs(wrapped) <= world.sensor.fov_half_angle + 1e-9
+    assert math.isclose(visible.mean(), document["metrics"]["landmark_in_fov_fraction"], abs_tol=1e-12)
     assert visible.mean() >= fov_fraction_min
     # The last two footsteps stand at the goal.
     last = document["footsteps"][-2:]
@@ -158,3 +159,12 @@ def test_demo_writes_its_outputs(tmp_path, capsys):
     names = sorted(path.name for path in (tmp_path / "demo").iterdir())
     assert names == ["map.png", "walk-velocities.png", "walk.json", "walk.png"]
     jsonschema.validate(json.loads((tmp_path / "demo" / "walk.json").read_text()), walk_schema())
+
+
+@pytest.mark.parametrize("command", ["paper", "demo"])
+def test_unwritable_output_folder_fails_before_any_work(command, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main([command, "-o", str(blocker / "inside"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "cannot create the output folder" in err
