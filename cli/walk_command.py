@@ -12,6 +12,7 @@ from visiwalk.cli.output import check_output_path, save_figure_atomic, write_jso
 from visiwalk.cli.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
+from visiwalk.maps.errors import InputError
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE
 
 EXAMPLES = """examples:
@@ -63,8 +64,6 @@ def register(subparsers) -> None:
 def settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
     """The :class:`WalkSettings` of the command line (degrees converted to radians)."""
     if args.seed < 0:
-        from visiwalk.maps.errors import InputError
-
         raise InputError(f"--seed must be >= 0, got {args.seed}")
     return WalkSettings(
         seed=args.seed,
