@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Sequence
 
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.errors import InputError
@@ -17,11 +19,29 @@ def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--query", metavar="NAME", help="use a start/goal pair shipped in the map")
 
 
+def pose_from_option(values: Sequence[float], option: str) -> Pose2D:
+    """A pose from an ``X Y YAW`` option, refusing NaN and infinities.
+
+    Args:
+        values: The option's numbers (m, m, rad).
+        option: The option's name for the message, e.g. ``"--start"``.
+
+    Raises:
+        InputError: One line naming the option when a number is not finite.
+
+    """
+    if not all(math.isfinite(value) for value in values):
+        shown = " ".join(f"{value:g}" for value in values)
+        raise InputError(f"{option} values must be finite numbers, got {shown}")
+    return Pose2D(*values)
+
+
 def resolve_poses(args: argparse.Namespace, world: Map) -> tuple[Pose2D, Pose2D]:
     """Start and goal from ``--query`` or ``--start``/``--goal``.
 
     Raises:
-        InputError: Both or neither forms given, or an unknown query.
+        InputError: Both or neither forms given, an unknown query, or a
+            non-finite number in ``--start``/``--goal``.
 
     """
     if args.query is not None:
@@ -34,5 +54,5 @@ def resolve_poses(args: argparse.Namespace, world: Map) -> tuple[Pose2D, Pose2D]
         return query.start, query.goal
     if args.start is None or args.goal is None:
         raise InputError("give --query NAME or both --start X Y YAW and --goal X Y YAW")
-    return Pose2D(*args.start), Pose2D(*args.goal)
+    return pose_from_option(args.start, "--start"), pose_from_option(args.goal, "--goal")
 

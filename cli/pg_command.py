@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 
+from visiwalk.cli.common import pose_from_option
 from visiwalk.cli.output import check_output_path, save_figure_atomic, write_json_atomic
 from visiwalk.cli.walk_json import walk_result_to_json
 from visiwalk.maps.errors import InputError
-from visiwalk.maps.types import Pose2D
 
 
 def register(subparsers) -> None:
@@ -48,10 +48,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--vref values must be finite numbers")
     if not (math.isfinite(args.duration) and 0.0 < args.duration <= 3600.0):
         raise InputError(f"--duration must lie in (0, 3600] s, got {args.duration}")
+    start = pose_from_option(args.start, "--start")
     check_output_path(args.output, (".json",), "the result file")
     if args.plot is not None:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the plot")
-    result = simulate_constant(tuple(args.vref), args.duration, start=Pose2D(*args.start),
+    result = simulate_constant(tuple(args.vref), args.duration, start=start,
                                solver=args.solver, stop=not args.no_stop)
     document = walk_result_to_json(result, {"command": "pg", "reference": list(args.vref),
                                             "duration": args.duration})

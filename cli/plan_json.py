@@ -27,7 +27,7 @@ from importlib import resources
 
 import numpy as np
 
-from visiwalk.maps.types import wrap_angles
+from visiwalk.cli.walk_json import json_yaws
 
 #: Version of the layout; bump on incompatible changes.
 SCHEMA_VERSION = 1
@@ -38,7 +38,7 @@ _DIGITS = 9
 
 
 def _pose(pose) -> dict:
-    return {"x": round(pose.x, _DIGITS), "y": round(pose.y, _DIGITS), "yaw": round(pose.yaw, _DIGITS)}
+    return {"x": round(pose.x, _DIGITS), "y": round(pose.y, _DIGITS), "yaw": json_yaws(pose.yaw, _DIGITS)}
 
 
 def _primitive(segment) -> dict:
@@ -80,7 +80,8 @@ def plan_to_json(result, world, parameters: dict | None = None) -> dict:
         }
         for index, segment in enumerate(result.subsegments)
     ]
-    path = np.column_stack([result.path[:, :2], wrap_angles(result.path[:, 2])])
+    path = np.column_stack([np.round(result.path[:, :2], _DIGITS),
+                            json_yaws(result.path[:, 2], _DIGITS)])
     stats = result.stats
     document = {
         "schema_version": SCHEMA_VERSION,
@@ -96,7 +97,7 @@ def plan_to_json(result, world, parameters: dict | None = None) -> dict:
         "length": round(result.length, _DIGITS),
         "path": {
             "columns": ["x", "y", "yaw"],
-            "rows": np.round(path, _DIGITS).tolist(),
+            "rows": path.tolist(),
             "segment": result.path_segment.astype(int).tolist(),
         },
         "footsteps": [
@@ -105,7 +106,7 @@ def plan_to_json(result, world, parameters: dict | None = None) -> dict:
                 "side": step.side,
                 "x": round(step.pose.x, _DIGITS),
                 "y": round(step.pose.y, _DIGITS),
-                "yaw": round(step.pose.yaw, _DIGITS),
+                "yaw": json_yaws(step.pose.yaw, _DIGITS),
                 "t_start": round(step.t_start, _DIGITS),
                 "t_end": round(step.t_end, _DIGITS),
             }

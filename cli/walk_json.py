@@ -16,10 +16,33 @@ from importlib import resources
 
 import numpy as np
 
+from visiwalk.maps.types import wrap_angles
+
 #: Version of the layout; bump on incompatible changes.
 SCHEMA_VERSION = 1
 
 UNITS = {"length": "m", "angle": "rad", "time": "s", "velocity": "m/s"}
+
+
+def json_yaws(yaws, digits: int = 9):
+    """Yaws rounded for JSON, guaranteed in [-pi, pi) after rounding, in rad.
+
+    Rounding ``-pi`` to 9 digits gives ``-3.141592654 < -pi``, outside the
+    schemas' bounds; so the yaws are wrapped, rounded, and any value that
+    rounding pushed out of [-pi, pi) is replaced by ``-pi`` (the same
+    direction, within ``10**-digits`` rad).
+
+    Args:
+        yaws: A yaw or an array of yaws, in rad.
+        digits: Decimal digits kept.
+
+    Returns:
+        A float for a scalar input, else a numpy array of the input's shape.
+
+    """
+    rounded = np.round(wrap_angles(yaws), digits)
+    rounded = np.where((rounded < -np.pi) | (rounded >= np.pi), -np.pi, rounded)
+    return float(rounded) if rounded.ndim == 0 else rounded
 
 
 def _rows(array: np.ndarray, digits: int = 9) -> list[list[float]]:
@@ -51,7 +74,7 @@ def walk_result_to_json(result, extra: dict | None = None) -> dict:
     """
     footsteps = [
         {"index": step.index, "side": step.side, "x": round(step.pose.x, 9), "y": round(step.pose.y, 9),
-         "yaw": round(step.pose.yaw, 9), "t_start": round(step.t_start, 9), "t_end": round(step.t_end, 9)}
+         "yaw": json_yaws(step.pose.yaw), "t_start": round(step.t_start, 9), "t_end": round(step.t_end, 9)}
         for step in result.footsteps
     ]
     timings = [

@@ -23,8 +23,42 @@ def wrap_angle(angle: float) -> float:
 
 
 def wrap_angles(angles: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`wrap_angle` (radians in, radians in [-pi, pi) out)."""
-    return (np.asarray(angles, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    """Vectorised :func:`wrap_angle` (radians in, radians in [-pi, pi) out).
+
+    ``(a + pi) mod 2 pi - pi`` can round up to exactly ``+pi`` for inputs just
+    below ``-pi`` (and other near-odd multiples of pi); those are mapped to
+    ``-pi`` so every output lies in [-pi, pi). Non-finite inputs give NaN.
+    """
+    wrapped = (np.asarray(angles, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    return wrapped - 2.0 * np.pi * (wrapped >= np.pi)
+
+
+def bearing(points_xy, heading, landmark_xy) -> np.ndarray:
+    """Bearing of a landmark seen from oriented points, in rad.
+
+    The angle from the heading direction to the direction of the landmark,
+    counter-clockwise positive:
+
+        alpha = wrap(atan2(l_y - p_y, l_x - p_x) - theta),  alpha in [-pi, pi),
+
+    with ``p`` the point, ``theta`` its heading and ``l`` the landmark,
+    so ``alpha = 0`` when the heading points at the landmark and ``alpha > 0``
+    when the landmark is to the left. Undefined (0 by ``atan2`` convention)
+    at the landmark itself.
+
+    Args:
+        points_xy: Positions, array (..., 2), in m (world frame).
+        heading: Headings, array broadcastable to (...), in rad.
+        landmark_xy: Landmark position (x, y), in m.
+
+    Returns:
+        Array (...) of bearings, in rad, in [-pi, pi).
+
+    """
+    points_xy = np.asarray(points_xy, dtype=float)
+    landmark_xy = np.asarray(landmark_xy, dtype=float)
+    direction = np.arctan2(landmark_xy[1] - points_xy[..., 1], landmark_xy[0] - points_xy[..., 0])
+    return wrap_angles(direction - np.asarray(heading, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -36,6 +70,9 @@ class Pose2D:
         y: Position along the world y axis, in m.
         yaw: Heading, in rad, wrapped to [-pi, pi) at construction.
 
+    Raises:
+        ValueError: A coordinate is NaN or infinite.
+
     """
 
     x: float
@@ -43,9 +80,12 @@ class Pose2D:
     yaw: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "x", float(self.x))
-        object.__setattr__(self, "y", float(self.y))
-        object.__setattr__(self, "yaw", wrap_angle(float(self.yaw)))
+        for name in ("x", "y", "yaw"):
+            value = float(getattr(self, name))
+            if not math.isfinite(value):
+                raise ValueError(f"Pose2D.{name} must be a finite number, got {value}")
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "yaw", wrap_angle(self.yaw))
 
     @property
     def xy(self) -> tuple[float, float]:

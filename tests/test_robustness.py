@@ -1,0 +1,115 @@
+"""Robustness fixes found in review: angles at +-pi, non-finite input, tracebacks, partial output."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import jsonschema
+import numpy as np
+import pytest
+from conftest import EXAMPLES
+
+from visiwalk.cli.main import main
+from visiwalk.cli.plan_json import plan_schema
+from visiwalk.cli.walk_json import walk_schema
+from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
+
+GARCIA = EXAMPLES / "garcia2013.yaml"
+PI = math.pi
+#: pi and one ulp either side, with both signs.
+NEAR_PI = [
+    float(value)
+    for sign in (-1.0, 1.0)
+    for value in (np.nextafter(sign * PI, -np.inf), sign * PI, np.nextafter(sign * PI, np.inf))
+]
+
+
+def run(capsys, *argv):
+    code = main([*map(str, argv)])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _same_direction(a, b, tolerance=1e-12):
+    return np.logical_and(np.abs(np.sin(a) - np.sin(b)) < tolerance,
+                          np.abs(np.cos(a) - np.cos(b)) < tolerance)
+
+
+# ----------------------------------------------------------- 1. yaw at +-pi
+def test_wrap_angles_stays_in_half_open_interval_near_every_multiple_of_pi():
+    multiples = np.arange(-200, 201) * PI
+    angles = np.concatenate([np.nextafter(multiples, -np.inf), multiples,
+                             np.nextafter(multiples, np.inf)])
+    wrapped = wrap_angles(angles)
+    assert wrapped.min() >= -PI and wrapped.max() < PI
+    assert np.all(_same_direction(wrapped, angles, 1e-9))
+    scalar = np.array([wrap_angle(float(angle)) for angle in angles])
+    assert scalar.min() >= -PI and scalar.max() < PI
+
+
+@pytest.mark.parametrize("angle", NEAR_PI)
+def test_wrap_angles_of_an_angle_next_to_pi(angle):
+    wrapped = float(wrap_angles(np.array([angle]))[0])
+    assert -PI <= wrapped < PI
+    assert _same_direction(wrapped, angle)
+
+
+@pytest.mark.parametrize("angle", NEAR_PI)
+def test_json_yaws_stay_inside_the_schema_bounds(angle):
+    from visiwalk.cli.walk_json import json_yaws
+
+    bound = plan_schema()["$defs"]["yaw"]
+    for value in (json_yaws(angle), *json_yaws(np.array([angle, angle]))):
+        assert -PI <= value < PI
+        assert bound["minimum"] <= value <= bound["maximum"]
+        assert _same_direction(value, angle, 1e-8)
+
+
+@pytest.mark.parametrize("yaw", NEAR_PI)
+def test_pg_at_a_start_yaw_of_pi_writes_a_schema_valid_result(yaw, tmp_path, capsys):
+    output = tmp_path / "pg.json"
+    code, _, err = run(capsys, "pg", "--vref", 0.2, 0, 0, "--duration", 0.5, "--start", 0, 0,
+                       repr(yaw), "-o", output)
+    assert code == 0, err
+    document = json.loads(output.read_text())
+    jsonschema.validate(document, walk_schema())
+    assert _same_direction(document["footsteps"][0]["yaw"], yaw, 1e-8)
+
+
+@pytest.mark.parametrize("yaw", NEAR_PI)
+def test_plan_to_a_goal_yaw_of_pi_writes_a_schema_valid_plan(yaw, tmp_path, capsys):
+    output = tmp_path / "plan.json"
+    code, _, err = run(capsys, "plan", GARCIA, "--start", 0.5, 2.5, -1.7, "--goal", -3, 0,
+                       repr(yaw), "-o", output)
+    assert code == 0, err
+    document = json.loads(output.read_text())
+    jsonschema.validate(document, plan_schema())
+    assert _same_direction(document["goal"]["yaw"], yaw, 1e-8)
+    assert _same_direction(document["path"]["rows"][-1][2], yaw, 1e-6)
+
+
+# ------------------------------------------------------ 2. NaN and infinity
+@pytest.mark.parametrize("values", [(math.nan, 0.0, 0.0), (0.0, math.inf, 0.0), (0.0, 0.0, -math.inf),
+                                    (0.0, 0.0, math.nan)])
+def test_pose2d_refuses_non_finite_numbers(values):
+    with pytest.raises(ValueError, match="finite"):
+        Pose2D(*values)
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["plan", GARCIA, "--start", 0.5, 2.5, "inf", "--goal", -3, 0, 0], "--start"),
+        (["plan", GARCIA, "--start", 0.5, 2.5, 0, "--goal", -3, "inf", 0], "--goal"),
+        (["walk", GARCIA, "--start", "nan", 2.5, 0, "--goal", -3, 0, 0], "--start"),
+        (["pg", "--vref", 0.2, 0, 0, "--duration", 2, "--start", "nan", 0, 0], "--start"),
+    ],
+    ids=["plan-start-inf", "plan-goal-inf", "walk-start-nan", "pg-start-nan"],
+)
+def test_non_finite_poses_exit_2_with_one_line_and_no_file(argv, option, tmp_path, capsys):
+    output = tmp_path / "out.json"
+    code, _, err = run(capsys, *argv, "-o", output)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and option in err and "finite" in err
+    assert not output.exists()
