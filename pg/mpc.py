@@ -37,13 +37,17 @@ the paper's foot-yaw jerks.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import functools
 import hashlib
+import io
 import logging
 import math
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -57,20 +61,33 @@ from visiwalk.pg.feet import reachability_halfplanes
 from visiwalk.pg.lipm import PredictionMatrices
 from visiwalk.pg.parameters import WalkingParameters
 
-#: Solver plugins accepted by :class:`ParametricQP`, with their default options.
-#: Measured in ``benchmarks/mpc.py``: daqp, qpoases, proxqp and highs agree to
-#: < 1e-4 m on the footsteps; osqp and qrqp fail on these QPs (iteration limits);
-#: highs needs its time limit (it otherwise stalled for minutes on one QP).
+#: Solver plugins that solve the pattern generator's QPs reliably, with their
+#: default options (the set the CLI offers). Measured in ``benchmarks/mpc.py``
+#: (straight, curved and field walks): daqp, qpoases and proxqp agree to
+#: < 1e-4 m on the footsteps, highs to ~1e-3 m. HiGHS gets an iteration limit,
+#: not a wall-clock one: a time limit made the result depend on machine load.
 SOLVER_OPTIONS: dict[str, dict] = {
     "daqp": {},
     "qpoases": {"printLevel": "none", "sparse": False, "enableRegularisation": True},
+    "proxqp": {"proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0}},
+    "highs": {"highs": {"output_flag": False, "qp_iteration_limit": 20000}},
+}
+
+#: Experimental plugins: accepted by :class:`ParametricQP` (for benchmarks) but
+#: not offered by the CLI, because they fail on these QPs. osqp reaches its
+#: iteration limit at the first iteration of ``HerdtOnline 0.2 0 0`` (also with
+#: ``eps 1e-9``, ``max_iter 200000``, adaptive rho and polishing); qrqp fails to
+#: find a search direction after a few iterations.
+EXPERIMENTAL_SOLVER_OPTIONS: dict[str, dict] = {
     "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "polish": False,
                       "max_iter": 20000}},
-    "proxqp": {"proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0}},
-    "highs": {"highs": {"output_flag": False, "time_limit": 0.5, "qp_iteration_limit": 20000}},
     "qrqp": {"print_iter": False, "print_header": False, "print_info": False,
              "print_problem": False},
 }
+
+#: Plugins whose constructor prints to the C stdout whatever the options
+#: (qpOASES prints its copyright banner before CasADi can pass ``printLevel``).
+_NOISY_CONSTRUCTORS = frozenset({"qpoases"})
 
 #: Default solver: the fastest accurate one in ``benchmarks/mpc.py``.
 DEFAULT_SOLVER = "daqp"
@@ -194,6 +211,34 @@ def compile_function(function: ca.Function) -> ca.Function:
         return function
 
 
+@contextlib.contextmanager
+def _quiet_stdout(active: bool = True):
+    """Discard what C code prints to stdout inside the block.
+
+    For plugins that print on construction regardless of their options (the
+    qpOASES banner). CasADi routes its C++ output through Python's
+    ``sys.stdout``, other C code writes to file descriptor 1: both are
+    diverted, after flushing, so no earlier output is lost or reordered.
+    """
+    if not active:
+        yield
+        return
+    if sys.stdout is not None:
+        sys.stdout.flush()
+    libc = ctypes.CDLL(None)
+    libc.fflush(None)
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+        with contextlib.redirect_stdout(io.StringIO()):
+            yield
+    finally:
+        libc.fflush(None)
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def _failure_status(buffer, error: Exception) -> str:
     """The solver's own return status after a failed solve, else the error's last line."""
     try:
@@ -236,8 +281,12 @@ class ParametricQP:
                  constraints: ca.SX, lower: ca.SX, upper: ca.SX, solver: str = DEFAULT_SOLVER,
                  options: dict | None = None, compiled: bool = True,
                  soften_weight: float | None = None, soft_rows: tuple[int, ...] | None = None):
-        if solver not in SOLVER_OPTIONS:
-            raise InputError(f"unknown QP solver {solver!r}; choose one of {', '.join(SOLVER_OPTIONS)}")
+        if solver in EXPERIMENTAL_SOLVER_OPTIONS:
+            logger.warning("QP solver %s is experimental: it fails on the pattern generator's QPs",
+                           solver)
+        elif solver not in SOLVER_OPTIONS:
+            raise InputError(f"unknown QP solver {solver!r}; choose one of {', '.join(SOLVER_OPTIONS)} "
+                             f"(experimental, known to fail: {', '.join(EXPERIMENTAL_SOLVER_OPTIONS)})")
         started = time.perf_counter()
         self.name = name
         self.solver_name = solver
@@ -262,13 +311,14 @@ class ParametricQP:
                                 [hessian, gradient0, jacobian, lower - offset, upper - offset])
         if compiled:
             self.data = compile_function(self.data)
-        plugin_options = dict(SOLVER_OPTIONS[solver])
+        plugin_options = dict({**SOLVER_OPTIONS, **EXPERIMENTAL_SOLVER_OPTIONS}[solver])
         plugin_options.update(options or {})
         # A failed solve raises inside CasADi: success needs no stats lookup, and
         # the solver's own status is read from the stats only on failure.
         plugin_options["error_on_fail"] = True
-        self.solver = ca.conic(name, solver, {"h": hessian.sparsity(), "a": jacobian.sparsity()},
-                               plugin_options)
+        with _quiet_stdout(solver in _NOISY_CONSTRUCTORS):
+            self.solver = ca.conic(name, solver, {"h": hessian.sparsity(), "a": jacobian.sparsity()},
+                                   plugin_options)
         self.size = int(variables.numel())
         self.rows = int(constraints.numel())
         self.parameter_count = int(parameters.numel())
@@ -284,7 +334,8 @@ class ParametricQP:
         self._bounds = (np.full(self.size, -INFINITY), np.full(self.size, INFINITY))
         self._warm = (np.zeros(self.size), np.zeros(self.size), np.zeros(self.rows))
         solver_in = [*self._data_out, *self._bounds, *self._warm]
-        self._solver_buffer, self._solver_eval = self.solver.buffer()
+        with _quiet_stdout(solver in _NOISY_CONSTRUCTORS):
+            self._solver_buffer, self._solver_eval = self.solver.buffer()
         for index, array in enumerate(solver_in):
             self._solver_buffer.set_arg(index, memoryview(array))
         self._solution = (np.zeros(self.size), np.zeros(1), np.zeros(self.rows), np.zeros(self.size))

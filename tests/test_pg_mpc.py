@@ -89,7 +89,7 @@ def test_constant_reference_keeps_axes_decoupled():
     assert np.max(np.abs(matrices.H[:n, n + 2:2 * n + 2])) == 0.0
 
 
-@pytest.mark.parametrize("solver", ["qpoases", "proxqp", "highs"])
+@pytest.mark.parametrize("solver", sorted(set(mpc.SOLVER_OPTIONS) - {mpc.DEFAULT_SOLVER}))
 def test_other_solvers_agree(solver, generator):
     qp, _ = mpc.build_position_qp(PARAMETERS, solver)
     qp.parameters[:] = generator.position_qp.parameters
@@ -105,3 +105,61 @@ def test_unknown_solver_is_input_error():
 
     with pytest.raises(InputError):
         mpc.build_position_qp(PARAMETERS, "gurobi-nope")
+
+
+def test_selectable_solvers_exclude_experimental_ones():
+    assert {"daqp", "qpoases", "proxqp", "highs"} <= set(mpc.SOLVER_OPTIONS)
+    assert {"osqp", "qrqp"} <= set(mpc.EXPERIMENTAL_SOLVER_OPTIONS)
+    assert not set(mpc.SOLVER_OPTIONS) & set(mpc.EXPERIMENTAL_SOLVER_OPTIONS)
+
+
+def test_highs_has_a_deterministic_limit():
+    options = mpc.SOLVER_OPTIONS["highs"]["highs"]
+    assert "time_limit" not in options
+    assert options["qp_iteration_limit"] > 0
+
+
+def test_unknown_solver_message_names_the_choices():
+    from visiwalk.maps.errors import InputError
+
+    with pytest.raises(InputError) as caught:
+        mpc.build_position_qp(PARAMETERS, "gurobi-nope")
+    message = str(caught.value)
+    assert "daqp" in message and "experimental" in message and "osqp" in message
+
+
+def test_qpoases_prints_nothing_on_stdout(capfd, generator):
+    print("before")
+    qp, _ = mpc.build_position_qp.__wrapped__(PARAMETERS, "qpoases")  # a fresh build, not the cached one
+    qp.parameters[:] = generator.position_qp.parameters
+    solution = qp.solve()
+    assert solution.found, solution.status
+    print("after")
+    assert capfd.readouterr().out == "before\nafter\n"
+
+
+def test_experimental_solver_is_accepted_with_a_warning(caplog):
+    with caplog.at_level("WARNING", logger="visiwalk.pg.mpc"):
+        qp, _ = mpc.build_position_qp.__wrapped__(PARAMETERS, "qrqp")
+    assert qp.solver_name == "qrqp"
+    assert any("experimental" in record.getMessage() for record in caplog.records)
+
+
+def test_cache_directory_honours_the_environment(monkeypatch, tmp_path):
+    from pathlib import Path
+
+    monkeypatch.setenv("VISIWALK_CACHE_DIR", str(tmp_path / "cache"))
+    assert mpc.cache_directory() == tmp_path / "cache"
+    monkeypatch.delenv("VISIWALK_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert mpc.cache_directory().parent == tmp_path / "xdg" / "visiwalk"
+    assert Path.home() not in mpc.cache_directory().parents
+
+
+def test_tests_do_not_compile_into_the_home_cache():
+    import os
+    from pathlib import Path
+
+    configured = Path(os.environ["VISIWALK_CACHE_DIR"])
+    assert mpc.cache_directory() == configured
+    assert Path.home() / ".cache" not in configured.parents
