@@ -1,8 +1,9 @@
-"""Shared fixtures: paths of the shipped maps."""
+"""Shared fixtures: paths of the shipped maps; compiled CasADi code kept out of the home folder."""
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,11 @@ from hypothesis import settings
 settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
 settings.register_profile("dev", print_blob=True)
 settings.load_profile("ci" if os.environ.get("CI") else "dev")
+
+# Compiled QP data functions go to a shared temporary folder, never ~/.cache
+# (set at import time, before any test builds a QP; repeated runs reuse it).
+os.environ.setdefault("VISIWALK_CACHE_DIR",
+                      str(Path(tempfile.gettempdir()) / f"visiwalk-test-cache-{os.getuid()}"))
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "maps" / "examples"
