@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 
 from visiwalk.maps.errors import VisiwalkError
@@ -79,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
 
     Returns:
         The process exit code: 0 success, 2 bad input, 3 no path, 4 solver
-        failure, 1 internal error.
+        failure, 1 internal error or a closed output pipe (quietly).
 
     """
     parser = build_parser()
@@ -90,13 +91,32 @@ def main(argv: list[str] | None = None) -> int:
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
-        return int(args.handler(args) or 0)
+        code = int(args.handler(args) or 0)
+        sys.stdout.flush()
+        return code
     except VisiwalkError as error:
         sys.stderr.write(f"visiwalk {args.command}: {_one_line(str(error))}\n")
         return error.exit_code
     except KeyboardInterrupt:
         sys.stderr.write("visiwalk: interrupted\n")
         return 130
+    except BrokenPipeError:
+        _silence_stdout()
+        return 1
+
+
+def _silence_stdout() -> None:
+    """After a closed pipe (``visiwalk ... | head -1``): no traceback at exit.
+
+    Python flushes ``sys.stdout`` again at shutdown, which would raise a second
+    ``BrokenPipeError``; pointing the descriptor at ``/dev/null`` prevents it
+    (Python docs, "Note on SIGPIPE").
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def _one_line(text: str) -> str:

@@ -74,6 +74,8 @@ class WalkSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"--{name.replace('_', '-')} must be >= 0, got {value}")
+        if not (math.isfinite(self.lateral_width) and self.lateral_width >= 0.0):
+            raise InputError(f"--lateral-width must be a finite number >= 0 m, got {self.lateral_width}")
         if not (math.isfinite(self.speed) and 0.0 < self.speed <= 1.0):
             raise InputError(f"--speed must be in (0, 1] m/s, got {self.speed}")
         if not (math.isfinite(self.resolution) and self.resolution > 0.0):

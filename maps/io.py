@@ -54,6 +54,10 @@ def map_schema() -> dict:
     return json.loads(text)
 
 
+#: File suffixes :func:`load_map` reads (lower case).
+MAP_SUFFIXES = (".yaml", ".yml", ".json")
+
+
 def load_map(path: str | os.PathLike) -> Map:
     """Read, validate and build a map file (``.yaml``, ``.yml`` or ``.json``).
 
@@ -64,12 +68,16 @@ def load_map(path: str | os.PathLike) -> Map:
         The map, with its geometry not yet built (it is built on first use).
 
     Raises:
-        MapError: Missing file, syntax error (with line), schema violation or
-            an inconsistent map, with the file and the field named.
+        MapError: Unsupported suffix, missing file, syntax error (with
+            line), schema violation, a non-finite number or an inconsistent
+            map, with the file and the field named.
 
     """
     path = Path(path)
     source = str(path)
+    if path.suffix.lower() not in MAP_SUFFIXES:
+        raise MapError(source, "$", f"unsupported file type {path.suffix or '(none)'!r}, "
+                       "use .yaml, .yml or .json")
     if not path.is_file():
         raise MapError(source, "$", "file not found" if not path.exists() else "not a file")
     try:
@@ -269,7 +277,10 @@ def _rectangle(spec: dict, path: str, source: str) -> Polygon:
     _require_finite((center_x, center_y, half_x, half_y), f"{path}.rect", source)
     if not (half_x > 0 and half_y > 0):
         raise MapError(source, f"{path}.rect", "half extents must be positive")
-    yaw = math.radians(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))
+    yaw_key = "yaw_deg" if "yaw_deg" in spec else "yaw"
+    yaw = float(spec.get(yaw_key, 0.0))
+    _require_finite((yaw,), f"{path}.{yaw_key}", source)
+    yaw = math.radians(yaw) if yaw_key == "yaw_deg" else yaw
     corners = np.array([[half_x, half_y], [-half_x, half_y], [-half_x, -half_y], [half_x, -half_y]])
     rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
     return Polygon(corners @ rotation.T + [center_x, center_y])
@@ -281,13 +292,19 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
     mesh_path = base_dir / spec["file"]
     if not mesh_path.is_file():
         raise MapError(source, f"{path}.file", f"mesh file not found: {mesh_path}")
+    numbers = {"height": float(spec["height"]), "scale": float(spec.get("scale", 1.0)),
+               "yaw": float(spec.get("yaw", 0.0))}
+    for key, value in numbers.items():
+        _require_finite((value,), f"{path}.{key}", source)
+    offset = tuple(float(value) for value in spec.get("offset", (0.0, 0.0)))
+    _require_finite(offset, f"{path}.offset", source)
     try:
         return slice_mesh_file(
             mesh_path,
-            height=float(spec["height"]),
-            scale=float(spec.get("scale", 1.0)),
-            offset=tuple(spec.get("offset", (0.0, 0.0))),
-            yaw=float(spec.get("yaw", 0.0)),
+            height=numbers["height"],
+            scale=numbers["scale"],
+            offset=offset,
+            yaw=numbers["yaw"],
             snap=MESH_SNAP,
         )
     except MeshSliceError as error:

@@ -113,3 +113,74 @@ def test_non_finite_poses_exit_2_with_one_line_and_no_file(argv, option, tmp_pat
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and option in err and "finite" in err
     assert not output.exists()
+
+
+# ------------------------------------------------------------ 3. tracebacks
+RECTANGLE_MAP = """schema_version: 1
+bounds: [-5.0, -5.0, 5.0, 5.0]
+landmarks:
+  - {name: L, position: [0.0, 0.0]}
+obstacles:
+  - {type: rectangle, name: box, rect: [2.0, 2.0, 0.5, 0.5], YAW}
+"""
+
+
+@pytest.mark.parametrize("yaw", ["yaw: .inf", "yaw: -.inf", "yaw_deg: .inf", "yaw: .nan"])
+def test_a_rectangle_with_a_non_finite_yaw_is_a_map_error(yaw, tmp_path, capsys):
+    path = tmp_path / "map.yaml"
+    path.write_text(RECTANGLE_MAP.replace("YAW", yaw))
+    code, _, err = run(capsys, "map", "validate", path)
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1
+    assert "$.obstacles[0].yaw" in err and "Traceback" not in err
+
+
+def test_a_rectangle_with_a_finite_yaw_is_accepted(tmp_path, capsys):
+    path = tmp_path / "map.yaml"
+    path.write_text(RECTANGLE_MAP.replace("YAW", "yaw_deg: 45"))
+    code, _, err = run(capsys, "map", "validate", path)
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("width", ["-1", "inf", "nan"])
+def test_a_bad_lateral_width_exits_2_with_one_line(width, tmp_path, capsys):
+    output = tmp_path / "w.json"
+    code, _, err = run(capsys, "walk", GARCIA, "--query", "paper", "--lateral-width", width,
+                       "-o", output)
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1 and "--lateral-width" in err
+    assert not output.exists()
+
+
+def test_a_closed_stdout_pipe_exits_quietly(tmp_path):
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-c", "from visiwalk.cli.main import run; run()", "pg", "--vref",
+               "0.2", "0", "0", "--duration", "0.5", "-o", str(tmp_path / "pg.json")]
+    child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child.stdout.close()  # like `| head -0`: the reader is gone before the summary line
+    err = child.stderr.read().decode()
+    child.stderr.close()
+    assert child.wait(timeout=120) == 1
+    assert "Traceback" not in err and "BrokenPipe" not in err and "Exception ignored" not in err
+
+
+# ------------------------------------------------------ 5. map file suffixes
+@pytest.mark.parametrize("name", ["good.txt", "good", "good.yaml.bak"])
+def test_load_map_refuses_other_suffixes(name, tmp_path, capsys):
+    path = tmp_path / name
+    path.write_text(GARCIA.read_text())
+    code, _, err = run(capsys, "map", "validate", path)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+    assert "unsupported file type" in err and ".yaml, .yml or .json" in err
+
+
+@pytest.mark.parametrize("name", ["good.yaml", "good.YML", "good.yml"])
+def test_load_map_accepts_yaml_suffixes(name, tmp_path):
+    from visiwalk.maps import load_map
+
+    path = tmp_path / name
+    path.write_text(GARCIA.read_text())
+    assert load_map(path).name == "garcia2013"
