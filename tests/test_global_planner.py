@@ -21,6 +21,7 @@ from visiwalk.planner.global_planner import plan
 from visiwalk.planner.synthesis import FOV, optimal_path
 
 SMALL_ROADMAP = 400
+LARGE_ROADMAP = 3000
 SAMPLE_STEP = 0.01
 
 
@@ -201,8 +202,13 @@ def test_random_plans_are_valid_and_reproducible(case, seed):
     try:
         result = plan(world, start, goal, seed=seed, roadmap_size=SMALL_ROADMAP)
     except NoPathError as error:
-        # A small roadmap may miss a narrow passage; it must never crash or loop.
         assert error.reason in ("no roadmap connection", "recursion limit")
+        if grid_connected(world, start.xy, goal.xy):
+            # The free space joins them: a small roadmap may miss a narrow
+            # passage, a large one must find it (a planner that always says
+            # "no path" fails here).
+            result = plan(world, start, goal, seed=seed, roadmap_size=LARGE_ROADMAP)
+            assert_plan_valid(world, result, start, goal)
         return
     assert_plan_valid(world, result, start, goal)
     again = plan(world, start, goal, seed=seed, roadmap_size=SMALL_ROADMAP)
