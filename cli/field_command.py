@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from visiwalk.cli.output import check_output_path, save_figure_atomic, write_atomic
+from visiwalk.cli.output import check_output_path, figure_bytes, write_all_atomic
 from visiwalk.maps.errors import InputError
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.synthesis import FOV, WORDS
@@ -118,14 +118,12 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as error:
         raise InputError(str(error)) from None
     elapsed = time.perf_counter() - started
-    figure = None
+    files = [(output, field.to_npz_bytes())]
     if plot is not None:
         from visiwalk.cli.field_plot import field_figure
 
-        figure = field_figure(field, lateral=args.lateral)
-    write_atomic(output, field.to_npz_bytes())
-    if figure is not None:
-        save_figure_atomic(figure, plot)
+        files.append((plot, figure_bytes(field_figure(field, lateral=args.lateral), plot)))
+    write_all_atomic(files)
     print(summary(field, elapsed))
     print(f"wrote {output}" + (f" and {plot}" if plot is not None else ""))
     return 0

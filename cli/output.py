@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
+import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -50,17 +53,91 @@ def check_output_path(path: str | os.PathLike, suffixes: tuple[str, ...], what: 
 
 def write_json_atomic(path: str | os.PathLike, document: Any) -> None:
     """Serialise ``document`` as indented JSON and write it atomically."""
-    write_atomic(path, (json.dumps(document, indent=1, allow_nan=False) + "\n").encode())
+    write_atomic(path, json_bytes(document))
+
+
+#: Figure formats, by lower-case suffix without the dot.
+FIGURE_FORMATS = ("png", "svg", "pdf")
+
+
+def figure_bytes(figure, path: str | os.PathLike) -> bytes:
+    """Render a matplotlib figure to bytes in the format of ``path``'s suffix.
+
+    Args:
+        figure: A ``matplotlib.figure.Figure``.
+        path: The file it is meant for (``.png``, ``.svg`` or ``.pdf``); not written.
+
+    Raises:
+        InputError: Another suffix.
+
+    """
+    path = Path(path)
+    suffix = path.suffix.lower().lstrip(".")
+    if suffix not in FIGURE_FORMATS:
+        raise InputError(f"{path}: plot format must be .png, .svg or .pdf")
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=suffix, dpi=130, bbox_inches="tight")
+    return buffer.getvalue()
+
+
+def json_bytes(document: Any) -> bytes:
+    """``document`` as the indented JSON text :func:`write_json_atomic` writes (no NaN)."""
+    return (json.dumps(document, indent=1, allow_nan=False) + "\n").encode()
+
+
+def write_all_atomic(files: Iterable[tuple[str | os.PathLike, bytes]]) -> None:
+    """Write several files, all or none: each to a temporary in its folder, then rename all.
+
+    Every temporary is written first; only when all were written are they
+    renamed onto their destinations (each rename atomic). If any folder is
+    missing or any temporary cannot be written, every temporary is removed
+    and no destination is touched. (A rename failing after others succeeded,
+    which the written temporaries in the same folders make very unlikely,
+    leaves the earlier destinations replaced.)
+
+    Args:
+        files: ``(path, data)`` pairs; render figures with :func:`figure_bytes`
+            and JSON with :func:`json_bytes` first.
+
+    Raises:
+        InputError: A folder is missing or a file cannot be written (one line,
+            naming the file); nothing is left behind.
+
+    """
+    files = [(Path(path), bytes(data)) for path, data in files]
+    for path, _ in files:
+        folder = path.parent if str(path.parent) else Path(".")
+        if not folder.is_dir():
+            raise InputError(f"{path}: output folder {folder} does not exist")
+    mode = 0o666 & ~_umask()
+    temporaries: list[tuple[str, Path]] = []
+    try:
+        for path, data in files:
+            current = path
+            folder = path.parent if str(path.parent) else Path(".")
+            handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+            temporaries.append((temporary, path))
+            with os.fdopen(handle, "wb") as stream:
+                stream.write(data)
+            os.chmod(temporary, mode)
+        while temporaries:
+            temporary, current = temporaries[0]
+            os.replace(temporary, current)
+            temporaries.pop(0)
+    except OSError as error:
+        raise InputError(f"{current}: cannot write ({error.strerror or error})") from None
+    finally:
+        for temporary, _ in temporaries:
+            Path(temporary).unlink(missing_ok=True)
+
+
+def _umask() -> int:
+    """The process umask (mkstemp creates files 0600; outputs get the usual mode)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def save_figure_atomic(figure, path: str | os.PathLike) -> None:
     """Save a matplotlib figure atomically; the format follows the suffix (png, svg, pdf)."""
-    import io
-
-    path = Path(path)
-    suffix = path.suffix.lower().lstrip(".")
-    if suffix not in ("png", "svg", "pdf"):
-        raise InputError(f"{path}: plot format must be .png, .svg or .pdf")
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format=suffix, dpi=130, bbox_inches="tight")
-    write_atomic(path, buffer.getvalue())
+    write_atomic(path, figure_bytes(figure, path))

@@ -6,7 +6,7 @@ import argparse
 import math
 
 from visiwalk.cli.common import pose_from_option
-from visiwalk.cli.output import check_output_path, save_figure_atomic, write_json_atomic
+from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.walk_json import walk_result_to_json
 from visiwalk.maps.errors import InputError
 
@@ -56,16 +56,15 @@ def run(args: argparse.Namespace) -> int:
                                solver=args.solver, stop=not args.no_stop)
     document = walk_result_to_json(result, {"command": "pg", "reference": list(args.vref),
                                             "duration": args.duration})
-    figure = None
+    files = [(args.output, json_bytes(document))]
     if args.plot is not None:
         from visiwalk.cli.pg_plot import walk_figure
 
         vx, vy, wz = args.vref
         figure = walk_figure(result, title=f"visiwalk pg --vref {vx:g} {vy:g} {wz:g} "
                                            f"({args.solver})")
-    write_json_atomic(args.output, document)
-    if figure is not None:
-        save_figure_atomic(figure, args.plot)
+        files.append((args.plot, figure_bytes(figure, args.plot)))
+    write_all_atomic(files)
     metrics = result.metrics
     print(f"{len(result.footsteps)} footsteps over {metrics['duration']:.1f} s, "
           f"CoM path {metrics['distance']:.2f} m, iteration median "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from visiwalk.cli.common import add_pose_arguments, resolve_poses
-from visiwalk.cli.output import check_output_path, save_figure_atomic, write_json_atomic
+from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.maps import load_map
 from visiwalk.maps.errors import InputError
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, build_map_roadmap, plan
@@ -69,15 +69,15 @@ def run(args: argparse.Namespace) -> int:
     parameters = {"seed": args.seed, "roadmap_size": args.roadmap_size, "switch": args.switch,
                   "strict_headings": bool(args.strict_headings)}
     document = plan_to_json(result, world, parameters)
-    figure = None
+    files = [(args.output, json_bytes(document))]
     if args.plot:
         from visiwalk.cli.plan_plot import plan_figure
 
         roadmap = None
         if args.plot_roadmap:
             roadmap = result.roadmap or build_map_roadmap(world, args.roadmap_size, seed=args.seed)
-        figure = plan_figure(world, result, roadmap=roadmap)
-    write_json_atomic(args.output, document)
+        files.append((args.plot, figure_bytes(plan_figure(world, result, roadmap=roadmap), args.plot)))
+    write_all_atomic(files)
     print(
         f"{world.name}: {len(result.subsegments)} sub-segments "
         f"({', '.join(segment.word for segment in result.subsegments[:5])}"
@@ -86,7 +86,6 @@ def run(args: argparse.Namespace) -> int:
         f"depth {result.stats.recursion_depth}, {result.stats.planning_time * 1e3:.0f} ms"
     )
     print(f"wrote {args.output}")
-    if figure is not None:
-        save_figure_atomic(figure, args.plot)
+    if args.plot:
         print(f"wrote {args.plot}")
     return 0

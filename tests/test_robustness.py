@@ -184,3 +184,82 @@ def test_load_map_accepts_yaml_suffixes(name, tmp_path):
     path = tmp_path / name
     path.write_text(GARCIA.read_text())
     assert load_map(path).name == "garcia2013"
+
+
+# --------------------------------------------------- 4. all files or none
+UNWRITABLE = "/proc/visiwalk-robustness"  # an existing folder nobody may create files in
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["plan", GARCIA, "--query", "paper"], "p.json"),
+        (["pg", "--vref", 0.2, 0, 0, "--duration", 0.5], "pg.json"),
+        (["field", "--goal", -3, 0, 0, "--landmark", 0, 0, "--fov", 30, "--resolution", 0.2], "f.npz"),
+    ],
+    ids=["plan", "pg", "field"],
+)
+def test_an_unwritable_plot_leaves_no_first_file(argv, name, tmp_path, capsys):
+    output = tmp_path / name
+    code, _, err = run(capsys, *argv, "-o", output, "--plot", f"{UNWRITABLE}.png")
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1 and "cannot write" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["plan", GARCIA, "--query", "paper"], "p.json"),
+        (["field", "--goal", -3, 0, 0, "--landmark", 0, 0, "--fov", 30, "--resolution", 0.2], "f.npz"),
+    ],
+    ids=["plan", "field"],
+)
+def test_an_unwritable_output_leaves_no_plot(argv, name, tmp_path, capsys):
+    plot = tmp_path / "figure.svg"
+    code, _, err = run(capsys, *argv, "-o", f"{UNWRITABLE}-{name}", "--plot", plot)
+    assert code == 2, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_all_atomic_writes_every_file_with_the_usual_mode(tmp_path):
+    import os
+
+    from visiwalk.cli.output import write_all_atomic
+
+    (tmp_path / "b.bin").write_bytes(b"old")
+    write_all_atomic([(tmp_path / "a.json", b"{}\n"), (str(tmp_path / "b.bin"), b"\x00\x01")])
+    assert (tmp_path / "a.json").read_bytes() == b"{}\n"
+    assert (tmp_path / "b.bin").read_bytes() == b"\x00\x01"
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (tmp_path / "a.json").stat().st_mode & 0o777 == 0o666 & ~mask
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["a.json", "b.bin"]
+
+
+def test_write_all_atomic_touches_nothing_when_one_file_fails(tmp_path):
+    from visiwalk.cli.output import write_all_atomic
+    from visiwalk.maps.errors import InputError
+
+    (tmp_path / "keep.json").write_bytes(b"old")
+    for failing in (f"{UNWRITABLE}.png", tmp_path / "missing" / "x.png"):
+        with pytest.raises(InputError):
+            write_all_atomic([(tmp_path / "keep.json", b"new"), (tmp_path / "new.npz", b"data"),
+                              (failing, b"png")])
+        assert sorted(path.name for path in tmp_path.iterdir()) == ["keep.json"]
+        assert (tmp_path / "keep.json").read_bytes() == b"old"
+
+
+def test_figure_bytes_follows_the_suffix():
+    from matplotlib.figure import Figure
+
+    from visiwalk.cli.output import figure_bytes
+    from visiwalk.maps.errors import InputError
+
+    figure = Figure()
+    figure.add_subplot().plot([0, 1], [1, 0])
+    assert figure_bytes(figure, "x.PNG").startswith(b"\x89PNG")
+    assert figure_bytes(figure, "x.pdf").startswith(b"%PDF")
+    assert b"<svg" in figure_bytes(figure, "x.svg")
+    with pytest.raises(InputError):
+        figure_bytes(figure, "x.jpg")
