@@ -44,6 +44,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import zipfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,6 +67,8 @@ MAX_HEADING_JUMP = math.pi / 3
 #: Largest number of grid nodes :meth:`HeadingField.compute` accepts.
 MAX_NODES = 25_000_000
 _FORMAT_VERSION = 1
+#: First bytes of a ``.npz`` file (a zip archive).
+_NPZ_MAGIC = b"PK\x03\x04"
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,9 @@ class Linearization:
         derivative_valid: False if the node's derivatives could not be
             computed (they are then 0).
         index: Node indices ``(iy, ix)``.
+        inside: Whether the queried point lies within the grid's node range
+            (:meth:`HeadingField.contains`); False means the nearest border
+            node was used for a point outside the field.
     """
 
     x0: float
@@ -105,6 +111,7 @@ class Linearization:
     velocity_direction: tuple[float, float]
     derivative_valid: bool
     index: tuple[int, int]
+    inside: bool = True
 
 
 @dataclass(frozen=True)
@@ -298,12 +305,18 @@ class HeadingField:
 
         Args:
             x: Position x, in m (points outside the grid use the nearest
-                border node; check :meth:`contains` first).
+                border node and get ``inside=False``).
             y: Position y, in m.
 
         Returns:
             :class:`Linearization`.
+
+        Raises:
+            ValueError: ``x`` or ``y`` is not a finite number.
         """
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"heading field linearisation needs a finite point, got ({x}, {y})")
+        inside = self.contains(x, y)
         iy, ix = (int(value) for value in self.nearest_index(x, y))
         x0, y0 = float(self.x[ix]), float(self.y[iy])
         if self.lateral[iy, ix]:
@@ -314,7 +327,7 @@ class HeadingField:
             theta0 = float(wrap_angles(psi + math.pi))
             return Linearization(
                 x0, y0, theta0, -ry / rho2, rx / rho2, 0.0, sign / math.sqrt(rho2), "lateral",
-                sign, (-sign * math.sin(psi), sign * math.cos(psi)), True, (iy, ix),
+                sign, (-sign * math.sin(psi), sign * math.cos(psi)), True, (iy, ix), inside,
             )
         theta0 = float(self.theta[iy, ix])
         v = float(self.v[iy, ix])
@@ -322,7 +335,7 @@ class HeadingField:
             x0, y0, theta0, float(self.dtheta_dx[iy, ix]), float(self.dtheta_dy[iy, ix]), v,
             float(self.omega[iy, ix]), "nonholonomic", 0,
             (v * math.cos(theta0), v * math.sin(theta0)),
-            bool(self.derivative_valid[iy, ix]), (iy, ix),
+            bool(self.derivative_valid[iy, ix]), (iy, ix), inside,
         )
 
     def to_npz_bytes(self) -> bytes:
@@ -343,13 +356,21 @@ class HeadingField:
             InputError: The file is missing, unreadable or not a heading field.
         """
         try:
+            with open(path, "rb") as handle:
+                magic = handle.read(len(_NPZ_MAGIC))
+        except OSError as error:
+            raise InputError(f"{path}: cannot read heading field ({error.strerror or error})") from None
+        if magic != _NPZ_MAGIC:
+            raise InputError(f"{path}: not a visiwalk field file (expected a .npz archive "
+                             "written by 'visiwalk field' or HeadingField.save)")
+        try:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {name: data[name] for name in data.files}
-        except (OSError, ValueError) as error:
+        except (OSError, ValueError, zipfile.BadZipFile) as error:
             raise InputError(f"{path}: cannot read heading field ({error})") from None
         missing = sorted(set(_GRID_NAMES + _META_NAMES) - set(arrays))
         if missing:
-            raise InputError(f"{path}: not a heading field (missing {', '.join(missing)})")
+            raise InputError(f"{path}: not a visiwalk field file (missing {', '.join(missing)})")
         if int(arrays["format_version"]) != _FORMAT_VERSION:
             raise InputError(f"{path}: heading field format {int(arrays['format_version'])} "
                              f"is not supported (expected {_FORMAT_VERSION})")

@@ -184,6 +184,32 @@ def test_linearization_modes(field):
     assert field.contains(np.array([0.0, 9.0]), np.array([0.0, 0.0])).tolist() == [True, False]
 
 
+def test_linearization_rejects_non_finite_points(field):
+    for x, y in ((math.nan, 0.0), (0.0, math.nan), (math.inf, 0.0), (0.0, -math.inf)):
+        with pytest.raises(ValueError, match="finite"):
+            field.linearization(x, y)
+
+
+def test_linearization_marks_points_outside_the_grid(field):
+    xmin, xmax, ymin, ymax = field.extent
+    inner = field.linearization(0.5 * (xmin + xmax), 0.5 * (ymin + ymax))
+    assert inner.inside
+    corner = field.linearization(xmin, ymin)
+    assert corner.inside and corner.index == (0, 0)
+    last = (field.y.size - 1, field.x.size - 1)
+    for x, y, index in ((xmin - 1.0, ymin, (0, 0)), (xmax + 0.2, ymax + 3.0, last),
+                        (xmin - 1e-6, 0.5 * (ymin + ymax), None)):
+        outside = field.linearization(x, y)
+        assert not outside.inside and not field.contains(x, y)
+        if index is not None:
+            assert outside.index == index  # the nearest border node, as before
+    # positional construction (12 fields) still works and defaults to inside
+    values = [getattr(inner, name) for name in (
+        "x0", "y0", "theta0", "dtheta_dx", "dtheta_dy", "v", "omega", "mode", "lateral_sign",
+        "velocity_direction", "derivative_valid", "index")]
+    assert type(inner)(*values) == inner
+
+
 def test_width_zero_disables_the_band():
     fov = FOV(math.radians(45.0))
     field = HeadingField.compute(goal=GOAL, fov=fov, extent=(-4, 1, -2, 2), resolution=0.1,
@@ -208,12 +234,26 @@ def test_save_load_round_trip(field, tmp_path):
 def test_load_rejects_bad_files(tmp_path):
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip")
-    with pytest.raises(InputError, match="cannot read heading field"):
+    with pytest.raises(InputError, match="junk.npz: not a visiwalk field file"):
         HeadingField.load(junk)
     other = tmp_path / "other.npz"
     np.savez(other, theta=np.zeros((2, 2)))
-    with pytest.raises(InputError, match="not a heading field"):
+    with pytest.raises(InputError, match="other.npz: not a visiwalk field file .missing"):
         HeadingField.load(other)
+    array = tmp_path / "array.npy"
+    np.save(array, np.zeros(3))
+    with pytest.raises(InputError, match="array.npy: not a visiwalk field file"):
+        HeadingField.load(array)
+    pickled = tmp_path / "pickled.npz"
+    with open(pickled, "wb") as handle:  # np.save(path) would append .npy
+        np.save(handle, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    with pytest.raises(InputError, match="pickled.npz: not a visiwalk field file") as raised:
+        HeadingField.load(pickled)
+    assert "pickled" not in str(raised.value).split(":", 1)[1]
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(b"PK\x03\x04" + b"\x00" * 40)
+    with pytest.raises(InputError, match="broken.npz: cannot read heading field"):
+        HeadingField.load(broken)
     with pytest.raises(InputError):
         HeadingField.load(tmp_path / "missing.npz")
 
