@@ -172,8 +172,14 @@ class Map:
 
         Raises:
             KeyError: No such landmark.
+            TypeError: The key is neither a ``str`` nor an integer (``bool``
+                and ``float`` are refused: ``True`` or ``1.0`` would silently
+                select landmark 1).
 
         """
+        if isinstance(landmark, (bool, np.bool_)) or not isinstance(landmark, (int, np.integer, str)):
+            raise TypeError(f"a landmark key is a name (str) or an index (int), "
+                            f"got {type(landmark).__name__} {landmark!r}")
         if isinstance(landmark, (int, np.integer)):
             index = int(landmark)
             if not 0 <= index < len(self.landmarks):
@@ -286,9 +292,12 @@ class Map:
             A ``bool`` for one point, a boolean ``(n,)`` array otherwise.
 
         """
-        try:
-            free = self._free_space_by_key[landmark]
-        except KeyError:
+        if type(landmark) is str or type(landmark) is int:  # exact types: True and 1.0 hash like 1
+            try:
+                free = self._free_space_by_key[landmark]
+            except KeyError:
+                free = self.free_space(landmark)
+        else:
             free = self.free_space(landmark)
         if type(xy) is tuple and len(xy) == 2:
             return bool(shapely.contains_xy(free, xy[0], xy[1]))
