@@ -6,19 +6,9 @@ matplotlib is imported lazily and no GUI backend is ever selected
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-LEFT_COLOR = "tab:red"
-RIGHT_COLOR = "tab:blue"
-
-
-def _sole_corners(x: float, y: float, yaw: float, length: float, width: float) -> np.ndarray:
-    local = np.array([[length / 2, width / 2], [-length / 2, width / 2],
-                      [-length / 2, -width / 2], [length / 2, -width / 2]])
-    rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
-    return local @ rotation.T + np.array([x, y])
+from visiwalk.cli.plan_plot import draw_soles
 
 
 def double_support_indices(result) -> set[int]:
@@ -40,20 +30,9 @@ def draw_walk(axes, result, landmark=None, fov_half_angle: float | None = None) 
     Footsteps are sole rectangles at their yaw (left red, right blue, the
     double-support stances hatched), the CoM solid, the CoP dashed.
     """
-    from matplotlib.patches import Polygon
-
     parameters = result.parameters
-    double = double_support_indices(result)
-    for step in result.footsteps:
-        color = LEFT_COLOR if step.side == "left" else RIGHT_COLOR
-        corners = _sole_corners(step.pose.x, step.pose.y, step.pose.yaw, parameters.sole_length,
-                                parameters.sole_width)
-        in_double = step.index in double
-        axes.add_patch(Polygon(corners, closed=True, facecolor=color, edgecolor=color,
-                               alpha=0.35 if in_double else 0.18, linewidth=1.6 if in_double else 0.8,
-                               hatch="///" if in_double else None))
-    axes.plot([], [], color=LEFT_COLOR, linewidth=6, alpha=0.3, label="left foot")
-    axes.plot([], [], color=RIGHT_COLOR, linewidth=6, alpha=0.3, label="right foot")
+    draw_soles(axes, result.footsteps, parameters.sole_length, parameters.sole_width,
+               highlighted=double_support_indices(result), zorder=1)
     axes.plot(result.com_fine[:, 1], result.com_fine[:, 2], color="black", linewidth=1.2, label="CoM")
     axes.plot(result.cop_fine[:, 1], result.cop_fine[:, 2], color="tab:green", linewidth=0.9,
               linestyle="--", label="CoP")

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from visiwalk.cli.map_plot import LANDMARK_COLOURS, draw_map, new_figure
+from visiwalk.pg.feet import sole_corners
 
 LEFT_COLOUR = "tab:red"
 RIGHT_COLOUR = "tab:blue"
@@ -32,23 +33,33 @@ def draw_roadmap(axes, roadmap, *, colour: str = "0.6") -> None:
               zorder=1)
 
 
-def draw_soles(axes, footprints, foot_length: float, foot_width: float) -> None:
-    """Draw the sole rectangles at their yaw (left red, right blue)."""
+def draw_soles(axes, footsteps, foot_length: float, foot_width: float, *,
+               highlighted: frozenset[int] | set[int] = frozenset(), zorder: float = 4) -> None:
+    """Draw sole rectangles at their yaw (left red, right blue): the one sole drawing of the plots.
+
+    Args:
+        axes: matplotlib axes.
+        footsteps: Objects with ``index``, ``side`` ("left" | "right") and
+            ``pose`` (``x, y, yaw`` in m, rad): plan footprints or walk footsteps.
+        foot_length: Sole length, in m.
+        foot_width: Sole width, in m.
+        highlighted: Indices drawn stronger and hatched (the double-support
+            stances of a walk).
+        zorder: Drawing order of the soles.
+    """
     from matplotlib.patches import Polygon
 
-    half_length, half_width = foot_length / 2.0, foot_width / 2.0
-    local = np.array([[half_length, half_width], [-half_length, half_width],
-                      [-half_length, -half_width], [half_length, -half_width]])
     labelled = set()
-    for step in footprints:
-        c, s = math.cos(step.pose.yaw), math.sin(step.pose.yaw)
-        corners = np.column_stack([step.pose.x + c * local[:, 0] - s * local[:, 1],
-                                   step.pose.y + s * local[:, 0] + c * local[:, 1]])
+    for step in footsteps:
+        corners = sole_corners(np.array([step.pose.x, step.pose.y]), step.pose.yaw,
+                               foot_length / 2.0, foot_width / 2.0)
         colour = LEFT_COLOUR if step.side == "left" else RIGHT_COLOUR
         label = None if step.side in labelled else f"{step.side} sole"
         labelled.add(step.side)
-        axes.add_patch(Polygon(corners, closed=True, facecolor=colour, alpha=0.25, edgecolor=colour,
-                               lw=0.6, zorder=4, label=label))
+        strong = step.index in highlighted
+        axes.add_patch(Polygon(corners, closed=True, facecolor=colour, edgecolor=colour,
+                               alpha=0.35 if strong else 0.25, lw=1.6 if strong else 0.6,
+                               hatch="///" if strong else None, zorder=zorder, label=label))
 
 
 def plan_figure(world, result, *, roadmap=None, title: str | None = None):

@@ -75,7 +75,19 @@ def reachability_halfplanes(parameters: WalkingParameters, side: str) -> tuple[n
 
 
 def sole_corners(pose_xy: np.ndarray, yaw: float, half_length: float, half_width: float) -> np.ndarray:
-    """World corners (4, 2) of a rectangle centred at ``pose_xy`` (m) with yaw (rad)."""
+    """World corners (4, 2) of a rectangle centred at ``pose_xy`` (m) with yaw (rad).
+
+    The one sole-rectangle formula of the project (support regions, the walk
+    and plan plots); counter-clockwise from the front-left corner::
+
+        corner_k = p + R(yaw) (±half_length, ±half_width)
+
+    Args:
+        pose_xy: Centre (x, y), in m.
+        yaw: Heading of the long axis, in rad.
+        half_length: Half extent along the heading, in m.
+        half_width: Half extent across it, in m.
+    """
     local = np.array([[half_length, half_width], [-half_length, half_width],
                       [-half_length, -half_width], [half_length, -half_width]])
     return np.asarray(pose_xy, dtype=float) + local @ rotation(yaw).T

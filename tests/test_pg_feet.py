@@ -93,3 +93,63 @@ def test_parameters_from_robot_spec_and_validation():
         WalkingParameters(cop_margin_x=0.2)
     with pytest.raises(ValueError):
         WalkingParameters(horizon=17)
+
+
+# ------------------------------------------------------- sole corners and drawings
+def sole_world():
+    from conftest import EXAMPLES
+
+    from visiwalk.maps import load_map
+
+    return load_map(EXAMPLES / "garcia2013.yaml")
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-5, 5), st.floats(-5, 5), st.floats(-4, 4))
+def test_sole_corners_match_the_map_foot_polygons(x, y, yaw):
+    from visiwalk.pg.feet import sole_corners
+
+    world = sole_world()
+    half_length, half_width = world.robot.foot_length / 2, world.robot.foot_width / 2
+    corners = sole_corners(np.array([x, y]), yaw, half_length, half_width)
+    polygon = world.foot_polygons(np.array([[x, y, yaw]]))[0]
+    assert np.allclose(corners, np.asarray(polygon.exterior.coords)[:4], atol=1e-12)
+    assert Polygon(corners).exterior.is_ccw
+    assert Polygon(corners).area == pytest.approx(4 * half_length * half_width, rel=1e-12)
+    front = corners[[0, 3]].mean(axis=0) - np.array([x, y])
+    assert front == pytest.approx(half_length * np.array([np.cos(yaw), np.sin(yaw)]), abs=1e-12)
+
+
+def drawn_soles(axes):
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    return [patch for patch in axes.patches if isinstance(patch, PolygonPatch)]
+
+
+def test_plan_and_walk_plots_draw_the_same_soles():
+    from matplotlib.colors import to_rgb
+    from matplotlib.figure import Figure
+
+    from visiwalk.cli.pg_plot import draw_walk
+    from visiwalk.cli.plan_plot import draw_soles
+    from visiwalk.maps.types import Pose2D
+    from visiwalk.pg.feet import sole_corners
+    from visiwalk.pg.walk import simulate_constant
+
+    result = simulate_constant((0.2, 0.0, 0.2), 1.6)
+    walk_axes = Figure().add_subplot()
+    draw_walk(walk_axes, result)
+    plan_axes = Figure().add_subplot()
+    draw_soles(plan_axes, result.footsteps, PARAMETERS.sole_length, PARAMETERS.sole_width)
+    walk_soles, plan_soles = drawn_soles(walk_axes), drawn_soles(plan_axes)
+    assert len(walk_soles) == len(plan_soles) == len(result.footsteps) >= 4
+    colours = {"left": to_rgb("tab:red"), "right": to_rgb("tab:blue")}
+    for step, walk_patch, plan_patch in zip(result.footsteps, walk_soles, plan_soles, strict=True):
+        pose: Pose2D = step.pose
+        expected = sole_corners(np.array([pose.x, pose.y]), pose.yaw, PARAMETERS.sole_length / 2,
+                                PARAMETERS.sole_width / 2)
+        for patch in (walk_patch, plan_patch):
+            assert np.allclose(patch.get_xy()[:4], expected, atol=1e-12)
+            assert to_rgb(patch.get_facecolor()) == pytest.approx(colours[step.side])
+    labels = walk_axes.get_legend_handles_labels()[1]
+    assert "left sole" in labels and "right sole" in labels
