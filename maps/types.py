@@ -49,15 +49,17 @@ def bearing(points_xy, heading, landmark_xy) -> np.ndarray:
     Args:
         points_xy: Positions, array (..., 2), in m (world frame).
         heading: Headings, array broadcastable to (...), in rad.
-        landmark_xy: Landmark position (x, y), in m.
+        landmark_xy: Landmark position (x, y), in m, or one per point as an
+            array broadcastable to (..., 2) (e.g. the active landmark of each
+            sample of a walk).
 
     Returns:
-        Array (...) of bearings, in rad, in [-pi, pi).
+        Array of bearings (the broadcast shape without the last axis), in
+        rad, in [-pi, pi).
 
     """
-    points_xy = np.asarray(points_xy, dtype=float)
-    landmark_xy = np.asarray(landmark_xy, dtype=float)
-    direction = np.arctan2(landmark_xy[1] - points_xy[..., 1], landmark_xy[0] - points_xy[..., 0])
+    delta = np.asarray(landmark_xy, dtype=float) - np.asarray(points_xy, dtype=float)
+    direction = np.arctan2(delta[..., 1], delta[..., 0])
     return wrap_angles(direction - np.asarray(heading, dtype=float))
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from visiwalk.maps.types import wrap_angles
+from visiwalk.maps.types import bearing as bearing  # re-exported for visiwalk.pg.walk
 
 
 def hip_bounds(side: str | None, hip_min: float, hip_max: float) -> tuple[float, float]:
@@ -37,9 +37,7 @@ def hip_bounds(side: str | None, hip_min: float, hip_max: float) -> tuple[float,
 
 def landmark_directions(positions_xy: np.ndarray, landmark_xy, reference: float) -> np.ndarray:
     """Direction ψ (rad) from each position (n, 2) to the landmark, each within π of ``reference``."""
-    delta = np.asarray(landmark_xy, dtype=float) - np.asarray(positions_xy, dtype=float)
-    relative = np.arctan2(delta[:, 1], delta[:, 0]) - reference
-    return reference + (relative + np.pi) % (2.0 * np.pi) - np.pi
+    return reference + bearing(positions_xy, reference, landmark_xy)
 
 
 def fov_bounds(positions_xy: np.ndarray, landmark_xy, half_angle: float, margin: float,
@@ -59,9 +57,3 @@ def fov_bounds(positions_xy: np.ndarray, landmark_xy, half_angle: float, margin:
     directions = landmark_directions(positions_xy, landmark_xy, reference)
     width = max(half_angle - margin, 0.0)
     return directions - width, directions + width
-
-
-def bearing(positions_xy: np.ndarray, yaws: np.ndarray, landmark_xy) -> np.ndarray:
-    """Landmark bearing α = wrap(atan2(L − c) − θ) (rad) for rows of positions and yaws."""
-    delta = np.asarray(landmark_xy, dtype=float) - np.asarray(positions_xy, dtype=float)
-    return wrap_angles(np.arctan2(delta[:, 1], delta[:, 0]) - np.asarray(yaws, dtype=float))

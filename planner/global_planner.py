@@ -99,7 +99,7 @@ import numpy as np
 import shapely
 
 from visiwalk.maps.errors import NoPathError
-from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
+from visiwalk.maps.types import Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.footprints import (
     STEP_YAW_MAX,
@@ -409,9 +409,7 @@ class _PathChecker:
                 piece = segment.sample(1.0, math.radians(5.0))
             rows.append(piece)
         samples = np.concatenate(rows)
-        bearings = wrap_angles(
-            np.arctan2(position[1] - samples[:, 1], position[0] - samples[:, 0]) - samples[:, 2]
-        )
+        bearings = bearing(samples[:, :2], samples[:, 2], position)
         if np.any(np.abs(bearings) > self.phi + BEARING_TOLERANCE):
             return False
         polyline = _dedupe(samples[:, :2])
@@ -452,8 +450,7 @@ class _Recursion:
 
     # ------------------------------------------------------------ headings
     def bearing(self, landmark: int, pose: Pose2D) -> float:
-        lx, ly = self.positions[landmark]
-        return wrap_angle(math.atan2(ly - pose.y, lx - pose.x) - pose.yaw)
+        return float(bearing(pose.xy, pose.yaw, self.positions[landmark]))
 
     def sees(self, landmark: int, pose: Pose2D) -> bool:
         return abs(self.bearing(landmark, pose)) <= self.phi + BEARING_TOLERANCE

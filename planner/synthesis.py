@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
+from visiwalk.maps.types import bearing as bearing  # re-exported: bearing(points_xy, heading, landmark_xy)
 from visiwalk.planner.primitives import Line, Primitive, Rotation, Spiral
 
 #: Words of optimal paths; the index is the region code used by the field.
@@ -130,23 +131,6 @@ class FOV:
     def contains(self, bearing: float) -> bool:
         """Whether a bearing (rad) is inside the FOV (1e-12 rad tolerance)."""
         return abs(wrap_angle(bearing)) <= self.half_angle + _TOLERANCE
-
-
-def bearing(position, heading, landmark) -> np.ndarray:
-    """Bearing of the landmark, ``wrap(atan2(L - p) - theta)``, in rad.
-
-    Args:
-        position: Array (..., 2) of positions, in m.
-        heading: Array (...) of body headings, in rad.
-        landmark: Landmark (x, y), in m.
-
-    Returns:
-        Array (...) of bearings in [-pi, pi).
-
-    """
-    position = np.asarray(position, dtype=float)
-    direction = np.arctan2(landmark[1] - position[..., 1], landmark[0] - position[..., 0])
-    return wrap_angles(direction - np.asarray(heading, dtype=float))
 
 
 @dataclass(frozen=True)

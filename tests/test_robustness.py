@@ -302,3 +302,61 @@ def test_integer_and_name_keys_still_agree(two_landmark_map):
         world.is_free(len(world.landmarks), (0.0, 0.0))
     with pytest.raises(KeyError):
         world.is_free(-1, (0.0, 0.0))
+
+
+# ------------------------------------------------------ 7. one bearing()
+def _body_frame_bearing(points_xy, heading, landmark_xy):
+    """Independent oracle: the landmark's direction in the body frame (rotate by -heading)."""
+    dx = landmark_xy[0] - points_xy[..., 0]
+    dy = landmark_xy[1] - points_xy[..., 1]
+    cosine, sine = np.cos(heading), np.sin(heading)
+    return np.arctan2(-sine * dx + cosine * dy, cosine * dx + sine * dy)
+
+
+def test_bearing_matches_the_body_frame_oracle_and_is_shared():
+    from visiwalk.maps.types import bearing
+    from visiwalk.pg import orientation
+    from visiwalk.planner import synthesis
+
+    assert synthesis.bearing is bearing and orientation.bearing is bearing
+    generator = np.random.default_rng(7)
+    points = generator.uniform(-5.0, 5.0, size=(40, 25, 2))
+    headings = generator.uniform(-20.0, 20.0, size=(40, 25))
+    landmark = (0.3, -1.2)
+    alpha = bearing(points, headings, landmark)
+    assert alpha.shape == (40, 25)
+    assert alpha.min() >= -PI and alpha.max() < PI
+    difference = wrap_angles(alpha - _body_frame_bearing(points, headings, landmark))
+    assert np.abs(difference).max() < 1e-9
+    # counter-clockwise positive: a landmark straight to the left is at +pi/2
+    assert bearing(np.array([0.0, 0.0]), 0.0, (0.0, 1.0)) == pytest.approx(PI / 2)
+    assert bearing(np.array([0.0, 0.0]), 0.5, (1.0, 0.0)) == pytest.approx(-0.5)
+    # one heading broadcast over many points; the landmark dead astern is -pi, never +pi
+    behind = bearing(np.array([[1.0, 0.0], [2.0, 0.0]]), 0.0, (0.0, 0.0))
+    assert np.all(behind == -PI)
+
+
+def test_landmark_directions_stay_within_pi_of_the_reference():
+    from visiwalk.pg.orientation import landmark_directions
+
+    generator = np.random.default_rng(3)
+    positions = generator.uniform(-3.0, 3.0, size=(200, 2))
+    for reference in (-40.0, -PI, 0.0, 2.5, PI, 17.0):
+        directions = landmark_directions(positions, (0.5, 0.5), reference)
+        assert np.all(np.abs(directions - reference) <= PI)
+        expected = np.arctan2(0.5 - positions[:, 1], 0.5 - positions[:, 0])
+        assert np.abs(wrap_angles(directions - expected)).max() < 1e-12
+
+
+def test_bearing_takes_one_landmark_per_point():
+    from visiwalk.maps.types import bearing
+
+    generator = np.random.default_rng(11)
+    points = generator.uniform(-4.0, 4.0, size=(60, 2))
+    headings = generator.uniform(-PI, PI, size=60)
+    landmarks = generator.uniform(-4.0, 4.0, size=(60, 2))
+    alpha = bearing(points, headings, landmarks)
+    expected = [bearing(point, heading, landmark)
+                for point, heading, landmark in zip(points, headings, landmarks, strict=True)]
+    assert alpha.shape == (60,) and np.array_equal(alpha, np.array(expected))
+    assert np.abs(wrap_angles(alpha - _body_frame_bearing(points, headings, landmarks.T))).max() < 1e-9
