@@ -225,8 +225,12 @@ def _quiet_stdout(active: bool = True):
         return
     if sys.stdout is not None:
         sys.stdout.flush()
-    libc = ctypes.CDLL(None)
-    libc.fflush(None)
+    try:
+        flush_c = ctypes.CDLL(None).fflush
+    except (OSError, TypeError, AttributeError):  # no C library handle (Windows)
+        def flush_c(_stream):
+            return 0
+    flush_c(None)
     saved = os.dup(1)
     try:
         with open(os.devnull, "wb") as null:
@@ -234,7 +238,7 @@ def _quiet_stdout(active: bool = True):
         with contextlib.redirect_stdout(io.StringIO()):
             yield
     finally:
-        libc.fflush(None)
+        flush_c(None)
         os.dup2(saved, 1)
         os.close(saved)
 
