@@ -426,7 +426,9 @@ def optimal_path(start, goal, fov: FOV, landmark=(0.0, 0.0)) -> OptimalPath:
     psi_q = math.atan2(qy - ly, qx - lx)
     psi_p = math.atan2(gy - ly, gx - lx)
     common = (start_xy, goal_xy, landmark_xy, fov)
-    if math.hypot(gx - qx, gy - qy) <= 1e-12 * scale:
+    # Same threshold as the arcs dropped in _build_canonical_path: closer than
+    # that, every arc would vanish and the path is the empty one.
+    if math.hypot(gx - qx, gy - qy) <= 1e-10 * (1.0 + a + b):
         return OptimalPath("S", (), 0.0, *common, 0, math.nan, (wrap_angle(psi_p + math.pi), 0.0, 0.0))
     phi = fov.half_angle
     swept = wrap_angle(psi_q - psi_p)

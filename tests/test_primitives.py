@@ -55,7 +55,11 @@ def test_spiral_keeps_a_constant_bearing_and_matches_its_kinematics(rho0, psi0, 
     if length > 1e-3:
         fine = spiral.at(np.linspace(0.0, length, 4001))
         polyline = np.hypot(*np.diff(fine[:, :2], axis=0).T).sum()
-        assert polyline == pytest.approx(length, rel=1e-6)
+        # Chords of an arc of curvature kappa are shorter by (kappa ds)^2 / 24.
+        rho_end = np.hypot(fine[-1, 0] - landmark[0], fine[-1, 1] - landmark[1])
+        chord_error = (math.sin(phi) / min(rho0, rho_end) * length / 4000) ** 2 / 12
+        assert polyline <= length * (1 + 1e-12)
+        assert polyline == pytest.approx(length, rel=1e-6 + chord_error)
         # Motion is direction * (cos theta, sin theta); yaw rate per metre v sin(alpha) / rho.
         motion = np.diff(fine[:, :2], axis=0)
         cosine = np.sum(motion * np.stack([np.cos(fine[:-1, 2]), np.sin(fine[:-1, 2])], 1), 1)

@@ -127,8 +127,10 @@ def _check_path(path: OptimalPath, start, goal, landmark, phi: float) -> None:
     assert steps.max(initial=0.0) <= step * (1 + 1e-9) + 1e-12
     # Chords of a spiral of curvature sin(phi)/rho are shorter by (kappa step)^2 / 24.
     chord_error = (step / rho[away].min()) ** 2 / 12.0 if path.word != "S(O)S" else 0.0
-    assert steps.sum() <= path.length * (1 + 1e-12) + 1e-12
-    assert steps.sum() == pytest.approx(path.length, rel=1e-9 + chord_error, abs=1e-9)
+    # Arcs shorter than 1e-10 (1 + rho_start + rho_goal) are dropped by the synthesis.
+    resolution = 1e-10 * (1.0 + rho[0] + rho[-1])
+    assert steps.sum() <= path.length * (1 + 1e-12) + resolution
+    assert steps.sum() == pytest.approx(path.length, rel=1e-9 + chord_error, abs=max(1e-9, resolution))
     assert sum(segment.length for segment in path.segments) == pytest.approx(path.length, rel=1e-12)
     # Consecutive segments join exactly, headings included.
     for before, after in zip(path.segments, path.segments[1:], strict=False):
@@ -161,7 +163,8 @@ def test_sampled_paths_are_exact_and_keep_the_landmark_in_view(qx, qy, gx, gy, l
         return  # the straight optimal path runs through the landmark: the bearing is undefined there
     path = optimal_path(start, goal, FOV(phi), landmark)
     _check_path(path, start, goal, landmark, phi)
-    assert path.length >= math.hypot(gx - qx, gy - qy) * (1 - 1e-12) - 1e-10
+    resolution = 1e-10 * (1.0 + math.hypot(qx - lx, qy - ly) + math.hypot(gx - lx, gy - ly))
+    assert path.length >= math.hypot(gx - qx, gy - qy) * (1 - 1e-12) - resolution
     if path.word == "S(O)S":
         assert path.length == pytest.approx(
             math.hypot(qx - lx, qy - ly) + math.hypot(gx - lx, gy - ly))
@@ -352,3 +355,12 @@ def test_closed_loop_resolving_reproduces_the_optimal_length(degrees):
         else:
             pytest.fail(f"{word}: closed loop from {start} did not reach the goal")
         assert travelled == pytest.approx(optimal, rel=5e-3), word
+
+
+@pytest.mark.parametrize("distance", [1e-11, 5e-11, 1e-10, 2e-10, 1e-9])
+@pytest.mark.parametrize("phi", [0.5, 1.0, 2.0])
+def test_nearly_coincident_start_and_goal(distance, phi):
+    path = optimal_path((0.0, 1.0), (distance, 1.0), FOV(phi), (0.0, 0.0))
+    rows = path.sample(0.01)
+    assert tuple(rows[0, :2]) == (0.0, 1.0) and tuple(rows[-1, :2]) == (distance, 1.0)
+    assert path.length <= distance * 10
