@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from visiwalk.cli.common import add_pose_arguments, resolve_poses
-from visiwalk.cli.output import check_output_path, save_figure_atomic, write_json_atomic
+from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
@@ -157,9 +157,9 @@ def run(args: argparse.Namespace) -> int:
             figures.append((walk_figure(world, outcome, title=title, lateral=settings.lateral), args.plot))
         if args.plot_velocities:
             figures.append((velocity_figure(outcome, title=title), args.plot_velocities))
-    write_json_atomic(args.output, document)
-    for figure, path in figures:
-        save_figure_atomic(figure, path)
+    files = [(args.output, json_bytes(document))]
+    files += [(path, figure_bytes(figure, path)) for figure, path in figures]
+    write_all_atomic(files)
     print(f"{world.name}: {describe(outcome)}")
     print(f"wrote {', '.join([args.output] + [path for _, path in figures])}")
     return 0

@@ -168,3 +168,11 @@ def test_unwritable_output_folder_fails_before_any_work(command, tmp_path, capsy
     assert main([command, "-o", str(blocker / "inside"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "cannot create the output folder" in err
+
+
+def test_walk_writes_nothing_when_a_figure_cannot_be_written(tmp_path, capsys):
+    output = tmp_path / "walk.json"
+    code = main(["walk", str(EXAMPLES / "garcia2013.yaml"), "--query", "paper", "-o", str(output),
+                 "--plot", "/proc/visiwalk-test.png", "--quiet"])
+    assert code == 2 and "cannot write" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
