@@ -22,7 +22,7 @@ from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
 from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, side_sign
 from visiwalk.pg.lipm import PredictionMatrices, center_of_pressure, transition_matrices
-from visiwalk.pg.orientation import fov_bounds, hip_bounds
+from visiwalk.pg.orientation import fov_bounds, hip_blend_matrices, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.reference import VelocityReference
 from visiwalk.pg.support import NO_STEP, SupportTimeline, horizon_layout
@@ -134,6 +134,10 @@ class PatternGenerator:
         self.predicted_xy = np.tile([start.x, start.y], (n, 1))
         self.stop_sample: int | None = None
         self.last_jerk = np.zeros(3)
+        self._half_length = np.full(n, parameters.cop_half_length)
+        self._half_width = np.full(n, parameters.cop_half_width)
+        both = hip_bounds(None, parameters.hip_yaw_min, parameters.hip_yaw_max)
+        self._hip_both = (np.full(n, both[0]), np.full(n, both[1]))
         self._position_views = {name: self.position_qp.parameters[part]
                                 for name, part in self.position_layout.slices.items()}
         self._orientation_views = {name: self.orientation_qp.parameters[part]
@@ -246,34 +250,91 @@ class PatternGenerator:
         n = self.horizon
         center = np.zeros((n, 2))
         yaw = np.zeros(n)
-        half_length = np.full(n, p.cop_half_length)
-        half_width = np.full(n, p.cop_half_width)
-        hip_low = np.zeros(n)
-        hip_high = np.zeros(n)
+        half_length = self._half_length.copy()
+        half_width = self._half_width.copy()
+        # double support (and both legs' limits): the intersection of the two windows
+        hip_low = self._hip_both[0].copy()
+        hip_high = self._hip_both[1].copy()
         closing = []
         for begin, end, (first, second) in layout.segments:
             if second != NO_STEP and second not in self.known:
                 # final stance around a free footstep: hull centre offset by half the
                 # feet distance towards the closing foot, set once the slot yaw is known
-                hip_low[begin:end], hip_high[begin:end] = hip_bounds(None, p.hip_yaw_min, p.hip_yaw_max)
                 half_width[begin:end] = p.cop_half_width + p.feet_distance / 2.0
                 slot = first - int(layout.slot_step[0])
                 lateral = side_sign(self.timeline.side(second)) * p.feet_distance / 2.0
                 closing.append((begin, end, slot, lateral))
             elif second == NO_STEP:
-                side = None if p.hip_limits_both_legs else self.timeline.side(first)
-                hip_low[begin:end], hip_high[begin:end] = hip_bounds(side, p.hip_yaw_min, p.hip_yaw_max)
+                if not p.hip_limits_both_legs:
+                    hip_low[begin:end], hip_high[begin:end] = hip_bounds(
+                        self.timeline.side(first), p.hip_yaw_min, p.hip_yaw_max)
                 if first in self.known:
                     foot = self.known[first]
                     center[begin:end] = foot[:2]
                     yaw[begin:end] = foot[2]
             else:
-                hip_low[begin:end], hip_high[begin:end] = hip_bounds(None, p.hip_yaw_min, p.hip_yaw_max)
                 a, b = self.known[first], self.known[second]
                 center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)
                 yaw[begin:end] = a[2]
                 half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
         return center, yaw, half_length, half_width, hip_low, hip_high, closing
+
+    def _hip_blend(self, layout, used):
+        """Blend of the footstep yaws the hip window is centred on (see :func:`hip_blend_matrices`).
+
+        Returns:
+            ``(coefficients, q, select, shrink)``: the blend is ``coefficients q
+            + select Θ_F`` (``select`` flattened column-wise, as the QP's
+            ``select``); ``shrink`` (rad) is what the window loses at each sample.
+        """
+        limit = self.parameters.feet_yaw_max
+        timeline = self.timeline
+        first_slot = int(layout.slot_step[0])
+        closing = timeline.closing_step
+        known = self.known
+        no_slot = (0.0, 0.0)
+        slot_select = ((1.0, 0.0), (0.0, 1.0))
+        structure = []
+        values = []
+        for begin, end, (first, second) in layout.segments:
+            # the support is a known step or a used slot (see horizon_layout)
+            if first in known:
+                support, support_select = known[first][2], no_slot
+            else:
+                support, support_select = 0.0, slot_select[first - first_slot]
+            if second != NO_STEP:
+                structure.append((begin, end, None, support_select, no_slot, no_slot))
+                values += (support, 0.0, 0.0)
+                continue
+            if first - 1 in known:  # previous minus support, clipped when both are known
+                previous = known[first - 1][2] - support
+                if support_select is no_slot:
+                    previous = min(max(previous, -limit), limit)
+                previous_select = (-support_select[0], -support_select[1])
+            else:
+                previous = -support
+                other = slot_select[first - 1 - first_slot]
+                previous_select = (other[0] - support_select[0], other[1] - support_select[1])
+            following_slot = first + 1 - first_slot
+            if closing is not None and first + 1 >= closing:
+                following, following_select = 0.0, no_slot  # the closing foot lands parallel
+            elif first + 1 in known:
+                following = min(max(known[first + 1][2] - support, -limit), limit)
+                following_select = no_slot
+            elif following_slot in (0, 1) and used[following_slot]:
+                other = slot_select[following_slot]
+                following = -support
+                following_select = (other[0] - support_select[0], other[1] - support_select[1])
+            else:  # beyond the previewed steps: keep turning as from y_{j-1} to y_j
+                following = -previous
+                following_select = (-previous_select[0], -previous_select[1])
+            start = timeline.double_support_samples + timeline.step_samples * first
+            structure.append((begin, end, self.iteration + 1 + begin - start, support_select,
+                              previous_select, following_select))
+            values += (support, previous, following)
+        coefficients, select, shrink = hip_blend_matrices(tuple(structure), self.horizon,
+                                                          timeline.step_samples, limit)
+        return coefficients, np.array(values), select, shrink
 
     def step(self, reference: ReferenceSource, estimate_offset=(0.0, 0.0, 0.0),
              preparation_time: float = 0.0) -> IterationRecord:
@@ -316,8 +377,11 @@ class PatternGenerator:
         o["reference"][:] = reference.orientation(self.predicted_xy, trunk_yaw)
         o["select"][:] = select.T.ravel()
         o["fixed_yaw"][:] = fixed_yaw
-        o["hip_low"][:] = hip_low
-        o["hip_high"][:] = hip_high
+        coefficients, values, hip_select, shrink = self._hip_blend(layout, used)
+        np.dot(coefficients, values, out=o["hip_fixed"])
+        o["hip_select"][:] = hip_select
+        np.add(hip_low, shrink, out=o["hip_low"])
+        np.subtract(hip_high, shrink, out=o["hip_high"])
         o["previous_yaw"][0] = previous[2]
         o["slot_enable"][:] = used
         o["slot_weight"][:] = unused

@@ -27,12 +27,19 @@ Orientation QP (paper Sec. III-D), trunk yaw jerks and the two footstep
 yaws, ``u = [Θ⃛_trunk, Θ_F]``::
 
     J = s/2 ( β‖C_θ − θ^ref‖² + γ‖F_θ − θ^ref‖² + α‖Θ⃛‖² )
-    |Ċ_θ| ≤ ω_max,  hip_low ≤ F_θ − C_θ ≤ hip_high,  |Θ_j − Θ_{j−1}| ≤ δ,
+    |Ċ_θ| ≤ ω_max,  hip_low ≤ F̄_θ − C_θ ≤ hip_high,  |Θ_j − Θ_{j−1}| ≤ δ,
     ψ_l − φ' ≤ C_θ,l ≤ ψ_l + φ'                    (landmark kept in the FOV)
 
 ``F_θ`` is the support-foot yaw per sample, piecewise constant (a support
 foot does not turn), so footstep yaws are the decision variables instead of
-the paper's foot-yaw jerks.
+the paper's foot-yaw jerks. ``F̄_θ`` is an affine blend of the footstep yaws
+(parameters ``hip_fixed`` and ``hip_select``); the generator makes it the
+continuous piecewise-linear interpolation of the support yaws through the
+landing instants (see :func:`visiwalk.pg.orientation.hip_blend_matrices`) and shrinks
+the hip window by ``δ/2``, which implies the support-foot window
+``hip_min ≤ F_θ − C_θ ≤ hip_max``. A window on ``F_θ`` itself is a staircase
+in time: a trunk held against it (feet lagging the heading) turns in one
+jerk per step.
 """
 
 from __future__ import annotations
@@ -386,7 +393,7 @@ class ParametricQP:
             status = _failure_status(self._solver_buffer, error)
         solved = time.perf_counter()
         x_solution, cost, lam_a, lam_x = self._solution
-        if found and not np.all(np.isfinite(x_solution)):
+        if found and not np.isfinite(x_solution).all():
             found, status = False, "non-finite solution"
         if found:
             x = x_solution.copy()
@@ -423,9 +430,9 @@ def orientation_layout(horizon: int) -> ParameterLayout:
     """Parameters of the orientation QP (see :func:`build_orientation_qp`)."""
     n = horizon
     return ParameterLayout([
-        ("state", 3), ("reference", n), ("select", 2 * n), ("fixed_yaw", n), ("hip_low", n),
-        ("hip_high", n), ("previous_yaw", 1), ("slot_enable", 2), ("slot_weight", 2),
-        ("slot_nominal", 2), ("fov_low", n), ("fov_high", n),
+        ("state", 3), ("reference", n), ("select", 2 * n), ("fixed_yaw", n), ("hip_fixed", n),
+        ("hip_select", 2 * n), ("hip_low", n), ("hip_high", n), ("previous_yaw", 1),
+        ("slot_enable", 2), ("slot_weight", 2), ("slot_nominal", 2), ("fov_low", n), ("fov_high", n),
     ])
 
 
@@ -528,8 +535,11 @@ def orientation_problem(parameters: WalkingParameters):
         + parameters.feet_yaw_weight * ca.sumsqr(support - reference)
         + parameters.yaw_jerk_weight * ca.sumsqr(jerk)
         + ca.sum1(block["slot_weight"] * (foot - block["slot_nominal"]) ** 2))
+    # Hip window around a continuous blend of the footstep yaws (the generator
+    # fills the blend and shrinks the window so that it implies the support-foot one).
+    blend = block["hip_fixed"] + ca.mtimes(ca.reshape(block["hip_select"], n, 2), foot)
     limit = parameters.feet_yaw_max
-    rows = ca.vertcat(rate, acceleration, support - trunk, foot[0] - block["previous_yaw"],
+    rows = ca.vertcat(rate, acceleration, blend - trunk, foot[0] - block["previous_yaw"],
                       foot[1] - foot[0], trunk)
     enable = block["slot_enable"]
     acceleration_max = parameters.trunk_yaw_acceleration_max

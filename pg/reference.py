@@ -88,7 +88,7 @@ def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarr
     correction = ((positions_xy[:, 0] - node_xy[0]) * gradient[0]
                   + (positions_xy[:, 1] - node_xy[1]) * gradient[1])
     base = reference_yaw + math.remainder(heading - reference_yaw, 2.0 * math.pi)
-    return base + np.clip(correction, -MAX_LINEAR_CORRECTION, MAX_LINEAR_CORRECTION)
+    return base + np.minimum(np.maximum(correction, -MAX_LINEAR_CORRECTION), MAX_LINEAR_CORRECTION)
 
 
 @dataclass(frozen=True)

@@ -146,6 +146,7 @@ def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
     fixed_mask = np.zeros(horizon)
     support_steps = np.full((horizon, 2), NO_STEP, dtype=int)
     segments = []
+    used = [False, False]
     for begin, end, steps in timeline.segments(iteration + 1, horizon):
         if steps[0] in known_steps and (steps[1] == NO_STEP or steps[1] in known_steps):
             fixed_mask[begin:end] = 1.0
@@ -155,11 +156,12 @@ def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
             # beside the free one, so the hull moves with the free footstep
             # (the generator adds the lateral offset of the hull centre).
             slot_select[begin:end, steps[0] - first_free] = 1.0
+            used[steps[0] - first_free] = True
         else:
             raise ValueError(f"sample support {steps} is neither known nor a footstep slot")
         support_steps[begin:end] = steps
         segments.append((begin, end, steps))
-    slot_used = slot_select.sum(axis=0) > 0.0
+    slot_used = np.array(used)
     landing = np.array([timeline.landing_sample(first_free), timeline.landing_sample(first_free + 1)])
     return HorizonLayout(slot_select, fixed_mask, support_steps, slot_step, slot_used, landing,
                          tuple(segments))

@@ -354,3 +354,42 @@ def test_softening_under_noise_relaxes_only_the_field_of_view(paper_field):
     rate = np.diff(trunk) / PARAMETERS.sampling_period
     bulge = PARAMETERS.trunk_yaw_acceleration_max * PARAMETERS.sampling_period / 4
     assert np.max(np.abs(rate)) <= PARAMETERS.trunk_yaw_rate_max + bulge + 1e-6
+
+
+@pytest.fixture(scope="module")
+def nonholonomic_paper_walk():
+    from visiwalk.planner.field import HeadingField
+    from visiwalk.planner.synthesis import FOV
+
+    # `visiwalk walk maps/examples/garcia2013.yaml --query paper --no-lateral`
+    field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
+                                 landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.02,
+                                 lateral_width=0.0)
+    return simulate([field], Pose2D(0.5, 2.5, -1.7))
+
+
+def test_trunk_turns_smoothly_while_the_feet_lag_the_heading(nonholonomic_paper_walk):
+    """From 13 s to 26 s the heading is far ahead of the feet, which turn at feet_yaw_max a
+    step: the trunk, held at its hip limit, turns at a steady rate, not in one jerk per step
+    (it used to jump to 0.35 rad/s and back to 0 every 0.8 s), and the support-foot hip window
+    and the yaw-rate limit still hold."""
+    result = nonholonomic_paper_walk
+    assert result.metrics["reached"] and result.metrics["fov_fraction"] == 1.0
+    times, yaw = result.trunk_yaw[:, 0], np.unwrap(result.trunk_yaw[:, 1])
+    rate = np.diff(yaw) / PARAMETERS.sampling_period
+    window = (times[:-1] >= 13.0) & (times[:-1] <= 26.0)
+    turning = rate[window]
+    feet_rate = PARAMETERS.feet_yaw_max / PARAMETERS.step_period
+    assert abs(np.mean(turning) - feet_rate) <= 0.1 * feet_rate  # the feet do lag at their limit
+    assert np.all(turning > 0.0)
+    assert np.max(np.abs(np.diff(turning))) / PARAMETERS.sampling_period <= 0.5  # rad/s²
+    # the rate is bounded at the samples; with |acceleration| <= a_max the mean over a
+    # sample period exceeds that by at most a_max T / 4
+    bulge = PARAMETERS.trunk_yaw_acceleration_max * PARAMETERS.sampling_period / 4.0
+    assert np.max(np.abs(rate)) <= PARAMETERS.trunk_yaw_rate_max + bulge
+    low = max(PARAMETERS.hip_yaw_min, -PARAMETERS.hip_yaw_max)
+    high = min(PARAMETERS.hip_yaw_max, -PARAMETERS.hip_yaw_min)
+    for t, trunk in result.trunk_yaw[1:]:
+        for foot in contact_feet(result, t):
+            relative = math.remainder(foot.pose.yaw - trunk, 2 * math.pi)
+            assert low - 1e-6 <= relative <= high + 1e-6, f"hip window left at t={t}: {relative}"
