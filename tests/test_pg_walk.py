@@ -393,3 +393,18 @@ def test_trunk_turns_smoothly_while_the_feet_lag_the_heading(nonholonomic_paper_
         for foot in contact_feet(result, t):
             relative = math.remainder(foot.pose.yaw - trunk, 2 * math.pi)
             assert low - 1e-6 <= relative <= high + 1e-6, f"hip window left at t={t}: {relative}"
+
+
+def test_turn_faster_than_the_feet_turns_the_trunk_at_their_rate():
+    """0.4 rad/s asked, the feet turn 0.09 rad a step: once the trunk reaches its hip limit it
+    follows the feet at their average rate, steadily, and stays inside the hip window."""
+    result = simulate_constant((0.1, 0.0, 0.4), 12.0)
+    times, yaw = result.trunk_yaw[:, 0], np.unwrap(result.trunk_yaw[:, 1])
+    rate = np.diff(yaw) / PARAMETERS.sampling_period
+    turning = rate[(times[:-1] >= 6.0) & (times[:-1] <= 11.0)]
+    feet_rate = PARAMETERS.feet_yaw_max / PARAMETERS.step_period
+    assert np.all(np.abs(turning - feet_rate) <= 0.05 * feet_rate)
+    high = min(PARAMETERS.hip_yaw_max, -PARAMETERS.hip_yaw_min)
+    for t, trunk in result.trunk_yaw[1:]:
+        for foot in contact_feet(result, t):
+            assert abs(math.remainder(foot.pose.yaw - trunk, 2 * math.pi)) <= high + 1e-6
