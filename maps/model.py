@@ -237,20 +237,19 @@ class Map:
     def _build_landmark_geometry(self, landmark: Landmark) -> LandmarkGeometry:
         reach = geometry.farthest_corner_distance(landmark.position, self.bounds)
         polygons = [obstacle.polygon for obstacle in self.obstacles]
-        shadow = geometry.shadow(landmark.position, polygons, reach).intersection(
-            self.bounds_polygon
-        )
-        visibility = self.bounds_polygon.difference(shadow)
+        overlay = geometry.overlay
+        shadow = overlay(shapely.intersection, geometry.shadow(landmark.position, polygons, reach),
+                         self.bounds_polygon)
+        visibility = overlay(shapely.difference, self.bounds_polygon, shadow)
         if math.isfinite(landmark.range_max) and landmark.range_max < reach:
-            visibility = visibility.intersection(
-                geometry.inner_disk(landmark.position, landmark.range_max)
-            )
+            visibility = overlay(shapely.intersection, visibility,
+                                 geometry.inner_disk(landmark.position, landmark.range_max))
         keep_out_radius = max(landmark.range_min, self.robot.radius)
         eroded_bounds = self.bounds_polygon.buffer(-self.robot.radius, join_style="mitre")
-        free = eroded_bounds.intersection(visibility)
+        free = overlay(shapely.intersection, eroded_bounds, visibility)
         if self.obstacles:
-            free = free.difference(self.inflated_obstacles)
-        free = free.difference(geometry.outer_disk(landmark.position, keep_out_radius))
+            free = overlay(shapely.difference, free, self.inflated_obstacles)
+        free = overlay(shapely.difference, free, geometry.outer_disk(landmark.position, keep_out_radius))
         for item in (shadow, visibility, free):
             shapely.prepare(item)
         return LandmarkGeometry(shadow, visibility, free, keep_out_radius)

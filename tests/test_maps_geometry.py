@@ -185,3 +185,20 @@ def test_buffer_boundary_never_closer_than_radius_on_many_star_polygons():
         assert shapely.distance(polygon, inflated.exterior) >= radius
         checked += 1
     assert checked > 300
+
+
+def test_shadow_of_an_edge_seen_from_very_close():
+    # The landmark is 6 cm from a long edge that it sees under 111 degrees: split by
+    # length, one piece spanned 62 degrees and its far chord missed hidden points.
+    obstacle = Polygon([(1.0625, 0.0), (-0.4421560138313388, 0.9661285160022868),
+                        (0.0751582767719343, 1.0598384232668079), (0.517107771933336, 0.928173368615013),
+                        (0.5740711999848985, 0.89406292135839)])
+    landmark = (0.5, 1.0)
+    world = build([obstacle], landmark)
+    rng = np.random.default_rng(5)
+    points = np.vstack([rng.uniform(BOUNDS[:2], BOUNDS[2:], size=(3000, 2)), [[-4.59026476, -4.83472364]]])
+    shadow = world.shadow("L")
+    for point in points:
+        if shapely.distance(shadow.boundary, Point(point)) < 1e-6:
+            continue
+        assert LineString([landmark, point]).intersects(obstacle) == shadow.contains(Point(point)), point
