@@ -115,8 +115,8 @@ def plans_equal(first, second) -> bool:
     )
 
 
-def free_grid(world: Map, spacing: float):
-    """Grid of the free space (any landmark) from raw geometry, for flood fills."""
+def free_grids(world: Map, spacing: float):
+    """Per-landmark grids of the free space from raw geometry, for flood fills."""
     xmin, ymin, xmax, ymax = world.bounds
     xs = np.arange(xmin, xmax + spacing / 2, spacing)
     ys = np.arange(ymin, ymax + spacing / 2, spacing)
@@ -130,7 +130,7 @@ def free_grid(world: Map, spacing: float):
     obstacles = raw_obstacles(world)
     if world.obstacles:
         free &= shapely.distance(obstacles, shapely.points(points)) >= radius
-    seen = np.zeros(len(points), dtype=bool)
+    grids = []
     for landmark in world.landmarks:
         distance = np.hypot(points[:, 0] - landmark.position[0], points[:, 1] - landmark.position[1])
         candidate = free & (distance >= max(landmark.range_min, radius)) & (distance <= landmark.range_max)
@@ -140,8 +140,14 @@ def free_grid(world: Map, spacing: float):
             visible = ~shapely.intersects(obstacles, sight)
             indices = np.flatnonzero(candidate)
             candidate[indices[~visible]] = False
-        seen |= candidate
-    return (free & seen).reshape(grid_x.shape), xs, ys
+        grids.append(candidate.reshape(grid_x.shape))
+    return grids, xs, ys
+
+
+def free_grid(world: Map, spacing: float):
+    """Grid of the free space of any landmark, for flood fills."""
+    grids, xs, ys = free_grids(world, spacing)
+    return np.logical_or.reduce(grids), xs, ys
 
 
 def grid_connected(world: Map, a, b, spacing: float = 0.04) -> bool:
@@ -150,6 +156,41 @@ def grid_connected(world: Map, a, b, spacing: float = 0.04) -> bool:
     cell = lambda p: (int(round((p[0] - xs[0]) / spacing)), int(round((p[1] - ys[0]) / spacing)))  # noqa: E731
     la, lb = labels[cell(a)], labels[cell(b)]
     return bool(la and lb and la == lb)
+
+
+def grid_connected_with_clearance(world: Map, a, b, spacing: float = 0.04, margin_cells: int = 2) -> bool:
+    """Whether a and b are joined in the planner's own terms, with some clearance.
+
+    A path stays in one landmark's free space and may change landmark only
+    where both free spaces overlap; each free space is eroded by
+    ``margin_cells`` cells so that only passages a sampling planner can be
+    expected to find count (PRM is probabilistically complete, not exact).
+    The start and goal cells are kept.
+    """
+    grids, xs, ys = free_grids(world, spacing)
+    cell = lambda p: (int(round((p[0] - xs[0]) / spacing)), int(round((p[1] - ys[0]) / spacing)))  # noqa: E731
+    labelled = []
+    for grid in grids:
+        eroded = ndimage.binary_erosion(grid, iterations=margin_cells) if margin_cells else grid.copy()
+        for point in (a, b):
+            eroded[cell(point)] |= grid[cell(point)]
+        labelled.append(ndimage.label(eroded)[0])
+    parent: dict = {}
+
+    def find(node):
+        while parent.setdefault(node, node) != node:
+            node = parent[node]
+        return node
+
+    for first in range(len(labelled)):
+        for second in range(first + 1, len(labelled)):
+            both = (labelled[first] > 0) & (labelled[second] > 0)
+            pairs = zip(labelled[first][both].tolist(), labelled[second][both].tolist(), strict=True)
+            for left, right in set(pairs):
+                parent[find((first, left))] = find((second, right))
+    starts = {find((index, int(labels[cell(a)]))) for index, labels in enumerate(labelled) if labels[cell(a)]}
+    goals = {find((index, int(labels[cell(b)]))) for index, labels in enumerate(labelled) if labels[cell(b)]}
+    return bool(starts & goals)
 
 
 # --------------------------------------------------------------------- strategies
@@ -203,10 +244,10 @@ def test_random_plans_are_valid_and_reproducible(case, seed):
         result = plan(world, start, goal, seed=seed, roadmap_size=SMALL_ROADMAP)
     except NoPathError as error:
         assert error.reason in ("no roadmap connection", "recursion limit")
-        if grid_connected(world, start.xy, goal.xy):
-            # The free space joins them: a small roadmap may miss a narrow
-            # passage, a large one must find it (a planner that always says
-            # "no path" fails here).
+        if grid_connected_with_clearance(world, start.xy, goal.xy):
+            # The free spaces join them with clearance: a small roadmap may
+            # miss a narrow passage, a large one must find it (a planner that
+            # always says "no path" fails here).
             result = plan(world, start, goal, seed=seed, roadmap_size=LARGE_ROADMAP)
             assert_plan_valid(world, result, start, goal)
         return
