@@ -14,7 +14,7 @@ from pathlib import Path
 
 from visiwalk.cli.folders import prepare_output_folder
 from visiwalk.cli.map_command import map_figure, summary
-from visiwalk.cli.output import save_figure_atomic, write_json_atomic
+from visiwalk.cli.output import figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
@@ -54,11 +54,12 @@ def run(args: argparse.Namespace) -> int:
         outcome = run_walk(world, query.start, query.goal, settings,
                            progress=lambda stage, fraction: bars.update(task, description=stage,
                                                                         completed=fraction))
-    write_json_atomic(output / "walk.json", walk_document(world, outcome, settings))
     title = "Garcia et al. 2013 scene: lateral field, no noise"
-    save_figure_atomic(map_figure(world), output / "map.png")
-    save_figure_atomic(walk_figure(world, outcome, title=title), output / "walk.png")
-    save_figure_atomic(velocity_figure(outcome, title=title), output / "walk-velocities.png")
+    figures = {"map.png": map_figure(world), "walk.png": walk_figure(world, outcome, title=title),
+               "walk-velocities.png": velocity_figure(outcome, title=title)}
+    files = [(output / "walk.json", json_bytes(walk_document(world, outcome, settings)))]
+    files += [(output / name, figure_bytes(figure, output / name)) for name, figure in figures.items()]
+    write_all_atomic(files)
     print(f"walk: {describe(outcome)}")
     print(f"wrote {output}/map.png, walk.json, walk.png, walk-velocities.png")
     return 0

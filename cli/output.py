@@ -5,7 +5,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -20,16 +19,12 @@ def write_atomic(path: str | os.PathLike, data: bytes) -> None:
     Raises:
         InputError: The destination folder does not exist or is not writable;
             nothing is left behind.
-
     """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"{path}: output folder {folder} does not exist")
-    try:
-        maps_io.write_atomic(path, data)
-    except OSError as error:
-        raise InputError(f"{path}: cannot write ({error.strerror or error})") from None
+    write_all_atomic([(path, data)])
+
+
+def _folder(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
 
 
 def check_output_path(path: str | os.PathLike, suffixes: tuple[str, ...], what: str) -> None:
@@ -46,14 +41,9 @@ def check_output_path(path: str | os.PathLike, suffixes: tuple[str, ...], what: 
     target = Path(path)
     if target.suffix.lower() not in suffixes:
         raise InputError(f"{path}: {what} must end with " + " or ".join(suffixes))
-    folder = target.parent if str(target.parent) else Path(".")
+    folder = _folder(target)
     if not folder.is_dir():
         raise InputError(f"{path}: output folder {folder} does not exist")
-
-
-def write_json_atomic(path: str | os.PathLike, document: Any) -> None:
-    """Serialise ``document`` as indented JSON and write it atomically."""
-    write_atomic(path, json_bytes(document))
 
 
 #: Figure formats, by lower-case suffix without the dot.
@@ -81,7 +71,7 @@ def figure_bytes(figure, path: str | os.PathLike) -> bytes:
 
 
 def json_bytes(document: Any) -> bytes:
-    """``document`` as the indented JSON text :func:`write_json_atomic` writes (no NaN)."""
+    """``document`` as indented JSON text (no NaN), ready for :func:`write_all_atomic`."""
     return (json.dumps(document, indent=1, allow_nan=False) + "\n").encode()
 
 
@@ -106,20 +96,13 @@ def write_all_atomic(files: Iterable[tuple[str | os.PathLike, bytes]]) -> None:
     """
     files = [(Path(path), bytes(data)) for path, data in files]
     for path, _ in files:
-        folder = path.parent if str(path.parent) else Path(".")
-        if not folder.is_dir():
-            raise InputError(f"{path}: output folder {folder} does not exist")
-    mode = 0o666 & ~_umask()
+        if not _folder(path).is_dir():
+            raise InputError(f"{path}: output folder {_folder(path)} does not exist")
     temporaries: list[tuple[str, Path]] = []
+    current = files[0][0] if files else Path(".")
     try:
-        for path, data in files:
-            current = path
-            folder = path.parent if str(path.parent) else Path(".")
-            handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-            temporaries.append((temporary, path))
-            with os.fdopen(handle, "wb") as stream:
-                stream.write(data)
-            os.chmod(temporary, mode)
+        for current, data in files:
+            temporaries.append((maps_io.write_temporary(current, data), current))
         while temporaries:
             temporary, current = temporaries[0]
             os.replace(temporary, current)
@@ -129,13 +112,6 @@ def write_all_atomic(files: Iterable[tuple[str | os.PathLike, bytes]]) -> None:
     finally:
         for temporary, _ in temporaries:
             Path(temporary).unlink(missing_ok=True)
-
-
-def _umask() -> int:
-    """The process umask (mkstemp creates files 0600; outputs get the usual mode)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def save_figure_atomic(figure, path: str | os.PathLike) -> None:

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 
 from visiwalk.cli.demo_command import paper_map_path
 from visiwalk.cli.folders import prepare_output_folder
-from visiwalk.cli.output import write_atomic, write_json_atomic
+from visiwalk.cli.output import figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import WalkOutcome, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import Map, load_map
@@ -214,9 +214,11 @@ def run(args: argparse.Namespace) -> int:
                  for key, items in runs.items()}
     claim = claim_check(runs)
     figures = _figures(world, chosen, outcomes)
+    query = world.query("paper")
     document = {
         "schema_version": 1,
-        "scene": {"map": world.name, "start": [0.5, 2.5], "landmark": [0.0, 0.0], "goal": [-3.0, 0.0],
+        "scene": {"map": world.name, "start": list(query.start.xy), "goal": list(query.goal.xy),
+                  "landmark": list(world.landmarks[0].position),
                   "fov_half_angle": world.sensor.fov_half_angle},
         "seeds": args.seeds,
         "noise": {"sigma_xy": PAPER_NOISE_XY, "sigma_yaw": PAPER_NOISE_YAW},
@@ -228,13 +230,11 @@ def run(args: argparse.Namespace) -> int:
         },
         "claim": claim,
     }
-    write_json_atomic(output / "metrics.json", document)
-    write_atomic(output / "metrics.md", markdown_table(summaries, chosen, args.seeds, claim).encode())
-    from visiwalk.cli.output import save_figure_atomic
-
-    for figure, name in figures:
-        save_figure_atomic(figure, output / name)
-    print(markdown_table(summaries, chosen, args.seeds, claim))
+    table = markdown_table(summaries, chosen, args.seeds, claim)
+    files = [(output / "metrics.json", json_bytes(document)), (output / "metrics.md", table.encode())]
+    files += [(output / name, figure_bytes(figure, output / name)) for figure, name in figures]
+    write_all_atomic(files)
+    print(table)
     print(f"wrote {output / 'metrics.json'}, {output / 'metrics.md'} and {len(figures)} figures")
     return 0
 

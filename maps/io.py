@@ -414,12 +414,14 @@ def save_map(world: Map, path: str | os.PathLike) -> None:
     write_atomic(path, text.encode("utf-8"))
 
 
-def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and an atomic rename.
+def write_temporary(path: str | os.PathLike, data: bytes) -> str:
+    """Write ``data`` to a new temporary file beside ``path``, with the usual file mode.
+
+    Returns:
+        The temporary's name; the caller renames it onto ``path`` (or removes it).
 
     Raises:
         OSError: The folder does not exist or is not writable (nothing is left behind).
-
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
@@ -428,6 +430,20 @@ def write_atomic(path: str | os.PathLike, data: bytes) -> None:
         with os.fdopen(handle, "wb") as stream:
             stream.write(data)
         os.chmod(temporary, 0o666 & ~_umask())
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return temporary
+
+
+def write_atomic(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and an atomic rename.
+
+    Raises:
+        OSError: The folder does not exist or is not writable (nothing is left behind).
+    """
+    temporary = write_temporary(path, data)
+    try:
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
