@@ -20,7 +20,7 @@ import numpy as np
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
-from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, side_sign
+from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, other_side, side_sign
 from visiwalk.pg.lipm import PredictionMatrices, center_of_pressure, transition_matrices
 from visiwalk.pg.orientation import fov_bounds, hip_blend_matrices, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
@@ -127,9 +127,8 @@ class PatternGenerator:
         self.com_y = np.array([start.y, 0.0, 0.0])
         self.trunk = np.array([start.yaw, 0.0, 0.0])
         feet = initial_feet(parameters, start.xy, start.yaw)
-        other = "right" if first_support == "left" else "left"
         self.known: dict[int, tuple[float, float, float]] = {
-            0: (*feet[first_support], start.yaw), -1: (*feet[other], start.yaw)}
+            0: (*feet[first_support], start.yaw), -1: (*feet[other_side(first_support)], start.yaw)}
         self.last_slots: dict[int, tuple[float, float, float]] = {}
         self.predicted_xy = np.tile([start.x, start.y], (n, 1))
         self.stop_sample: int | None = None
@@ -245,12 +244,14 @@ class PatternGenerator:
         self._pin_closing_step()
 
     def _support_geometry(self, layout):
-        """Per-sample known CoP centre, yaw and half extents, hip bounds, closing segments."""
+        """Per-sample known CoP centre, yaw and half width, hip bounds, closing segments.
+
+        The half length is the same at every sample (``self._half_length``).
+        """
         p = self.parameters
         n = self.horizon
         center = np.zeros((n, 2))
         yaw = np.zeros(n)
-        half_length = self._half_length.copy()
         half_width = self._half_width.copy()
         # double support (and both legs' limits): the intersection of the two windows
         hip_low = self._hip_both[0].copy()
@@ -277,7 +278,7 @@ class PatternGenerator:
                 center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)
                 yaw[begin:end] = a[2]
                 half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
-        return center, yaw, half_length, half_width, hip_low, hip_high, closing
+        return center, yaw, half_width, hip_low, hip_high, closing
 
     def _hip_blend(self, layout, used):
         """Blend of the footstep yaws the hip window is centred on (see :func:`hip_blend_matrices`).
@@ -360,7 +361,7 @@ class PatternGenerator:
         self._freeze()
         layout = horizon_layout(timeline, self.iteration, n, self.known)
         geometry = self._support_geometry(layout)
-        center, fixed_yaw, half_length, half_width, hip_low, hip_high, closing = geometry
+        center, fixed_yaw, half_width, hip_low, hip_high, closing = geometry
         mask = layout.fixed_mask
         select = layout.slot_select
         first_slot = int(layout.slot_step[0])
@@ -422,7 +423,7 @@ class PatternGenerator:
             v["fixed_y"][begin:end] = math.cos(slot_yaw[slot]) * lateral
         np.cos(support_yaw, out=v["cos"])
         np.sin(support_yaw, out=v["sin"])
-        v["half_length"][:] = half_length
+        v["half_length"][:] = self._half_length
         v["half_width"][:] = half_width
         v["previous_xy"][:] = previous[:2]
         kin_yaw = (previous[2], float(slot_yaw[0]))

@@ -107,20 +107,17 @@ class HorizonLayout:
     Attributes:
         slot_select: (N, 2) one-hot rows: sample on the foot of slot 0 or 1.
         fixed_mask: (N,) 1 where the support is known.
-        support_steps: (N, 2) supporting step indices (second :data:`NO_STEP` in single support).
         slot_step: (2,) step index of each slot.
         slot_used: (2,) whether the slot supports at least one predicted sample.
-        slot_landing: (2,) landing sample of each slot's step.
         segments: ``(begin, end, steps)`` runs of samples with the same support
-            (offsets in the horizon, end exclusive; ``steps`` as in ``support_steps``).
+            (offsets in the horizon, end exclusive; ``steps`` the supporting step
+            indices, the second :data:`NO_STEP` in single support).
     """
 
     slot_select: np.ndarray
     fixed_mask: np.ndarray
-    support_steps: np.ndarray
     slot_step: np.ndarray
     slot_used: np.ndarray
-    slot_landing: np.ndarray
     segments: tuple[tuple[int, int, tuple[int, int]], ...] = ()
 
 
@@ -144,7 +141,6 @@ def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
     slot_step = np.array([first_free, first_free + 1])
     slot_select = np.zeros((horizon, 2))
     fixed_mask = np.zeros(horizon)
-    support_steps = np.full((horizon, 2), NO_STEP, dtype=int)
     segments = []
     used = [False, False]
     for begin, end, steps in timeline.segments(iteration + 1, horizon):
@@ -159,9 +155,5 @@ def horizon_layout(timeline: SupportTimeline, iteration: int, horizon: int,
             used[steps[0] - first_free] = True
         else:
             raise ValueError(f"sample support {steps} is neither known nor a footstep slot")
-        support_steps[begin:end] = steps
         segments.append((begin, end, steps))
-    slot_used = np.array(used)
-    landing = np.array([timeline.landing_sample(first_free), timeline.landing_sample(first_free + 1)])
-    return HorizonLayout(slot_select, fixed_mask, support_steps, slot_step, slot_used, landing,
-                         tuple(segments))
+    return HorizonLayout(slot_select, fixed_mask, slot_step, np.array(used), tuple(segments))
