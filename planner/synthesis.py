@@ -64,15 +64,6 @@ UNDEFINED_REGION = -1
 
 _S, _ST, _STTS_ROT, _STTS, _TT, _TTS, _TS, _T, _BEHIND = range(9)
 _S_IN, _T_IN, _T_OUT, _S_OUT = range(4)
-#: Word of a sub-arc of the canonical curve, by (arm of the start, arm of the goal).
-_ARM_WORDS = {
-    (_S_IN, _T_IN): _ST,
-    (_S_IN, _T_OUT): _STTS_ROT,
-    (_S_IN, _S_OUT): _STTS,
-    (_T_IN, _T_OUT): _TT,
-    (_T_IN, _S_OUT): _TTS,
-    (_T_OUT, _S_OUT): _TS,
-}
 _TOLERANCE = 1e-12
 _NEWTON_ITERATIONS = 60
 
