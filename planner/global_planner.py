@@ -289,7 +289,7 @@ def plan(
     goal_allowed = solver.allowed_at_endpoint(goal, "goal", strict_headings)
     pieces = solver.solve_root(start, start_allowed, goal, goal_allowed)
     subsegments, blind_switches = solver.chain(start, goal, pieces)
-    path, path_segment = _sample_plan(start, goal, subsegments)
+    path, path_segment = _sample_plan(start, subsegments)
     footprints = footsteps_along(
         path,
         world.robot.foot_separation,
@@ -735,7 +735,7 @@ def _piece(points: np.ndarray, labels: np.ndarray) -> roadmaps.LabelledPath:
     return roadmaps.LabelledPath(points, labels, length)
 
 
-def _sample_plan(start: Pose2D, goal: Pose2D, subsegments: list[SubSegment]):
+def _sample_plan(start: Pose2D, subsegments: list[SubSegment]):
     """The DDR path of the plan with the in-place rotations at the poses."""
     rows: list[np.ndarray] = []
     owners: list[np.ndarray] = []
