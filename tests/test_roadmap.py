@@ -25,11 +25,6 @@ def free_spaces(world):
     return [world.free_space(index) for index in range(len(world.landmarks))]
 
 
-def dense_points(a, b, spacing=0.005):
-    count = max(2, int(math.ceil(np.hypot(*(b - a)) / spacing)) + 1)
-    return a + np.linspace(0.0, 1.0, count)[:, None] * (b - a)
-
-
 def test_milestone_count_is_fixed_and_the_roadmap_reproducible(office):
     first = roadmaps.build_roadmap(free_spaces(office), office.bounds, 600, seed=7)
     second = roadmaps.build_roadmap(free_spaces(office), office.bounds, 600, seed=7)
@@ -120,7 +115,7 @@ def test_attachments_are_free_segments_to_nearby_vertices(office):
     assert links.lengths.min() <= np.sort(distances)[15] + 1e-12
 
 
-def oracle_shortest(built, start, goal, start_links, goal_links, switches):
+def oracle_shortest(built, start_links, goal_links, switches):
     """Textbook Dijkstra with a heap on the (vertex, landmark) graph, written independently."""
     adjacency: dict = {}
 
@@ -177,7 +172,7 @@ def test_dijkstra_matches_an_independent_oracle(office, corridor, seed, start, g
                         dtype=np.int64).reshape(-1, 3)
     found = roadmaps.shortest_labelled_path(built, start_xy, goal_xy, start_links, goal_links,
                                             switches=switches)
-    expected = oracle_shortest(built, start_xy, goal_xy, start_links, goal_links, switches)
+    expected = oracle_shortest(built, start_links, goal_links, switches)
     if found is None:
         assert expected == math.inf
         return
