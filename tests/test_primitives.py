@@ -9,13 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from visiwalk.maps.types import Pose2D
+from visiwalk.maps.types import Pose2D, bearing
 from visiwalk.planner.primitives import Line, Rotation, Spiral
-
-
-def _bearing(rows: np.ndarray, landmark) -> np.ndarray:
-    direction = np.arctan2(landmark[1] - rows[:, 1], landmark[0] - rows[:, 0])
-    return (direction - rows[:, 2] + np.pi) % (2 * np.pi) - np.pi
 
 
 def test_line_moves_along_its_heading_forward_and_backward():
@@ -49,7 +44,7 @@ def test_spiral_keeps_a_constant_bearing_and_matches_its_kinematics(rho0, psi0, 
     spiral = Spiral(start, length, direction, alpha, landmark)
     s = np.linspace(0.0, length, 400)
     rows = spiral.at(s)
-    assert np.abs(_bearing(rows, landmark) - alpha).max() < 1e-9
+    assert np.abs(bearing(rows[:, :2], rows[:, 2], landmark) - alpha).max() < 1e-9
     rho = np.hypot(rows[:, 0] - landmark[0], rows[:, 1] - landmark[1])
     assert rho == pytest.approx(rho0 - direction * math.cos(alpha) * s, abs=1e-9)
     if length > 1e-3:
