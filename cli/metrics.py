@@ -39,7 +39,7 @@ import math
 import numpy as np
 import shapely
 
-from visiwalk.maps.types import wrap_angle, wrap_angles
+from visiwalk.maps.types import bearing, wrap_angle
 
 ROTATION_RATE_MIN = 0.1
 ROTATION_RADIUS_MAX = 0.25
@@ -120,9 +120,7 @@ def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, lan
     com = np.asarray(com, dtype=float)
     trunk_yaw = np.asarray(trunk_yaw, dtype=float)
     landmark = np.broadcast_to(np.asarray(landmark_xy, dtype=float), (len(com), 2))
-    bearing = wrap_angles(
-        np.arctan2(landmark[:, 1] - com[:, 2], landmark[:, 0] - com[:, 1]) - trunk_yaw[:, 1]
-    )
+    alpha = bearing(com[:, 1:3], trunk_yaw[:, 1], landmark)
     last_two = list(footsteps)[-2:]
     middle = np.mean([[step.pose.x, step.pose.y] for step in last_two], axis=0)
     mean_yaw = math.atan2(
@@ -152,6 +150,6 @@ def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, lan
         "final_position_error_m": float(math.dist(middle, (goal.x, goal.y))),
         "final_com_error_m": float(math.dist(com[-1, 1:], (goal.x, goal.y))),
         "final_yaw_error_rad": abs(wrap_angle(mean_yaw - goal.yaw)),
-        "landmark_in_fov_fraction": float(np.mean(np.abs(bearing) <= fov_half_angle + 1e-9)),
+        "landmark_in_fov_fraction": float(np.mean(np.abs(alpha) <= fov_half_angle + 1e-9)),
         "min_clearance_m": clearance,
     }

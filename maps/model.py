@@ -326,7 +326,7 @@ class Map:
         free = self._landmark_geometry[self.landmark_index(landmark)].free_space
         start, end = tuple(map(float, start)), tuple(map(float, end))
         if start == end:
-            return bool(shapely.contains_xy(free, *start)) or bool(free.covers(shapely.Point(start)))
+            return bool(free.covers(shapely.Point(start)))
         return bool(free.covers(LineString([start, end])))
 
     def sees(self, landmark: LandmarkKey, xy):
