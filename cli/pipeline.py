@@ -93,7 +93,6 @@ class WalkOutcome:
         fields: One heading field per sub-segment.
         result: The closed-loop walk.
         metrics: Walk metrics (:mod:`visiwalk.cli.metrics`) and generator metrics.
-        landmark_per_sample: ``(n, 2)`` landmark kept in view at each CoM sample, m.
         active_segment: ``(n,)`` sub-segment active at each CoM sample.
         stage_times: Wall time of each stage, s (``plan``, ``fields``, ``walk``).
     """
@@ -102,7 +101,6 @@ class WalkOutcome:
     fields: tuple[HeadingField, ...]
     result: WalkResult
     metrics: dict
-    landmark_per_sample: np.ndarray
     active_segment: np.ndarray
     stage_times: dict
 
@@ -185,17 +183,15 @@ def run_walk(world: Map, start: Pose2D, goal: Pose2D, settings: WalkSettings = W
     times["walk"] = time.perf_counter() - started
     landmarks = np.array([field.landmark for field in fields])
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
-    active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0)
-    active = np.asarray(active, dtype=int)[: len(result.com)]
-    landmark_per_sample = landmarks[active]
+    active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)
     metrics = walk_metrics(
         result.footsteps,
         result.com,
         result.trunk_yaw,
         goal=goal,
-        landmark_xy=landmark_per_sample,
+        landmark_xy=landmarks[active],
         fov_half_angle=world.sensor.fov_half_angle,
         world=world,
     )
     metrics.update({key: result.metrics[key] for key in GENERATOR_METRICS if key in result.metrics})
-    return WalkOutcome(global_plan, fields, result, metrics, landmark_per_sample, active, times)
+    return WalkOutcome(global_plan, fields, result, metrics, active, times)
