@@ -25,7 +25,7 @@ import functools
 
 import numpy as np
 
-from visiwalk.maps.types import bearing as bearing  # re-exported for visiwalk.pg.walk
+from visiwalk.maps.types import bearing
 
 
 def hip_bounds(side: str | None, hip_min: float, hip_max: float) -> tuple[float, float]:
@@ -65,7 +65,6 @@ def fov_bounds(positions_xy: np.ndarray, landmark_xy, half_angle: float, margin:
     directions = landmark_directions(positions_xy, landmark_xy, reference)
     width = max(half_angle - margin, 0.0)
     return directions - width, directions + width
-
 
 
 @functools.lru_cache(maxsize=512)

@@ -19,12 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from visiwalk.maps.errors import InputError
-from visiwalk.maps.types import Pose2D, wrap_angles
+from visiwalk.maps.types import Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.pg import mpc
 from visiwalk.pg.feet import rotation
 from visiwalk.pg.generator import IterationRecord, PatternGenerator
 from visiwalk.pg.lipm import integrate
-from visiwalk.pg.orientation import bearing
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.reference import (
     FieldGuidance,
@@ -248,16 +247,13 @@ class ApproachReference:
         delta = np.asarray(goal_xy, dtype=float) - np.asarray(estimate_xy, dtype=float)
         direction = math.atan2(delta[1], delta[0])
         self.heading = direction
-        if landmark_xy is not None:
-            to_landmark = np.asarray(landmark_xy, dtype=float) - np.asarray(estimate_xy, dtype=float)
-            landmark_direction = math.atan2(to_landmark[1], to_landmark[0])
-            if abs(math.remainder(landmark_direction - direction, 2 * math.pi)) > math.pi / 2:
-                self.heading = direction + math.pi
+        if landmark_xy is not None and abs(bearing(estimate_xy, direction, landmark_xy)) > math.pi / 2:
+            self.heading = direction + math.pi
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
         """Constant heading target, unwrapped near the trunk yaw."""
         estimated_yaw = trunk_yaw + self.offset[2]
-        target = estimated_yaw + math.remainder(self.heading - estimated_yaw, 2 * math.pi)
+        target = estimated_yaw + wrap_angle(self.heading - estimated_yaw)
         return np.full(self.horizon, target - self.offset[2])
 
     def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
@@ -584,7 +580,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
 
     offset = estimate_offset()
     first = guidance(0, start.as_array()[:2] + offset[:2])
-    heading_error = math.remainder(first.heading - start.yaw, 2 * math.pi)
+    heading_error = wrap_angle(first.heading - start.yaw)
     lateral = first.speed * math.sin(first.direction - start.yaw)
     generator = PatternGenerator(parameters, start, solver, _first_support(lateral, heading_error),
                                  landmark=landmarks[0], fov_half_angle=half_angles[0],
@@ -606,7 +602,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
                 # FOV limits allow (the feet stay parallel in the final stance).
                 yaw = generator.support_yaw()
                 if reached:
-                    yaw += math.remainder(goals[-1].yaw - offset[2] - yaw, 2 * math.pi)
+                    yaw += wrap_angle(goals[-1].yaw - offset[2] - yaw)
                 hold = StopReference(yaw, parameters, target)
             stance = generator.final_stance()
             if stance is not None:
