@@ -521,10 +521,7 @@ class _Recursion:
         With ``reversible`` the reversed tangent is a candidate too (walking
         backward along the path).
         """
-        directions = [
-            math.atan2(self.positions[index][1] - point[1], self.positions[index][0] - point[0])
-            for index in landmarks
-        ]
+        directions = [self.direction(index, point) for index in landmarks]
         centre = directions[0]
         half_width = self.phi * (1.0 - HEADING_MARGIN)
         if len(directions) == 2:
@@ -596,9 +593,9 @@ class _Recursion:
                     & built.vertex_landmarks[:, second]
                     & (gap <= limit)
                 )
-                for vertex in np.flatnonzero(usable):
-                    rows.append((int(vertex), first, second))
-        return np.array(rows, dtype=np.int64).reshape(-1, 3)
+                here = np.flatnonzero(usable)
+                rows.append(np.column_stack([here, np.full_like(here, first), np.full_like(here, second)]))
+        return np.concatenate(rows, dtype=np.int64) if rows else np.empty((0, 3), dtype=np.int64)
 
     # ----------------------------------------------------------- recursion
     def try_direct(self, p, p_allowed, q, q_allowed) -> tuple[int, OptimalPath] | None:
