@@ -564,11 +564,8 @@ def build_position_qp(
     The softened variant (a slack per row) is never compiled: it only runs
     after a failure.
     """
-    u, p, objective, rows, lower, upper, layout = position_problem(parameters)
-    weight = parameters.softening_weight * parameters.objective_scale if softened else None
-    qp = ParametricQP("position", u, p, objective, rows, lower, upper, solver,
-                      compiled=compiled and not softened, soften_weight=weight)
-    return qp, layout
+    return _parametric_qp("position", position_problem(parameters), parameters.objective_scale,
+                          parameters, solver, compiled, softened)
 
 
 @functools.lru_cache(maxsize=16)
@@ -582,12 +579,25 @@ def build_orientation_qp(
     noisy localisation can make infeasible; the yaw-rate, hip and feet-yaw
     limits stay hard); ``softened=True`` on every row.
     """
-    u, p, objective, rows, lower, upper, layout = orientation_problem(parameters)
-    weight = parameters.softening_weight * parameters.orientation_objective_scale if softened else None
+    problem = orientation_problem(parameters)
     soft_rows = None
-    if softened == "fov":
-        total, horizon = int(rows.numel()), parameters.horizon
-        soft_rows = tuple(range(total - horizon, total))
-    qp = ParametricQP("orientation", u, p, objective, rows, lower, upper, solver,
+    if softened == "fov":  # the field-of-view rows are the last N
+        total = int(problem[3].numel())  # problem[3]: the constraint rows
+        soft_rows = tuple(range(total - parameters.horizon, total))
+    return _parametric_qp("orientation", problem, parameters.orientation_objective_scale,
+                          parameters, solver, compiled, softened, soft_rows)
+
+
+def _parametric_qp(name: str, problem, objective_scale: float, parameters: WalkingParameters,
+                   solver: str, compiled: bool, softened: bool | str,
+                   soft_rows: tuple[int, ...] | None = None) -> tuple[ParametricQP, ParameterLayout]:
+    """The :class:`ParametricQP` of a symbolic ``problem`` and its layout.
+
+    The softened variant penalises its slacks by ``softening_weight ×
+    objective_scale`` and is never compiled: it only runs after a failure.
+    """
+    u, p, objective, rows, lower, upper, layout = problem
+    weight = parameters.softening_weight * objective_scale if softened else None
+    qp = ParametricQP(name, u, p, objective, rows, lower, upper, solver,
                       compiled=compiled and not softened, soften_weight=weight, soft_rows=soft_rows)
     return qp, layout
