@@ -8,6 +8,10 @@ from collections.abc import Sequence
 
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.errors import InputError
+from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE
+
+#: Largest roadmap accepted on the command line.
+MAX_ROADMAP_SIZE = 200_000
 
 
 def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
@@ -17,6 +21,27 @@ def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--goal", nargs=3, type=float, metavar=("X", "Y", "YAW"),
                         help="goal pose (m, m, rad)")
     parser.add_argument("--query", metavar="NAME", help="use a start/goal pair shipped in the map")
+
+
+def add_planning_arguments(parser: argparse.ArgumentParser, seed_help: str) -> None:
+    """Add ``MAP``, the pose options, ``--seed`` and ``--roadmap-size`` (``plan``, ``walk``)."""
+    parser.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
+    add_pose_arguments(parser)
+    parser.add_argument("--seed", type=int, default=0, help=seed_help)
+    parser.add_argument("--roadmap-size", type=int, default=DEFAULT_ROADMAP_SIZE, metavar="N",
+                        help=f"roadmap milestones (default {DEFAULT_ROADMAP_SIZE})")
+
+
+def check_planning_arguments(args: argparse.Namespace) -> None:
+    """Refuse a negative ``--seed`` or a ``--roadmap-size`` outside [1, MAX_ROADMAP_SIZE].
+
+    Raises:
+        InputError: One line naming the option.
+    """
+    if not 1 <= args.roadmap_size <= MAX_ROADMAP_SIZE:
+        raise InputError(f"--roadmap-size must be in [1, {MAX_ROADMAP_SIZE}], got {args.roadmap_size}")
+    if args.seed < 0:
+        raise InputError(f"--seed must be >= 0, got {args.seed}")
 
 
 def pose_from_option(values: Sequence[float], option: str) -> Pose2D:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from visiwalk.cli.common import MAX_ROADMAP_SIZE
 from visiwalk.cli.metrics import walk_metrics
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.errors import InputError
@@ -80,8 +81,8 @@ class WalkSettings:
             raise InputError(f"--speed must be in (0, 1] m/s, got {self.speed}")
         if not (math.isfinite(self.resolution) and self.resolution > 0.0):
             raise InputError(f"field resolution must be > 0 m, got {self.resolution}")
-        if self.roadmap_size < 10:
-            raise InputError(f"--roadmap-size must be >= 10, got {self.roadmap_size}")
+        if not 1 <= self.roadmap_size <= MAX_ROADMAP_SIZE:
+            raise InputError(f"--roadmap-size must be in [1, {MAX_ROADMAP_SIZE}], got {self.roadmap_size}")
 
 
 @dataclass(frozen=True)

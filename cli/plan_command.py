@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from visiwalk.cli.common import add_pose_arguments, resolve_poses
+from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
 from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.maps import load_map
-from visiwalk.maps.errors import InputError
-from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, build_map_roadmap, plan
-
-#: Largest roadmap accepted on the command line.
-MAX_ROADMAP_SIZE = 200_000
+from visiwalk.planner.global_planner import build_map_roadmap, plan
 
 EXAMPLES = """examples:
   visiwalk plan maps/examples/garcia2013.yaml --query paper -o plan.json --plot plan.png
@@ -35,11 +31,7 @@ def register(subparsers) -> None:
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
-    add_pose_arguments(parser)
-    parser.add_argument("--seed", type=int, default=0, help="roadmap seed (default 0)")
-    parser.add_argument("--roadmap-size", type=int, default=DEFAULT_ROADMAP_SIZE, metavar="N",
-                        help=f"roadmap milestones (default {DEFAULT_ROADMAP_SIZE})")
+    add_planning_arguments(parser, seed_help="roadmap seed (default 0)")
     parser.add_argument("--switch", choices=("rotate", "fov"), default="rotate",
                         help="landmark changes: 'rotate' anywhere both are usable (turning in place), "
                              "'fov' only where one heading sees both (default rotate)")
@@ -58,10 +50,7 @@ def run(args: argparse.Namespace) -> int:
     check_output_path(args.output, (".json",), "the plan file")
     if args.plot:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the figure")
-    if not 1 <= args.roadmap_size <= MAX_ROADMAP_SIZE:
-        raise InputError(f"--roadmap-size must be in [1, {MAX_ROADMAP_SIZE}], got {args.roadmap_size}")
-    if args.seed < 0:
-        raise InputError(f"--seed must be >= 0, got {args.seed}")
+    check_planning_arguments(args)
     world = load_map(args.map).build_geometry()
     start, goal = resolve_poses(args, world)
     result = plan(world, start, goal, seed=args.seed, roadmap_size=args.roadmap_size,

@@ -7,13 +7,11 @@ import math
 
 import numpy as np
 
-from visiwalk.cli.common import add_pose_arguments, resolve_poses
+from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
 from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
-from visiwalk.maps.errors import InputError
-from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/garcia2013.yaml --query paper -o walk.json --plot walk.png
@@ -37,8 +35,7 @@ def register(subparsers) -> None:
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
-    add_pose_arguments(parser)
+    add_planning_arguments(parser, seed_help="seed of the roadmap and the noise (default 0)")
     parser.add_argument("--noise-xy", type=float, default=0.0, metavar="S",
                         help="localisation noise, standard deviation on x and y in m (paper: 0.2)")
     parser.add_argument("--noise-yaw", type=float, default=0.0, metavar="DEG",
@@ -49,9 +46,6 @@ def register(subparsers) -> None:
                         help=f"full width of the lateral band in m (default {LATERAL_WIDTH})")
     parser.add_argument("--speed", type=float, default=0.2, metavar="V",
                         help="walking speed in m/s (default 0.2)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the roadmap and the noise")
-    parser.add_argument("--roadmap-size", type=int, default=DEFAULT_ROADMAP_SIZE, metavar="N",
-                        help=f"roadmap milestones (default {DEFAULT_ROADMAP_SIZE})")
     parser.add_argument("--resolution", type=float, default=FIELD_RESOLUTION, metavar="R",
                         help=f"heading-field grid step in m (default {FIELD_RESOLUTION})")
     parser.add_argument("--solver", default=None, help="QP solver (default: the measured fastest)")
@@ -63,8 +57,7 @@ def register(subparsers) -> None:
 
 def settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
     """The :class:`WalkSettings` of the command line (degrees converted to radians)."""
-    if args.seed < 0:
-        raise InputError(f"--seed must be >= 0, got {args.seed}")
+    check_planning_arguments(args)
     return WalkSettings(
         seed=args.seed,
         roadmap_size=args.roadmap_size,
