@@ -698,8 +698,6 @@ def synthesize(starts, goal, fov: FOV, landmark=(0.0, 0.0)) -> Synthesis:
     at_landmark = a <= 1e-12 * scale
     at_goal = distance <= 1e-12 * scale
     facing = wrap_angles(psi_q + np.pi)
-    theta = np.zeros(count)
-    v = np.zeros(count)
     omega = np.zeros(count)
     region = np.full(count, _S, dtype=np.int8)
     forward_heading = np.arctan2(dy, dx)
