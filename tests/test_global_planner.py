@@ -150,10 +150,15 @@ def free_grid(world: Map, spacing: float):
     return np.logical_or.reduce(grids), xs, ys
 
 
+def grid_cell(xs, ys, spacing: float):
+    """Index ``(ix, iy)`` of the grid node nearest to a point, as a function of the point."""
+    return lambda p: (int(round((p[0] - xs[0]) / spacing)), int(round((p[1] - ys[0]) / spacing)))
+
+
 def grid_connected(world: Map, a, b, spacing: float = 0.04) -> bool:
     free, xs, ys = free_grid(world, spacing)
     labels, _ = ndimage.label(free)
-    cell = lambda p: (int(round((p[0] - xs[0]) / spacing)), int(round((p[1] - ys[0]) / spacing)))  # noqa: E731
+    cell = grid_cell(xs, ys, spacing)
     la, lb = labels[cell(a)], labels[cell(b)]
     return bool(la and lb and la == lb)
 
@@ -168,7 +173,7 @@ def grid_connected_with_clearance(world: Map, a, b, spacing: float = 0.04, margi
     The start and goal cells are kept.
     """
     grids, xs, ys = free_grids(world, spacing)
-    cell = lambda p: (int(round((p[0] - xs[0]) / spacing)), int(round((p[1] - ys[0]) / spacing)))  # noqa: E731
+    cell = grid_cell(xs, ys, spacing)
     labelled = []
     for grid in grids:
         eroded = ndimage.binary_erosion(grid, iterations=margin_cells) if margin_cells else grid.copy()
