@@ -27,7 +27,7 @@ from importlib import resources
 
 import numpy as np
 
-from visiwalk.cli.walk_json import json_yaws
+from visiwalk.cli.walk_json import footstep_document, json_yaws, pose_document
 
 #: Version of the layout; bump on incompatible changes.
 SCHEMA_VERSION = 1
@@ -37,17 +37,13 @@ UNITS = {"length": "m", "angle": "rad", "time": "s"}
 _DIGITS = 9
 
 
-def _pose(pose) -> dict:
-    return {"x": round(pose.x, _DIGITS), "y": round(pose.y, _DIGITS), "yaw": json_yaws(pose.yaw, _DIGITS)}
-
-
 def _primitive(segment) -> dict:
     item = {
         "kind": segment.kind,
         "length": round(float(segment.length), _DIGITS),
         "direction": int(segment.direction),
-        "start": _pose(segment.start),
-        "end": _pose(segment.end),
+        "start": pose_document(segment.start),
+        "end": pose_document(segment.end),
     }
     if segment.kind == "T":
         item["alpha"] = round(float(segment.alpha), _DIGITS)
@@ -74,8 +70,8 @@ def plan_to_json(result, world, parameters: dict | None = None) -> dict:
             "landmark": segment.landmark,
             "word": segment.word,
             "length": round(segment.length, _DIGITS),
-            "start": _pose(segment.start),
-            "goal": _pose(segment.goal),
+            "start": pose_document(segment.start),
+            "goal": pose_document(segment.goal),
             "primitives": [_primitive(primitive) for primitive in segment.path.segments],
         }
         for index, segment in enumerate(result.subsegments)
@@ -90,9 +86,9 @@ def plan_to_json(result, world, parameters: dict | None = None) -> dict:
         "map": {"name": world.name, "source": str(world.source)},
         "parameters": {key: value for key, value in (parameters or {}).items()},
         "fov_half_angle": round(world.sensor.fov_half_angle, _DIGITS),
-        "start": _pose(result.start),
-        "goal": _pose(result.goal),
-        "subgoals": [_pose(pose) for pose in result.subgoals],
+        "start": pose_document(result.start),
+        "goal": pose_document(result.goal),
+        "subgoals": [pose_document(pose) for pose in result.subgoals],
         "segments": segments,
         "length": round(result.length, _DIGITS),
         "path": {
@@ -100,18 +96,7 @@ def plan_to_json(result, world, parameters: dict | None = None) -> dict:
             "rows": path.tolist(),
             "segment": result.path_segment.astype(int).tolist(),
         },
-        "footsteps": [
-            {
-                "index": step.index,
-                "side": step.side,
-                "x": round(step.pose.x, _DIGITS),
-                "y": round(step.pose.y, _DIGITS),
-                "yaw": json_yaws(step.pose.yaw, _DIGITS),
-                "t_start": round(step.t_start, _DIGITS),
-                "t_end": round(step.t_end, _DIGITS),
-            }
-            for step in result.footprints
-        ],
+        "footsteps": [footstep_document(step, _DIGITS) for step in result.footprints],
         "stats": {
             "planning_time": stats.planning_time,
             "roadmap_time": stats.roadmap_time,

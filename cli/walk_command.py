@@ -73,15 +73,12 @@ def settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
 
 def walk_document(world, outcome, settings: WalkSettings) -> dict:
     """The JSON document of ``visiwalk walk`` (layout of ``cli/schemas/walk.schema.json``)."""
-    from visiwalk.cli.walk_json import walk_result_to_json
+    from visiwalk.cli.walk_json import pose_document, walk_result_to_json
 
     result = outcome.result
     yaw = np.unwrap(result.trunk_yaw[:, 1])
     yaw_rate = np.gradient(yaw, result.trunk_yaw[:, 0]) if len(yaw) > 1 else np.zeros_like(yaw)
     velocities = np.column_stack([result.com_velocity, yaw_rate])
-
-    def pose(value) -> dict:
-        return {"x": value.x, "y": value.y, "yaw": value.yaw}
 
     extra = {
         "command": "walk",
@@ -92,12 +89,12 @@ def walk_document(world, outcome, settings: WalkSettings) -> dict:
             "lateral_width": settings.lateral_width, "speed": settings.speed,
             "field_resolution": [field.resolution for field in outcome.fields],
         },
-        "start": pose(outcome.plan.start),
-        "goal": pose(outcome.plan.goal),
-        "subgoals": [pose(subgoal) for subgoal in outcome.plan.subgoals],
+        "start": pose_document(outcome.plan.start),
+        "goal": pose_document(outcome.plan.goal),
+        "subgoals": [pose_document(subgoal) for subgoal in outcome.plan.subgoals],
         "segments": [
             {"landmark": segment.landmark, "word": segment.word, "length": segment.length,
-             "start": pose(segment.start), "goal": pose(segment.goal)}
+             "start": pose_document(segment.start), "goal": pose_document(segment.goal)}
             for segment in outcome.plan.subsegments
         ],
         "velocities": np.round(velocities, 9).tolist(),

@@ -45,6 +45,17 @@ def json_yaws(yaws, digits: int = 9):
     return float(rounded) if rounded.ndim == 0 else rounded
 
 
+def pose_document(pose, digits: int = 9) -> dict:
+    """A world-frame pose as ``{"x", "y", "yaw"}`` (m, rad; yaw within the schemas' bounds)."""
+    return {"x": round(pose.x, digits), "y": round(pose.y, digits), "yaw": json_yaws(pose.yaw, digits)}
+
+
+def footstep_document(step, digits: int = 9) -> dict:
+    """A footstep as written by ``plan``, ``pg`` and ``walk``: index, side, pose and times."""
+    return {"index": step.index, "side": step.side, **pose_document(step.pose, digits),
+            "t_start": round(step.t_start, digits), "t_end": round(step.t_end, digits)}
+
+
 def _rows(array: np.ndarray, digits: int = 9) -> list[list[float]]:
     return np.round(np.asarray(array, dtype=float), digits).tolist()
 
@@ -72,11 +83,7 @@ def walk_result_to_json(result, extra: dict | None = None) -> dict:
     Returns:
         A dict of plain JSON types (no NaN).
     """
-    footsteps = [
-        {"index": step.index, "side": step.side, "x": round(step.pose.x, 9), "y": round(step.pose.y, 9),
-         "yaw": json_yaws(step.pose.yaw), "t_start": round(step.t_start, 9), "t_end": round(step.t_end, 9)}
-        for step in result.footsteps
-    ]
+    footsteps = [footstep_document(step) for step in result.footsteps]
     timings = [
         {"iteration": record.iteration, "t": round(record.time, 9), "mode": record.mode,
          "orientation": {"build": record.orientation.build_time, "solve": record.orientation.solve_time,
