@@ -290,10 +290,7 @@ def test_random_constant_references_keep_balance_and_kinematics(vx, vy, wz, yaw)
     assert_cop_in_support(result)
     assert_reachable(result)
     assert_at_rest_in_final_stance(result)
-    steps = sorted(result.footsteps, key=lambda step: step.index)
-    for previous, step in zip(steps[1:], steps[2:], strict=False):
-        turn = abs(math.remainder(step.pose.yaw - previous.pose.yaw, 2 * math.pi))
-        assert turn <= PARAMETERS.feet_yaw_max + 1e-6
+    assert_feet_yaw_within_limit(result)
 
 
 def test_field_lookup_equals_field_linearization(paper_field):
