@@ -122,7 +122,7 @@ def validate_document(document: dict, source: str = "<memory>") -> None:
     error = jsonschema.exceptions.best_match(validator.iter_errors(document))
     if error is not None:
         raise MapError(source, _json_path(error.absolute_path), _schema_message(error))
-    _reject_nan(document, "$", source)
+    _reject_non_finite(document, "$", source)
 
 
 def _schema_message(error: jsonschema.ValidationError) -> str:
@@ -142,15 +142,19 @@ def _json_path(parts) -> str:
     return path
 
 
-def _reject_nan(node, path: str, source: str) -> None:
-    if isinstance(node, float) and math.isnan(node):
-        raise MapError(source, path, "NaN is not a number this file may hold")
+def _reject_non_finite(node, path: str, source: str) -> None:
+    """Every number of the document is finite, but a landmark's ``range_max`` (``.inf``: unlimited)."""
+    if isinstance(node, float) and not math.isfinite(node):
+        if math.isnan(node):
+            raise MapError(source, path, "NaN is not a number this file may hold")
+        if not (path.startswith("$.landmarks[") and path.endswith("].range_max") and node > 0):
+            raise MapError(source, path, f"must be a finite number, got {node}")
     if isinstance(node, dict):
         for key, value in node.items():
-            _reject_nan(value, f"{path}.{key}", source)
+            _reject_non_finite(value, f"{path}.{key}", source)
     elif isinstance(node, list):
         for index, value in enumerate(node):
-            _reject_nan(value, f"{path}[{index}]", source)
+            _reject_non_finite(value, f"{path}[{index}]", source)
 
 
 def map_from_document(document: dict, source: str = "<memory>", base_dir=None) -> Map:
@@ -169,7 +173,6 @@ def map_from_document(document: dict, source: str = "<memory>", base_dir=None) -
     validate_document(document, source)
     base_dir = Path(base_dir) if base_dir is not None else Path(".")
     bounds = tuple(float(value) for value in document["bounds"])
-    _require_finite(bounds, "$.bounds", source)
     if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
         raise MapError(source, "$.bounds", "need xmin < xmax and ymin < ymax")
     robot = _robot(document.get("robot", {}), source)
@@ -202,11 +205,6 @@ def map_from_document(document: dict, source: str = "<memory>", base_dir=None) -
     )
 
 
-def _require_finite(values, path: str, source: str) -> None:
-    if not all(math.isfinite(value) for value in values):
-        raise MapError(source, path, "values must be finite")
-
-
 def _require_unique(names, path: str, what: str, source: str) -> None:
     seen = set()
     for index, name in enumerate(names):
@@ -217,7 +215,7 @@ def _require_unique(names, path: str, what: str, source: str) -> None:
 
 def _robot(spec: dict, source: str) -> RobotSpec:
     for key, value in spec.items():
-        if not (math.isfinite(value) and value > 0):
+        if not value > 0:
             raise MapError(source, f"$.robot.{key}", f"must be a positive finite number, got {value}")
     return RobotSpec(**{key: float(value) for key, value in spec.items()})
 
@@ -243,7 +241,6 @@ def _obstacle(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon
     elif kind == "rectangle":
         polygon = _rectangle(spec, path, source)
     elif kind == "circle":
-        _require_finite(spec["center"], f"{path}.center", source)
         if not spec["radius"] > 0:
             raise MapError(source, f"{path}.radius", f"must be positive, got {spec['radius']}")
         polygon = geometry.outer_disk(spec["center"], float(spec["radius"]))
@@ -260,7 +257,6 @@ def _polygon(spec: dict, path: str, source: str) -> Polygon:
     for ring, ring_path in [(shell, f"{path}.points")] + [
         (hole, f"{path}.holes[{index}]") for index, hole in enumerate(holes)
     ]:
-        _require_finite(ring.ravel(), ring_path, source)
         if len(np.unique(ring, axis=0)) < 3 or np.linalg.matrix_rank(ring - ring.mean(axis=0), tol=1e-9) < 2:
             raise MapError(source, ring_path, "degenerate ring (fewer than 3 distinct, non-collinear points)")
         if not shapely.LinearRing(ring).is_simple:
@@ -274,13 +270,9 @@ def _polygon(spec: dict, path: str, source: str) -> Polygon:
 
 def _rectangle(spec: dict, path: str, source: str) -> Polygon:
     center_x, center_y, half_x, half_y = (float(value) for value in spec["rect"])
-    _require_finite((center_x, center_y, half_x, half_y), f"{path}.rect", source)
     if not (half_x > 0 and half_y > 0):
         raise MapError(source, f"{path}.rect", "half extents must be positive")
-    yaw_key = "yaw_deg" if "yaw_deg" in spec else "yaw"
-    yaw = float(spec.get(yaw_key, 0.0))
-    _require_finite((yaw,), f"{path}.{yaw_key}", source)
-    yaw = math.radians(yaw) if yaw_key == "yaw_deg" else yaw
+    yaw = math.radians(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))
     corners = np.array([[half_x, half_y], [-half_x, half_y], [-half_x, -half_y], [half_x, -half_y]])
     rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
     return Polygon(corners @ rotation.T + [center_x, center_y])
@@ -294,10 +286,7 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
         raise MapError(source, f"{path}.file", f"mesh file not found: {mesh_path}")
     numbers = {"height": float(spec["height"]), "scale": float(spec.get("scale", 1.0)),
                "yaw": float(spec.get("yaw", 0.0))}
-    for key, value in numbers.items():
-        _require_finite((value,), f"{path}.{key}", source)
     offset = tuple(float(value) for value in spec.get("offset", (0.0, 0.0)))
-    _require_finite(offset, f"{path}.offset", source)
     try:
         return slice_mesh_file(
             mesh_path,
@@ -313,10 +302,9 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
 
 def _landmark(spec: dict, path: str, source: str, obstacle_union) -> Landmark:
     position = tuple(float(value) for value in spec["position"])
-    _require_finite(position, f"{path}.position", source)
     range_min = float(spec.get("range_min", 0.0))
     range_max = float(spec.get("range_max", math.inf))
-    if not (math.isfinite(range_min) and range_min >= 0):
+    if not range_min >= 0:
         raise MapError(source, f"{path}.range_min", f"must be >= 0, got {range_min}")
     if not range_max > range_min:
         raise MapError(source, f"{path}.range_max", f"must exceed range_min ({range_min}), got {range_max}")
@@ -329,7 +317,6 @@ def _query(spec: dict, path: str, source: str, bounds_polygon) -> Query:
     poses = {}
     for key in ("start", "goal"):
         values = [float(value) for value in spec[key]]
-        _require_finite(values, f"{path}.{key}", source)
         if not bounds_polygon.covers(shapely.Point(values[:2])):
             raise MapError(source, f"{path}.{key}", "pose lies outside the bounds")
         poses[key] = Pose2D(*values)

@@ -135,6 +135,11 @@ BAD_DOCUMENTS = {
     ),
     "range order": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 3,
                                         "range_max": 2}]), "$.landmarks[0].range_max", "exceed"),
+    "infinite point": (
+        variant(obstacles=[{"type": "polygon", "points": [[2, 2], [4, 2], [4, math.inf]]}]),
+        "$.obstacles[0].points[2][1]", "finite",
+    ),
+    "infinite bound": (variant(bounds=[0, 0, math.inf, 10]), "$.bounds[2]", "finite"),
     "query outside": (variant(queries=[{"name": "q", "start": [20, 1, 0], "goal": [2, 2, 0]}]),
                       "$.queries[0].start", "outside the bounds"),
 }
@@ -155,6 +160,13 @@ def test_bad_documents_name_file_field_and_problem(case, tmp_path, capsys):
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and field in lines[0] and problem in lines[0]
     assert "Traceback" not in captured.err
+
+
+def test_unlimited_range_is_the_one_infinity_allowed(tmp_path):
+    path = tmp_path / "map.yaml"
+    path.write_text("schema_version: 1\nbounds: [0, 0, 10, 10]\n"
+                    "landmarks: [{name: L, position: [1, 1], range_max: .inf}]\n")
+    assert load_map(path).landmarks[0].range_max == math.inf
 
 
 def test_syntax_errors_report_the_line(tmp_path, capsys):
