@@ -11,6 +11,7 @@ from scipy.spatial import cKDTree
 
 from visiwalk.cli.main import main
 from visiwalk.maps.errors import InputError
+from visiwalk.maps.types import wrap_angles
 from visiwalk.planner.field import LOCUS_REGIONS, HeadingField
 from visiwalk.planner.synthesis import FOV, WORDS, optimal_path, synthesize
 
@@ -150,8 +151,8 @@ def test_lateral_band_surrounds_the_locus_and_points_to_the_goal_side(field):
     sign = field.lateral_sign[field.lateral]
     psi = np.arctan2(band_y, band_x)
     moved = psi + sign * 1e-3 / np.hypot(band_x, band_y)
-    before = np.abs(np.remainder(psi - math.pi + np.pi, 2 * np.pi) - np.pi)
-    after = np.abs(np.remainder(moved - math.pi + np.pi, 2 * np.pi) - np.pi)
+    before = np.abs(wrap_angles(psi - math.pi))
+    after = np.abs(wrap_angles(moved - math.pi))
     assert (after < before).all()
 
 
