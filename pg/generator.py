@@ -280,7 +280,7 @@ class PatternGenerator:
                 half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
         return center, yaw, half_width, hip_low, hip_high, closing
 
-    def _hip_blend(self, layout, used):
+    def _hip_blend(self, layout):
         """Blend of the footstep yaws the hip window is centred on (see :func:`hip_blend_matrices`).
 
         Returns:
@@ -322,7 +322,7 @@ class PatternGenerator:
             elif first + 1 in known:
                 following = min(max(known[first + 1][2] - support, -limit), limit)
                 following_select = no_slot
-            elif following_slot in (0, 1) and used[following_slot]:
+            elif following_slot in (0, 1) and layout.slot_used[following_slot]:
                 other = slot_select[following_slot]
                 following = -support
                 following_select = (other[0] - support_select[0], other[1] - support_select[1])
@@ -378,7 +378,7 @@ class PatternGenerator:
         o["reference"][:] = reference.orientation(self.predicted_xy, trunk_yaw)
         o["select"][:] = select.T.ravel()
         o["fixed_yaw"][:] = fixed_yaw
-        coefficients, values, hip_select, shrink = self._hip_blend(layout, used)
+        coefficients, values, hip_select, shrink = self._hip_blend(layout)
         np.dot(coefficients, values, out=o["hip_fixed"])
         o["hip_select"][:] = hip_select
         np.add(hip_low, shrink, out=o["hip_low"])
