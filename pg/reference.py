@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from visiwalk.maps.types import wrap_angle
+
 #: Largest correction (rad) the linearised heading may add to its node value.
 MAX_LINEAR_CORRECTION = math.pi / 4.0
 
@@ -87,7 +89,7 @@ def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarr
     """
     correction = ((positions_xy[:, 0] - node_xy[0]) * gradient[0]
                   + (positions_xy[:, 1] - node_xy[1]) * gradient[1])
-    base = reference_yaw + math.remainder(heading - reference_yaw, 2.0 * math.pi)
+    base = reference_yaw + wrap_angle(heading - reference_yaw)
     return base + np.minimum(np.maximum(correction, -MAX_LINEAR_CORRECTION), MAX_LINEAR_CORRECTION)
 
 
