@@ -488,7 +488,7 @@ class PatternGenerator:
             soft, _ = softened_builder(self.parameters, self.solver, self.compiled, stage)
             soft.parameters[:] = qp.parameters
             recovered = soft.solve()
-            if recovered.found and np.all(np.isfinite(recovered.x)):
+            if recovered.found:  # found implies a finite x (ParametricQP.solve)
                 return recovered, solution
         raise SolverError(f"{label} QP failed, also with softened constraints",
                           iteration=self.iteration, status=f"{solution.status} / {recovered.status}",

@@ -164,10 +164,6 @@ class ParameterLayout:
         vector = ca.SX.sym("p", self.size)
         return vector, {name: vector[part] for name, part in self.slices.items()}
 
-    def empty(self) -> np.ndarray:
-        """A zero parameter vector."""
-        return np.zeros(self.size)
-
 
 def compiler() -> str | None:
     """The C compiler used to compile QP data functions (``$CC``, gcc or cc), or None."""
@@ -332,11 +328,8 @@ class ParametricQP:
                                    plugin_options)
         self.size = int(variables.numel())
         self.rows = int(constraints.numel())
-        self.parameter_count = int(parameters.numel())
-        self.hessian_sparsity = hessian.sparsity()
-        self.jacobian_sparsity = jacobian.sparsity()
         # Zero-copy evaluation: numpy arrays bound once to CasADi function buffers.
-        self.parameters = np.zeros(self.parameter_count)
+        self.parameters = np.zeros(int(parameters.numel()))
         self._data_out = [np.zeros(self.data.sparsity_out(i).nnz()) for i in range(5)]
         self._data_buffer, self._data_eval = self.data.buffer()
         self._data_buffer.set_arg(0, memoryview(self.parameters))
