@@ -324,10 +324,9 @@ def test_noisy_paper_walks_stay_balanced(paper_field, seed):
     assert_cop_in_support(result)
     assert_reachable(result)
     assert_at_rest_in_final_stance(result)
-    softened = [record for record in result.iterations
-                if record.orientation.softened or record.position.softened]
-    assert all("softened after" in (record.orientation.status + record.position.status)
-               for record in softened)
+    # Every softened solve is reported, in the per-iteration records and the metrics.
+    softened = sum(record.orientation.softened + record.position.softened for record in result.iterations)
+    assert result.metrics["softened_solves"] == softened
     assert_feet_yaw_within_limit(result)
 
 
