@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from pathlib import Path
 
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.errors import InputError
@@ -23,9 +24,57 @@ def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--query", metavar="NAME", help="use a start/goal pair shipped in the map")
 
 
+def add_map_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``MAP`` (a file) and ``--example NAME`` (a shipped map), one of the two required."""
+    parser.add_argument("map", metavar="MAP", nargs="?", help="map file (.yaml, .yml or .json)")
+    parser.add_argument("--example", metavar="NAME",
+                        help="a shipped example map instead of MAP (list: visiwalk map list)")
+
+
+def example_maps() -> dict[str, tuple[Path, str]]:
+    """The shipped example maps: name -> (file, one-line description), sorted by name."""
+    from importlib import resources
+
+    import yaml
+
+    folder = Path(str(resources.files("visiwalk.maps").joinpath("examples")))
+    found = {}
+    for path in sorted(folder.glob("*.yaml")):
+        document = yaml.safe_load(path.read_text())
+        description = document.get("description", "") if isinstance(document, dict) else ""
+        found[path.stem] = (path, " ".join(str(description).split()))
+    return found
+
+
+def resolve_map_argument(args: argparse.Namespace) -> str:
+    """The map file named by ``MAP`` or ``--example NAME``; also stored back in ``args.map``.
+
+    Raises:
+        InputError: Both or neither given, or an unknown example name.
+    """
+    if args.example is not None:
+        if args.map is not None:
+            raise InputError("give either MAP or --example NAME, not both")
+        examples = example_maps()
+        if args.example not in examples:
+            raise InputError(f"--example: no shipped map {args.example!r} (choose from "
+                             f"{', '.join(examples)}; see visiwalk map list)")
+        args.map = str(examples[args.example][0])
+    elif args.map is None:
+        raise InputError("give a map file MAP or --example NAME (see visiwalk map list)")
+    return args.map
+
+
+def load_map_argument(args: argparse.Namespace) -> Map:
+    """Load the map of ``MAP`` / ``--example`` (schema and geometry checks, free space built)."""
+    from visiwalk.maps import load_map
+
+    return load_map(resolve_map_argument(args)).build_geometry()
+
+
 def add_planning_arguments(parser: argparse.ArgumentParser, seed_help: str) -> None:
-    """Add ``MAP``, the pose options, ``--seed`` and ``--roadmap-size`` (``plan``, ``walk``)."""
-    parser.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
+    """Add ``MAP``/``--example``, the pose options, ``--seed`` and ``--roadmap-size`` (``plan``, ``walk``)."""
+    add_map_argument(parser)
     add_pose_arguments(parser)
     parser.add_argument("--seed", type=int, default=0, help=seed_help)
     parser.add_argument("--roadmap-size", type=int, default=DEFAULT_ROADMAP_SIZE, metavar="N",

@@ -12,7 +12,7 @@ import argparse
 from importlib import resources
 from pathlib import Path
 
-from visiwalk.cli.folders import prepare_output_folder
+from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.map_command import map_figure, summary
 from visiwalk.cli.output import figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import WalkSettings, run_walk
@@ -36,6 +36,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("-o", "--output", default="visiwalk-demo", metavar="DIR",
                         help="output folder (default: ./visiwalk-demo)")
+    add_force_argument(parser)
     parser.set_defaults(handler=run)
 
 
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from visiwalk.cli.walk_command import describe, walk_document
     from visiwalk.cli.walk_plot import velocity_figure, walk_figure
 
-    output = prepare_output_folder(args.output)
+    output = prepare_output_folder(args.output, force=args.force)
     world = load_map(paper_map_path()).build_geometry()
     print(summary(world))
     query = world.query("paper")

@@ -1,38 +1,51 @@
-"""``visiwalk map validate|show``: check a map file, summarise it, draw it."""
+"""``visiwalk map list|validate|show``: the shipped maps; check a map file, summarise it, draw it."""
 
 from __future__ import annotations
 
 import argparse
 import math
 
+from visiwalk.cli.common import add_map_argument, example_maps, load_map_argument
 from visiwalk.cli.output import save_figure_atomic
-from visiwalk.maps import Map, load_map
+from visiwalk.maps import Map
 
 
 def register(subparsers) -> None:
-    """Add the ``map`` subcommand and its ``validate`` and ``show`` actions."""
+    """Add the ``map`` subcommand and its ``list``, ``validate`` and ``show`` actions."""
     parser = subparsers.add_parser(
         "map",
-        help="validate, summarise and draw map files",
+        help="list, validate, summarise and draw map files",
         description="Validate, summarise and draw map files.",
-        epilog="examples:\n  visiwalk map validate maps/examples/office.yaml\n"
+        epilog="examples:\n  visiwalk map list\n  visiwalk map validate maps/examples/office.yaml\n"
+        "  visiwalk map show --example office\n"
         "  visiwalk map show maps/examples/office.yaml --plot office.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     actions = parser.add_subparsers(dest="map_action", metavar="ACTION", parser_class=type(parser))
     actions.required = True
+    listing = actions.add_parser("list", help="list the shipped example maps (for --example NAME)")
+    listing.set_defaults(handler=run_list)
     validate = actions.add_parser("validate", help="check a map file against the schema and its geometry")
-    validate.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
+    add_map_argument(validate)
     validate.set_defaults(handler=run_validate)
     show = actions.add_parser("show", help="print a summary and optionally draw the map")
-    show.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
+    add_map_argument(show)
     show.add_argument("--plot", metavar="FILE", help="write a picture (.png, .svg or .pdf)")
     show.set_defaults(handler=run_show)
 
 
+def run_list(args: argparse.Namespace) -> int:
+    """Print each shipped example map with its one-line description."""
+    examples = example_maps()
+    width = max(map(len, examples), default=0)
+    for name, (_, description) in examples.items():
+        print(f"{name:<{width}}  {description}")
+    return 0
+
+
 def run_validate(args: argparse.Namespace) -> int:
     """Load the map (schema and geometry checks) and build its free space."""
-    world = load_map(args.map).build_geometry()
+    world = load_map_argument(args)
     print(f"{args.map}: valid ({len(world.obstacles)} obstacles, {len(world.landmarks)} landmarks, "
           f"{len(world.queries)} queries)")
     return 0
@@ -91,7 +104,7 @@ def map_figure(world: Map):
 
 def run_show(args: argparse.Namespace) -> int:
     """Print the summary and write the picture if asked."""
-    world = load_map(args.map).build_geometry()
+    world = load_map_argument(args)
     print(summary(world))
     if args.plot:
         save_figure_atomic(map_figure(world), args.plot)

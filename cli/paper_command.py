@@ -21,7 +21,7 @@ import statistics
 from dataclasses import dataclass, replace
 
 from visiwalk.cli.demo_command import paper_map_path
-from visiwalk.cli.folders import prepare_output_folder
+from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.output import figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import WalkOutcome, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
@@ -96,6 +96,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("-o", "--output", default="visiwalk-paper", metavar="DIR",
                         help="output folder (default ./visiwalk-paper)")
+    add_force_argument(parser)
     parser.add_argument("--seeds", type=int, default=20, metavar="N",
                         help="noise seeds for experiments 2 and 3 (default 20)")
     parser.set_defaults(handler=run)
@@ -201,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures and tables."""
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
-    output = prepare_output_folder(args.output)
+    output = prepare_output_folder(args.output, force=args.force)
     world = load_map(paper_map_path()).build_geometry()
     chosen = experiments()
     total = 1 + 2 * args.seeds

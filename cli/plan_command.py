@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import argparse
 
-from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
+from visiwalk.cli.common import (
+    add_planning_arguments,
+    check_planning_arguments,
+    load_map_argument,
+    resolve_poses,
+)
 from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
-from visiwalk.maps import load_map
 from visiwalk.planner.global_planner import build_map_roadmap, plan
 
 EXAMPLES = """examples:
-  visiwalk plan maps/examples/garcia2013.yaml --query paper -o plan.json --plot plan.png
+  visiwalk plan --example garcia2013 --query paper -o plan.json --plot plan.png
   visiwalk plan maps/examples/office.yaml --start 1.5 4 0 --goal 11 4 0 -o office.json
   visiwalk plan maps/examples/office.yaml --query diagonal --seed 3 --roadmap-size 3000 \\
       -o diagonal.json --plot diagonal.svg --plot-roadmap
@@ -51,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the figure")
     check_planning_arguments(args)
-    world = load_map(args.map).build_geometry()
+    world = load_map_argument(args)
     start, goal = resolve_poses(args, world)
     result = plan(world, start, goal, seed=args.seed, roadmap_size=args.roadmap_size,
                   strict_headings=args.strict_headings, landmark_switch=args.switch)

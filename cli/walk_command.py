@@ -7,14 +7,18 @@ import math
 
 import numpy as np
 
-from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
+from visiwalk.cli.common import (
+    add_planning_arguments,
+    check_planning_arguments,
+    load_map_argument,
+    resolve_poses,
+)
 from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
-from visiwalk.maps import load_map
 
 EXAMPLES = """examples:
-  visiwalk walk maps/examples/garcia2013.yaml --query paper -o walk.json --plot walk.png
+  visiwalk walk --example garcia2013 --query paper -o walk.json --plot walk.png
   visiwalk walk maps/examples/garcia2013.yaml --query paper --noise-xy 0.2 --noise-yaw 10 \\
       --seed 3 -o noisy.json --plot noisy.png --plot-velocities noisy-velocities.png
   visiwalk walk maps/examples/office.yaml --start 3 4.5 -0.4 --goal 10.5 7 -1.66 -o office.json
@@ -126,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
         if plot:
             check_output_path(plot, (".png", ".svg", ".pdf"), "the figure")
     settings = settings_from_arguments(args)
-    world = load_map(args.map).build_geometry()
+    world = load_map_argument(args)
     start, goal = resolve_poses(args, world)
     with progress_bar(not args.quiet) as bars:
         task = bars.add_task("walking", total=1.0)

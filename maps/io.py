@@ -46,6 +46,11 @@ SCHEMA_VERSION = 1
 #: Grid (m) that mesh cross-section vertices are snapped to before polygonising.
 MESH_SNAP = 1e-6
 
+#: Largest magnitude of a number in a map file (coordinates, extents, sizes;
+#: m, or degrees, or a scale): beyond it the geometry overflows or loses every
+#: centimetre of precision, so such a number is a mistake, not a map.
+MAX_MAGNITUDE = 1e5
+
 
 @cache
 def map_schema() -> dict:
@@ -143,12 +148,21 @@ def _json_path(parts) -> str:
 
 
 def _reject_non_finite(node, path: str, source: str) -> None:
-    """Every number of the document is finite, but a landmark's ``range_max`` (``.inf``: unlimited)."""
+    """Every number is finite and at most :data:`MAX_MAGNITUDE` in magnitude.
+
+    A landmark's ``range_max`` is the exception: any value above its
+    ``range_min``, ``.inf`` meaning unlimited.
+    """
+    if isinstance(node, bool):
+        return
+    range_max = path.startswith("$.landmarks[") and path.endswith("].range_max")
     if isinstance(node, float) and not math.isfinite(node):
         if math.isnan(node):
             raise MapError(source, path, "NaN is not a number this file may hold")
-        if not (path.startswith("$.landmarks[") and path.endswith("].range_max") and node > 0):
+        if not (range_max and node > 0):
             raise MapError(source, path, f"must be a finite number, got {node}")
+    elif isinstance(node, int | float) and abs(node) > MAX_MAGNITUDE and not range_max:
+        raise MapError(source, path, f"{node:g} is beyond the largest supported magnitude {MAX_MAGNITUDE:g}")
     if isinstance(node, dict):
         for key, value in node.items():
             _reject_non_finite(value, f"{path}.{key}", source)
@@ -175,6 +189,8 @@ def map_from_document(document: dict, source: str = "<memory>", base_dir=None) -
     bounds = tuple(float(value) for value in document["bounds"])
     if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
         raise MapError(source, "$.bounds", "need xmin < xmax and ymin < ymax")
+    if max(bounds[2] - bounds[0], bounds[3] - bounds[1]) > MAX_MAGNITUDE:
+        raise MapError(source, "$.bounds", f"the map extent must be at most {MAX_MAGNITUDE:g} m")
     robot = _robot(document.get("robot", {}), source)
     sensor = _sensor(document.get("sensor", {}), source)
     bounds_polygon = geometry.bounds_box(bounds)

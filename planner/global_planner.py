@@ -98,7 +98,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from visiwalk.maps.errors import NoPathError
+from visiwalk.maps.errors import InputError, NoPathError
 from visiwalk.maps.types import Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.footprints import (
@@ -275,9 +275,12 @@ def plan(
         The plan.
 
     Raises:
-        NoPathError: ``"start invalid"``, ``"goal invalid"``, ``"no roadmap
-            connection"``, ``"recursion limit"`` or ``"footstep collision"``,
-            with the numbers in ``detail``.
+        InputError: The robot disk does not fit at the start or the goal
+            (outside the map bounds, on an obstacle, across the border).
+        NoPathError: ``"start invalid"``, ``"goal invalid"`` (in no
+            landmark's free space, or, with ``strict_headings``, no landmark
+            in view), ``"no roadmap connection"``, ``"recursion limit"`` or
+            ``"footstep collision"``, with the numbers in ``detail``.
     """
     started = time.perf_counter()
     start = _as_pose(start)
@@ -466,7 +469,10 @@ class _Recursion:
     def allowed_at_endpoint(self, pose: Pose2D, role: str, strict: bool) -> list[int]:
         free = self.free_landmarks(pose.xy)
         if not free:
-            raise NoPathError(f"{role} invalid", self._explain_not_free(pose, role))
+            problem = self._pose_problem(pose, role)
+            if problem is not None:
+                raise InputError(f"bad {role} pose: {problem}")
+            raise NoPathError(f"{role} invalid", self._explain_not_free(pose))
         if not strict:
             return free
         seen = [index for index in free if self.sees(index, pose)]
@@ -482,7 +488,8 @@ class _Recursion:
             )
         return seen
 
-    def _explain_not_free(self, pose: Pose2D, role: str) -> str:
+    def _pose_problem(self, pose: Pose2D, role: str) -> str | None:
+        """Why the robot disk cannot stand at ``pose`` (outside the bounds, on an obstacle), or None."""
         world = self.world
         xmin, ymin, xmax, ymax = world.bounds
         if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
@@ -499,6 +506,11 @@ class _Recursion:
                 f"{role} ({pose.x:.3f}, {pose.y:.3f}) is {edge:.3f} m from the map border,"
                 f" closer than the robot radius {world.robot.radius} m"
             )
+        return None
+
+    def _explain_not_free(self, pose: Pose2D) -> str:
+        """Why a pose where the robot fits is in no landmark's free space."""
+        world = self.world
         reasons = []
         for index, landmark in enumerate(world.landmarks):
             distance = _distance(pose.xy, landmark.position)

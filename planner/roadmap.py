@@ -28,13 +28,22 @@ This is the only module of visiwalk that imports OMPL. See
 ``docs/ompl.md`` for the binding's pitfalls this code avoids (exceptions in
 callbacks abort the process; no Python termination condition in ``solve``;
 ``PlannerData`` must be decoupled before the planner goes away).
+
+Signals: a ``KeyboardInterrupt`` raised inside one of the Python callbacks
+OMPL calls would cross C++ frames and abort the process, so the roadmap
+growth runs inside :func:`deferred_signals`: SIGINT and SIGTERM are recorded,
+the termination condition then stops the growth at once, and the signal is
+re-raised (to the previous handler) when OMPL has returned.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import signal
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -264,15 +273,16 @@ def build_roadmap(
     problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(information))
     planner.setProblemDefinition(problem)
     planner.setup()
-    condition = ob.PlannerTerminationCondition(
-        lambda: planner.milestoneCount() >= target or supplier.exhausted
-    )
-    planner.growRoadmapPtc(condition)
+    with deferred_signals() as interrupted:
+        condition = ob.PlannerTerminationCondition(
+            lambda: interrupted() or planner.milestoneCount() >= target or supplier.exhausted
+        )
+        planner.growRoadmapPtc(condition)
+        data = ob.PlannerData(information)
+        planner.getPlannerData(data)
+        data.decoupleFromPlanner()
     if errors:
         raise errors[0]
-    data = ob.PlannerData(information)
-    planner.getPlannerData(data)
-    data.decoupleFromPlanner()
     vertex_count = data.numVertices()
     vertices = np.empty((vertex_count, 2))
     components = np.empty(vertex_count, dtype=np.int64)
@@ -304,6 +314,45 @@ def build_roadmap(
         checked_motions=int(checked),
         milestones=int(milestone_count),
     )
+
+
+@contextlib.contextmanager
+def deferred_signals(
+    signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM),
+) -> Iterator[Callable[[], bool]]:
+    """Hold SIGINT/SIGTERM back while C++ calls Python callbacks; deliver them afterwards.
+
+    Inside the block a signal only sets a flag (the yielded function returns
+    True from then on, for termination conditions); on leaving it, the
+    previous handlers are restored and each held signal is raised again, so
+    it reaches them (``KeyboardInterrupt``, the CLI's handler, or the default
+    action) at a point where Python code may raise. Outside the main thread
+    (where Python cannot set handlers) it does nothing.
+
+    Yields:
+        A function telling whether a signal arrived.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    held: list[int] = []
+
+    def hold(signum, frame) -> None:
+        held.append(signum)
+
+    previous = {}
+    try:
+        for signum in signals:
+            current = signal.getsignal(signum)
+            if current is not None:  # None: a handler set outside Python, left alone
+                previous[signum] = current
+                signal.signal(signum, hold)
+        yield lambda: bool(held)
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(held):
+            signal.raise_signal(signum)
 
 
 def attach(

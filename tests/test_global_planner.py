@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 from visiwalk.maps import Map, load_map
-from visiwalk.maps.errors import MapError, NoPathError
+from visiwalk.maps.errors import InputError, MapError, NoPathError, PlanningError
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner import global_planner
 from visiwalk.planner.footprints import STEP_YAW_MAX, footsteps_along, step_centres
@@ -331,14 +331,19 @@ def test_the_paper_scene_is_one_optimal_path():
     assert result.stats.recursion_depth == 0 and result.stats.roadmap_size == 0
 
 
+def test_endpoints_where_the_robot_does_not_fit_are_bad_input():
+    world = load_map(EXAMPLES / "office.yaml")
+    with pytest.raises(InputError, match="bad start pose.*obstacle") as raised:
+        plan(world, Pose2D(4.0, 6.0, 0.0), Pose2D(11.0, 4.0, 0.0))
+    assert not isinstance(raised.value, PlanningError)
+    with pytest.raises(InputError, match="bad goal pose.*border"):
+        plan(world, Pose2D(1.5, 4.0, 0.0), Pose2D(0.1, 4.0, 0.0))
+    with pytest.raises(InputError, match="bad goal pose.*outside the map bounds"):
+        plan(world, Pose2D(1.5, 4.0, 0.0), Pose2D(40.0, 4.0, 0.0))
+
+
 def test_invalid_endpoints_are_reported():
     world = load_map(EXAMPLES / "office.yaml")
-    with pytest.raises(NoPathError) as raised:
-        plan(world, Pose2D(4.0, 6.0, 0.0), Pose2D(11.0, 4.0, 0.0))
-    assert raised.value.reason == "start invalid" and "obstacle" in raised.value.detail
-    with pytest.raises(NoPathError) as raised:
-        plan(world, Pose2D(1.5, 4.0, 0.0), Pose2D(0.1, 4.0, 0.0))
-    assert raised.value.reason == "goal invalid"
     with pytest.raises(NoPathError) as raised:
         plan(world, Pose2D(1.5, 4.0, math.pi), Pose2D(11.0, 4.0, 0.0), strict_headings=True)
     assert raised.value.reason == "start invalid" and "FOV" in raised.value.detail

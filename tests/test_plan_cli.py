@@ -107,8 +107,8 @@ def test_explicit_poses_and_a_roadmap_figure(tmp_path, capsys):
         (["--query", "across", "--start", "1", "1", "0"], 2, "not both"),
         (["--start", "1", "1", "0"], 2, "--goal"),
         (["--query", "across", "--roadmap-size", "0"], 2, "--roadmap-size"),
-        (["--start", "4", "6", "0", "--goal", "11", "4", "0"], 3, "start invalid"),
-        (["--start", "1.5", "4", "0", "--goal", "40", "4", "0"], 3, "goal invalid"),
+        (["--start", "4", "6", "0", "--goal", "11", "4", "0"], 2, "bad start pose"),
+        (["--start", "1.5", "4", "0", "--goal", "40", "4", "0"], 2, "bad goal pose"),
         (["--start", "1.5", "4", "3.1", "--goal", "11", "4", "0", "--strict-headings"], 3, "invalid"),
     ],
 )

@@ -105,7 +105,8 @@ def write_map(tmp_path, **changes):
 @pytest.mark.parametrize(
     ("arguments", "expected_code", "message"),
     [
-        (["--start", "5", "3", "0", "--goal", "8", "1", "0"], 3, "start invalid"),
+        (["--start", "5", "3", "0", "--goal", "8", "1", "0"], 2, "bad start pose"),
+        (["--start", "2", "3", "0", "--goal", "12", "3", "0"], 2, "outside the map bounds"),
         (["--start", "2", "3", "0", "--goal", "7", "3", "3.1"], 3, "goal invalid"),
         (["--start", "2", "3", "0"], 2, "--goal"),
         (["--query", "nope"], 2, "no query named"),
