@@ -23,7 +23,7 @@ from ctypes import c_int
 import daqp
 import numpy as np
 
-from visiwalk.maps.errors import SolverError
+from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
 from visiwalk.pg.generator import PatternGenerator
@@ -66,8 +66,8 @@ def paper_field():
     """The paper scene's heading field (goal (-3, 0), landmark at the origin, FOV 45 deg)."""
     global _FIELD
     if _FIELD is None:
+        from visiwalk.maps.types import FOV
         from visiwalk.planner.field import HeadingField
-        from visiwalk.planner.synthesis import FOV
 
         _FIELD = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
                                       landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0),

@@ -15,8 +15,9 @@ import time
 import numpy as np
 from timing import median_seconds
 
+from visiwalk.maps.types import FOV
 from visiwalk.planner.field import HeadingField
-from visiwalk.planner.synthesis import FOV, optimal_path, synthesize
+from visiwalk.planner.synthesis import optimal_path, synthesize
 
 GOAL = (-3.0, 0.0, 0.0)
 FIELD_TARGET_S = 1.0

@@ -6,8 +6,8 @@ import argparse
 import math
 from collections.abc import Sequence
 
+from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
-from visiwalk.maps.errors import InputError
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE
 
 #: Largest roadmap accepted on the command line.

@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from visiwalk.cli.output import check_output_path, figure_bytes, write_all_atomic
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
+from visiwalk.maps.types import FOV
 from visiwalk.planner.field import HeadingField
-from visiwalk.planner.synthesis import FOV, WORDS
+from visiwalk.planner.synthesis import WORDS
 
 #: Default grid step, m.
 DEFAULT_RESOLUTION = 0.02

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 
 
 def prepare_output_folder(folder: str) -> Path:

@@ -3,7 +3,7 @@
 Each subcommand lives in its own module of this package, exposing
 ``register(subparsers)`` which adds its parser and sets ``handler`` to a
 function ``handler(args) -> int``. Errors derived from
-:class:`visiwalk.maps.errors.VisiwalkError` become one line on stderr and their
+:class:`visiwalk.errors.VisiwalkError` become one line on stderr and their
 exit code; argparse errors become one line and exit code 2.
 """
 
@@ -15,7 +15,8 @@ import logging
 import os
 import sys
 
-from visiwalk.maps.errors import VisiwalkError
+from visiwalk.cli import exit_codes
+from visiwalk.errors import VisiwalkError
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -79,8 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         argv: Arguments without the program name (``sys.argv[1:]`` when None).
 
     Returns:
-        The process exit code: 0 success, 2 bad input, 3 no path, 4 solver
-        failure, 1 internal error or a closed output pipe (quietly).
+        The process exit code (the table is in :mod:`visiwalk.cli.exit_codes`).
 
     """
     parser = build_parser()
@@ -96,13 +96,13 @@ def main(argv: list[str] | None = None) -> int:
         return code
     except VisiwalkError as error:
         sys.stderr.write(f"visiwalk {args.command}: {_one_line(str(error))}\n")
-        return error.exit_code
+        return exit_codes.exit_code(error)
     except KeyboardInterrupt:
         sys.stderr.write("visiwalk: interrupted\n")
-        return 130
+        return exit_codes.INTERRUPTED
     except BrokenPipeError:
         _silence_stdout()
-        return 1
+        return exit_codes.INTERNAL_ERROR
 
 
 def _silence_stdout() -> None:

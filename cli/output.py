@@ -9,8 +9,8 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from visiwalk.errors import InputError
 from visiwalk.maps import io as maps_io
-from visiwalk.maps.errors import InputError
 
 
 def write_atomic(path: str | os.PathLike, data: bytes) -> None:

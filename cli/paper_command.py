@@ -25,8 +25,8 @@ from visiwalk.cli.folders import prepare_output_folder
 from visiwalk.cli.output import figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import WalkOutcome, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
+from visiwalk.errors import InputError
 from visiwalk.maps import Map, load_map
-from visiwalk.maps.errors import InputError
 
 #: Localisation noise of experiments 2 and 3 (paper Sec. V).
 PAPER_NOISE_XY = 0.2

@@ -8,7 +8,7 @@ import math
 from visiwalk.cli.common import pose_from_option
 from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.walk_json import walk_result_to_json
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 
 
 def register(subparsers) -> None:

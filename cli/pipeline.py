@@ -18,12 +18,12 @@ import numpy as np
 
 from visiwalk.cli.common import MAX_ROADMAP_SIZE
 from visiwalk.cli.metrics import walk_metrics
+from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
-from visiwalk.maps.errors import InputError
+from visiwalk.maps.types import FOV
 from visiwalk.pg.walk import LocalizationNoise, WalkResult, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, GlobalPlan, plan
-from visiwalk.planner.synthesis import FOV
 
 #: Default grid step of the heading fields, m.
 FIELD_RESOLUTION = 0.02

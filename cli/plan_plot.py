@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from visiwalk.cli.map_plot import LANDMARK_COLOURS, draw_map, new_figure
-from visiwalk.pg.feet import sole_corners
+from visiwalk.maps.types import sole_corners
 
 LEFT_COLOUR = "tab:red"
 RIGHT_COLOUR = "tab:blue"
@@ -51,8 +51,7 @@ def draw_soles(axes, footsteps, foot_length: float, foot_width: float, *,
 
     labelled = set()
     for step in footsteps:
-        corners = sole_corners(np.array([step.pose.x, step.pose.y]), step.pose.yaw,
-                               foot_length / 2.0, foot_width / 2.0)
+        corners = sole_corners(step.pose, foot_length, foot_width)
         colour = LEFT_COLOUR if step.side == "left" else RIGHT_COLOUR
         label = None if step.side in labelled else f"{step.side} sole"
         labelled.add(step.side)

@@ -7,14 +7,6 @@ Entry point::
     world.is_free("L", (0.5, 2.5))
 """
 
-from visiwalk.maps.errors import (
-    InputError,
-    MapError,
-    NoPathError,
-    PlanningError,
-    SolverError,
-    VisiwalkError,
-)
 from visiwalk.maps.io import load_map, map_schema, save_map
 from visiwalk.maps.model import (
     Landmark,
@@ -28,20 +20,14 @@ from visiwalk.maps.model import (
 from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
 
 __all__ = [
-    "InputError",
     "Landmark",
     "LandmarkGeometry",
     "Map",
-    "MapError",
-    "NoPathError",
     "Obstacle",
-    "PlanningError",
     "Pose2D",
     "Query",
     "RobotSpec",
     "SensorSpec",
-    "SolverError",
-    "VisiwalkError",
     "load_map",
     "map_schema",
     "save_map",

@@ -1,6 +1,6 @@
 """Map files: YAML or JSON documents described by a shipped JSON Schema.
 
-Every problem is reported as a :class:`~visiwalk.maps.errors.MapError`
+Every problem is reported as a :class:`~visiwalk.errors.MapError`
 naming the file, the field as a JSON path (``$.obstacles[3].points``) and the
 problem. Writing is atomic (temporary file and rename).
 
@@ -36,8 +36,8 @@ import shapely
 import yaml
 from shapely.geometry import Polygon
 
+from visiwalk.errors import MapError
 from visiwalk.maps import geometry
-from visiwalk.maps.errors import MapError
 from visiwalk.maps.model import Landmark, Map, Obstacle, Query, RobotSpec, SensorSpec
 from visiwalk.maps.types import Pose2D
 

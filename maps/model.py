@@ -26,7 +26,7 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from visiwalk.maps import geometry
-from visiwalk.maps.types import Pose2D
+from visiwalk.maps.types import Pose2D, sole_corners
 
 LandmarkKey = int | str
 
@@ -378,20 +378,7 @@ class Map:
     def foot_polygons(self, poses) -> np.ndarray:
         """Sole rectangles at poses ``(n, 3)`` (x, y, yaw) as shapely polygons."""
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
-        half_length, half_width = self.robot.foot_length / 2.0, self.robot.foot_width / 2.0
-        local = np.array(
-            [
-                [half_length, half_width],
-                [-half_length, half_width],
-                [-half_length, -half_width],
-                [half_length, -half_width],
-                [half_length, half_width],
-            ]
-        )
-        cosines, sines = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        corners_x = poses[:, None, 0] + cosines[:, None] * local[:, 0] - sines[:, None] * local[:, 1]
-        corners_y = poses[:, None, 1] + sines[:, None] * local[:, 0] + cosines[:, None] * local[:, 1]
-        return shapely.polygons(np.stack([corners_x, corners_y], axis=-1))
+        return shapely.polygons(sole_corners(poses, self.robot.foot_length, self.robot.foot_width))
 
     def feet_collide(self, poses, backend: str = "shapely") -> np.ndarray:
         """Whether sole rectangles at poses touch an obstacle or leave the bounds.

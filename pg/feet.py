@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from visiwalk.maps.types import sole_corners
 from visiwalk.pg.parameters import WalkingParameters
 
 SIDES = ("left", "right")
@@ -74,25 +75,6 @@ def reachability_halfplanes(parameters: WalkingParameters, side: str) -> tuple[n
     return halfplanes(reachability_vertices(parameters, side))
 
 
-def sole_corners(pose_xy: np.ndarray, yaw: float, half_length: float, half_width: float) -> np.ndarray:
-    """World corners (4, 2) of a rectangle centred at ``pose_xy`` (m) with yaw (rad).
-
-    The one sole-rectangle formula of the project (support regions, the walk
-    and plan plots); counter-clockwise from the front-left corner::
-
-        corner_k = p + R(yaw) (±half_length, ±half_width)
-
-    Args:
-        pose_xy: Centre (x, y), in m.
-        yaw: Heading of the long axis, in rad.
-        half_length: Half extent along the heading, in m.
-        half_width: Half extent across it, in m.
-    """
-    local = np.array([[half_length, half_width], [-half_length, half_width],
-                      [-half_length, -half_width], [half_length, -half_width]])
-    return np.asarray(pose_xy, dtype=float) + local @ rotation(yaw).T
-
-
 @dataclass(frozen=True)
 class SupportRegion:
     """A rectangular CoP region: centre (m), yaw (rad) and half extents (m).
@@ -114,7 +96,7 @@ class SupportRegion:
 
     def corners(self) -> np.ndarray:
         """World corners (4, 2), counter-clockwise."""
-        return sole_corners(np.asarray(self.center), self.yaw, self.half_length, self.half_width)
+        return sole_corners((*self.center, self.yaw), 2.0 * self.half_length, 2.0 * self.half_width)
 
 
 def single_support_region(parameters: WalkingParameters, foot_xy, foot_yaw: float) -> SupportRegion:

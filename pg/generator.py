@@ -5,7 +5,7 @@ the support of the predicted samples, solves the orientation QP (trunk and
 footstep yaws), then the position QP (CoM jerks and footstep positions),
 and applies the first jerks. A failed QP is re-solved once with softened
 constraints (reported in the iteration record); if that fails too,
-:class:`visiwalk.maps.errors.SolverError` is raised.
+:class:`visiwalk.errors.SolverError` is raised.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
-from visiwalk.maps.errors import SolverError
+from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
 from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, other_side, side_sign

@@ -63,7 +63,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 from visiwalk.pg.feet import reachability_halfplanes
 from visiwalk.pg.lipm import PredictionMatrices
 from visiwalk.pg.parameters import WalkingParameters

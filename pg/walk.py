@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from visiwalk.maps.errors import InputError
-from visiwalk.maps.types import Pose2D, bearing, wrap_angle, wrap_angles
+from visiwalk.errors import InputError
+from visiwalk.maps.types import Footstep, Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.pg import mpc
 from visiwalk.pg.feet import rotation
 from visiwalk.pg.generator import IterationRecord, PatternGenerator
@@ -34,25 +34,6 @@ from visiwalk.pg.reference import (
     linearized_heading,
     linearized_velocity_reference,
 )
-
-
-@dataclass(frozen=True)
-class Footstep:
-    """One foot placement.
-
-    Attributes:
-        index: Order of placement (0 and 1 are the initial feet).
-        side: "left" or "right".
-        pose: Foot centre and yaw in the world frame.
-        t_start: Time the foot starts supporting (landing), in s.
-        t_end: Time it lifts off (or the end of the walk), in s.
-    """
-
-    index: int
-    side: str
-    pose: Pose2D
-    t_start: float
-    t_end: float
 
 
 @dataclass(frozen=True)

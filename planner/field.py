@@ -49,11 +49,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 from visiwalk.maps.io import write_atomic
-from visiwalk.maps.types import Pose2D, wrap_angles
+from visiwalk.maps.types import FOV, Pose2D, wrap_angles
 from visiwalk.planner.synthesis import (
-    FOV,
     UNDEFINED_REGION,
     WORDS,
     rotation_locus,

@@ -36,38 +36,14 @@ swing, at ``k·T``; the last two footsteps stay down until the end,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from visiwalk.maps.types import Pose2D
+from visiwalk.maps.types import Footstep, Pose2D
 
 #: Default largest change of heading per step, rad (turning steps of HRP-2
 #: class humanoids stay around 0.3-0.4 rad).
 STEP_YAW_MAX = math.radians(20.0)
-
-
-@dataclass(frozen=True)
-class Footstep:
-    """One footprint of the plan, in the world frame.
-
-    Attributes:
-        index: Position in the sequence (0 and 1 are the initial feet).
-        side: ``"left"`` or ``"right"``.
-        pose: Sole centre and yaw, world frame (m, rad).
-        t_start: Time the foot is on the ground from (landing), s.
-        t_end: Time the foot lifts off (or the end of the plan), s.
-    """
-
-    index: int
-    side: str
-    pose: Pose2D
-    t_start: float
-    t_end: float
-
-    def __post_init__(self) -> None:
-        if self.side not in ("left", "right"):
-            raise ValueError(f"footstep side must be 'left' or 'right', got {self.side!r}")
 
 
 def footprint_reach(foot_length: float, foot_width: float, foot_separation: float) -> float:

@@ -98,17 +98,16 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from visiwalk.maps.errors import NoPathError
-from visiwalk.maps.types import Pose2D, bearing, wrap_angle, wrap_angles
+from visiwalk.errors import NoPathError
+from visiwalk.maps.types import FOV, Footstep, Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.footprints import (
     STEP_YAW_MAX,
-    Footstep,
     footprint_reach,
     footstep_poses,
     footsteps_along,
 )
-from visiwalk.planner.synthesis import FOV, OptimalPath, optimal_path
+from visiwalk.planner.synthesis import OptimalPath, optimal_path
 
 #: Default number of roadmap milestones.
 DEFAULT_ROADMAP_SIZE = 2000

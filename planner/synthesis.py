@@ -53,8 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
-from visiwalk.maps.types import bearing as bearing  # re-exported: bearing(points_xy, heading, landmark_xy)
+from visiwalk.maps.types import FOV, Pose2D, wrap_angle, wrap_angles
 from visiwalk.planner.primitives import Line, Primitive, Rotation, Spiral
 
 #: Words of optimal paths; the index is the region code used by the field.
@@ -66,62 +65,6 @@ _S, _ST, _STTS_ROT, _STTS, _TT, _TTS, _TS, _T, _BEHIND = range(9)
 _S_IN, _T_IN, _T_OUT, _S_OUT = range(4)
 _TOLERANCE = 1e-12
 _NEWTON_ITERATIONS = 60
-
-
-@dataclass(frozen=True)
-class FOV:
-    """Symmetric field of view of the camera.
-
-    Attributes:
-        half_angle: Half aperture ``phi``, in rad, ``0 < phi < pi``. The
-            landmark is visible iff its bearing satisfies ``|alpha| <= phi``.
-
-    """
-
-    half_angle: float
-
-    def __post_init__(self) -> None:
-        half_angle = float(self.half_angle)
-        if not 0.0 < half_angle < math.pi:
-            raise ValueError(f"FOV half angle must be in (0, pi) rad, got {half_angle!r}")
-        object.__setattr__(self, "half_angle", half_angle)
-
-    @classmethod
-    def symmetric(cls, half_angle: float) -> FOV:
-        """FOV with limits ``[-half_angle, +half_angle]`` (radians)."""
-        return cls(half_angle)
-
-    @classmethod
-    def from_limits(cls, lower: float, upper: float) -> FOV:
-        """FOV from the sensor limits ``phi- <= alpha <= phi+`` of the paper's Eq. (1).
-
-        Raises:
-            ValueError: The limits are not symmetric (not supported yet).
-
-        """
-        if not math.isclose(-lower, upper, rel_tol=1e-12, abs_tol=1e-12):
-            raise ValueError(
-                f"asymmetric FOV [{lower}, {upper}] rad is not supported: limits must be -phi, +phi"
-            )
-        return cls(upper)
-
-    @property
-    def spiral_sweep(self) -> float:
-        """``tau = -2 tan(phi) ln(sin(phi))``: polar angle swept by one spiral arm, in rad."""
-        if self.half_angle >= math.pi / 2:
-            return 0.0
-        return -2.0 * math.tan(self.half_angle) * math.log(math.sin(self.half_angle))
-
-    @property
-    def max_sweep(self) -> float:
-        """``Psi_max = 2 phi + 2 tau``: largest polar angle an optimal path sweeps, in rad."""
-        if self.half_angle >= math.pi / 2:
-            return math.pi
-        return 2.0 * self.half_angle + 2.0 * self.spiral_sweep
-
-    def contains(self, bearing: float) -> bool:
-        """Whether a bearing (rad) is inside the FOV (1e-12 rad tolerance)."""
-        return abs(wrap_angle(bearing)) <= self.half_angle + _TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -886,6 +829,6 @@ def rotation_locus(goal, fov: FOV, landmark=(0.0, 0.0), spacing: float = 0.01) -
 
 
 __all__ = [
-    "FOV", "OptimalPath", "Synthesis", "UNDEFINED_REGION", "WORDS", "bearing", "optimal_path",
+    "OptimalPath", "Synthesis", "UNDEFINED_REGION", "WORDS", "optimal_path",
     "rotation_locus", "special_points", "synthesize",
 ]

@@ -10,10 +10,10 @@ from scipy.ndimage import maximum_filter, minimum_filter
 from scipy.spatial import cKDTree
 
 from visiwalk.cli.main import main
-from visiwalk.maps.errors import InputError
-from visiwalk.maps.types import wrap_angles
+from visiwalk.errors import InputError
+from visiwalk.maps.types import FOV, wrap_angles
 from visiwalk.planner.field import LOCUS_REGIONS, HeadingField
-from visiwalk.planner.synthesis import FOV, WORDS, optimal_path, synthesize
+from visiwalk.planner.synthesis import WORDS, optimal_path, synthesize
 
 GOAL = (-3.0, 0.0, 0.4)
 EXTENT = (-6.0, 3.0, -3.5, 3.5)

@@ -12,13 +12,13 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
+from visiwalk.errors import MapError, NoPathError
 from visiwalk.maps import Map, load_map
-from visiwalk.maps.errors import MapError, NoPathError
-from visiwalk.maps.types import Pose2D
+from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner import global_planner
 from visiwalk.planner.footprints import STEP_YAW_MAX, footsteps_along, step_centres
 from visiwalk.planner.global_planner import plan
-from visiwalk.planner.synthesis import FOV, optimal_path
+from visiwalk.planner.synthesis import optimal_path
 
 SMALL_ROADMAP = 400
 LARGE_ROADMAP = 3000

@@ -13,7 +13,8 @@ import yaml
 from conftest import SHIPPED_MAPS
 
 from visiwalk.cli.main import main
-from visiwalk.maps import MapError, load_map, map_schema
+from visiwalk.errors import MapError
+from visiwalk.maps import load_map, map_schema
 
 
 @pytest.mark.parametrize("path", SHIPPED_MAPS, ids=lambda p: p.stem)

@@ -64,10 +64,9 @@ def test_pg_command_checks_outputs_before_work(tmp_path, capsys):
 def test_field_walk_json_and_plot(tmp_path):
     from visiwalk.cli.output import save_figure_atomic
     from visiwalk.cli.pg_plot import walk_figure
-    from visiwalk.maps.types import Pose2D
+    from visiwalk.maps.types import FOV, Pose2D
     from visiwalk.pg.walk import simulate
     from visiwalk.planner.field import HeadingField
-    from visiwalk.planner.synthesis import FOV
 
     field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
                                  landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.05)

@@ -107,11 +107,11 @@ def sole_world():
 @settings(max_examples=40, deadline=None)
 @given(st.floats(-5, 5), st.floats(-5, 5), st.floats(-4, 4))
 def test_sole_corners_match_the_map_foot_polygons(x, y, yaw):
-    from visiwalk.pg.feet import sole_corners
+    from visiwalk.maps.types import sole_corners
 
     world = sole_world()
     half_length, half_width = world.robot.foot_length / 2, world.robot.foot_width / 2
-    corners = sole_corners(np.array([x, y]), yaw, half_length, half_width)
+    corners = sole_corners((x, y, yaw), world.robot.foot_length, world.robot.foot_width)
     polygon = world.foot_polygons(np.array([[x, y, yaw]]))[0]
     assert np.allclose(corners, np.asarray(polygon.exterior.coords)[:4], atol=1e-12)
     assert Polygon(corners).exterior.is_ccw
@@ -132,8 +132,7 @@ def test_plan_and_walk_plots_draw_the_same_soles():
 
     from visiwalk.cli.pg_plot import draw_walk
     from visiwalk.cli.plan_plot import draw_soles
-    from visiwalk.maps.types import Pose2D
-    from visiwalk.pg.feet import sole_corners
+    from visiwalk.maps.types import Pose2D, sole_corners
     from visiwalk.pg.walk import simulate_constant
 
     result = simulate_constant((0.2, 0.0, 0.2), 1.6)
@@ -146,8 +145,7 @@ def test_plan_and_walk_plots_draw_the_same_soles():
     colours = {"left": to_rgb("tab:red"), "right": to_rgb("tab:blue")}
     for step, walk_patch, plan_patch in zip(result.footsteps, walk_soles, plan_soles, strict=True):
         pose: Pose2D = step.pose
-        expected = sole_corners(np.array([pose.x, pose.y]), pose.yaw, PARAMETERS.sole_length / 2,
-                                PARAMETERS.sole_width / 2)
+        expected = sole_corners(pose, PARAMETERS.sole_length, PARAMETERS.sole_width)
         for patch in (walk_patch, plan_patch):
             assert np.allclose(patch.get_xy()[:4], expected, atol=1e-12)
             assert to_rgb(patch.get_facecolor()) == pytest.approx(colours[step.side])

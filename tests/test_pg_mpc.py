@@ -101,7 +101,7 @@ def test_other_solvers_agree(solver, generator):
 
 
 def test_unknown_solver_is_input_error():
-    from visiwalk.maps.errors import InputError
+    from visiwalk.errors import InputError
 
     with pytest.raises(InputError):
         mpc.build_position_qp(PARAMETERS, "gurobi-nope")
@@ -120,7 +120,7 @@ def test_highs_has_a_deterministic_limit():
 
 
 def test_unknown_solver_message_names_the_choices():
-    from visiwalk.maps.errors import InputError
+    from visiwalk.errors import InputError
 
     with pytest.raises(InputError) as caught:
         mpc.build_position_qp(PARAMETERS, "gurobi-nope")

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon
 
-from visiwalk.maps.errors import SolverError
+from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import mpc
 from visiwalk.pg.parameters import WalkingParameters
@@ -192,8 +192,8 @@ def test_solver_failure_is_recovered_or_raised(monkeypatch):
 
 @pytest.fixture(scope="module")
 def paper_field():
+    from visiwalk.maps.types import FOV
     from visiwalk.planner.field import HeadingField
-    from visiwalk.planner.synthesis import FOV
 
     # maps/examples/garcia2013.yaml: landmark (0, 0), start (0.5, 2.5, -1.7), goal (-3, 0), FOV 45 deg.
     return HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
@@ -264,8 +264,8 @@ def test_field_walks_end_at_rest(paper_walk, straight):
 
 
 def test_two_subsegments_switch_and_reach_the_last_goal():
+    from visiwalk.maps.types import FOV
     from visiwalk.planner.field import HeadingField
-    from visiwalk.planner.synthesis import FOV
 
     fov = FOV.symmetric(math.radians(45.0))
     first = HeadingField.compute(goal=(-1.5, 1.5, 0.0), fov=fov, landmark=(0.0, 0.0),
@@ -354,8 +354,8 @@ def test_softening_under_noise_relaxes_only_the_field_of_view(paper_field):
 
 @pytest.fixture(scope="module")
 def nonholonomic_paper_walk():
+    from visiwalk.maps.types import FOV
     from visiwalk.planner.field import HeadingField
-    from visiwalk.planner.synthesis import FOV
 
     # `visiwalk walk maps/examples/garcia2013.yaml --query paper --no-lateral`
     field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),

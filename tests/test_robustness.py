@@ -239,7 +239,7 @@ def test_write_all_atomic_writes_every_file_with_the_usual_mode(tmp_path):
 
 def test_write_all_atomic_touches_nothing_when_one_file_fails(tmp_path):
     from visiwalk.cli.output import write_all_atomic
-    from visiwalk.maps.errors import InputError
+    from visiwalk.errors import InputError
 
     (tmp_path / "keep.json").write_bytes(b"old")
     for failing in (f"{UNWRITABLE}.png", tmp_path / "missing" / "x.png"):
@@ -254,7 +254,7 @@ def test_figure_bytes_follows_the_suffix():
     from matplotlib.figure import Figure
 
     from visiwalk.cli.output import figure_bytes
-    from visiwalk.maps.errors import InputError
+    from visiwalk.errors import InputError
 
     figure = Figure()
     figure.add_subplot().plot([0, 1], [1, 0])
@@ -315,10 +315,7 @@ def _body_frame_bearing(points_xy, heading, landmark_xy):
 
 def test_bearing_matches_the_body_frame_oracle_and_is_shared():
     from visiwalk.maps.types import bearing
-    from visiwalk.pg import orientation
-    from visiwalk.planner import synthesis
 
-    assert synthesis.bearing is bearing and orientation.bearing is bearing
     generator = np.random.default_rng(7)
     points = generator.uniform(-5.0, 5.0, size=(40, 25, 2))
     headings = generator.uniform(-20.0, 20.0, size=(40, 25))

@@ -11,12 +11,11 @@ from hypothesis import strategies as st
 from oracle_lattice import lattice_distances
 from shapely.geometry import LineString, Point
 
+from visiwalk.maps.types import FOV, bearing
 from visiwalk.planner.primitives import Line, Rotation, Spiral
 from visiwalk.planner.synthesis import (
-    FOV,
     WORDS,
     OptimalPath,
-    bearing,
     optimal_path,
     rotation_locus,
     special_points,

@@ -1,12 +1,19 @@
-"""The one exception hierarchy of visiwalk.
+"""The one exception hierarchy of visiwalk (``visiwalk.errors``).
 
-Every error a user can cause or meet derives from :class:`VisiwalkError`. The
-CLI maps :class:`MapError` (and :class:`InputError`) to exit code 2,
-:class:`PlanningError` to exit code 3, and prints ``str(error)`` as one line.
-Anything else escaping is a bug (exit code 1).
+Every error a user can cause or meet derives from :class:`VisiwalkError`::
 
-It lives in ``visiwalk.maps`` because every other package may import ``maps``
-(see ``architecture.md``).
+    VisiwalkError
+    ├── InputError          bad input that is not a map file (a pose, a value, a field file)
+    │   └── MapError        a map file or one of its fields
+    ├── PlanningError       the planner could not produce a plan
+    │   └── NoPathError     no path between start and goal
+    ├── SolverError         a QP of the pattern generator failed even softened
+    └── WholeBodyError      a robot model or profile problem
+
+Each layer raises its own; the library never exits. The command line maps the
+classes to exit codes in :mod:`visiwalk.cli.exit_codes` and prints ``str(error)``
+as one line. This module imports nothing of visiwalk, so every subpackage may
+import it.
 """
 
 from __future__ import annotations
@@ -15,13 +22,9 @@ from __future__ import annotations
 class VisiwalkError(Exception):
     """Base of every error raised on purpose by visiwalk."""
 
-    exit_code: int = 1
-
 
 class InputError(VisiwalkError):
     """Bad user input that is not a map file (a CLI value, a pose, a field file)."""
-
-    exit_code = 2
 
 
 class MapError(InputError):
@@ -43,8 +46,6 @@ class MapError(InputError):
 
 class PlanningError(VisiwalkError):
     """The planner could not produce a plan."""
-
-    exit_code = 3
 
 
 class NoPathError(PlanningError):
@@ -73,8 +74,6 @@ class SolverError(VisiwalkError):
 
     """
 
-    exit_code = 4
-
     def __init__(self, message: str, *, iteration: int = -1, status: str = "", state: str = ""):
         self.iteration = iteration
         self.status = status
@@ -87,3 +86,7 @@ class SolverError(VisiwalkError):
         if state:
             parts.append(f"state {state}")
         super().__init__(", ".join(parts))
+
+
+class WholeBodyError(VisiwalkError):
+    """A robot model or robot profile problem (unknown profile, model that cannot be built)."""

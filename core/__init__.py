@@ -1,0 +1,101 @@
+"""visiwalk: vision-aware reactive walking for humanoid robots.
+
+Walk to a goal among polygonal obstacles while keeping a landmark inside the
+camera's field of view: a global planner over the landmarks' free space, the
+optimal FOV-constrained paths of a differential-drive robot sampled as heading
+fields, and a linear walking MPC driven by them (Garcia et al., Humanoids 2013).
+
+The public API is importable from the package root; each name is loaded on
+first use (PEP 562), so ``import visiwalk.maps`` does not pull in the planner
+or the pattern generator::
+
+    import visiwalk
+    world = visiwalk.load_map("maps/examples/garcia2013.yaml")
+
+Subpackages: :mod:`visiwalk.maps` (map model, file format, free space),
+:mod:`visiwalk.planner` (synthesis, heading fields, global planner),
+:mod:`visiwalk.pg` (walking pattern generator), :mod:`visiwalk.cli` (the
+``visiwalk`` command).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: Version of the package (the one in ``pyproject.toml``).
+__version__ = "0.2.0"
+
+#: Public name -> module that defines it (imported on first access).
+_EXPORTS: dict[str, str] = {
+    "FOV": "visiwalk.maps.types",
+    "Footstep": "visiwalk.maps.types",
+    "GlobalPlan": "visiwalk.planner.global_planner",
+    "HeadingField": "visiwalk.planner.field",
+    "InputError": "visiwalk.errors",
+    "Map": "visiwalk.maps.model",
+    "MapError": "visiwalk.errors",
+    "NoPathError": "visiwalk.errors",
+    "PlanningError": "visiwalk.errors",
+    "Pose2D": "visiwalk.maps.types",
+    "SolverError": "visiwalk.errors",
+    "VisiwalkError": "visiwalk.errors",
+    "WholeBodyError": "visiwalk.errors",
+    "load_map": "visiwalk.maps.io",
+    "optimal_path": "visiwalk.planner.synthesis",
+    "plan": "visiwalk.planner.global_planner",
+    "simulate": "visiwalk.pg.walk",
+}
+
+__all__ = [
+    "FOV",
+    "Footstep",
+    "GlobalPlan",
+    "HeadingField",
+    "InputError",
+    "Map",
+    "MapError",
+    "NoPathError",
+    "PlanningError",
+    "Pose2D",
+    "SolverError",
+    "VisiwalkError",
+    "WholeBodyError",
+    "load_map",
+    "optimal_path",
+    "plan",
+    "simulate",
+    "__version__",
+]
+
+if TYPE_CHECKING:  # static checkers and IDEs see the real objects
+    from visiwalk.errors import (
+        InputError,
+        MapError,
+        NoPathError,
+        PlanningError,
+        SolverError,
+        VisiwalkError,
+        WholeBodyError,
+    )
+    from visiwalk.maps.io import load_map
+    from visiwalk.maps.model import Map
+    from visiwalk.maps.types import FOV, Footstep, Pose2D
+    from visiwalk.pg.walk import simulate
+    from visiwalk.planner.field import HeadingField
+    from visiwalk.planner.global_planner import GlobalPlan, plan
+    from visiwalk.planner.synthesis import optimal_path
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name on first access (PEP 562)."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'visiwalk' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
