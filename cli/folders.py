@@ -12,7 +12,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 
 #: Folders created by this process, outermost created ancestor first.
 _created: list[Path] = []

@@ -222,8 +222,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     configure_logging(args.verbose)
+    from visiwalk.cli import exit_codes
     from visiwalk.cli.folders import keep_created_folders, remove_created_folders
-    from visiwalk.maps.errors import VisiwalkError
+    from visiwalk.errors import VisiwalkError
 
     log = logging.getLogger("visiwalk.cli")
     started = time.perf_counter()
@@ -236,10 +237,10 @@ def main(argv: list[str] | None = None) -> int:
     except VisiwalkError as error:
         remove_created_folders()
         sys.stderr.write(f"visiwalk {args.command}: {_one_line(str(error))}\n")
-        return error.exit_code
+        return exit_codes.exit_code(error)
     except BrokenPipeError:
         _silence_stdout()
-        return 1
+        return exit_codes.INTERNAL_ERROR
     except interrupts.Interrupted:
         raise
     except BaseException:
