@@ -9,6 +9,7 @@ from pathlib import Path
 
 from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
+from visiwalk.maps.io import MAX_MAGNITUDE
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE
 
 #: Largest roadmap accepted on the command line.
@@ -101,12 +102,15 @@ def pose_from_option(values: Sequence[float], option: str) -> Pose2D:
         option: The option's name for the message, e.g. ``"--start"``.
 
     Raises:
-        InputError: One line naming the option when a number is not finite.
+        InputError: One line naming the option when a number is not finite
+            or beyond :data:`visiwalk.maps.io.MAX_MAGNITUDE`.
 
     """
+    shown = " ".join(f"{value:g}" for value in values)
     if not all(math.isfinite(value) for value in values):
-        shown = " ".join(f"{value:g}" for value in values)
         raise InputError(f"{option} values must be finite numbers, got {shown}")
+    if any(abs(value) > MAX_MAGNITUDE for value in values):
+        raise InputError(f"{option} values must be at most {MAX_MAGNITUDE:g} in magnitude, got {shown}")
     return Pose2D(*values)
 
 

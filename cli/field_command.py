@@ -11,6 +11,7 @@ import numpy as np
 
 from visiwalk.cli.output import check_output_path, figure_bytes, write_all_atomic
 from visiwalk.errors import InputError
+from visiwalk.maps.io import MAX_MAGNITUDE
 from visiwalk.maps.types import FOV
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.synthesis import WORDS
@@ -86,6 +87,8 @@ def validated_inputs(args: argparse.Namespace):
         values.extend(args.extent)
     if not all(math.isfinite(value) for value in values):
         raise InputError("all numbers must be finite")
+    if any(abs(value) > MAX_MAGNITUDE for value in values):
+        raise InputError(f"all numbers must be at most {MAX_MAGNITUDE:g} in magnitude (m, degrees)")
     if not 0.0 < args.fov < 180.0:
         raise InputError(f"--fov must be a half angle in (0, 180) degrees, got {args.fov:g}")
     if not args.resolution > 0.0:

@@ -87,13 +87,10 @@ class _VersionAction(argparse.Action):
 
 
 def version() -> str:
-    """The version of the installed ``visiwalk`` distribution (``0+unknown`` from a bare checkout)."""
-    from importlib import metadata
+    """The package version, :data:`visiwalk.__version__`."""
+    import visiwalk
 
-    try:
-        return metadata.version("visiwalk")
-    except metadata.PackageNotFoundError:
-        return "0+unknown"
+    return visiwalk.__version__
 
 
 def requested_command(argv: Sequence[str]) -> str | None:
@@ -174,7 +171,8 @@ def configure_logging(verbosity: int) -> None:
     from rich.logging import RichHandler
 
     level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(max(verbosity, 0), 2)]
-    handler = RichHandler(console=Console(stderr=True), show_path=verbosity >= 2, rich_tracebacks=False,
+    console = Console(stderr=True, width=None if sys.stderr.isatty() else 200)
+    handler = RichHandler(console=console, show_path=verbosity >= 2, rich_tracebacks=False,
                           markup=False, log_time_format="[%X]")
     handler.setFormatter(logging.Formatter("%(name)s: %(message)s"))
     root = logging.getLogger()

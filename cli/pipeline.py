@@ -9,6 +9,7 @@ Each stage consumes the previous stage's value; nothing here does I/O.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -24,6 +25,8 @@ from visiwalk.maps.types import FOV
 from visiwalk.pg.walk import LocalizationNoise, WalkResult, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, GlobalPlan, plan
+
+logger = logging.getLogger(__name__)
 
 #: Default grid step of the heading fields, m.
 FIELD_RESOLUTION = 0.02
@@ -163,10 +166,12 @@ def run_walk(world: Map, start: Pose2D, goal: Pose2D, settings: WalkSettings = W
     report("plan", 0.0)
     global_plan = plan(world, start, goal, seed=settings.seed, roadmap_size=settings.roadmap_size)
     times["plan"] = time.perf_counter() - started
+    logger.info("stage plan: %.2f s", times["plan"])
     report("fields", 0.0)
     started = time.perf_counter()
     fields = heading_fields(world, global_plan, settings)
     times["fields"] = time.perf_counter() - started
+    logger.info("stage fields: %d heading fields, %.2f s", len(fields), times["fields"])
     noise = None
     if settings.noise_xy > 0.0 or settings.noise_yaw > 0.0:
         noise = LocalizationNoise(settings.noise_xy, settings.noise_yaw, settings.seed)
@@ -182,6 +187,8 @@ def run_walk(world: Map, start: Pose2D, goal: Pose2D, settings: WalkSettings = W
         **options,
     )
     times["walk"] = time.perf_counter() - started
+    logger.info("stage walk: %d MPC iterations, %d footsteps, %.2f s", len(result.com) - 1,
+                len(result.footsteps), times["walk"])
     landmarks = np.array([field.landmark for field in fields])
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
     active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)

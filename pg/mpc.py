@@ -200,6 +200,7 @@ def compile_function(function: ca.Function) -> ca.Function:
         directory.mkdir(parents=True, exist_ok=True)
         library = directory / f"{name}.so"
         if not library.exists():
+            logger.info("compiling %s to %s", function.name(), library)
             with tempfile.TemporaryDirectory(dir=directory) as scratch:
                 generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
                 generator.add(function)

@@ -11,6 +11,7 @@ generator alone with a constant robot-frame reference ``(v_x, v_y, ω)``.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -34,6 +35,8 @@ from visiwalk.pg.reference import (
     linearized_heading,
     linearized_velocity_reference,
 )
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -317,6 +320,22 @@ def _goal_of(subsegment_field) -> Pose2D:
     return Pose2D.from_sequence(goal)
 
 
+def _log_iteration(recorder: _Recorder, generator: PatternGenerator, subsegment: int) -> None:
+    """``-vv`` detail of the last MPC iteration: time, mode, CoM, solve times and status."""
+    if not recorder.records:
+        return
+    record = recorder.records[-1]
+    logger.debug(
+        "MPC %d t=%.2f s %s sub-segment %d CoM (%.3f, %.3f) m, QP orientation %.2f ms %s, "
+        "position %.2f ms %s%s, iteration %.2f ms",
+        record.iteration, record.time, record.mode, subsegment, generator.com_x[0], generator.com_y[0],
+        1e3 * record.orientation.solve_time, record.orientation.status,
+        1e3 * record.position.solve_time, record.position.status,
+        " (softened)" if record.position.softened or record.orientation.softened else "",
+        1e3 * record.total_time,
+    )
+
+
 class _Recorder:
     """Accumulates the samples of a walk and builds the :class:`WalkResult`."""
 
@@ -595,6 +614,8 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
             while active < len(goals) - 1 and math.dist(estimate, goals[active].xy) <= subgoal_tolerance:
                 active += 1
                 generator.set_landmark(landmarks[active], half_angles[active])
+                logger.info("walk: sub-goal %d reached at t = %.2f s, next sub-segment %d",
+                            active - 1, generator.iteration * parameters.sampling_period, active)
             distance = math.dist(estimate, goals[active].xy)
             final = active == len(goals) - 1
             if final and distance <= goal_tolerance:
@@ -613,6 +634,8 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
             recorder.add(generator.step(reference, offset, time.perf_counter() - prepared), active)
         if progress is not None:
             progress(min(generator.iteration / max_samples, 1.0))
+        if logger.isEnabledFor(logging.DEBUG):
+            _log_iteration(recorder, generator, active)
         offset = estimate_offset()
     result = recorder.result(solver, {"reached": reached, "subsegments_completed": active + int(reached),
                                       "samples_outside_field": outside})

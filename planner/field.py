@@ -42,8 +42,10 @@ goal is free); the orientation stage aligns the robot with it at the end.
 from __future__ import annotations
 
 import io
+import logging
 import math
 import os
+import time
 import zipfile
 from dataclasses import dataclass
 
@@ -65,6 +67,8 @@ LOCUS_REGIONS: tuple[int, ...] = (WORDS.index("T S"), WORDS.index("T*T"), WORDS.
 MAX_HEADING_JUMP = math.pi / 3
 #: Largest number of grid nodes :meth:`HeadingField.compute` accepts.
 MAX_NODES = 25_000_000
+
+logger = logging.getLogger(__name__)
 _FORMAT_VERSION = 1
 #: First bytes of a ``.npz`` file (a zip archive).
 _NPZ_MAGIC = b"PK\x03\x04"
@@ -210,6 +214,7 @@ class HeadingField:
                 f"grid of {count_x} x {count_y} nodes is too large (max {MAX_NODES}): "
                 "raise the resolution or shrink the extent"
             )
+        started = time.perf_counter()
         x = xmin + resolution * np.arange(count_x)
         y = ymin + resolution * np.arange(count_y)
         grid_x, grid_y = np.meshgrid(x, y)
@@ -231,6 +236,9 @@ class HeadingField:
             near_regions = np.isin(synthesis.region, LOCUS_REGIONS)
         lateral = near_regions & (locus_distance <= 0.5 * lateral_width) & (lateral_width > 0.0)
         lateral_sign = np.where(lateral, synthesis.side, 0).astype(np.int8)
+        logger.info("heading field: goal (%.3f, %.3f), %d x %d nodes at %.3f m, lateral band %d nodes, "
+                    "%.2f s", goal_pose.x, goal_pose.y, count_x, count_y, resolution,
+                    int(np.count_nonzero(lateral)), time.perf_counter() - started)
         return cls(
             x=x,
             y=y,

@@ -91,6 +91,7 @@ which bend around that band, on pieces short enough to fit in ``F_l``.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -108,6 +109,8 @@ from visiwalk.planner.footprints import (
     footsteps_along,
 )
 from visiwalk.planner.synthesis import OptimalPath, optimal_path
+
+logger = logging.getLogger(__name__)
 
 #: Default number of roadmap milestones.
 DEFAULT_ROADMAP_SIZE = 2000
@@ -328,6 +331,13 @@ def plan(
         goal_heading_sees_landmark=solver.sees(last_landmark, goal),
         blind_switches=blind_switches,
     )
+    logger.info(
+        "plan: %d sub-segments (%s), %.3f m, %d footsteps, roadmap %d milestones in %.2f s, depth %d, "
+        "%d optimal paths, %.2f s",
+        len(subsegments), ", ".join(segment.word for segment in subsegments),
+        sum(segment.length for segment in subsegments), len(footprints), stats.roadmap_size,
+        stats.roadmap_time, stats.recursion_depth, stats.optimal_paths, stats.planning_time,
+    )
     return GlobalPlan(
         start=start,
         goal=goal,
@@ -492,7 +502,7 @@ class _Recursion:
         world = self.world
         xmin, ymin, xmax, ymax = world.bounds
         if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
-            return f"{role} ({pose.x:.3f}, {pose.y:.3f}) is outside the map bounds {world.bounds}"
+            return f"{role} ({pose.x:.6g}, {pose.y:.6g}) is outside the map bounds {world.bounds}"
         clearance = float(world.clearance(pose.xy))
         if clearance < world.robot.radius:
             return (

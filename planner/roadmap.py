@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import logging
 import signal
 import threading
 import time
@@ -51,6 +52,8 @@ import shapely
 from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
+
+logger = logging.getLogger(__name__)
 
 #: Default number of nearest neighbours PRM tries to connect a milestone to.
 DEFAULT_NEIGHBORS = 10
@@ -273,6 +276,7 @@ def build_roadmap(
     problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(information))
     planner.setProblemDefinition(problem)
     planner.setup()
+    logger.debug("roadmap: growing %d milestones (%d landmarks)", target, landmark_count)
     with deferred_signals() as interrupted:
         condition = ob.PlannerTerminationCondition(
             lambda: interrupted() or planner.milestoneCount() >= target or supplier.exhausted
@@ -302,6 +306,8 @@ def build_roadmap(
         [shapely.contains_xy(free, vertices[:, 0], vertices[:, 1]) for free in free_spaces]
     ).reshape(vertex_count, landmark_count)
     edge_landmarks = _edge_landmark_masks(vertices, edges, vertex_landmarks, free_spaces)
+    logger.info("roadmap: %d milestones, %d edges, %d motions checked, %.2f s (seed %d)",
+                milestone_count, len(edges), checked, time.perf_counter() - started, seed)
     return Roadmap(
         vertices=vertices,
         edges=edges,
