@@ -56,7 +56,6 @@ from visiwalk.planner.synthesis import (
     FOV,
     UNDEFINED_REGION,
     WORDS,
-    rotation_locus,
     synthesize,
 )
 
@@ -67,6 +66,10 @@ MAX_HEADING_JUMP = math.pi / 3
 #: Largest number of grid nodes :meth:`HeadingField.compute` accepts.
 MAX_NODES = 25_000_000
 _FORMAT_VERSION = 1
+#: Grid nodes evaluated at once (bounds the temporaries of the synthesis and derivatives).
+_BLOCK_NODES = 16_384
+#: Cap on the monotone Newton steps of the spiral distance (about 10 are used).
+_LOCUS_NEWTON_ITERATIONS = 60
 #: First bytes of a ``.npz`` file (a zip archive).
 _NPZ_MAGIC = b"PK\x03\x04"
 
@@ -213,25 +216,39 @@ class HeadingField:
             )
         x = xmin + resolution * np.arange(count_x)
         y = ymin + resolution * np.arange(count_y)
-        grid_x, grid_y = np.meshgrid(x, y)
-        synthesis = synthesize(np.stack([grid_x, grid_y], axis=-1), goal_pose.xy, fov, landmark)
-        label = np.where(
-            synthesis.region >= 0,
-            synthesis.region.astype(np.int16) * 3 + (synthesis.v.astype(np.int16) + 1),
-            -1,
-        )
-        singular = np.hypot(grid_x - landmark[0], grid_y - landmark[1]) < 2.0 * resolution
-        label = np.where(singular, -1, label)
-        dtheta_dx, valid_x = _derivative(synthesis.theta, label, resolution, axis=1)
-        dtheta_dy, valid_y = _derivative(synthesis.theta, label, resolution, axis=0)
-        valid = valid_x & valid_y
-        locus_distance = _locus_distance(grid_x, grid_y, goal_pose, fov, landmark, resolution)
+        shape = (count_y, count_x)
+        theta, v, omega, length = (np.empty(shape) for _ in range(4))
+        region, side = np.empty(shape, dtype=np.int8), np.empty(shape, dtype=np.int8)
+        locus_distance = np.empty(shape)
+        label = np.empty(shape, dtype=np.int16)
+        rows = max(1, _BLOCK_NODES // count_x)
+        for start in range(0, count_y, rows):
+            block = slice(start, min(start + rows, count_y))
+            grid_x, grid_y = np.meshgrid(x, y[block])
+            synthesis = synthesize(np.stack([grid_x, grid_y], axis=-1), goal_pose.xy, fov, landmark)
+            theta[block], v[block], omega[block] = synthesis.theta, synthesis.v, synthesis.omega
+            length[block], region[block], side[block] = synthesis.length, synthesis.region, synthesis.side
+            singular = np.hypot(grid_x - landmark[0], grid_y - landmark[1]) < 2.0 * resolution
+            label[block] = np.where(
+                (synthesis.region >= 0) & ~singular,
+                synthesis.region.astype(np.int16) * 3 + (synthesis.v.astype(np.int16) + 1),
+                -1,
+            )
+            locus_distance[block] = _locus_distance(grid_x, grid_y, goal_pose, fov, landmark)
+            del grid_x, grid_y, synthesis, singular
+        dtheta_dx, valid = _blocked_derivative(theta, label, resolution, axis=1)
+        dtheta_dy, valid_y = _blocked_derivative(theta, label, resolution, axis=0)
+        valid &= valid_y
+        del label, valid_y
+        dtheta_dx[~valid] = 0.0
+        dtheta_dy[~valid] = 0.0
         if fov.half_angle >= math.pi / 2:
-            near_regions = synthesis.region == WORDS.index("S")
+            near_regions = region == WORDS.index("S")
         else:
-            near_regions = np.isin(synthesis.region, LOCUS_REGIONS)
+            near_regions = np.isin(region, LOCUS_REGIONS)
         lateral = near_regions & (locus_distance <= 0.5 * lateral_width) & (lateral_width > 0.0)
-        lateral_sign = np.where(lateral, synthesis.side, 0).astype(np.int8)
+        del near_regions
+        lateral_sign = np.where(lateral, side, 0).astype(np.int8)
         return cls(
             x=x,
             y=y,
@@ -240,15 +257,15 @@ class HeadingField:
             fov=fov,
             resolution=resolution,
             lateral_width=lateral_width,
-            theta=synthesis.theta,
-            dtheta_dx=np.where(valid, dtheta_dx, 0.0),
-            dtheta_dy=np.where(valid, dtheta_dy, 0.0),
+            theta=theta,
+            dtheta_dx=dtheta_dx,
+            dtheta_dy=dtheta_dy,
             derivative_valid=valid,
-            v=synthesis.v,
-            omega=synthesis.omega,
-            length=synthesis.length,
-            region=synthesis.region,
-            side=synthesis.side,
+            v=v,
+            omega=omega,
+            length=length,
+            region=region,
+            side=side,
             locus_distance=locus_distance,
             lateral=lateral,
             lateral_sign=lateral_sign,
@@ -415,6 +432,18 @@ _META_NAMES = ("x", "y", "goal", "landmark", "half_angle", "resolution", "latera
                "format_version")
 
 
+def _blocked_derivative(theta: np.ndarray, label: np.ndarray, step: float, axis: int):
+    """:func:`_derivative` along ``axis`` over blocks of the other axis (bounded temporaries)."""
+    derivative = np.empty(theta.shape)
+    valid = np.empty(theta.shape, dtype=bool)
+    lines = theta.shape[1 - axis]
+    width = max(1, _BLOCK_NODES // theta.shape[axis])
+    for start in range(0, lines, width):
+        block = (slice(None), slice(start, start + width)) if axis == 0 else slice(start, start + width)
+        derivative[block], valid[block] = _derivative(theta[block], label[block], step, axis)
+    return derivative, valid
+
+
 def _derivative(theta: np.ndarray, label: np.ndarray, step: float, axis: int):
     """Derivative of an angle grid along ``axis`` within pieces of equal ``label``.
 
@@ -470,15 +499,99 @@ def _derivative(theta: np.ndarray, label: np.ndarray, step: float, axis: int):
     return np.moveaxis(derivative, -1, axis), np.moveaxis(valid, -1, axis)
 
 
-def _locus_distance(grid_x, grid_y, goal: Pose2D, fov: FOV, landmark, resolution: float):
-    """Distance of every node to the locus of in-place rotations, in m."""
-    from scipy.spatial import cKDTree
+def _locus_distance(x: np.ndarray, y: np.ndarray, goal: Pose2D, fov: FOV, landmark) -> np.ndarray:
+    """Exact distance of points to the locus of in-place rotations, in m (linear time).
 
-    spacing = 0.1 * resolution
-    sides = rotation_locus(goal.xy, fov, landmark, spacing=spacing)
-    tree = cKDTree(np.concatenate(sides))
-    distance, _ = tree.query(np.stack([grid_x.ravel(), grid_y.ravel()], axis=-1))
-    return distance.reshape(grid_x.shape)
+    The locus (:func:`visiwalk.planner.synthesis.rotation_locus`) is symmetric
+    about the line landmark-goal, so every point is folded onto the side
+    ``sigma = +1`` first. There each side is a circle arc (closed form) and,
+    for ``phi < pi/2``, a logarithmic spiral, whose one possible interior
+    nearest point is the root of a concave function found by monotone Newton
+    steps. Derivation: ``docs/locus-distance.md``.
+
+    Args:
+        x: Point x coordinates (any shape), in m.
+        y: Point y coordinates (same shape), in m.
+        goal: Goal pose (its yaw is ignored).
+        fov: Field of view.
+        landmark: Landmark (x, y), in m.
+
+    Returns:
+        Distances, same shape as ``x``.
+    """
+    lx, ly = float(landmark[0]), float(landmark[1])
+    gx, gy = goal.x - lx, goal.y - ly
+    b = math.hypot(gx, gy)
+    cos_p, sin_p = gx / b, gy / b
+    dx, dy = np.asarray(x, dtype=float) - lx, np.asarray(y, dtype=float) - ly
+    u = dx * cos_p + dy * sin_p
+    w = -np.abs(dy * cos_p - dx * sin_p)
+    del dx, dy
+    phi = fov.half_angle
+    if phi >= math.pi / 2:
+        # Lower half of the circle of diameter landmark-goal: every folded point faces it.
+        return np.abs(np.hypot(u - 0.5 * b, w) - 0.5 * b)
+    sin_phi, cos_phi = math.sin(phi), math.cos(phi)
+    cot = cos_phi / sin_phi
+    tau = fov.spiral_sweep
+    # Arc: centre R e^{i(pi/2 - tau - phi)}, radius R, angles [a0, a0 + 2 phi] about the centre.
+    radius = 0.5 * b * sin_phi
+    centre_angle = 0.5 * math.pi - tau - phi
+    cu, cw = radius * math.cos(centre_angle), radius * math.sin(centre_angle)
+    a0 = -0.5 * math.pi - tau - phi
+    relative = np.remainder(np.arctan2(w - cw, u - cu) - a0, 2.0 * math.pi)
+    cusp_u, cusp_w = b * sin_phi**2 * math.cos(tau), -b * sin_phi**2 * math.sin(tau)
+    to_cusp = np.hypot(u - cusp_u, w - cusp_w)
+    to_goal = np.hypot(u - b, w)
+    distance = np.where(relative <= 2.0 * phi, np.abs(np.hypot(u - cu, w - cw) - radius),
+                        np.minimum(np.hypot(u, w), to_cusp))
+    del relative
+    np.minimum(distance, to_cusp, out=distance)
+    np.minimum(distance, to_goal, out=distance)
+    del to_cusp, to_goal
+    # Spiral b e^{(cot + i) s}, s in [-tau, 0]. With the point at r e^{i theta},
+    # d/ds |point - spiral|^2 has the sign of -g(s), g = r cos(theta - s - phi) - b cos(phi) e^{cot s}:
+    # g is concave where the cosine is positive (one interval J), so the nearest interior point is
+    # the decreasing root of g in J, reached monotonically by Newton steps from J's right end.
+    r = np.hypot(u, w)
+    theta = np.arctan2(w, u)
+    centre = theta - phi
+    centre = centre + 2.0 * math.pi * np.rint((-0.5 * tau - centre) / (2.0 * math.pi))
+    low = np.maximum(-tau, centre - 0.5 * math.pi)
+    s = np.minimum(0.0, centre + 0.5 * math.pi)
+    del centre
+    scale = b * cos_phi
+    index = np.flatnonzero(low < s)
+    r, theta, low, s = r.ravel()[index], theta.ravel()[index], low.ravel()[index], s.ravel()[index]
+    for _ in range(_LOCUS_NEWTON_ITERATIONS):
+        angle = theta - s - phi
+        exponential = scale * np.exp(cot * s)
+        g = r * np.cos(angle) - exponential
+        slope = r * np.sin(angle) - cot * exponential
+        # slope >= 0 or s < low: no root in J. g >= 0: converged (or, at the first step, the
+        # spiral end s = 0 is nearest; adding it again is harmless).
+        keep = (slope < 0.0) & (s >= low)
+        step = np.where(keep & (g < 0.0), g / np.where(keep, slope, -1.0), 0.0)
+        converged = keep & (np.abs(step) <= 1e-12 * (1.0 + np.abs(s)))
+        finished = converged | ~keep
+        if finished.any():
+            done = index[converged]
+            point = b * np.exp((cot + 1j) * s[converged])
+            flat = distance.reshape(-1)
+            flat[done] = np.minimum(flat[done], np.hypot(u.ravel()[done] - point.real,
+                                                         w.ravel()[done] - point.imag))
+            alive = ~finished
+            index, r, theta, low, s, step = (
+                index[alive], r[alive], theta[alive], low[alive], s[alive], step[alive])
+        if index.size == 0:
+            break
+        s = s - step
+    if index.size:
+        point = b * np.exp((cot + 1j) * s)
+        flat = distance.reshape(-1)
+        flat[index] = np.minimum(flat[index], np.hypot(u.ravel()[index] - point.real,
+                                                       w.ravel()[index] - point.imag))
+    return distance
 
 
 __all__ = ["HeadingField", "Linearization", "LOCUS_REGIONS", "UNDEFINED_REGION"]
