@@ -141,7 +141,8 @@ class HeadingField:
         region: Word index in :data:`visiwalk.planner.synthesis.WORDS`
             (int8; -1 at the landmark and the goal).
         side: Turning direction ``sigma`` of the optimal path (int8).
-        locus_distance: Distance to the locus of in-place rotations, m.
+        locus_distance: Exact distance to the locus of in-place rotations, m
+            (closed form, see ``docs/locus-distance.md``).
         lateral: Cells of the lateral band (bool).
         lateral_sign: ``eps`` in the band, 0 elsewhere (int8).
     """
