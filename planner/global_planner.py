@@ -42,7 +42,11 @@ the FOV of the landmarks involved.
 Landmark switches (``landmark_switch``). With ``"fov"``, the roadmap path may
 change landmark only at a vertex where one heading sees both landmarks
 (their directions are at most 2 phi apart), so some landmark is in view at
-every instant. With ``"rotate"`` (default), it may change at any vertex in
+every instant: the roadmap search never chains two switches at one vertex
+(a -> c -> b would pass from a to b where only c was checked against each),
+and the landmarks a split point allows are pairwise coviewable there, so two
+sub-segments meeting at a sub-goal always share a heading that sees both
+(:attr:`PlanStats.blind_switches` is 0). With ``"rotate"`` (default), it may change at any vertex in
 both free spaces; where no heading sees both, the robot turns in place from
 one landmark to the other and sight is lost during that turn. Such
 sub-goals are counted in :attr:`PlanStats.blind_switches`. (Two landmarks
@@ -545,6 +549,22 @@ class _Recursion:
         gap = wrap_angle(self.direction(first, xy) - self.direction(second, xy))
         return abs(gap) <= 2.0 * self.phi * (1.0 - HEADING_MARGIN)
 
+    def coviewable_subset(self, xy, required: list[int], candidates: list[int]) -> list[int]:
+        """``required`` plus the candidates coviewable at ``xy`` with every one kept.
+
+        Any two landmarks of the result are at most 2 phi apart seen from
+        ``xy`` (the test of :meth:`coviewable`), so the two halves meeting at
+        a split point never hand the robot from one landmark to another that
+        no heading sees together with it. ``required`` (the labels of the
+        roadmap path at the point) is coviewable by construction of the
+        ``"fov"`` switches.
+        """
+        kept = list(required)
+        for index in candidates:
+            if index not in kept and all(self.coviewable(xy, index, other) for other in kept):
+                kept.append(index)
+        return kept
+
     def chain(self, start: Pose2D, goal: Pose2D, pieces) -> tuple[list[SubSegment], int]:
         """Sub-segments with their poses: yaws at sub-goals from the arrival headings.
 
@@ -644,12 +664,11 @@ class _Recursion:
             viewed = labels_here[1:]  # "rotate" policy: a blind switch, look ahead
         heading = self.split_heading(point, tangent, viewed)
         middle = Pose2D(point[0], point[1], heading)
-        middle_allowed = [
-            index for index in self.free_landmarks(point) if self.sees(index, middle)
-        ]
-        for label in labels_here:
-            if label not in middle_allowed:
-                middle_allowed.append(label)
+        seen = [index for index in self.free_landmarks(point) if self.sees(index, middle)]
+        if self.switch == "fov":
+            middle_allowed = self.coviewable_subset(point, labels_here, seen)
+        else:
+            middle_allowed = seen + [label for label in labels_here if label not in seen]
         first = self.solve(p, p_allowed, middle, middle_allowed, left, depth)
         second = self.solve(middle, middle_allowed, q, q_allowed, right, depth)
         return first + second

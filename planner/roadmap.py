@@ -363,11 +363,18 @@ def shortest_labelled_path(
 ) -> LabelledPath | None:
     """Dijkstra on the landmark-layered roadmap graph.
 
-    Nodes are pairs (vertex v, landmark l) with v in ``F_l``; an edge (u, v)
-    valid for l joins (u, l) and (v, l) with its length; a switch (v, a, b)
-    joins (v, a) and (v, b) with cost :data:`SWITCH_COST`. The start and the
-    goal are extra nodes joined through their attachments (and directly if
-    ``direct_landmarks`` says the segment start-goal is valid for some l).
+    Nodes are pairs (vertex v, landmark l) with v in ``F_l``, in two layers:
+    ``N(v, l)`` (travelling with l at v) and ``S(v, l)`` (just switched to l
+    at v). An edge (u, v) valid for l leads from ``N(u, l)`` and ``S(u, l)``
+    to ``N(v, l)`` (and back) with its length; a switch (v, a, b) leads from
+    ``N(v, a)`` to ``S(v, b)`` and from ``N(v, b)`` to ``S(v, a)`` with cost
+    :data:`SWITCH_COST`. A switched node can only be left by an edge (or to
+    the goal), so a path never chains two switches at one vertex: a -> c -> b
+    at v would hand the robot from a to b where only c was checked against
+    both (with the ``"fov"`` policy a and b may be more than 2 phi apart
+    there). The start and the goal are extra nodes joined through their
+    attachments (and directly if ``direct_landmarks`` says the segment
+    start-goal is valid for some l).
 
     Args:
         roadmap: The roadmap.
@@ -387,7 +394,8 @@ def shortest_labelled_path(
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     vertex_count, landmark_count = roadmap.size, roadmap.landmark_count
-    start_node = landmark_count * vertex_count
+    layer = landmark_count * vertex_count  # offset of the switched layer S
+    start_node = 2 * layer
     goal_node = start_node + 1
     rows: list[np.ndarray] = []
     columns: list[np.ndarray] = []
@@ -395,20 +403,27 @@ def shortest_labelled_path(
     for landmark in range(landmark_count):
         mask = roadmap.edge_landmarks[:, landmark]
         offset = landmark * vertex_count
-        rows.append(roadmap.edges[mask, 0] + offset)
-        columns.append(roadmap.edges[mask, 1] + offset)
-        weights.append(roadmap.edge_lengths[mask])
+        first, second = roadmap.edges[mask, 0] + offset, roadmap.edges[mask, 1] + offset
+        lengths = roadmap.edge_lengths[mask]
+        for source, target in ((first, second), (second, first)):
+            rows += [source, source + layer]
+            columns += [target, target]
+            weights += [lengths, lengths]
     if switches is not None and len(switches):
         switches = np.asarray(switches, dtype=np.int64)
-        rows.append(switches[:, 1] * vertex_count + switches[:, 0])
-        columns.append(switches[:, 2] * vertex_count + switches[:, 0])
-        weights.append(np.full(len(switches), SWITCH_COST))
+        a_nodes = switches[:, 1] * vertex_count + switches[:, 0]
+        b_nodes = switches[:, 2] * vertex_count + switches[:, 0]
+        rows += [a_nodes, b_nodes]
+        columns += [b_nodes + layer, a_nodes + layer]
+        weights += [np.full(len(switches), SWITCH_COST)] * 2
     rows.append(np.full(len(start_links), start_node))
     columns.append(start_links.landmarks * vertex_count + start_links.vertices)
     weights.append(np.maximum(start_links.lengths, SWITCH_COST))
-    rows.append(goal_links.landmarks * vertex_count + goal_links.vertices)
-    columns.append(np.full(len(goal_links), goal_node))
-    weights.append(np.maximum(goal_links.lengths, SWITCH_COST))
+    goal_sources = goal_links.landmarks * vertex_count + goal_links.vertices
+    goal_weights = np.maximum(goal_links.lengths, SWITCH_COST)
+    rows += [goal_sources, goal_sources + layer]
+    columns += [np.full(len(goal_links), goal_node)] * 2
+    weights += [goal_weights, goal_weights]
     direct_length = float(np.hypot(*(goal - start)))
     direct = list(direct_landmarks)
     if direct:
@@ -421,7 +436,7 @@ def shortest_labelled_path(
         shape=(node_count, node_count),
     ).tocsr()
     distances, predecessors = csgraph.dijkstra(
-        graph, directed=False, indices=start_node, return_predecessors=True
+        graph, directed=True, indices=start_node, return_predecessors=True
     )
     if not np.isfinite(distances[goal_node]):
         return None
@@ -431,7 +446,7 @@ def shortest_labelled_path(
     chain.reverse()
     if len(chain) == 2:
         return LabelledPath(np.array([start, goal]), np.array([direct[0]]), direct_length)
-    inner = np.array(chain[1:-1])
+    inner = np.array(chain[1:-1]) % layer
     inner_vertices, inner_landmarks = inner % vertex_count, inner // vertex_count
     points = [start]
     labels = [int(inner_landmarks[0])]
