@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from random_maps import random_scene
 
+from visiwalk.errors import NoPathError
 from visiwalk.maps import Map
-from visiwalk.maps.errors import NoPathError
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner.global_planner import plan
 
