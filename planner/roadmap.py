@@ -372,9 +372,13 @@ def shortest_labelled_path(
     the goal), so a path never chains two switches at one vertex: a -> c -> b
     at v would hand the robot from a to b where only c was checked against
     both (with the ``"fov"`` policy a and b may be more than 2 phi apart
-    there). The start and the goal are extra nodes joined through their
-    attachments (and directly if ``direct_landmarks`` says the segment
-    start-goal is valid for some l).
+    there). When the switches are transitive at every vertex (a -> c and
+    c -> b allowed imply a -> b allowed, e.g. every pair, as with the
+    ``"rotate"`` policy), a chain costs more than the direct switch and is
+    never chosen: the graph then has the one layer N, undirected. The start
+    and the goal are extra nodes joined through their attachments (and
+    directly if ``direct_landmarks`` says the segment start-goal is valid
+    for some l).
 
     Args:
         roadmap: The roadmap.
@@ -394,8 +398,10 @@ def shortest_labelled_path(
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
     vertex_count, landmark_count = roadmap.size, roadmap.landmark_count
+    switches = np.zeros((0, 3), np.int64) if switches is None else np.asarray(switches, np.int64)
+    layered = not _switches_transitive(switches)
     layer = landmark_count * vertex_count  # offset of the switched layer S
-    start_node = 2 * layer
+    start_node = 2 * layer if layered else layer
     goal_node = start_node + 1
     rows: list[np.ndarray] = []
     columns: list[np.ndarray] = []
@@ -405,25 +411,35 @@ def shortest_labelled_path(
         offset = landmark * vertex_count
         first, second = roadmap.edges[mask, 0] + offset, roadmap.edges[mask, 1] + offset
         lengths = roadmap.edge_lengths[mask]
+        if not layered:
+            rows.append(first)
+            columns.append(second)
+            weights.append(lengths)
+            continue
         for source, target in ((first, second), (second, first)):
             rows += [source, source + layer]
             columns += [target, target]
             weights += [lengths, lengths]
-    if switches is not None and len(switches):
-        switches = np.asarray(switches, dtype=np.int64)
+    if len(switches):
         a_nodes = switches[:, 1] * vertex_count + switches[:, 0]
         b_nodes = switches[:, 2] * vertex_count + switches[:, 0]
-        rows += [a_nodes, b_nodes]
-        columns += [b_nodes + layer, a_nodes + layer]
-        weights += [np.full(len(switches), SWITCH_COST)] * 2
+        if layered:
+            rows += [a_nodes, b_nodes]
+            columns += [b_nodes + layer, a_nodes + layer]
+            weights += [np.full(len(switches), SWITCH_COST)] * 2
+        else:
+            rows.append(a_nodes)
+            columns.append(b_nodes)
+            weights.append(np.full(len(switches), SWITCH_COST))
     rows.append(np.full(len(start_links), start_node))
     columns.append(start_links.landmarks * vertex_count + start_links.vertices)
     weights.append(np.maximum(start_links.lengths, SWITCH_COST))
     goal_sources = goal_links.landmarks * vertex_count + goal_links.vertices
     goal_weights = np.maximum(goal_links.lengths, SWITCH_COST)
-    rows += [goal_sources, goal_sources + layer]
-    columns += [np.full(len(goal_links), goal_node)] * 2
-    weights += [goal_weights, goal_weights]
+    for sources in (goal_sources, goal_sources + layer) if layered else (goal_sources,):
+        rows.append(sources)
+        columns.append(np.full(len(goal_links), goal_node))
+        weights.append(goal_weights)
     direct_length = float(np.hypot(*(goal - start)))
     direct = list(direct_landmarks)
     if direct:
@@ -436,7 +452,7 @@ def shortest_labelled_path(
         shape=(node_count, node_count),
     ).tocsr()
     distances, predecessors = csgraph.dijkstra(
-        graph, directed=True, indices=start_node, return_predecessors=True
+        graph, directed=layered, indices=start_node, return_predecessors=True
     )
     if not np.isfinite(distances[goal_node]):
         return None
@@ -464,6 +480,17 @@ def shortest_labelled_path(
 
 
 # ----------------------------------------------------------------- internals
+def _switches_transitive(switches: np.ndarray) -> bool:
+    """Whether at every vertex the switch pairs join all its switchable landmarks."""
+    if not len(switches):
+        return True
+    pairs = np.unique(np.column_stack([switches[:, 0], np.sort(switches[:, 1:], axis=1)]), axis=0)
+    _, pair_counts = np.unique(pairs[:, 0], return_counts=True)
+    ends = np.unique(np.concatenate([pairs[:, [0, 1]], pairs[:, [0, 2]]]), axis=0)
+    _, end_counts = np.unique(ends[:, 0], return_counts=True)
+    return bool(np.all(pair_counts == end_counts * (end_counts - 1) // 2))
+
+
 def _links(roadmap, point, candidates, free_spaces, landmarks) -> Attachment:
     found_vertices, found_landmarks, found_lengths = [], [], []
     if len(candidates) == 0:
