@@ -224,6 +224,35 @@ class PatternGenerator:
         steps, _ = self.timeline.phase(self.iteration)
         return self.known[steps[1] if steps[1] != NO_STEP else steps[0]][2]
 
+    # ------------------------------------------------------------------ process noise
+
+    def landed_step(self) -> int | None:
+        """The step that touched down at the current sample, None if none did."""
+        steps, _ = self.timeline.phase(self.iteration)
+        step = steps[1] if steps[1] != NO_STEP else steps[0]
+        if step >= 1 and self.timeline.landing_sample(step) == self.iteration:
+            return step
+        return None
+
+    def displace(self, dx: float, dy: float, dyaw: float = 0.0, from_step: int | None = None) -> None:
+        """Move the true robot (process noise): the CoM by ``(dx, dy)`` m, the trunk by ``dyaw`` rad.
+
+        With ``from_step``, footstep ``from_step`` and every known or planned
+        footstep after it move too (translated, and turned by ``dyaw`` about
+        their own centres): the robot slid on the floor as a whole. Velocities
+        and accelerations are kept.
+        """
+        self.com_x[0] += dx
+        self.com_y[0] += dy
+        self.trunk[0] += dyaw
+        self.predicted_xy += (dx, dy)
+        if from_step is None:
+            return
+        for steps in (self.known, self.last_slots):
+            for step, (x, y, yaw) in list(steps.items()):
+                if step >= from_step:
+                    steps[step] = (x + dx, y + dy, yaw + dyaw)
+
     # ------------------------------------------------------------------ iteration
 
     def _freeze(self) -> None:

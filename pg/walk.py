@@ -24,6 +24,7 @@ from visiwalk.pg import mpc
 from visiwalk.pg.feet import rotation
 from visiwalk.pg.generator import IterationRecord, PatternGenerator
 from visiwalk.pg.lipm import integrate
+from visiwalk.pg.noise import NoiseModel, NoiseProcess
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.reference import (
     FieldGuidance,
@@ -72,6 +73,10 @@ class LocalizationNoise:
     def __post_init__(self) -> None:
         if not (self.sigma_xy >= 0.0 and self.sigma_yaw >= 0.0):
             raise InputError("localisation noise standard deviations must be >= 0")
+
+    def model(self) -> NoiseModel:
+        """The same noise as a :class:`visiwalk.pg.noise.NoiseModel` (the ``tick`` model)."""
+        return NoiseModel.tick(self.sigma_xy, self.sigma_yaw, self.seed)
 
 
 @dataclass(frozen=True)
@@ -336,6 +341,24 @@ def _goal_of(subsegment_field) -> Pose2D:
     return Pose2D.from_sequence(goal)
 
 
+def _perturb_truth(generator: PatternGenerator, process: NoiseProcess | None) -> tuple[bool, bool]:
+    """Apply this tick's process noise while walking (none once the stop is requested).
+
+    Returns:
+        ``(landed, moved)``: whether a foot touched down at this sample and
+        whether the true robot was moved.
+    """
+    if process is None:
+        return False, False
+    landed = generator.landed_step()
+    if generator.stopping:
+        return landed is not None, False
+    move = process.perturb_truth(landed is not None)
+    if move is not None:
+        generator.displace(move.dx, move.dy, move.dyaw, landed if move.feet else None)
+    return landed is not None, move is not None
+
+
 class _Recorder:
     """Accumulates the samples of a walk and builds the :class:`WalkResult`."""
 
@@ -355,6 +378,10 @@ class _Recorder:
         self.states.append(self._state())
         self.records.append(record)
         self.subsegments.append(subsegment)
+
+    def refresh(self) -> None:
+        """Re-record the current sample (the true state was moved by process noise)."""
+        self.states[-1] = self._state()
 
     def result(self, solver: str, extra_metrics: dict) -> WalkResult:
         g = self.generator
@@ -508,7 +535,7 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
              parameters: WalkingParameters | None = None, solver: str = mpc.DEFAULT_SOLVER,
              goal_tolerance: float = 0.05, subgoal_tolerance: float = 0.2,
              approach_radius: float = 0.5,
-             noise: LocalizationNoise | None = None, max_duration: float = 120.0,
+             noise: NoiseModel | LocalizationNoise | None = None, max_duration: float = 120.0,
              compiled: bool = True, progress: Callable[[float], None] | None = None) -> WalkResult:
     """Walk through sub-segment heading fields to the last sub-goal (paper Sec. III-C, IV, V).
 
@@ -531,8 +558,11 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         approach_radius: Within this distance (m) of the final goal the field is
             replaced by the approach reference ``(speed / approach_radius) (goal − c)``
             (see :class:`ApproachReference`); 0 disables it.
-        noise: Localisation noise on the estimate used by the references, the
-            FOV bounds and the sub-goal tests; None for perfect localisation.
+        noise: Noise of the loop (:mod:`visiwalk.pg.noise`): measurement noise
+            on the estimate used by the references, the FOV bounds and the
+            sub-goal tests, and process noise that moves the true robot while
+            it walks (not once the stop is requested); a
+            :class:`LocalizationNoise` is the ``tick`` model; None: none.
         max_duration: Give up (stop where the robot is) after this time, in s.
         compiled: Compile the QP data functions (cached on disk; needs a C compiler).
         progress: Called with the fraction of ``max_duration`` done.
@@ -556,13 +586,12 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
     half_angles = _per_field(fov, fields, "fov", _fov_half_angle)
     if not _inside(fields[0], start.x, start.y):
         raise InputError(f"start ({start.x:g}, {start.y:g}) lies outside the first heading field")
-    rng = np.random.default_rng(noise.seed if noise is not None else 0)
+    if isinstance(noise, LocalizationNoise):
+        noise = noise.model()
+    process = None if noise is None else noise.start(parameters.sampling_period)
 
-    def estimate_offset() -> np.ndarray:
-        if noise is None:
-            return np.zeros(3)
-        return np.array([rng.normal(0.0, noise.sigma_xy), rng.normal(0.0, noise.sigma_xy),
-                         rng.normal(0.0, noise.sigma_yaw)])
+    def estimate_offset(landed: bool = False) -> np.ndarray:
+        return np.zeros(3) if process is None else process.estimate(landed)
 
     centers = []
     for index, subsegment_field in enumerate(fields):
@@ -632,7 +661,10 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
             recorder.add(generator.step(reference, offset, time.perf_counter() - prepared), active)
         if progress is not None:
             progress(min(generator.iteration / max_samples, 1.0))
-        offset = estimate_offset()
+        landed, moved = _perturb_truth(generator, process)
+        if moved:
+            recorder.refresh()
+        offset = estimate_offset(landed)
     result = recorder.result(solver, {"reached": reached, "subsegments_completed": active + int(reached),
                                       "samples_outside_field": outside})
     sample_subsegment = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0)
