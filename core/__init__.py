@@ -1,0 +1,1 @@
+"""visiwalk: vision-aware reactive walking for humanoid robots (root package)."""

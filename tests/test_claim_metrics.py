@@ -1,0 +1,168 @@
+"""Claim metrics on synthetic walks: each detects what it names, ignores the sway, thresholds both sides."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from visiwalk import claim_metrics as cm
+
+T = 0.1
+STEP = 0.8  # s, one step; the sway has the period of a stride (two steps)
+
+
+def walk(duration=30.0, speed=0.2, yaw_rate=None, sway=0.05, yaw_sway=0.03):
+    """A straight walk along x with lateral CoM sway and trunk yaw sway; yaw_rate(t) turns the trunk."""
+    t = np.arange(0.0, duration + T / 2, T)
+    phase = np.sin(2 * math.pi * t / (2 * STEP))
+    rate = np.zeros_like(t) if yaw_rate is None else np.array([yaw_rate(v) for v in t])
+    yaw = np.concatenate([[0.0], np.cumsum(rate[:-1] * T)]) + yaw_sway * phase
+    speeds = np.array([speed(v) if callable(speed) else speed for v in t])
+    x = np.concatenate([[0.0], np.cumsum(speeds[:-1] * T)])
+    com = np.column_stack([t, x, sway * phase])
+    trunk = np.column_stack([t, (yaw + math.pi) % (2 * math.pi) - math.pi])
+    return com, trunk
+
+
+def test_sway_alone_is_no_rotation_no_turn_back_and_low_rate():
+    com, trunk = walk()
+    assert cm.stride_rotations(com, trunk) == (0, 0.0)
+    assert cm.turn_backs(trunk) == 0
+    stats = cm.yaw_rate_statistics(trunk, 0.5)
+    assert stats["time_yaw_rate_high_s"] == 0.0 and stats["fraction_at_yaw_rate_limit"] == 0.0
+
+
+def test_a_turn_on_the_spot_is_one_episode_with_its_yaw():
+    # walk, stop (still swaying) and turn 1.2 rad in 4 s, walk again
+    def speed(t):
+        return 0.0 if 10.0 <= t < 14.0 else 0.2
+
+    def rate(t):
+        return 0.3 if 10.0 <= t < 14.0 else 0.0
+
+    com, trunk = walk(speed=speed, yaw_rate=rate)
+    episodes, yaw = cm.stride_rotations(com, trunk)
+    assert episodes == 1
+    assert 1.1 <= yaw <= 1.5  # 1.2 rad turned plus the sway travel of the episode's windows
+    # outside the span: not counted
+    assert cm.stride_rotations(com, trunk, span=(15.0, 30.0)) == (0, 0.0)
+
+
+@pytest.mark.parametrize("window_turn, expected", [(0.19, 0), (0.21, 1)])
+def test_rotation_threshold_both_sides(window_turn, expected):
+    rate = window_turn / cm.STRIDE_S
+    com, trunk = walk(speed=0.0, yaw_rate=lambda t: rate if 5.0 <= t < 15.0 else 0.0, yaw_sway=0.0)
+    assert cm.stride_rotations(com, trunk)[0] == expected
+
+
+@pytest.mark.parametrize("speed, expected", [(0.2, 0), (0.05, 1)])
+def test_a_wide_arc_is_walking_a_tight_one_is_turning(speed, expected):
+    # 0.2 rad/s: over a stride 0.32 rad; 0.2 m/s moves 0.32 m (> 0.5 m/rad * 0.32), 0.05 m/s 0.08 m
+    com, trunk = walk(speed=speed, yaw_rate=lambda t: 0.2 if 5.0 <= t < 15.0 else 0.0)
+    assert cm.stride_rotations(com, trunk)[0] == expected
+
+
+@pytest.mark.parametrize("amplitude, expected", [(0.06, 0), (0.09, 3)])
+def test_turn_backs_with_hysteresis(amplitude, expected):
+    # yaw zig-zag of peak-to-peak 2 * amplitude (0.12 < 0.15 < 0.18), period 4 s, 10 s of it:
+    # extrema at 1, 3, 5, 7, 9 s; the first swing down sets the direction, three reversals follow
+    t = np.arange(0.0, 10.0 + T / 2, T)
+    yaw = amplitude * np.sin(2 * math.pi * t / 4.0)
+    trunk = np.column_stack([t, yaw])
+    assert cm.turn_backs(trunk) == expected
+
+
+def test_turn_backs_ignore_a_steady_turn_with_sway():
+    com, trunk = walk(yaw_rate=lambda t: 0.1)
+    assert cm.turn_backs(trunk) == 0
+
+
+@pytest.mark.parametrize("rate, high", [(0.29, 0.0), (0.31, 2.0)])
+def test_time_above_the_yaw_rate_threshold_both_sides(rate, high):
+    com, trunk = walk(yaw_rate=lambda t: rate if 5.0 <= t < 7.0 else 0.0, yaw_sway=0.0)
+    stats = cm.yaw_rate_statistics(trunk, 0.5)
+    assert stats["time_yaw_rate_high_s"] == pytest.approx(high, abs=1e-9)
+    assert stats["fraction_at_yaw_rate_limit"] == 0.0
+
+
+def test_fraction_at_the_rate_limit_and_percentiles():
+    com, trunk = walk(duration=20.0, yaw_rate=lambda t: 0.5 if t < 4.0 else 0.0, yaw_sway=0.0)
+    stats = cm.yaw_rate_statistics(trunk, 0.5)
+    assert stats["fraction_at_yaw_rate_limit"] == pytest.approx(40 / 200)
+    assert stats["yaw_rate_p99_rad_s"] == pytest.approx(0.5)
+    assert stats["yaw_rate_p95_rad_s"] == pytest.approx(0.5)
+
+
+def test_yaw_travel_split_by_the_locus():
+    t = np.arange(0.0, 10.0 + T / 2, T)
+    trunk = np.column_stack([t, 0.1 * t])  # 1 rad in 10 s
+    distance = np.column_stack([t, np.where(t < 3.0, 0.2, 1.0)])
+    near, away = cm.yaw_travel_by_locus(trunk, distance)
+    assert near == pytest.approx(0.3) and away == pytest.approx(0.7)
+
+
+@pytest.mark.parametrize("jump_deg, expected", [(59.0, 0), (61.0, 1)])
+def test_reference_jumps_both_sides(jump_deg, expected):
+    t = np.arange(0.0, 5.0 + T / 2, T)
+    reference = np.column_stack([t, np.where(t < 2.0, 0.0, math.radians(jump_deg))])
+    stats = cm.reference_statistics(reference, np.column_stack([t, reference[:, 1]]))
+    assert stats["reference_jumps"] == expected
+
+
+def test_reference_jump_across_the_wrap_is_its_true_size():
+    t = np.arange(0.0, 2.0, T)
+    reference = np.column_stack([t, np.where(t < 1.0, math.pi - 0.1, -math.pi + 0.1)])
+    assert cm.reference_statistics(reference, np.column_stack([t, reference[:, 1]]))["reference_jumps"] == 0
+
+
+@pytest.mark.parametrize("error_deg, high", [(29.0, 0.0), (31.0, 1.0)])
+def test_heading_error_both_sides(error_deg, high):
+    t = np.arange(0.0, 5.0 + T / 2, T)
+    trunk = np.column_stack([t, np.zeros_like(t)])
+    during = (t >= 1.0 - 1e-9) & (t < 2.0 - 1e-9)
+    reference = np.column_stack([t, np.where(during, math.radians(error_deg), 0.0)])
+    stats = cm.reference_statistics(reference, trunk)
+    assert stats["time_heading_error_high_s"] == pytest.approx(high)
+    # 50 of the 51 targets have a next trunk sample to compare with
+    assert stats["mean_heading_error_rad"] == pytest.approx(math.radians(error_deg) * 10 / 50)
+
+
+def steps_from(increments_left, increments_right):
+    steps = [{"side": "left", "yaw": 0.0}, {"side": "right", "yaw": 0.0}]
+    yaw = {"left": 0.0, "right": 0.0}
+    for a, b in zip(increments_right, increments_left, strict=True):
+        for side, inc in (("right", a), ("left", b)):
+            yaw[side] += inc
+            steps.append({"side": side, "yaw": yaw[side]})
+    return steps
+
+
+@pytest.mark.parametrize("swing, large", [(0.09, 0), (0.11, 8)])
+def test_large_swings_both_sides(swing, large):
+    stats = cm.feet_statistics(steps_from([swing] * 4, [swing] * 4), swing_cap=0.18)
+    assert stats["swings_large"] == large
+    assert stats["fraction_swings_at_cap"] == 0.0
+    assert stats["increment_reversals"] == 0
+
+
+def test_cap_fraction_flags_saturated_swings():
+    stats = cm.feet_statistics(steps_from([0.18, 0.18, 0.05, 0.0], [0.18, 0.179, 0.1, 0.0]), swing_cap=0.18)
+    assert stats["fraction_swings_at_cap"] == pytest.approx(4 / 8)
+
+
+@pytest.mark.parametrize("small, reversals", [(0.019, 0), (0.03, 2)])
+def test_increment_reversals_ignore_small_increments(small, reversals):
+    stats = cm.feet_statistics(steps_from([0.1, -small, 0.1, 0.0], [0.1, 0.1, 0.1, 0.1]), swing_cap=0.18)
+    assert stats["increment_reversals"] == reversals
+
+
+@given(st.floats(-3.0, 3.0), st.floats(0.0, 0.1), st.floats(-0.05, 0.05))
+def test_invariant_to_a_constant_yaw_offset_and_the_sway_amplitude(offset, sway, rate):
+    com, trunk = walk(duration=12.0, sway=sway, yaw_rate=lambda t: rate)
+    shifted = np.column_stack([trunk[:, 0], (trunk[:, 1] + offset + math.pi) % (2 * math.pi) - math.pi])
+    assert cm.stride_rotations(com, shifted) == cm.stride_rotations(com, trunk) == (0, 0.0)
+    assert cm.turn_backs(shifted) == cm.turn_backs(trunk) == 0
