@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 
 #: Stream key of each component kind (``default_rng([seed, key])``; tick uses ``default_rng(seed)``).
 STREAM_KEYS = {"tick": None, "step": 1, "ar1": 2, "slip": 3, "drift": 4}

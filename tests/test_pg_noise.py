@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg.noise import (
     CorrelatedNoise,
