@@ -92,6 +92,13 @@ def _step(step) -> dict:
 # ---------------------------------------------------------------------- trunk
 
 
+def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs of True in a boolean array, as ``(first, last)`` index pairs (inclusive)."""
+    padded = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return [(int(begin), int(end) - 1) for begin, end in zip(edges[::2], edges[1::2], strict=True)]
+
+
 def stride_rotations(com: np.ndarray, trunk_yaw: np.ndarray, span=None, *, window: float = STRIDE_S,
                      min_turn: float = ROTATION_MIN_RAD, radius: float = ROTATION_RADIUS_M
                      ) -> tuple[int, float]:
@@ -118,19 +125,10 @@ def stride_rotations(com: np.ndarray, trunk_yaw: np.ndarray, span=None, *, windo
     inside = _within(times[:-lag], span) & _within(times[lag:], span)
     rotating = inside & (turn >= min_turn) & (moved <= radius * turn)
     travel = np.abs(np.diff(yaw))
-    episodes, total = 0, 0.0
-    index = 0
-    while index < len(rotating):
-        if not rotating[index]:
-            index += 1
-            continue
-        end = index
-        # windows overlapping the current episode (start within it) extend it
-        while end + 1 < len(rotating) and rotating[end + 1]:
-            end += 1
-        episodes += 1
-        total += float(np.sum(travel[index:end + lag]))
-        index = end + 1
+    runs = true_runs(rotating)
+    # an episode spans its first window's start to its last window's end
+    total = sum(float(np.sum(travel[begin:end + lag])) for begin, end in runs)
+    episodes = len(runs)
     return episodes, total
 
 

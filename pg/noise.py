@@ -62,7 +62,19 @@ def _gaussian(rng: np.random.Generator, sigma_xy: float, sigma_yaw: float) -> np
 
 
 @dataclass(frozen=True)
-class TickNoise:
+class _Gaussian:
+    """Standard deviations of a Gaussian component (m for x and y, rad for the yaw)."""
+
+    sigma_xy: float = 0.0
+    sigma_yaw: float = 0.0
+    kind = ""
+
+    def __post_init__(self) -> None:
+        _check_sigmas(self.kind, self.sigma_xy, self.sigma_yaw)
+
+
+@dataclass(frozen=True)
+class TickNoise(_Gaussian):
     """Measurement noise, white Gaussian, redrawn at every control tick.
 
     Attributes:
@@ -70,12 +82,7 @@ class TickNoise:
         sigma_yaw: Standard deviation of the yaw estimate error, rad.
     """
 
-    sigma_xy: float = 0.0
-    sigma_yaw: float = 0.0
     kind = "tick"
-
-    def __post_init__(self) -> None:
-        _check_sigmas(self.kind, self.sigma_xy, self.sigma_yaw)
 
     def draw(self, memory, landed: bool, period: float, rng: np.random.Generator):
         """The offset of this tick and the memory kept for the next (none)."""
@@ -83,7 +90,7 @@ class TickNoise:
 
 
 @dataclass(frozen=True)
-class StepNoise:
+class StepNoise(_Gaussian):
     """Measurement noise, white Gaussian, redrawn at every landing and held during the step.
 
     Attributes:
@@ -91,12 +98,7 @@ class StepNoise:
         sigma_yaw: Standard deviation of the yaw estimate error, rad.
     """
 
-    sigma_xy: float = 0.0
-    sigma_yaw: float = 0.0
     kind = "step"
-
-    def __post_init__(self) -> None:
-        _check_sigmas(self.kind, self.sigma_xy, self.sigma_yaw)
 
     def draw(self, memory, landed: bool, period: float, rng: np.random.Generator):
         """A fresh offset at a landing (and at the first tick), else the held one."""
@@ -106,7 +108,7 @@ class StepNoise:
 
 
 @dataclass(frozen=True)
-class CorrelatedNoise:
+class CorrelatedNoise(_Gaussian):
     """Measurement noise, AR(1) with stationary standard deviation σ and time constant τ.
 
     Attributes:
@@ -116,13 +118,11 @@ class CorrelatedNoise:
             ``s`` is ``exp(−s / τ)``).
     """
 
-    sigma_xy: float = 0.0
-    sigma_yaw: float = 0.0
     time_constant: float = 1.0
     kind = "ar1"
 
     def __post_init__(self) -> None:
-        _check_sigmas(self.kind, self.sigma_xy, self.sigma_yaw)
+        super().__post_init__()
         if not (math.isfinite(self.time_constant) and self.time_constant > 0.0):
             raise InputError(f"ar1 noise: time_constant must be > 0 s, got {self.time_constant}")
 
@@ -137,7 +137,7 @@ class CorrelatedNoise:
 
 
 @dataclass(frozen=True)
-class SlipNoise:
+class SlipNoise(_Gaussian):
     """Process noise: at every landing the whole robot slides on the floor.
 
     Attributes:
@@ -145,12 +145,7 @@ class SlipNoise:
         sigma_yaw: Standard deviation of the turn of the slide, rad.
     """
 
-    sigma_xy: float = 0.0
-    sigma_yaw: float = 0.0
     kind = "slip"
-
-    def __post_init__(self) -> None:
-        _check_sigmas(self.kind, self.sigma_xy, self.sigma_yaw)
 
     def displacement(self, landed: bool, rng: np.random.Generator) -> Displacement | None:
         """A rigid slide of the robot at a landing, None otherwise."""
@@ -161,7 +156,7 @@ class SlipNoise:
 
 
 @dataclass(frozen=True)
-class DriftNoise:
+class DriftNoise(_Gaussian):
     """Process noise: at every tick the true CoM is pushed, the feet stay where they are.
 
     Attributes:
@@ -169,12 +164,7 @@ class DriftNoise:
         sigma_yaw: Standard deviation of the trunk yaw push per tick, rad.
     """
 
-    sigma_xy: float = 0.0
-    sigma_yaw: float = 0.0
     kind = "drift"
-
-    def __post_init__(self) -> None:
-        _check_sigmas(self.kind, self.sigma_xy, self.sigma_yaw)
 
     def displacement(self, landed: bool, rng: np.random.Generator) -> Displacement | None:
         """The push of this tick."""
