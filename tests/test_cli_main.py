@@ -340,11 +340,25 @@ def test_a_signal_during_paper_removes_the_folder_it_created(tmp_path, signum):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("delay", [0.15, 0.5])
-def test_a_signal_during_start_up_is_one_line(tmp_path, delay):
+def catches_sigterm(pid: int) -> bool:
+    """Whether the process has a SIGTERM handler (``SigCgt`` of ``/proc/PID/status``, Linux)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) >> (signal.SIGTERM - 1) & 1)
+    return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux /proc")
+@pytest.mark.parametrize(("delay", "signum"), [(0.0, signal.SIGINT), (0.0, signal.SIGTERM),
+                                               (0.05, signal.SIGINT), (0.3, signal.SIGTERM)])
+def test_a_signal_during_start_up_is_one_line(tmp_path, delay, signum):
+    """From the moment visiwalk installs its handlers (before it imports a subcommand)."""
     process = start(["walk", "--example", "office", "--query", "diagonal", "-o", "w.json", "--quiet"],
                     tmp_path)
+    deadline = time.monotonic() + 30.0
+    while not catches_sigterm(process.pid) and time.monotonic() < deadline:
+        time.sleep(0.002)
     time.sleep(delay)
-    code, err = finish(process, signal.SIGINT)
-    assert_clean_exit(code, err, signal.SIGINT)
+    code, err = finish(process, signum)
+    assert_clean_exit(code, err, signum)
     assert list(tmp_path.iterdir()) == []
