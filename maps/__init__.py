@@ -14,6 +14,7 @@ from visiwalk.maps.errors import (
     PlanningError,
     SolverError,
     VisiwalkError,
+    WholeBodyError,
 )
 from visiwalk.maps.io import load_map, map_schema, save_map
 from visiwalk.maps.model import (
@@ -42,6 +43,7 @@ __all__ = [
     "SensorSpec",
     "SolverError",
     "VisiwalkError",
+    "WholeBodyError",
     "load_map",
     "map_schema",
     "save_map",

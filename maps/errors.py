@@ -87,3 +87,7 @@ class SolverError(VisiwalkError):
         if state:
             parts.append(f"state {state}")
         super().__init__(", ".join(parts))
+
+
+class WholeBodyError(InputError):
+    """A robot model or profile cannot be used (missing file or package, unknown frame or joint)."""
