@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 from visiwalk.wholebody import camera as camera_model
 from visiwalk.wholebody.ik import TASKS, IKSettings, StanceTarget, sole_placement, solve_stance, yaw_rotation
 from visiwalk.wholebody.motion import LIFT_HEIGHT, load_walk_document, walk_samples

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from visiwalk.maps.errors import WholeBodyError
+from visiwalk.errors import WholeBodyError
 
 
 @dataclass(frozen=True)

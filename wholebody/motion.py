@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 
 #: Default height of the swing foot at mid-swing, m.
 LIFT_HEIGHT = 0.05

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import yaml
 
-from visiwalk.maps.errors import WholeBodyError
+from visiwalk.errors import WholeBodyError
 from visiwalk.wholebody import robot_data, urdf
 
 #: Profiles known by name.

@@ -14,7 +14,7 @@ import site
 import sys
 from pathlib import Path
 
-from visiwalk.maps.errors import WholeBodyError
+from visiwalk.errors import WholeBodyError
 
 #: Environment variable naming the ``robots`` folder explicitly (checked first).
 ENVIRONMENT_VARIABLE = "VISIWALK_ROBOT_DATA"
