@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "visiwalk.cli.pg_command",
     "visiwalk.cli.walk_command",
     "visiwalk.cli.paper_command",
+    "visiwalk.cli.check_command",
 )
 
 

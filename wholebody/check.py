@@ -143,6 +143,7 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     status = []
     solve_times = np.zeros(n)
     views = []
+    camera_track = []
     q_previous = _initial_guess(model, samples.com[0], samples.trunk_yaw[0])
     for k in range(n):
         left, right = samples.left[k], samples.right[k]
@@ -162,10 +163,12 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
             q_previous = q
         if landmarks is not None:
             placement = model.frame_placement(q, model.camera)
+            axis = placement.rotation[:, 2]
+            camera_track.append((*placement.translation[:2], float(np.arctan2(axis[1], axis[0]))))
             views.append(camera_model.view_of(placement.rotation, placement.translation, landmarks["xyz"][k],
                                               landmarks["horizontal"], landmarks["vertical"]))
     return _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status,
-                   solve_times, views, landmarks, model_time, time.perf_counter() - start)
+                   solve_times, views, camera_track, landmarks, model_time, time.perf_counter() - start)
 
 
 def _landmarks(world, document: dict, samples, model, settings: CheckSettings) -> dict | None:
@@ -200,7 +203,7 @@ def _landmarks(world, document: dict, samples, model, settings: CheckSettings) -
 
 
 def _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status, solve_times,
-            views, landmarks, model_time, total_time) -> WholeBodyReport:
+            views, camera_track, landmarks, model_time, total_time) -> WholeBodyReport:
     names = [info.name for info in model.joints]
     status_array = np.array(status)
     bad = status_array != "ok"
@@ -253,6 +256,8 @@ def _report(profile, model, settings, walk_name, samples, margins, residuals, it
         worst_excess=worst_excess, smallest_margin=smallest, max_residual=max_residual, camera=camera,
         timings=timings, t=samples.t, status=tuple(status), margins=margins, residuals=residuals,
         iterations=iterations, views=tuple(views), swing=samples.swing, include_rows=settings.rows,
+        camera_track=np.array(camera_track).reshape(-1, 3),
+        landmarks=np.zeros((0, 3)) if landmarks is None else landmarks["xyz"],
         walking_values=profile.walking_values(), com_height=samples.com_height,
         lower=tuple(float(value) for value in model.lower),
         upper=tuple(float(value) for value in model.upper),

@@ -74,7 +74,9 @@ class WholeBodyReport:
     """Result of :func:`visiwalk.wholebody.check.check_walk`.
 
     Scalars are what the JSON holds; the arrays (``t``, ``margins``, ...) are
-    per sample, for figures and for the optional rows.
+    per sample, for figures and for the optional rows: ``camera_track`` rows
+    ``[x, y, heading]`` (camera position and the yaw of its optical axis, world),
+    ``landmarks`` rows ``[x, y, z]`` (the active landmark), both empty without a map.
     """
 
     robot: str
@@ -106,6 +108,8 @@ class WholeBodyReport:
     iterations: np.ndarray = field(repr=False, compare=False)
     views: tuple = field(repr=False, compare=False)
     swing: tuple[str, ...] = field(repr=False, compare=False)
+    camera_track: np.ndarray = field(repr=False, compare=False)
+    landmarks: np.ndarray = field(repr=False, compare=False)
     include_rows: bool = False
 
     def binding_joints(self, count: int = 4) -> list[int]:
