@@ -25,11 +25,16 @@ import numpy as np
 
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
-from visiwalk.pg import mpc
+from visiwalk.pg import qp as qp_module
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.reference import FieldLookup, linearized_heading, linearized_velocity_reference
-from visiwalk.pg.walk import ConstantReference, FieldReference
+from visiwalk.pg.reference import (
+    ConstantReference,
+    FieldLookup,
+    FieldReference,
+    linearized_heading,
+    linearized_velocity_reference,
+)
 
 
 class CurvedReference:
@@ -45,7 +50,7 @@ class CurvedReference:
         return linearized_velocity_reference(0.0, (0.0, 0.25), 0.2, (0.0, 0.0), self.horizon)
 
 
-def bare_daqp_seconds(matrices: mpc.QPMatrices, repeats: int = 5) -> float:
+def bare_daqp_seconds(matrices: qp_module.QPMatrices, repeats: int = 5) -> float:
     upper = np.minimum(matrices.uba, 1e30)
     lower = np.maximum(matrices.lba, -1e30)
     sense = np.zeros(len(upper), dtype=c_int)
@@ -139,10 +144,10 @@ def main() -> None:
             bare_median = float(np.median(bares)) * 1e6
             print(f"{solver:<9} {median:10.1f} {p90:9.1f} {bare_median:13.1f} {median / bare_median:6.2f} "
                   f"{deviation:19.2e}  {','.join(sorted(statuses))[:40]}")
-            if solver == mpc.DEFAULT_SOLVER and reference_name == "straight":
+            if solver == qp_module.DEFAULT_SOLVER and reference_name == "straight":
                 default_median = median
     if default_median is None:
-        print(f"({mpc.DEFAULT_SOLVER} not run: no default-solver line)")
+        print(f"({qp_module.DEFAULT_SOLVER} not run: no default-solver line)")
         return
     print(f"mpc_iteration_median_us {default_median:.1f}")
 

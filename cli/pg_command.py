@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
+import numpy as np
+
 from visiwalk.cli.common import pose_from_option
 from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.walk_json import walk_result_to_json
@@ -13,7 +15,7 @@ from visiwalk.maps.errors import InputError
 
 def register(subparsers) -> None:
     """Add the ``pg`` subcommand."""
-    from visiwalk.pg.mpc import DEFAULT_SOLVER, SOLVER_OPTIONS
+    from visiwalk.pg.qp import DEFAULT_SOLVER, SOLVER_OPTIONS
 
     parser = subparsers.add_parser(
         "pg",
@@ -42,7 +44,7 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Simulate, write the JSON (and the plot), print a summary line."""
-    from visiwalk.pg.walk import simulate_constant
+    from visiwalk.pg.walk import SimulationSettings, simulate_constant
 
     if not all(math.isfinite(value) for value in args.vref):
         raise InputError("--vref values must be finite numbers")
@@ -53,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the plot")
     result = simulate_constant(tuple(args.vref), args.duration, start=start,
-                               solver=args.solver, stop=not args.no_stop)
+                               settings=SimulationSettings(solver=args.solver), stop=not args.no_stop)
     document = walk_result_to_json(result, {"command": "pg", "reference": list(args.vref),
                                             "duration": args.duration})
     files = [(args.output, json_bytes(document))]
@@ -65,9 +67,10 @@ def run(args: argparse.Namespace) -> int:
                                            f"({args.solver})")
         files.append((args.plot, figure_bytes(figure, args.plot)))
     write_all_atomic(files)
-    metrics = result.metrics
-    print(f"{len(result.footsteps)} footsteps over {metrics['duration']:.1f} s, "
-          f"CoM path {metrics['distance']:.2f} m, iteration median "
-          f"{metrics['iteration_median_s'] * 1e6:.0f} us ({args.solver}), "
-          f"{metrics['softened_solves']} softened solves -> {args.output}")
+    stats = result.stats
+    path_length = float(np.sum(np.hypot(*np.diff(result.com[:, 1:], axis=0).T)))
+    print(f"{len(result.footsteps)} footsteps over {result.com[-1, 0]:.1f} s, "
+          f"CoM path {path_length:.2f} m, iteration median "
+          f"{stats.iteration_median_s * 1e6:.0f} us ({args.solver}), "
+          f"{stats.softened_solves} softened solves -> {args.output}")
     return 0

@@ -31,7 +31,7 @@ def draw_walk(axes, result, landmark=None, fov_half_angle: float | None = None) 
     double-support stances hatched), the CoM solid, the CoP dashed.
     """
     parameters = result.parameters
-    draw_soles(axes, result.footsteps, parameters.sole_length, parameters.sole_width,
+    draw_soles(axes, result.footsteps, parameters.foot_length, parameters.foot_width,
                highlighted=double_support_indices(result), zorder=1)
     axes.plot(result.com_fine[:, 1], result.com_fine[:, 2], color="black", linewidth=1.2, label="CoM")
     axes.plot(result.cop_fine[:, 1], result.cop_fine[:, 2], color="tab:green", linewidth=0.9,

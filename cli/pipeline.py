@@ -20,7 +20,9 @@ from visiwalk.cli.common import MAX_ROADMAP_SIZE
 from visiwalk.cli.metrics import walk_metrics
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.errors import InputError
-from visiwalk.pg.walk import LocalizationNoise, WalkResult, simulate
+from visiwalk.pg.noise import LocalizationNoise
+from visiwalk.pg.result import WalkResult
+from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, GlobalPlan, plan
 from visiwalk.planner.synthesis import FOV
@@ -39,7 +41,7 @@ FIELD_MARGIN = 1.0
 
 #: Metrics of the generator that the walk metrics do not already define.
 GENERATOR_METRICS = ("reached", "subsegments_completed", "softened_solves", "iteration_median_s",
-                     "iteration_p90_s", "max_abs_bearing")
+                     "iteration_p90_s", "max_abs_bearing_rad")
 
 
 @dataclass(frozen=True)
@@ -172,15 +174,9 @@ def run_walk(world: Map, start: Pose2D, goal: Pose2D, settings: WalkSettings = W
         noise = LocalizationNoise(settings.noise_xy, settings.noise_yaw, settings.seed)
     started = time.perf_counter()
     options = {} if settings.solver is None else {"solver": settings.solver}
-    result = simulate(
-        fields,
-        start,
-        speed=settings.speed,
-        noise=noise,
-        max_duration=settings.max_duration,
-        progress=lambda fraction: report("walk", fraction),
-        **options,
-    )
+    simulation = SimulationSettings(speed=settings.speed, noise=noise, max_duration=settings.max_duration,
+                                    **options)
+    result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
     times["walk"] = time.perf_counter() - started
     landmarks = np.array([field.landmark for field in fields])
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
@@ -194,5 +190,6 @@ def run_walk(world: Map, start: Pose2D, goal: Pose2D, settings: WalkSettings = W
         fov_half_angle=world.sensor.fov_half_angle,
         world=world,
     )
-    metrics.update({key: result.metrics[key] for key in GENERATOR_METRICS if key in result.metrics})
+    stats = result.stats.as_dict()
+    metrics.update({key: stats[key] for key in GENERATOR_METRICS})
     return WalkOutcome(global_plan, fields, result, metrics, active, times)

@@ -1,4 +1,4 @@
-"""JSON form of a :class:`visiwalk.pg.walk.WalkResult` (shared by ``visiwalk pg`` and ``visiwalk walk``).
+"""JSON form of a :class:`visiwalk.pg.result.WalkResult` (shared by ``visiwalk pg`` and ``visiwalk walk``).
 
 Layout (``cli/schemas/walk.schema.json``): ``schema_version``, ``frame``
 ("world"), ``units``, ``solver``, ``parameters``, ``footsteps`` (index, side,
@@ -77,7 +77,7 @@ def walk_result_to_json(result, extra: dict | None = None) -> dict:
     """The JSON document of a walk.
 
     Args:
-        result: A :class:`visiwalk.pg.walk.WalkResult`.
+        result: A :class:`visiwalk.pg.result.WalkResult`.
         extra: More top-level members (e.g. ``"map"``, ``"plan"`` for ``visiwalk walk``).
 
     Returns:
@@ -106,7 +106,7 @@ def walk_result_to_json(result, extra: dict | None = None) -> dict:
         "com_velocity": _rows(result.com_velocity),
         "trunk_yaw": _rows(result.trunk_yaw),
         "timings": timings,
-        "metrics": {key: _number(value) for key, value in result.metrics.items()},
+        "metrics": {key: _number(value) for key, value in result.stats.as_dict().items()},
     }
     if extra:
         document.update(extra)

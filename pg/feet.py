@@ -142,7 +142,7 @@ def double_support_region(parameters: WalkingParameters, left_xy, right_xy, yaw:
 
 def initial_feet(parameters: WalkingParameters, com_xy, yaw: float) -> dict[str, np.ndarray]:
     """Left and right foot positions (m) of the initial stance, centred on ``com_xy``."""
-    lateral = rotation(yaw) @ np.array([0.0, parameters.feet_distance / 2.0])
+    lateral = rotation(yaw) @ np.array([0.0, parameters.foot_separation / 2.0])
     center = np.asarray(com_xy, dtype=float)
     return {"left": center + lateral, "right": center - lateral}
 
@@ -150,4 +150,4 @@ def initial_feet(parameters: WalkingParameters, com_xy, yaw: float) -> dict[str,
 def closing_foot(parameters: WalkingParameters, support_xy, support_yaw: float, side: str) -> np.ndarray:
     """Where a foot of ``side`` lands to close the stance beside the support foot (m)."""
     return np.asarray(support_xy, dtype=float) + rotation(support_yaw) @ np.array(
-        [0.0, side_sign(side) * parameters.feet_distance])
+        [0.0, side_sign(side) * parameters.foot_separation])

@@ -13,33 +13,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
-from visiwalk.pg import mpc
+from visiwalk.pg import formulation
 from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, other_side, side_sign
 from visiwalk.pg.lipm import PredictionMatrices, center_of_pressure, transition_matrices
 from visiwalk.pg.orientation import fov_bounds, hip_blend_matrices, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.reference import VelocityReference
-from visiwalk.pg.support import NO_STEP, SupportTimeline, horizon_layout
-
-
-class ReferenceSource(Protocol):
-    """What one MPC iteration asks of a reference (constant, field, stop)."""
-
-    mode: str
-
-    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
-        """Trunk/feet yaw target (N,) in rad, given predicted CoM positions (N, 2)."""
-        ...
-
-    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
-        """Velocity-error data given the predicted trunk yaw (N,)."""
-        ...
+from visiwalk.pg.qp import DEFAULT_SOLVER, INFINITY, ParametricQP, Solution
+from visiwalk.pg.reference import ReferenceSource, VelocityReference
+from visiwalk.pg.support import NO_STEP, HorizonLayout, SupportTimeline, horizon_layout
 
 
 @dataclass(frozen=True)
@@ -76,7 +62,7 @@ class IterationRecord:
     total_time: float
 
 
-def _record(solution: mpc.Solution, previous: mpc.Solution | None) -> SolveRecord:
+def _record(solution: Solution, previous: Solution | None) -> SolveRecord:
     build, solve = solution.build_time, solution.solve_time
     status = solution.status
     if previous is not None:
@@ -86,13 +72,40 @@ def _record(solution: mpc.Solution, previous: mpc.Solution | None) -> SolveRecor
     return SolveRecord(build, solve, status, solution.found, solution.softened)
 
 
+@dataclass(frozen=True)
+class _HorizonSupport:
+    """Support of the predicted samples at one iteration, as the QPs need it.
+
+    Attributes:
+        layout: Supports and footstep slots of the horizon.
+        center: (N, 2) CoP centre of the known supports (m).
+        fixed_yaw: (N,) yaw of the known supports, 0 on slot samples (rad).
+        half_width: (N,) half width of the CoP region (m).
+        hip_low: (N,) lower hip bound before the blend shrink (rad).
+        hip_high: (N,) upper hip bound (rad).
+        closing: ``(begin, end, slot, lateral)`` final-stance runs around a free slot.
+        slot_steps: Step index of each footstep slot.
+        previous: ``(x, y, yaw)`` of the known step before slot 0.
+    """
+
+    layout: HorizonLayout
+    center: np.ndarray
+    fixed_yaw: np.ndarray
+    half_width: np.ndarray
+    hip_low: np.ndarray
+    hip_high: np.ndarray
+    closing: tuple
+    slot_steps: tuple[int, int]
+    previous: tuple[float, float, float]
+
+
 class PatternGenerator:
     """Herdt MPC with automatic footstep placement and a decoupled orientation stage.
 
     Args:
         parameters: Walking parameters.
         start: Initial pose: CoM above the middle of the feet, feet parallel.
-        solver: CasADi conic plugin (see :data:`visiwalk.pg.mpc.SOLVER_OPTIONS`).
+        solver: CasADi conic plugin (see :data:`visiwalk.pg.qp.SOLVER_OPTIONS`).
         first_support: Side of the first single-support foot.
         landmark: Landmark to keep in the field of view (m), or None.
         fov_half_angle: FOV half-angle φ (rad) for ``landmark``.
@@ -100,7 +113,7 @@ class PatternGenerator:
     """
 
     def __init__(self, parameters: WalkingParameters, start: Pose2D,
-                 solver: str = mpc.DEFAULT_SOLVER, first_support: str = "left",
+                 solver: str = DEFAULT_SOLVER, first_support: str = "left",
                  landmark=None, fov_half_angle: float | None = None, compiled: bool = True):
         if first_support not in ("left", "right"):
             raise ValueError(f"first_support must be 'left' or 'right', got {first_support!r}")
@@ -109,10 +122,10 @@ class PatternGenerator:
         self.compiled = compiled
         n = parameters.horizon
         self.horizon = n
-        self.position_qp, self.position_layout = mpc.build_position_qp(parameters, solver, compiled)
-        self.orientation_qp, self.orientation_layout = mpc.build_orientation_qp(parameters, solver, compiled)
-        self.position_qp.reset_warm_start()
-        self.orientation_qp.reset_warm_start()
+        # One stateful QP per generator (buffers, warm start) over shared compiled functions.
+        self.position_qp = formulation.position_qp(parameters, solver, compiled)
+        self.orientation_qp = formulation.orientation_qp(parameters, solver, compiled)
+        self._softened: dict[tuple[str, object], ParametricQP] = {}
         self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
                                                    parameters.com_height, parameters.gravity)
         self.state_matrix, self.control_vector = transition_matrices(parameters.sampling_period)
@@ -137,10 +150,8 @@ class PatternGenerator:
         self._half_width = np.full(n, parameters.cop_half_width)
         both = hip_bounds(None, parameters.hip_yaw_min, parameters.hip_yaw_max)
         self._hip_both = (np.full(n, both[0]), np.full(n, both[1]))
-        self._position_views = {name: self.position_qp.parameters[part]
-                                for name, part in self.position_layout.slices.items()}
-        self._orientation_views = {name: self.orientation_qp.parameters[part]
-                                   for name, part in self.orientation_layout.slices.items()}
+        self._position_views = formulation.position_layout(n).views(self.position_qp.parameters)
+        self._orientation_views = formulation.orientation_layout(n).views(self.orientation_qp.parameters)
 
     # ------------------------------------------------------------------ state
 
@@ -261,9 +272,9 @@ class PatternGenerator:
             if second != NO_STEP and second not in self.known:
                 # final stance around a free footstep: hull centre offset by half the
                 # feet distance towards the closing foot, set once the slot yaw is known
-                half_width[begin:end] = p.cop_half_width + p.feet_distance / 2.0
+                half_width[begin:end] = p.cop_half_width + p.foot_separation / 2.0
                 slot = first - int(layout.slot_step[0])
-                lateral = side_sign(self.timeline.side(second)) * p.feet_distance / 2.0
+                lateral = side_sign(self.timeline.side(second)) * p.foot_separation / 2.0
                 closing.append((begin, end, slot, lateral))
             elif second == NO_STEP:
                 if not p.hip_limits_both_legs:
@@ -337,9 +348,129 @@ class PatternGenerator:
                                                           timeline.step_samples, limit)
         return coefficients, np.array(values), select, shrink
 
+    def _horizon_support(self) -> _HorizonSupport:
+        """Freeze footsteps about to land and lay out the support of the predicted samples."""
+        self._freeze()
+        layout = horizon_layout(self.timeline, self.iteration, self.horizon, self.known)
+        center, fixed_yaw, half_width, hip_low, hip_high, closing = self._support_geometry(layout)
+        first_slot = int(layout.slot_step[0])
+        fixed_yaw *= layout.fixed_mask
+        return _HorizonSupport(layout, center, fixed_yaw, half_width, hip_low, hip_high, tuple(closing),
+                               (first_slot, first_slot + 1), self.known[first_slot - 1])
+
+    def _fill_orientation(self, support: _HorizonSupport, reference: ReferenceSource,
+                          estimate_offset) -> None:
+        """Write the orientation QP's parameters: yaw target, hip window, feet-yaw slots, FOV."""
+        p = self.parameters
+        layout = support.layout
+        used = layout.slot_used
+        previous = support.previous
+        trunk_yaw = float(self.trunk[0])
+        o = self._orientation_views
+        o["state"][:] = self.trunk
+        o["reference"][:] = reference.orientation(self.predicted_xy, trunk_yaw)
+        o["select"][:] = layout.slot_select.T.ravel()
+        o["fixed_yaw"][:] = support.fixed_yaw
+        coefficients, values, hip_select, shrink = self._hip_blend(layout)
+        np.dot(coefficients, values, out=o["hip_fixed"])
+        o["hip_select"][:] = hip_select
+        np.add(support.hip_low, shrink, out=o["hip_low"])
+        np.subtract(support.hip_high, shrink, out=o["hip_high"])
+        o["previous_yaw"][0] = previous[2]
+        o["slot_enable"][:] = used
+        o["slot_weight"][:] = ~used
+        last_slots = self.last_slots
+        o["slot_nominal"][:] = (last_slots.get(support.slot_steps[0], previous)[2],
+                                last_slots.get(support.slot_steps[1], previous)[2])
+        if self.landmark is not None:
+            low, high = fov_bounds(self.predicted_xy + estimate_offset[:2], self.landmark,
+                                   self.fov_half_angle, p.fov_margin, trunk_yaw + estimate_offset[2])
+            o["fov_low"][:] = low - estimate_offset[2]
+            o["fov_high"][:] = high - estimate_offset[2]
+        else:
+            o["fov_low"][:] = -INFINITY
+            o["fov_high"][:] = INFINITY
+
+    def _fill_position(self, support: _HorizonSupport, velocity: VelocityReference,
+                       slot_yaw: np.ndarray) -> None:
+        """Write the position QP's parameters: CoM state, Eq. 6 reference, supports, reachability."""
+        p = self.parameters
+        layout = support.layout
+        timeline = self.timeline
+        mask = layout.fixed_mask
+        used = layout.slot_used
+        previous = support.previous
+        slot_steps = support.slot_steps
+        support_yaw = support.fixed_yaw + layout.slot_select @ slot_yaw
+        v = self._position_views
+        v["com_x"][:] = self.com_x
+        v["com_y"][:] = self.com_y
+        v["linearization"][:] = velocity.linearization
+        v["reference_x"][:] = velocity.reference_x
+        v["reference_y"][:] = velocity.reference_y
+        v["select"][:] = self._orientation_views["select"]
+        v["fixed_x"][:] = support.center[:, 0] * mask
+        v["fixed_y"][:] = support.center[:, 1] * mask
+        for begin, end, slot, lateral in support.closing:
+            v["fixed_x"][begin:end] = -math.sin(slot_yaw[slot]) * lateral
+            v["fixed_y"][begin:end] = math.cos(slot_yaw[slot]) * lateral
+        np.cos(support_yaw, out=v["cos"])
+        np.sin(support_yaw, out=v["sin"])
+        v["half_length"][:] = self._half_length
+        v["half_width"][:] = support.half_width
+        v["previous_xy"][:] = previous[:2]
+        kin_yaw = (previous[2], float(slot_yaw[0]))
+        v["kin_cos"][:] = (math.cos(kin_yaw[0]), math.cos(kin_yaw[1]))
+        v["kin_sin"][:] = (math.sin(kin_yaw[0]), math.sin(kin_yaw[1]))
+        sides = (timeline.side(slot_steps[0]), timeline.side(slot_steps[1]))
+        v["kin_mirror"][:] = (1.0 if sides[0] == "right" else -1.0, 1.0 if sides[1] == "right" else -1.0)
+        v["kin_enable"][:] = used
+        v["slot_weight"][:] = ~used
+        cop_weight = v["cop_weight"]
+        cop_weight[:] = p.cop_weight
+        if timeline.closing_step is not None:
+            closing_step = timeline.closing_step
+            for begin, end, (_, second) in layout.segments:
+                if second == closing_step:
+                    cop_weight[begin:end] = p.stance_cop_weight
+        last_slots = self.last_slots
+        anchor = previous
+        for slot, step_index in enumerate(slot_steps):
+            guess = last_slots.get(step_index)
+            if guess is None:
+                lateral = side_sign(sides[slot]) * p.foot_separation
+                guess = (anchor[0] - math.sin(anchor[2]) * lateral, anchor[1] + math.cos(anchor[2]) * lateral)
+            v["slot_nominal_x"][slot] = guess[0]
+            v["slot_nominal_y"][slot] = guess[1]
+            anchor = last_slots.get(step_index, previous)
+
+    def _apply(self, support: _HorizonSupport, position: np.ndarray, yaw_jerk: float,
+               slot_yaw: np.ndarray) -> None:
+        """Keep the footstep slots, predict the CoM, integrate the first jerks over ``T``."""
+        n = self.horizon
+        jerk_x, jerk_y = float(position[0]), float(position[n + 2])
+        used = support.layout.slot_used
+        last_slots = self.last_slots
+        for slot, step_index in enumerate(support.slot_steps):
+            if used[slot] or step_index not in last_slots:
+                last_slots[step_index] = (float(position[n + slot]), float(position[2 * n + 2 + slot]),
+                                          float(slot_yaw[slot]))
+        prediction = self.prediction
+        predicted = self.predicted_xy
+        predicted[:-1, 0] = (prediction.Pps @ self.com_x + prediction.Ppu @ position[:n])[1:]
+        predicted[:-1, 1] = (prediction.Pps @ self.com_y + prediction.Ppu @ position[n + 2:2 * n + 2])[1:]
+        predicted[-1] = predicted[-2]
+        self.com_x = self.state_matrix @ self.com_x + self.control_vector * jerk_x
+        self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_y
+        self.trunk = self.state_matrix @ self.trunk + self.control_vector * yaw_jerk
+        self.last_jerk = np.array([jerk_x, jerk_y, yaw_jerk])
+
     def step(self, reference: ReferenceSource, estimate_offset=(0.0, 0.0, 0.0),
              preparation_time: float = 0.0) -> IterationRecord:
         """Run one MPC iteration and advance the state by ``T``.
+
+        Orientation QP first (trunk and footstep yaws), then the position QP
+        given the predicted trunk yaw, then the first jerks are applied.
 
         Args:
             reference: The reference of this iteration.
@@ -355,119 +486,20 @@ class PatternGenerator:
             SolverError: A QP failed even with softened constraints.
         """
         started = time.perf_counter()
-        p = self.parameters
         n = self.horizon
-        timeline = self.timeline
-        self._freeze()
-        layout = horizon_layout(timeline, self.iteration, n, self.known)
-        geometry = self._support_geometry(layout)
-        center, fixed_yaw, half_width, hip_low, hip_high, closing = geometry
-        mask = layout.fixed_mask
-        select = layout.slot_select
-        first_slot = int(layout.slot_step[0])
-        slot_steps = (first_slot, first_slot + 1)
-        used = layout.slot_used
-        unused = ~used
-        previous = self.known[first_slot - 1]
-        trunk_yaw = float(self.trunk[0])
-        fixed_yaw *= mask
-
-        # ---------------------------------------------------------- orientation QP
-        o = self._orientation_views
-        o["state"][:] = self.trunk
-        o["reference"][:] = reference.orientation(self.predicted_xy, trunk_yaw)
-        o["select"][:] = select.T.ravel()
-        o["fixed_yaw"][:] = fixed_yaw
-        coefficients, values, hip_select, shrink = self._hip_blend(layout)
-        np.dot(coefficients, values, out=o["hip_fixed"])
-        o["hip_select"][:] = hip_select
-        np.add(hip_low, shrink, out=o["hip_low"])
-        np.subtract(hip_high, shrink, out=o["hip_high"])
-        o["previous_yaw"][0] = previous[2]
-        o["slot_enable"][:] = used
-        o["slot_weight"][:] = unused
-        last_slots = self.last_slots
-        o["slot_nominal"][:] = (last_slots.get(slot_steps[0], previous)[2],
-                                last_slots.get(slot_steps[1], previous)[2])
-        if self.landmark is not None:
-            low, high = fov_bounds(self.predicted_xy + estimate_offset[:2], self.landmark,
-                                   self.fov_half_angle, p.fov_margin, trunk_yaw + estimate_offset[2])
-            o["fov_low"][:] = low - estimate_offset[2]
-            o["fov_high"][:] = high - estimate_offset[2]
-        else:  # the QP objects are shared between generators: always overwrite
-            o["fov_low"][:] = -mpc.INFINITY
-            o["fov_high"][:] = mpc.INFINITY
+        support = self._horizon_support()
+        self._fill_orientation(support, reference, estimate_offset)
         reference_time = time.perf_counter() - started
-        orientation = self._solve(self.orientation_qp, "orientation",
-                                  softened_builder=mpc.build_orientation_qp, stages=("fov", True))
+        orientation = self._solve("orientation", ("fov", True))
         yaw_solution = orientation[0].x
         yaw_jerk = yaw_solution[:n]
         slot_yaw = yaw_solution[n:n + 2]
         trunk_prediction = self.prediction.Pps @ self.trunk + self.prediction.Ppu @ yaw_jerk
-
-        # ---------------------------------------------------------- position QP
         reference_started = time.perf_counter()
-        velocity = reference.velocity(trunk_prediction)
-        support_yaw = fixed_yaw + select @ slot_yaw
-        v = self._position_views
-        v["com_x"][:] = self.com_x
-        v["com_y"][:] = self.com_y
-        v["linearization"][:] = velocity.linearization
-        v["reference_x"][:] = velocity.reference_x
-        v["reference_y"][:] = velocity.reference_y
-        v["select"][:] = o["select"]
-        v["fixed_x"][:] = center[:, 0] * mask
-        v["fixed_y"][:] = center[:, 1] * mask
-        for begin, end, slot, lateral in closing:
-            v["fixed_x"][begin:end] = -math.sin(slot_yaw[slot]) * lateral
-            v["fixed_y"][begin:end] = math.cos(slot_yaw[slot]) * lateral
-        np.cos(support_yaw, out=v["cos"])
-        np.sin(support_yaw, out=v["sin"])
-        v["half_length"][:] = self._half_length
-        v["half_width"][:] = half_width
-        v["previous_xy"][:] = previous[:2]
-        kin_yaw = (previous[2], float(slot_yaw[0]))
-        v["kin_cos"][:] = (math.cos(kin_yaw[0]), math.cos(kin_yaw[1]))
-        v["kin_sin"][:] = (math.sin(kin_yaw[0]), math.sin(kin_yaw[1]))
-        sides = (timeline.side(slot_steps[0]), timeline.side(slot_steps[1]))
-        v["kin_mirror"][:] = (1.0 if sides[0] == "right" else -1.0, 1.0 if sides[1] == "right" else -1.0)
-        v["kin_enable"][:] = used
-        v["slot_weight"][:] = unused
-        cop_weight = v["cop_weight"]
-        cop_weight[:] = p.cop_weight
-        if timeline.closing_step is not None:
-            closing_step = timeline.closing_step
-            for begin, end, (_, second) in layout.segments:
-                if second == closing_step:
-                    cop_weight[begin:end] = p.stance_cop_weight
-        anchor = previous
-        for slot, step_index in enumerate(slot_steps):
-            guess = last_slots.get(step_index)
-            if guess is None:
-                lateral = side_sign(sides[slot]) * p.feet_distance
-                guess = (anchor[0] - math.sin(anchor[2]) * lateral, anchor[1] + math.cos(anchor[2]) * lateral)
-            v["slot_nominal_x"][slot] = guess[0]
-            v["slot_nominal_y"][slot] = guess[1]
-            anchor = last_slots.get(step_index, previous)
+        self._fill_position(support, reference.velocity(trunk_prediction), slot_yaw)
         reference_time += time.perf_counter() - reference_started
-        position = self._solve(self.position_qp, "position", softened_builder=mpc.build_position_qp)
-
-        # ---------------------------------------------------------- apply
-        x = position[0].x
-        jerk_x, jerk_y, jerk_yaw = float(x[0]), float(x[n + 2]), float(yaw_jerk[0])
-        for slot, step_index in enumerate(slot_steps):
-            if used[slot] or step_index not in last_slots:
-                last_slots[step_index] = (float(x[n + slot]), float(x[2 * n + 2 + slot]),
-                                          float(slot_yaw[slot]))
-        prediction = self.prediction
-        predicted = self.predicted_xy
-        predicted[:-1, 0] = (prediction.Pps @ self.com_x + prediction.Ppu @ x[:n])[1:]
-        predicted[:-1, 1] = (prediction.Pps @ self.com_y + prediction.Ppu @ x[n + 2:2 * n + 2])[1:]
-        predicted[-1] = predicted[-2]
-        self.com_x = self.state_matrix @ self.com_x + self.control_vector * jerk_x
-        self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_y
-        self.trunk = self.state_matrix @ self.trunk + self.control_vector * jerk_yaw
-        self.last_jerk = np.array([jerk_x, jerk_y, jerk_yaw])
+        position = self._solve("position", (True,))
+        self._apply(support, position[0].x, float(yaw_jerk[0]), slot_yaw)
         record = IterationRecord(self.iteration, self.time, reference.mode,
                                  _record(*orientation), _record(*position),
                                  reference_time + preparation_time,
@@ -475,17 +507,26 @@ class PatternGenerator:
         self.iteration += 1
         return record
 
-    def _solve(self, qp: mpc.ParametricQP, label: str, softened_builder, stages=(True,)):
-        """Solve; on failure re-solve with softened constraints, stage by stage.
+    def _softened_qp(self, label: str, stage) -> ParametricQP:
+        """This generator's softened variant ``stage`` of the ``label`` QP (built on first use)."""
+        key = (label, stage)
+        if key not in self._softened:
+            build = formulation.position_qp if label == "position" else formulation.orientation_qp
+            self._softened[key] = build(self.parameters, self.solver, self.compiled, stage)
+        return self._softened[key]
 
-        ``stages`` are the ``softened`` arguments of ``softened_builder`` tried
-        in order (e.g. the field-of-view rows only, then every row).
+    def _solve(self, label: str, stages: tuple):
+        """Solve the ``label`` QP; on failure re-solve with softened constraints, stage by stage.
+
+        ``stages`` are the ``softened`` variants tried in order (e.g. the
+        field-of-view rows only, then every row).
         """
+        qp = self.position_qp if label == "position" else self.orientation_qp
         solution = qp.solve()
         if solution.found:
             return solution, None
         for stage in stages:
-            soft, _ = softened_builder(self.parameters, self.solver, self.compiled, stage)
+            soft = self._softened_qp(label, stage)
             soft.parameters[:] = qp.parameters
             recovered = soft.solve()
             if recovered.found:  # found implies a finite x (ParametricQP.solve)

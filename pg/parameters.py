@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from visiwalk.maps.model import RobotSpec
 
 
 @dataclass(frozen=True)
@@ -22,11 +26,12 @@ class WalkingParameters:
         initial_double_support: Double-support duration before the first step, in s.
         final_double_support: Double-support duration kept after the closing step, in s.
         control_period: Interpolation period of the output trajectories, in s.
-        sole_length: Sole size along the foot x axis, in m.
-        sole_width: Sole size along the foot y axis, in m.
+        foot_length: Sole size along the foot x axis, in m (the map's ``robot.foot_length``).
+        foot_width: Sole size along the foot y axis, in m (``robot.foot_width``).
         cop_margin_x: Security margin removed from each end of the sole along x, in m.
         cop_margin_y: Security margin removed from each side of the sole along y, in m.
-        feet_distance: Lateral distance between the foot centres in double support, in m.
+        foot_separation: Lateral distance between the foot centres in double support, in m
+            (``robot.foot_separation``).
         reachability_x: Vertices x (m) of the polygon where a right foot may land,
             in the frame of the left support foot (mirrored in y for a left foot).
         reachability_y: Vertices y (m) of the same polygon, counter-clockwise order.
@@ -79,11 +84,11 @@ class WalkingParameters:
     initial_double_support: float = 0.8
     final_double_support: float = 1.6
     control_period: float = 0.005
-    sole_length: float = 0.2172
-    sole_width: float = 0.138
+    foot_length: float = 0.2172
+    foot_width: float = 0.138
     cop_margin_x: float = 0.04
     cop_margin_y: float = 0.04
-    feet_distance: float = 0.2
+    foot_separation: float = 0.2
     reachability_x: tuple[float, ...] = field(default=(-0.28, -0.2, 0.0, 0.2, 0.28))
     reachability_y: tuple[float, ...] = field(default=(-0.2, -0.3, -0.4, -0.3, -0.2))
     freeze_samples: int = 3
@@ -110,7 +115,7 @@ class WalkingParameters:
         positive = ("sampling_period", "com_height", "gravity", "step_period", "control_period",
                     "cop_weight", "stance_cop_weight", "jerk_weight", "yaw_jerk_weight",
                     "trunk_yaw_weight", "feet_yaw_weight",
-                    "sole_length", "sole_width", "feet_distance", "objective_scale",
+                    "foot_length", "foot_width", "foot_separation", "objective_scale",
                     "orientation_objective_scale", "feet_yaw_max", "trunk_yaw_rate_max",
                     "trunk_yaw_acceleration_max")
         for name in positive:
@@ -129,7 +134,7 @@ class WalkingParameters:
         interpolation = self.sampling_period / self.control_period
         if abs(interpolation - round(interpolation)) > 1e-9:
             raise ValueError("sampling_period must be a multiple of control_period")
-        if 2.0 * self.cop_margin_x >= self.sole_length or 2.0 * self.cop_margin_y >= self.sole_width:
+        if 2.0 * self.cop_margin_x >= self.foot_length or 2.0 * self.cop_margin_y >= self.foot_width:
             raise ValueError("CoP margins leave no room in the sole")
         if len(self.reachability_x) != len(self.reachability_y) or len(self.reachability_x) < 3:
             raise ValueError("reachability_x and reachability_y need the same length >= 3")
@@ -161,36 +166,31 @@ class WalkingParameters:
     @property
     def cop_half_length(self) -> float:
         """Half length (m) of the sole shrunk by the margins."""
-        return self.sole_length / 2.0 - self.cop_margin_x
+        return self.foot_length / 2.0 - self.cop_margin_x
 
     @property
     def cop_half_width(self) -> float:
         """Half width (m) of the sole shrunk by the margins."""
-        return self.sole_width / 2.0 - self.cop_margin_y
+        return self.foot_width / 2.0 - self.cop_margin_y
 
     def with_changes(self, **changes) -> WalkingParameters:
         """Return a copy with some fields replaced (validated again)."""
         return replace(self, **changes)
 
     @classmethod
-    def from_robot_spec(cls, robot, **changes) -> WalkingParameters:
-        """Take the robot's dimensions from a ``visiwalk.maps.RobotSpec``.
+    def from_robot(cls, robot: RobotSpec, **overrides) -> WalkingParameters:
+        """Walking parameters of the map's robot.
 
-        Uses ``foot_length``, ``foot_width``, ``foot_separation``, ``step_period``
-        and ``com_height`` when the object has them (SI units); other fields
-        keep their defaults.
+        Every field of ``robot`` that is also a field of this class (same
+        name, same unit: ``foot_length``, ``foot_width``, ``foot_separation``,
+        ``step_period``, ``com_height``, ...) is taken from it; the others keep
+        their defaults.
 
         Args:
-            robot: The robot description.
-            **changes: Further overrides, applied last.
+            robot: The robot description (the map's ``robot`` block).
+            **overrides: Further field values, applied last.
         """
-        mapping = (("foot_length", "sole_length"), ("foot_width", "sole_width"),
-                   ("foot_separation", "feet_distance"), ("step_period", "step_period"),
-                   ("com_height", "com_height"))
-        values = {}
-        for attribute, name in mapping:
-            value = getattr(robot, attribute, None)
-            if value is not None:
-                values[name] = float(value)
-        values.update(changes)
+        names = {item.name for item in fields(cls)}
+        values = {item.name: getattr(robot, item.name) for item in fields(robot) if item.name in names}
+        values.update(overrides)
         return cls(**values)

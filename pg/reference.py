@@ -20,17 +20,29 @@ In the non-holonomic mode ``θ_d = θ*`` and ``v = v* · speed`` (``v* = ±1``);
 in the lateral mode (paper Sec. IV) ``θ_d = ψ + ε π/2`` where ``ψ`` is the
 polar angle of the CoM about the landmark, which gives the sideways
 velocity ``ε (−sin ψ, cos ψ)``, and the heading target is ``ψ + π`` (facing
-the landmark). The orientation target is linearised the same way.
+the landmark; the polar angle and its gradient come from
+:func:`visiwalk.planner.field.lateral_polar_angle`, the one lateral
+linearisation of the project). The orientation target is linearised the
+same way.
+
+Reference sources (what one MPC iteration asks for, :class:`ReferenceSource`):
+:class:`ConstantReference` (Herdt's ``(v_x, v_y, ω)``), :class:`FieldReference`
+(Eq. 6 from a heading field), :class:`ApproachReference` (the final
+approach) and :class:`StopReference` (closing the stance).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from visiwalk.maps.types import wrap_angle
+from visiwalk.maps.types import Pose2D, bearing, wrap_angle
+from visiwalk.pg.feet import rotation
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.planner.field import lateral_polar_angle
 
 #: Largest correction (rad) the linearised heading may add to its node value.
 MAX_LINEAR_CORRECTION = math.pi / 4.0
@@ -139,10 +151,7 @@ def guidance_at_node(x0: float, y0: float, theta0: float, dtheta_dx: float, dthe
         speed: Walking speed (m/s, > 0) for ``|v*| = 1``.
     """
     if lateral:
-        relative_x, relative_y = x0 - float(landmark_xy[0]), y0 - float(landmark_xy[1])
-        radius_squared = max(relative_x**2 + relative_y**2, 1e-6)
-        polar = math.atan2(relative_y, relative_x)
-        gradient = (-relative_y / radius_squared, relative_x / radius_squared)
+        polar, gradient = lateral_polar_angle(x0, y0, landmark_xy)
         sign = 1.0 if lateral_sign >= 0.0 else -1.0
         return FieldGuidance("lateral", (x0, y0), polar + sign * math.pi / 2.0, gradient, speed,
                              polar + math.pi, gradient)
@@ -178,12 +187,11 @@ class FieldLookup:
     read from one contiguous ``(ny, nx, 6)`` table built once per field.
 
     Args:
-        field: A ``visiwalk.planner.field.HeadingField`` (grids ``x, y, theta,
-            dtheta_dx, dtheta_dy, v, lateral, lateral_sign``, ``resolution``).
+        field: A :class:`GuidanceField` (e.g. ``visiwalk.planner.field.HeadingField``).
         landmark_xy: Landmark (m) of the lateral mode; default ``field.landmark``.
     """
 
-    def __init__(self, field, landmark_xy=None):
+    def __init__(self, field: GuidanceField, landmark_xy=None):
         self.x_first = float(field.x[0])
         self.y_first = float(field.y[0])
         self.resolution = float(field.resolution)
@@ -204,3 +212,204 @@ class FieldLookup:
         theta, gradient_x, gradient_y, v, lateral, sign = self.table[iy, ix].tolist()
         return guidance_at_node(float(self.x_nodes[ix]), float(self.y_nodes[iy]), theta, gradient_x,
                                 gradient_y, v, lateral > 0.5, sign, self.landmark, speed)
+
+
+@runtime_checkable
+class GuidanceField(Protocol):
+    """What a heading field must offer to drive the walk (``visiwalk.planner.field.HeadingField`` does).
+
+    Attributes:
+        goal: Sub-goal of the field (world frame).
+        landmark: Landmark ``(x, y)`` kept in view, in m.
+        fov: Field of view (``half_angle`` in rad).
+        x: Node x coordinates (nx,), in m, increasing by ``resolution``.
+        y: Node y coordinates (ny,), in m.
+        resolution: Grid step, in m.
+        theta: θ* per node ``[iy, ix]``, in rad.
+        dtheta_dx: ∂θ*/∂x, in rad/m.
+        dtheta_dy: ∂θ*/∂y, in rad/m.
+        v: v* (+1, −1, 0) per node.
+        lateral: Whether the node lies in the lateral band (bool).
+        lateral_sign: ε of the band (±1, 0 outside).
+    """
+
+    goal: Pose2D
+    landmark: tuple[float, float]
+    fov: object
+    x: np.ndarray
+    y: np.ndarray
+    resolution: float
+    theta: np.ndarray
+    dtheta_dx: np.ndarray
+    dtheta_dy: np.ndarray
+    v: np.ndarray
+    lateral: np.ndarray
+    lateral_sign: np.ndarray
+
+    def contains(self, x, y):
+        """Whether a point (m) lies within the field's node range."""
+        ...
+
+
+class ReferenceSource(Protocol):
+    """What one MPC iteration asks of a reference (constant, field, approach, stop)."""
+
+    mode: str
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Trunk/feet yaw target (N,) in rad, given predicted CoM positions (N, 2)."""
+        ...
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """Velocity-error data given the predicted trunk yaw (N,)."""
+        ...
+
+
+class ConstantReference:
+    """Herdt's constant robot-frame reference ``(v_x, v_y, ω)`` (m/s, m/s, rad/s)."""
+
+    mode = "constant"
+
+    def __init__(self, velocity_x: float, velocity_y: float, yaw_rate: float, parameters: WalkingParameters):
+        self.velocity_x, self.velocity_y = float(velocity_x), float(velocity_y)
+        self.yaw_rate = float(yaw_rate)
+        self._steps = np.arange(1, parameters.horizon + 1) * parameters.sampling_period
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Yaw target ``θ_k + ω l T``."""
+        return trunk_yaw + self.yaw_rate * self._steps
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """World velocity ``R(θ_l)(v_x, v_y)``."""
+        return constant_velocity_reference(self.velocity_x, self.velocity_y, trunk_prediction)
+
+
+class StopReference:
+    """Closing the stance: yaw held, zero velocity, then settling in the final stance.
+
+    Until the closing footstep is pinned the velocity reference is zero;
+    then :meth:`settle_inside` switches to ``k (target − c)`` with the target
+    inside the final double support (a standing CoM must lie above it).
+
+    Args:
+        yaw: Heading target in rad.
+        parameters: Walking parameters.
+        settle_target: Preferred resting point of the CoM (true frame, m);
+            None means the middle of the final stance.
+        gain: ``k`` in 1/s.
+    """
+
+    mode = "stop"
+
+    def __init__(self, yaw: float, parameters: WalkingParameters, settle_target=None, gain: float = 1.0):
+        self.yaw = float(yaw)
+        self._zeros = np.zeros(parameters.horizon)
+        self._settle_target = None if settle_target is None else np.asarray(settle_target, dtype=float)
+        self._gain = float(gain)
+        self._settled = False
+        self._velocity = VelocityReference(np.zeros(4), self._zeros, self._zeros)
+
+    def settle_inside(self, region, core: float = 0.5) -> None:
+        """Rest the CoM at the point of the stance core nearest to the settle target.
+
+        The core is ``region`` (a :class:`visiwalk.pg.feet.SupportRegion`)
+        scaled by ``core`` about its centre: the CoM comes to rest away from
+        the hull border, where it would diverge.
+        """
+        if self._settled:
+            return
+        self._settled = True
+        center = np.asarray(region.center, dtype=float)
+        wanted = center if self._settle_target is None else self._settle_target
+        extent = np.array([region.half_length, region.half_width]) * core
+        local = np.clip(rotation(region.yaw).T @ (wanted - center), -extent, extent)
+        target = center + rotation(region.yaw) @ local
+        k = self._gain
+        self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]), self._zeros + k * target[0],
+                                           self._zeros + k * target[1])
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Hold ``yaw``."""
+        return self._zeros + self.yaw
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """Stand still, then settle."""
+        return self._velocity
+
+
+class FieldReference:
+    """Eq. 6 reference from one linearisation of a heading field.
+
+    Args:
+        guidance: The field near the estimated CoM.
+        offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
+        horizon: ``N``.
+    """
+
+    def __init__(self, guidance: FieldGuidance, offset, horizon: int):
+        self.guidance = guidance
+        self.mode = guidance.mode
+        self.offset = np.asarray(offset, dtype=float)
+        self.node_true = np.asarray(guidance.node) - self.offset[:2]
+        self.horizon = horizon
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Heading target linearised at the predicted positions (true frame)."""
+        g = self.guidance
+        return linearized_heading(g.heading, g.heading_gradient, self.node_true, predicted_xy,
+                                  trunk_yaw + self.offset[2]) - self.offset[2]
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """Eq. 6 with the node shifted into the true frame."""
+        g = self.guidance
+        return linearized_velocity_reference(g.direction, g.direction_gradient, g.speed,
+                                             self.node_true, self.horizon)
+
+
+class ApproachReference:
+    """Final approach: velocity ``k (goal − c)``, heading along or against the motion.
+
+    The velocity is affine in the predicted CoM, like Eq. 6; the heading is
+    the one of the two that keeps the landmark closer to the optical axis
+    (the FOV bounds clip it). Near the goal the direction to it swings with
+    the CoM sway, so the caller passes the heading chosen when the approach
+    began (``heading``) to hold it.
+
+    Args:
+        goal_xy: Goal position (m), estimated frame.
+        estimate_xy: Estimated CoM position (m).
+        gain: ``k`` in 1/s.
+        landmark_xy: Landmark (m) or None.
+        offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
+        horizon: ``N``.
+        heading: Heading target (rad) to hold; None chooses it from the motion.
+    """
+
+    mode = "approach"
+
+    def __init__(self, goal_xy, estimate_xy, gain: float, landmark_xy, offset, horizon: int,
+                 heading: float | None = None):
+        self.offset = np.asarray(offset, dtype=float)
+        self.goal_true = np.asarray(goal_xy, dtype=float) - self.offset[:2]
+        self.gain = float(gain)
+        self.horizon = horizon
+        if heading is not None:
+            self.heading = float(heading)
+            return
+        delta = np.asarray(goal_xy, dtype=float) - np.asarray(estimate_xy, dtype=float)
+        direction = math.atan2(delta[1], delta[0])
+        self.heading = direction
+        if landmark_xy is not None and abs(bearing(estimate_xy, direction, landmark_xy)) > math.pi / 2:
+            self.heading = direction + math.pi
+
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Constant heading target, unwrapped near the trunk yaw."""
+        estimated_yaw = trunk_yaw + self.offset[2]
+        target = estimated_yaw + wrap_angle(self.heading - estimated_yaw)
+        return np.full(self.horizon, target - self.offset[2])
+
+    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+        """``e = ċ + k c − k goal``: ``a_x = b_y = k``, ``d = k goal``."""
+        k = self.gain
+        return VelocityReference(np.array([k, 0.0, 0.0, k]), np.full(self.horizon, k * self.goal_true[0]),
+                                 np.full(self.horizon, k * self.goal_true[1]))

@@ -7,6 +7,8 @@ field of view, the position QP places the footsteps; the next sub-segment
 starts when its sub-goal is reached within a tolerance, and the walk stops
 in double support at the final goal. :func:`simulate_constant` is the
 generator alone with a constant robot-frame reference ``(v_x, v_y, ω)``.
+Both take a :class:`SimulationSettings` and return a
+:class:`~visiwalk.pg.result.WalkResult`.
 """
 
 from __future__ import annotations
@@ -19,251 +21,65 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from visiwalk.maps.errors import InputError
-from visiwalk.maps.types import Pose2D, bearing, wrap_angle, wrap_angles
-from visiwalk.pg import mpc
-from visiwalk.pg.feet import rotation
-from visiwalk.pg.generator import IterationRecord, PatternGenerator
-from visiwalk.pg.lipm import integrate
+from visiwalk.maps.types import Pose2D, wrap_angle
+from visiwalk.pg.generator import PatternGenerator
+from visiwalk.pg.noise import EstimateErrors, LocalizationNoise
 from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.qp import DEFAULT_SOLVER
+from visiwalk.pg.recorder import WalkRecorder
 from visiwalk.pg.reference import (
+    ApproachReference,
+    ConstantReference,
     FieldGuidance,
     FieldLookup,
-    VelocityReference,
-    constant_velocity_reference,
-    field_guidance,
-    linearized_heading,
-    linearized_velocity_reference,
+    FieldReference,
+    GuidanceField,
+    StopReference,
 )
+from visiwalk.pg.result import WalkResult
+
+Progress = Callable[[float], None]
 
 
 @dataclass(frozen=True)
-class Footstep:
-    """One foot placement.
+class SimulationSettings:
+    """How a walk is simulated.
 
     Attributes:
-        index: Order of placement (0 and 1 are the initial feet).
-        side: "left" or "right".
-        pose: Foot centre and yaw in the world frame.
-        t_start: Time the foot starts supporting (landing), in s.
-        t_end: Time it lifts off (or the end of the walk), in s.
+        parameters: Walking parameters (HRP-2 defaults).
+        solver: QP solver plugin (see :data:`visiwalk.pg.qp.SOLVER_OPTIONS`).
+        compiled: Compile the QP data functions (cached on disk; needs a C compiler).
+        speed: Walking speed (m/s) for ``|v*| = 1`` (field walks).
+        goal_tolerance: Distance (m) to the final goal that triggers the stop.
+        subgoal_tolerance: Distance (m) to an intermediate sub-goal that switches
+            to the next field.
+        approach_radius: Within this distance (m) of the final goal the field is
+            replaced by the approach reference ``(speed / approach_radius) (goal − c)``
+            (see :class:`~visiwalk.pg.reference.ApproachReference`); 0 disables it.
+        noise: Localisation noise on the estimate used by the references, the
+            FOV bounds and the sub-goal tests; None for perfect localisation.
+        max_duration: Give up (stop where the robot is) after this time, in s.
     """
 
-    index: int
-    side: str
-    pose: Pose2D
-    t_start: float
-    t_end: float
-
-
-@dataclass(frozen=True)
-class LocalizationNoise:
-    """Gaussian localisation error on the estimated CoM x, y and yaw.
-
-    Attributes:
-        sigma_xy: Standard deviation of x and y, in m (the paper uses 0.2).
-        sigma_yaw: Standard deviation of the yaw, in rad (the paper uses 10°).
-        seed: Seed of the random generator.
-    """
-
-    sigma_xy: float = 0.2
-    sigma_yaw: float = math.radians(10.0)
-    seed: int = 0
+    parameters: WalkingParameters = field(default_factory=WalkingParameters)
+    solver: str = DEFAULT_SOLVER
+    compiled: bool = True
+    speed: float = 0.2
+    goal_tolerance: float = 0.05
+    subgoal_tolerance: float = 0.2
+    approach_radius: float = 0.5
+    noise: LocalizationNoise | None = None
+    max_duration: float = 120.0
 
     def __post_init__(self) -> None:
-        if not (self.sigma_xy >= 0.0 and self.sigma_yaw >= 0.0):
-            raise InputError("localisation noise standard deviations must be >= 0")
-
-
-@dataclass(frozen=True)
-class WalkResult:
-    """A simulated walk, world frame, SI units.
-
-    Attributes:
-        footsteps: Every foot placement in order (initial feet first).
-        com: (n, 3) rows ``[t, x, y]`` at every sample ``T``.
-        cop: (n, 3) rows ``[t, x, y]`` of ``c − (h/g) c̈`` at every sample.
-        com_velocity: (n, 3) rows ``[t, ẋ, ẏ]``.
-        com_acceleration: (n, 3) rows ``[t, ẍ, ÿ]``.
-        com_jerk: (n − 1, 3) rows ``[t, x⃛, y⃛]``, jerk applied on ``[t, t + T)``.
-        trunk_yaw: (n, 2) rows ``[t, yaw]``, yaw wrapped to [−π, π).
-        com_fine: CoM rows ``[t, x, y]`` every control period (5 ms).
-        cop_fine: CoP rows ``[t, x, y]`` every control period.
-        iterations: Per-iteration record (timings, statuses, reference mode).
-        subsegment: (n − 1,) index of the sub-segment active at each iteration.
-        parameters: The walking parameters used.
-        solver: The QP solver plugin used.
-        metrics: Summary numbers (see :func:`walk_metrics`).
-    """
-
-    footsteps: tuple[Footstep, ...]
-    com: np.ndarray
-    cop: np.ndarray
-    com_velocity: np.ndarray
-    com_acceleration: np.ndarray
-    com_jerk: np.ndarray
-    trunk_yaw: np.ndarray
-    com_fine: np.ndarray
-    cop_fine: np.ndarray
-    iterations: tuple[IterationRecord, ...]
-    subsegment: np.ndarray
-    parameters: WalkingParameters
-    solver: str
-    metrics: dict = field(default_factory=dict)
-
-
-# ---------------------------------------------------------------------- references
-
-
-class ConstantReference:
-    """Herdt's constant robot-frame reference ``(v_x, v_y, ω)`` (m/s, m/s, rad/s)."""
-
-    mode = "constant"
-
-    def __init__(self, velocity_x: float, velocity_y: float, yaw_rate: float, parameters: WalkingParameters):
-        self.velocity_x, self.velocity_y = float(velocity_x), float(velocity_y)
-        self.yaw_rate = float(yaw_rate)
-        self._steps = np.arange(1, parameters.horizon + 1) * parameters.sampling_period
-
-    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
-        """Yaw target ``θ_k + ω l T``."""
-        return trunk_yaw + self.yaw_rate * self._steps
-
-    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
-        """World velocity ``R(θ_l)(v_x, v_y)``."""
-        return constant_velocity_reference(self.velocity_x, self.velocity_y, trunk_prediction)
-
-
-class StopReference:
-    """Closing the stance: yaw held, zero velocity, then settling in the final stance.
-
-    Until the closing footstep is pinned the velocity reference is zero;
-    then :meth:`settle_inside` switches to ``k (target − c)`` with the target
-    inside the final double support (a standing CoM must lie above it).
-
-    Args:
-        yaw: Heading target in rad.
-        parameters: Walking parameters.
-        settle_target: Preferred resting point of the CoM (true frame, m);
-            None means the middle of the final stance.
-        gain: ``k`` in 1/s.
-    """
-
-    mode = "stop"
-
-    def __init__(self, yaw: float, parameters: WalkingParameters, settle_target=None, gain: float = 1.0):
-        self.yaw = float(yaw)
-        self._zeros = np.zeros(parameters.horizon)
-        self._settle_target = None if settle_target is None else np.asarray(settle_target, dtype=float)
-        self._gain = float(gain)
-        self._settled = False
-        self._velocity = VelocityReference(np.zeros(4), self._zeros, self._zeros)
-
-    def settle_inside(self, region, core: float = 0.5) -> None:
-        """Rest the CoM at the point of the stance core nearest to the settle target.
-
-        The core is ``region`` scaled by ``core`` about its centre: the CoM
-        comes to rest away from the hull border, where it would diverge.
-        """
-        if self._settled:
-            return
-        self._settled = True
-        center = np.asarray(region.center, dtype=float)
-        wanted = center if self._settle_target is None else self._settle_target
-        extent = np.array([region.half_length, region.half_width]) * core
-        local = np.clip(rotation(region.yaw).T @ (wanted - center), -extent, extent)
-        target = center + rotation(region.yaw) @ local
-        k = self._gain
-        self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]), self._zeros + k * target[0],
-                                           self._zeros + k * target[1])
-
-    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
-        """Hold ``yaw``."""
-        return self._zeros + self.yaw
-
-    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
-        """Stand still, then settle."""
-        return self._velocity
-
-
-class FieldReference:
-    """Eq. 6 reference from one linearisation of a heading field.
-
-    Args:
-        guidance: The field near the estimated CoM.
-        offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
-        horizon: ``N``.
-    """
-
-    def __init__(self, guidance: FieldGuidance, offset, horizon: int):
-        self.guidance = guidance
-        self.mode = guidance.mode
-        self.offset = np.asarray(offset, dtype=float)
-        self.node_true = np.asarray(guidance.node) - self.offset[:2]
-        self.horizon = horizon
-
-    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
-        """Heading target linearised at the predicted positions (true frame)."""
-        g = self.guidance
-        return linearized_heading(g.heading, g.heading_gradient, self.node_true, predicted_xy,
-                                  trunk_yaw + self.offset[2]) - self.offset[2]
-
-    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
-        """Eq. 6 with the node shifted into the true frame."""
-        g = self.guidance
-        return linearized_velocity_reference(g.direction, g.direction_gradient, g.speed,
-                                             self.node_true, self.horizon)
-
-
-class ApproachReference:
-    """Final approach: velocity ``k (goal − c)``, heading along or against the motion.
-
-    The velocity is affine in the predicted CoM, like Eq. 6; the heading is
-    the one of the two that keeps the landmark closer to the optical axis
-    (the FOV bounds clip it). Near the goal the direction to it swings with
-    the CoM sway, so the caller passes the heading chosen when the approach
-    began (``heading``) to hold it.
-
-    Args:
-        goal_xy: Goal position (m), estimated frame.
-        estimate_xy: Estimated CoM position (m).
-        gain: ``k`` in 1/s.
-        landmark_xy: Landmark (m) or None.
-        offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
-        horizon: ``N``.
-        heading: Heading target (rad) to hold; None chooses it from the motion.
-    """
-
-    mode = "approach"
-
-    def __init__(self, goal_xy, estimate_xy, gain: float, landmark_xy, offset, horizon: int,
-                 heading: float | None = None):
-        self.offset = np.asarray(offset, dtype=float)
-        self.goal_true = np.asarray(goal_xy, dtype=float) - self.offset[:2]
-        self.gain = float(gain)
-        self.horizon = horizon
-        if heading is not None:
-            self.heading = float(heading)
-            return
-        delta = np.asarray(goal_xy, dtype=float) - np.asarray(estimate_xy, dtype=float)
-        direction = math.atan2(delta[1], delta[0])
-        self.heading = direction
-        if landmark_xy is not None and abs(bearing(estimate_xy, direction, landmark_xy)) > math.pi / 2:
-            self.heading = direction + math.pi
-
-    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
-        """Constant heading target, unwrapped near the trunk yaw."""
-        estimated_yaw = trunk_yaw + self.offset[2]
-        target = estimated_yaw + wrap_angle(self.heading - estimated_yaw)
-        return np.full(self.horizon, target - self.offset[2])
-
-    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
-        """``e = ċ + k c − k goal``: ``a_x = b_y = k``, ``d = k goal``."""
-        k = self.gain
-        return VelocityReference(np.array([k, 0.0, 0.0, k]), np.full(self.horizon, k * self.goal_true[0]),
-                                 np.full(self.horizon, k * self.goal_true[1]))
-
-
-# ---------------------------------------------------------------------- helpers
+        if not (math.isfinite(self.speed) and self.speed > 0.0):
+            raise InputError(f"speed must be > 0 m/s, got {self.speed}")
+        for name in ("goal_tolerance", "subgoal_tolerance", "approach_radius"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise InputError(f"{name} must be a finite number >= 0 m, got {value}")
+        if not self.max_duration > 0.0:
+            raise InputError(f"max_duration must be > 0 s, got {self.max_duration}")
 
 
 def _first_support(lateral: float, turn: float) -> str:
@@ -275,222 +91,46 @@ def _first_support(lateral: float, turn: float) -> str:
     return "left"
 
 
-def _fov_half_angle(fov) -> float | None:
-    if fov is None:
-        return None
-    if isinstance(fov, int | float):
-        value = float(fov)
-    else:
-        value = float(getattr(fov, "half_angle", getattr(fov, "phi", math.nan)))
-    if not 0.0 < value < math.pi:
-        raise InputError(f"FOV half-angle must lie in (0, pi) rad, got {value}")
-    return value
-
-
-def _lookup(subsegment_field, center) -> FieldLookup | None:
-    """A :class:`FieldLookup` for grid fields, None for other objects with ``linearization``."""
-    try:
-        return FieldLookup(subsegment_field, center)
-    except (AttributeError, TypeError, ValueError):
-        return None
-
-
-def _inside(subsegment_field, x: float, y: float) -> bool:
-    contains = getattr(subsegment_field, "contains", None)
-    return True if contains is None else bool(contains(float(x), float(y)))
-
-
-def _landmark_of(value):
-    if value is None:
-        return None
-    point = np.asarray(value, dtype=float).reshape(-1)
-    if point.shape != (2,) or not np.all(np.isfinite(point)):
-        raise InputError(f"a landmark is a finite (x, y) pair in m, got {value!r}")
-    return (float(point[0]), float(point[1]))
-
-
-def _per_field(value, fields, attribute: str, convert) -> list:
-    """One value per field: each field's own (None), one list entry per field, or one for all.
-
-    A list counts as "one entry per field" when it has one item per field and
-    its items are themselves sequences, FOV objects or None (so a single
-    landmark ``(x, y)`` is never mistaken for two entries).
-    """
-    if value is None:
-        return [convert(getattr(f, attribute, None)) for f in fields]
-    nested = (list, tuple, np.ndarray)
-    per_field = (isinstance(value, list | tuple) and len(value) == len(fields)
-                 and all(item is None or hasattr(item, "half_angle") or isinstance(item, nested)
-                         for item in value))
-    if per_field:
-        return [convert(item) for item in value]
-    return [convert(value)] * len(fields)
-
-
-def _goal_of(subsegment_field) -> Pose2D:
-    goal = getattr(subsegment_field, "goal", None)
-    if goal is None:
-        raise InputError("a heading field without a goal cannot drive the walk")
-    if isinstance(goal, Pose2D):
-        return goal
-    return Pose2D.from_sequence(goal)
-
-
-class _Recorder:
-    """Accumulates the samples of a walk and builds the :class:`WalkResult`."""
-
-    def __init__(self, generator: PatternGenerator):
-        self.generator = generator
-        self.states = [self._state()]
-        self.jerks: list[np.ndarray] = []
-        self.records: list[IterationRecord] = []
-        self.subsegments: list[int] = []
-
-    def _state(self) -> np.ndarray:
-        g = self.generator
-        return np.concatenate([[g.time], g.com_x, g.com_y, g.trunk])
-
-    def add(self, record: IterationRecord, subsegment: int) -> None:
-        self.jerks.append(self.generator.last_jerk.copy())
-        self.states.append(self._state())
-        self.records.append(record)
-        self.subsegments.append(subsegment)
-
-    def result(self, solver: str, extra_metrics: dict) -> WalkResult:
-        g = self.generator
-        p = g.parameters
-        states = np.asarray(self.states)
-        jerks = np.asarray(self.jerks).reshape(-1, 3)
-        t = states[:, 0]
-        ratio = p.com_height / p.gravity
-        com = np.stack([t, states[:, 1], states[:, 4]], axis=1)
-        velocity = np.stack([t, states[:, 2], states[:, 5]], axis=1)
-        acceleration = np.stack([t, states[:, 3], states[:, 6]], axis=1)
-        cop = np.stack([t, states[:, 1] - ratio * states[:, 3], states[:, 4] - ratio * states[:, 6]], axis=1)
-        trunk = np.stack([t, wrap_angles(states[:, 7])], axis=1)
-        com_jerk = np.stack([t[:-1], jerks[:, 0], jerks[:, 1]], axis=1)
-        com_fine, cop_fine = _interpolate(states, jerks, p)
-        footsteps = _footsteps(g, float(t[-1]))
-        result = WalkResult(
-            footsteps=footsteps, com=com, cop=cop, com_velocity=velocity,
-            com_acceleration=acceleration, com_jerk=com_jerk, trunk_yaw=trunk,
-            com_fine=com_fine, cop_fine=cop_fine, iterations=tuple(self.records),
-            subsegment=np.asarray(self.subsegments, dtype=int), parameters=p, solver=solver)
-        metrics = walk_metrics(result)
-        metrics.update(extra_metrics)
-        object.__setattr__(result, "metrics", metrics)
-        for name in ("com", "cop", "com_velocity", "com_acceleration", "com_jerk", "trunk_yaw",
-                     "com_fine", "cop_fine"):
-            if not np.all(np.isfinite(getattr(result, name))):
-                raise ValueError(f"internal error: non-finite values in WalkResult.{name}")
-        return result
-
-
-def _interpolate(states: np.ndarray, jerks: np.ndarray, parameters: WalkingParameters):
-    """CoM and CoP every control period by exact integration of the constant jerks."""
-    steps = parameters.interpolation_steps
-    local = np.arange(steps) * parameters.control_period
-    ratio = parameters.com_height / parameters.gravity
-    rows_com, rows_cop = [], []
-    for index in range(len(jerks)):
-        t0 = states[index, 0]
-        x = integrate(states[index, 1:4], jerks[index, 0], local)
-        y = integrate(states[index, 4:7], jerks[index, 1], local)
-        rows_com.append(np.stack([t0 + local, x[:, 0], y[:, 0]], axis=1))
-        rows_cop.append(np.stack([t0 + local, x[:, 0] - ratio * x[:, 2], y[:, 0] - ratio * y[:, 2]], axis=1))
-    last = states[-1]
-    rows_com.append(np.array([[last[0], last[1], last[4]]]))
-    rows_cop.append(np.array([[last[0], last[1] - ratio * last[3], last[4] - ratio * last[6]]]))
-    return np.vstack(rows_com), np.vstack(rows_cop)
-
-
-def _footsteps(generator: PatternGenerator, end_time: float) -> tuple[Footstep, ...]:
-    timeline = generator.timeline
-    period = generator.parameters.sampling_period
-    steps = []
-    for step in sorted(generator.known):
-        landing = round(timeline.landing_sample(step) * period, 9)
-        if landing > end_time + 1e-9:
-            continue
-        liftoff = timeline.liftoff_sample(step)
-        t_end = end_time if liftoff is None else min(round(liftoff * period, 9), end_time)
-        x, y, yaw = generator.known[step]
-        steps.append(Footstep(step + 1, timeline.side(step), Pose2D(x, y, yaw), landing, t_end))
-    return tuple(steps)
-
-
-def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
-                 fov_half_angle: float | None = None) -> dict:
-    """Summary numbers of a walk.
-
-    Returns:
-        ``duration`` (s), ``footstep_count``, ``distance`` (m, CoM path),
-        ``softened_solves``, ``iteration_median_s``, ``iteration_p90_s`` and,
-        when given, ``final_goal_distance`` (m) and ``fov_fraction`` (share of
-        samples whose landmark bearing from the trunk is within ±φ) with
-        ``max_abs_bearing`` (rad). ``landmark`` may be one (x, y) or one row per
-        sample, ``fov_half_angle`` one value or one per sample.
-    """
-    com = result.com
-    totals = np.array([record.total_time for record in result.iterations] or [0.0])
-    metrics = {
-        "duration": float(com[-1, 0]),
-        "footstep_count": len(result.footsteps),
-        "distance": float(np.sum(np.hypot(np.diff(com[:, 1]), np.diff(com[:, 2])))),
-        "softened_solves": int(sum(record.orientation.softened + record.position.softened
-                                   for record in result.iterations)),
-        "iteration_median_s": float(np.median(totals)),
-        "iteration_p90_s": float(np.percentile(totals, 90)),
-    }
-    if goal is not None:
-        metrics["final_goal_distance"] = float(math.hypot(com[-1, 1] - goal.x, com[-1, 2] - goal.y))
-    if landmark is not None and fov_half_angle is not None:
-        alpha = bearing(com[:, 1:3], result.trunk_yaw[:, 1], landmark)
-        metrics["fov_fraction"] = float(np.mean(np.abs(alpha) <= np.asarray(fov_half_angle) + 1e-9))
-        metrics["max_abs_bearing"] = float(np.max(np.abs(alpha)))
-    return metrics
-
-
-# ---------------------------------------------------------------------- simulations
+def _report(progress: Progress | None, generator: PatternGenerator, total: int) -> None:
+    if progress is not None:
+        progress(min(generator.iteration / total, 1.0))
 
 
 def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
-                      start: Pose2D | None = None,
-                      parameters: WalkingParameters | None = None,
-                      solver: str = mpc.DEFAULT_SOLVER, stop: bool = True, compiled: bool = True,
-                      progress: Callable[[float], None] | None = None) -> WalkResult:
+                      start: Pose2D | None = None, settings: SimulationSettings | None = None,
+                      stop: bool = True, progress: Progress | None = None) -> WalkResult:
     """Walk with a constant robot-frame reference (Herdt's ``HerdtOnline vx vy ω``).
 
     Args:
         velocity: ``(v_x, v_y, ω)`` in m/s, m/s, rad/s, in the trunk frame.
         duration: Walking time in s before the stop request.
         start: Initial pose (CoM between the feet), default the origin facing x.
-        parameters: Walking parameters (HRP-2 defaults).
-        solver: QP solver plugin.
+        settings: Parameters, solver and compilation (the field-walk settings are unused).
         stop: After ``duration``, close the stance and stand in double support.
-        compiled: Compile the QP data functions (cached on disk; needs a C compiler).
         progress: Called with the fraction done after each iteration.
 
     Returns:
-        The walk.
+        The walk (``stats.reached`` None: a constant walk has no goal).
 
     Raises:
+        InputError: A duration that is not > 0.
         SolverError: A QP failed even with softened constraints.
     """
-    parameters = parameters or WalkingParameters()
+    settings = settings or SimulationSettings()
+    parameters = settings.parameters
     start = start if start is not None else Pose2D(0.0, 0.0, 0.0)
     if not duration > 0.0:
         raise InputError(f"duration must be > 0 s, got {duration}")
     vx, vy, wz = (float(v) for v in velocity)
-    generator = PatternGenerator(parameters, start, solver, _first_support(vy, wz), compiled=compiled)
+    generator = PatternGenerator(parameters, start, settings.solver, _first_support(vy, wz),
+                                 compiled=settings.compiled)
     reference = ConstantReference(vx, vy, wz, parameters)
-    recorder = _Recorder(generator)
+    recorder = WalkRecorder(generator)
     samples = round(duration / parameters.sampling_period)
     total = samples + (parameters.step_samples * 2 + parameters.final_double_support_samples if stop else 0)
     while generator.iteration < samples:
         recorder.add(generator.step(reference), 0)
-        if progress is not None:
-            progress(min(generator.iteration / total, 1.0))
+        _report(progress, generator, total)
     if stop:
         generator.request_stop()
         hold = StopReference(generator.support_yaw(), parameters)
@@ -499,148 +139,140 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
             if stance is not None:
                 hold.settle_inside(stance)
             recorder.add(generator.step(hold), 0)
-            if progress is not None:
-                progress(min(generator.iteration / total, 1.0))
-    return recorder.result(solver, {"reference": [vx, vy, wz]})
+            _report(progress, generator, total)
+    return recorder.result(settings.solver)
 
 
-def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed: float = 0.2,
-             parameters: WalkingParameters | None = None, solver: str = mpc.DEFAULT_SOLVER,
-             goal_tolerance: float = 0.05, subgoal_tolerance: float = 0.2,
-             approach_radius: float = 0.5,
-             noise: LocalizationNoise | None = None, max_duration: float = 120.0,
-             compiled: bool = True, progress: Callable[[float], None] | None = None) -> WalkResult:
+class _FieldWalk:
+    """The closed loop of :func:`simulate`: which field, which reference, when to stop."""
+
+    def __init__(self, fields: list[GuidanceField], start: Pose2D, settings: SimulationSettings):
+        self.fields = fields
+        self.settings = settings
+        self.parameters = settings.parameters
+        self.goals = [item.goal for item in fields]
+        self.landmarks = [(float(item.landmark[0]), float(item.landmark[1])) for item in fields]
+        self.half_angles = [float(item.fov.half_angle) for item in fields]
+        self.lookups = [FieldLookup(item) for item in fields]
+        self.errors = EstimateErrors(settings.noise)
+        self.offset = self.errors.draw()
+        first = self.guidance(0, start.as_array()[:2] + self.offset[:2])
+        heading_error = wrap_angle(first.heading - start.yaw)
+        lateral = first.speed * math.sin(first.direction - start.yaw)
+        self.generator = PatternGenerator(self.parameters, start, settings.solver,
+                                          _first_support(lateral, heading_error),
+                                          landmark=self.landmarks[0], fov_half_angle=self.half_angles[0],
+                                          compiled=settings.compiled)
+        self.recorder = WalkRecorder(self.generator)
+        self.active = 0
+        self.outside = 0
+        self.reached = False
+        self.approach_heading: float | None = None
+        self.hold: StopReference | None = None
+
+    def guidance(self, index: int, estimate_xy) -> FieldGuidance:
+        """The field ``index`` near an estimated position."""
+        return self.lookups[index].guidance(float(estimate_xy[0]), float(estimate_xy[1]), self.settings.speed)
+
+    def run(self, progress: Progress | None) -> WalkResult:
+        """Walk until standing in the final stance (at the goal or after ``max_duration``)."""
+        generator = self.generator
+        max_samples = round(self.settings.max_duration / self.parameters.sampling_period)
+        while not generator.finished:
+            if generator.iteration >= max_samples and not generator.stopping:
+                generator.request_stop()
+            if generator.stopping:
+                self._stop_iteration()
+            elif not self._walk_iteration():
+                continue  # the stop was just requested at the goal: same estimate, stop iteration
+            _report(progress, generator, max_samples)
+            self.offset = self.errors.draw()
+        return self.recorder.result(self.settings.solver, reached=self.reached,
+                                    subsegments_completed=self.active + int(self.reached),
+                                    samples_outside_field=self.outside, landmarks=self.landmarks)
+
+    def _stop_iteration(self) -> None:
+        generator = self.generator
+        if self.hold is None:
+            goal = self.goals[-1]
+            target = np.asarray(goal.xy) - self.offset[:2] if self.reached else None
+            # At the goal the trunk turns to the goal yaw as far as the hip and
+            # FOV limits allow (the feet stay parallel in the final stance).
+            yaw = generator.support_yaw()
+            if self.reached:
+                yaw += wrap_angle(goal.yaw - self.offset[2] - yaw)
+            self.hold = StopReference(yaw, self.parameters, target)
+        stance = generator.final_stance()
+        if stance is not None:
+            self.hold.settle_inside(stance)
+        self.recorder.add(generator.step(self.hold, self.offset), self.active)
+
+    def _walk_iteration(self) -> bool:
+        """One iteration on the active field; False (nothing run) when the goal is reached."""
+        generator = self.generator
+        settings = self.settings
+        prepared = time.perf_counter()
+        estimate = generator.com_xy + self.offset[:2]
+        goals = self.goals
+        while self.active < len(goals) - 1 and math.dist(estimate, goals[self.active].xy) <= \
+                settings.subgoal_tolerance:
+            self.active += 1
+            generator.set_landmark(self.landmarks[self.active], self.half_angles[self.active])
+        active = self.active
+        distance = math.dist(estimate, goals[active].xy)
+        final = active == len(goals) - 1
+        if final and distance <= settings.goal_tolerance:
+            self.reached = True
+            generator.request_stop()
+            return False
+        if final and distance <= settings.approach_radius:
+            reference = ApproachReference(goals[active].xy, estimate,
+                                          settings.speed / settings.approach_radius,
+                                          self.landmarks[active], self.offset, self.parameters.horizon,
+                                          self.approach_heading)
+            self.approach_heading = reference.heading
+        else:
+            if not self.fields[active].contains(float(estimate[0]), float(estimate[1])):
+                self.outside += 1
+            reference = FieldReference(self.guidance(active, estimate), self.offset, self.parameters.horizon)
+        self.recorder.add(generator.step(reference, self.offset, time.perf_counter() - prepared), active)
+        return True
+
+
+def simulate(fields: Sequence[GuidanceField], start: Pose2D, settings: SimulationSettings | None = None, *,
+             progress: Progress | None = None) -> WalkResult:
     """Walk through sub-segment heading fields to the last sub-goal (paper Sec. III-C, IV, V).
 
+    Each field's ``landmark`` is kept within ±(φ − margin) of the trunk
+    heading, φ its ``fov.half_angle``, while the field is active.
+
     Args:
-        fields: One ``visiwalk.planner.field.HeadingField`` per sub-segment, in
-            order; each one's ``goal`` is its sub-goal.
+        fields: One heading field per sub-segment (:class:`~visiwalk.pg.reference.GuidanceField`,
+            e.g. ``visiwalk.planner.field.HeadingField``), in order; each one's
+            ``goal`` is its sub-goal.
         start: Initial pose (CoM between the parallel feet).
-        landmark: Landmark ``(x, y)`` (m) kept in the FOV, for every sub-segment,
-            or a list with one per field; default: each field's ``landmark``.
-        fov: FOV (an object with ``half_angle`` or a half-angle in rad), or a
-            list with one per field; default: each field's ``fov``. With a
-            landmark, the orientation stage keeps it within ±(φ − margin) of
-            the trunk heading.
-        speed: Walking speed (m/s) for ``|v*| = 1``.
-        parameters: Walking parameters (HRP-2 defaults).
-        solver: QP solver plugin.
-        goal_tolerance: Distance (m) to the final goal that triggers the stop.
-        subgoal_tolerance: Distance (m) to an intermediate sub-goal that switches
-            to the next field.
-        approach_radius: Within this distance (m) of the final goal the field is
-            replaced by the approach reference ``(speed / approach_radius) (goal − c)``
-            (see :class:`ApproachReference`); 0 disables it.
-        noise: Localisation noise on the estimate used by the references, the
-            FOV bounds and the sub-goal tests; None for perfect localisation.
-        max_duration: Give up (stop where the robot is) after this time, in s.
-        compiled: Compile the QP data functions (cached on disk; needs a C compiler).
+        settings: Parameters, solver, speed, tolerances, noise, time limit.
         progress: Called with the fraction of ``max_duration`` done.
 
     Returns:
-        The walk; ``metrics`` has ``final_goal_distance``, ``fov_fraction``,
-        ``reached`` (bool) and ``subsegments_completed``.
+        The walk; ``stats`` has ``reached``, ``subsegments_completed``,
+        ``samples_outside_field`` and ``max_abs_bearing_rad``.
 
     Raises:
-        InputError: No fields, or a field without goal, or a bad FOV.
+        InputError: No fields, an object that is not a heading field, a start
+            outside the first field or a bad FOV.
         SolverError: A QP failed even with softened constraints.
     """
+    settings = settings or SimulationSettings()
     fields = list(fields)
     if not fields:
         raise InputError("simulate needs at least one heading field")
-    parameters = parameters or WalkingParameters()
-    if not speed > 0.0:
-        raise InputError(f"speed must be > 0 m/s, got {speed}")
-    goals = [_goal_of(f) for f in fields]
-    landmarks = _per_field(landmark, fields, "landmark", _landmark_of)
-    half_angles = _per_field(fov, fields, "fov", _fov_half_angle)
-    if not _inside(fields[0], start.x, start.y):
+    for index, item in enumerate(fields):
+        if not isinstance(item, GuidanceField):
+            raise InputError(f"fields[{index}] is not a heading field "
+                             "(see visiwalk.pg.reference.GuidanceField)")
+        if not 0.0 < float(item.fov.half_angle) < math.pi:
+            raise InputError(f"FOV half-angle must lie in (0, pi) rad, got {item.fov.half_angle}")
+    if not fields[0].contains(start.x, start.y):
         raise InputError(f"start ({start.x:g}, {start.y:g}) lies outside the first heading field")
-    rng = np.random.default_rng(noise.seed if noise is not None else 0)
-
-    def estimate_offset() -> np.ndarray:
-        if noise is None:
-            return np.zeros(3)
-        return np.array([rng.normal(0.0, noise.sigma_xy), rng.normal(0.0, noise.sigma_xy),
-                         rng.normal(0.0, noise.sigma_yaw)])
-
-    centers = []
-    for index, subsegment_field in enumerate(fields):
-        center = getattr(subsegment_field, "landmark", None)
-        if center is None:
-            center = landmarks[index] if landmarks[index] is not None else (0.0, 0.0)
-        centers.append(center)
-    lookups = [_lookup(item, center) for item, center in zip(fields, centers, strict=True)]
-
-    def guidance(index: int, estimate_xy) -> FieldGuidance:
-        x, y = float(estimate_xy[0]), float(estimate_xy[1])
-        if lookups[index] is not None:
-            return lookups[index].guidance(x, y, speed)
-        return field_guidance(fields[index].linearization(x, y), centers[index], speed)
-
-    offset = estimate_offset()
-    first = guidance(0, start.as_array()[:2] + offset[:2])
-    heading_error = wrap_angle(first.heading - start.yaw)
-    lateral = first.speed * math.sin(first.direction - start.yaw)
-    generator = PatternGenerator(parameters, start, solver, _first_support(lateral, heading_error),
-                                 landmark=landmarks[0], fov_half_angle=half_angles[0],
-                                 compiled=compiled)
-    recorder = _Recorder(generator)
-    max_samples = round(max_duration / parameters.sampling_period)
-    active = 0
-    outside = 0
-    approach_heading: float | None = None
-    reached = False
-    hold: StopReference | None = None
-    while not generator.finished:
-        if generator.iteration >= max_samples and not generator.stopping:
-            generator.request_stop()
-        if generator.stopping:
-            if hold is None:
-                target = np.asarray(goals[-1].xy) - offset[:2] if reached else None
-                # At the goal the trunk turns to the goal yaw as far as the hip and
-                # FOV limits allow (the feet stay parallel in the final stance).
-                yaw = generator.support_yaw()
-                if reached:
-                    yaw += wrap_angle(goals[-1].yaw - offset[2] - yaw)
-                hold = StopReference(yaw, parameters, target)
-            stance = generator.final_stance()
-            if stance is not None:
-                hold.settle_inside(stance)
-            recorder.add(generator.step(hold, offset), active)
-        else:
-            prepared = time.perf_counter()
-            estimate = generator.com_xy + offset[:2]
-            while active < len(goals) - 1 and math.dist(estimate, goals[active].xy) <= subgoal_tolerance:
-                active += 1
-                generator.set_landmark(landmarks[active], half_angles[active])
-            distance = math.dist(estimate, goals[active].xy)
-            final = active == len(goals) - 1
-            if final and distance <= goal_tolerance:
-                reached = True
-                generator.request_stop()
-                continue
-            if final and distance <= approach_radius:
-                reference = ApproachReference(goals[active].xy, estimate, speed / approach_radius,
-                                              landmarks[active], offset, parameters.horizon,
-                                              approach_heading)
-                approach_heading = reference.heading
-            else:
-                if not _inside(fields[active], *estimate):
-                    outside += 1
-                reference = FieldReference(guidance(active, estimate), offset, parameters.horizon)
-            recorder.add(generator.step(reference, offset, time.perf_counter() - prepared), active)
-        if progress is not None:
-            progress(min(generator.iteration / max_samples, 1.0))
-        offset = estimate_offset()
-    result = recorder.result(solver, {"reached": reached, "subsegments_completed": active + int(reached),
-                                      "samples_outside_field": outside})
-    sample_subsegment = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0)
-    if all(point is not None for point in landmarks) and all(a is not None for a in half_angles):
-        sample_landmarks = np.asarray(landmarks, dtype=float)[sample_subsegment]
-        sample_half_angles = np.asarray(half_angles, dtype=float)[sample_subsegment]
-    else:
-        sample_landmarks = sample_half_angles = None
-    extra = walk_metrics(result, goals[-1], sample_landmarks, sample_half_angles)
-    result.metrics.update({k: v for k, v in extra.items() if k not in result.metrics})
-    return result
+    return _FieldWalk(fields, start, settings).run(progress)

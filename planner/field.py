@@ -71,6 +71,34 @@ _FORMAT_VERSION = 1
 _NPZ_MAGIC = b"PK\x03\x04"
 
 
+#: Smallest squared distance (m²) to the landmark used by the lateral
+#: linearisation (the polar angle is singular at the landmark).
+LATERAL_RADIUS_SQUARED_MIN = 1e-6
+
+
+def lateral_polar_angle(x0: float, y0: float, landmark_xy) -> tuple[float, tuple[float, float]]:
+    """Polar angle ``psi`` of a node about the landmark and its gradient (Sec. IV lateral motion).
+
+    The one lateral linearisation of the project: in the band the heading is
+    ``psi + pi`` (facing the landmark), the sideways motion direction
+    ``psi + eps pi/2``, and both change with the position as
+    ``grad psi = (-(y0 - ly), x0 - lx) / rho^2``, with ``rho^2`` at least
+    ``LATERAL_RADIUS_SQUARED_MIN``.
+
+    Args:
+        x0: Node x, in m.
+        y0: Node y, in m.
+        landmark_xy: Landmark ``(lx, ly)``, in m.
+
+    Returns:
+        ``(psi, (dpsi_dx, dpsi_dy))`` in rad and rad/m.
+    """
+    relative_x, relative_y = x0 - float(landmark_xy[0]), y0 - float(landmark_xy[1])
+    radius_squared = max(relative_x**2 + relative_y**2, LATERAL_RADIUS_SQUARED_MIN)
+    polar = math.atan2(relative_y, relative_x)
+    return polar, (-relative_y / radius_squared, relative_x / radius_squared)
+
+
 @dataclass(frozen=True)
 class Linearization:
     """Linearisation of the reference heading at the grid node nearest to a point.
@@ -321,12 +349,12 @@ class HeadingField:
         x0, y0 = float(self.x[ix]), float(self.y[iy])
         if self.lateral[iy, ix]:
             sign = int(self.lateral_sign[iy, ix])
-            rx, ry = x0 - self.landmark[0], y0 - self.landmark[1]
-            rho2 = rx * rx + ry * ry
-            psi = math.atan2(ry, rx)
+            psi, (dpsi_dx, dpsi_dy) = lateral_polar_angle(x0, y0, self.landmark)
             theta0 = float(wrap_angles(psi + math.pi))
+            rx, ry = x0 - self.landmark[0], y0 - self.landmark[1]
+            rho2 = max(rx * rx + ry * ry, LATERAL_RADIUS_SQUARED_MIN)
             return Linearization(
-                x0, y0, theta0, -ry / rho2, rx / rho2, 0.0, sign / math.sqrt(rho2), "lateral",
+                x0, y0, theta0, dpsi_dx, dpsi_dy, 0.0, sign / math.sqrt(rho2), "lateral",
                 sign, (-sign * math.sin(psi), sign * math.cos(psi)), True, (iy, ix), inside,
             )
         theta0 = float(self.theta[iy, ix])

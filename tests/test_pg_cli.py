@@ -65,13 +65,13 @@ def test_field_walk_json_and_plot(tmp_path):
     from visiwalk.cli.output import save_figure_atomic
     from visiwalk.cli.pg_plot import walk_figure
     from visiwalk.maps.types import Pose2D
-    from visiwalk.pg.walk import simulate
+    from visiwalk.pg.walk import SimulationSettings, simulate
     from visiwalk.planner.field import HeadingField
     from visiwalk.planner.synthesis import FOV
 
     field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
                                  landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.05)
-    result = simulate([field], Pose2D(0.5, 2.5, -1.7), max_duration=12.0)
+    result = simulate([field], Pose2D(0.5, 2.5, -1.7), SimulationSettings(max_duration=12.0))
     document = walk_result_to_json(result, {"command": "pg"})
     jsonschema.validate(document, walk_schema())
     assert {timing["mode"] for timing in document["timings"]} >= {"nonholonomic", "stop"}

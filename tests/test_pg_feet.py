@@ -80,13 +80,16 @@ def test_timeline_and_layout():
     assert layout.slot_select[:, 0].sum() == 13 and not layout.slot_used[1]
 
 
-def test_parameters_from_robot_spec_and_validation():
+def test_parameters_from_robot_and_validation():
     from visiwalk.maps.model import RobotSpec
 
-    spec = RobotSpec(foot_length=0.25, foot_width=0.15, foot_separation=0.22)
-    parameters = WalkingParameters.from_robot_spec(spec, horizon=12)
-    assert parameters.sole_length == 0.25 and parameters.sole_width == 0.15
-    assert parameters.feet_distance == 0.22 and parameters.horizon == 12
+    assert WalkingParameters.from_robot(RobotSpec()) == WalkingParameters()  # the same HRP-2 defaults
+    spec = RobotSpec(foot_length=0.25, foot_width=0.15, foot_separation=0.22, step_period=1.0,
+                     com_height=0.7)
+    parameters = WalkingParameters.from_robot(spec, horizon=12)
+    assert parameters.step_period == 1.0 and parameters.com_height == 0.7
+    assert parameters.foot_length == 0.25 and parameters.foot_width == 0.15
+    assert parameters.foot_separation == 0.22 and parameters.horizon == 12
     with pytest.raises(ValueError):
         WalkingParameters(step_period=0.85)
     with pytest.raises(ValueError):
@@ -140,14 +143,14 @@ def test_plan_and_walk_plots_draw_the_same_soles():
     walk_axes = Figure().add_subplot()
     draw_walk(walk_axes, result)
     plan_axes = Figure().add_subplot()
-    draw_soles(plan_axes, result.footsteps, PARAMETERS.sole_length, PARAMETERS.sole_width)
+    draw_soles(plan_axes, result.footsteps, PARAMETERS.foot_length, PARAMETERS.foot_width)
     walk_soles, plan_soles = drawn_soles(walk_axes), drawn_soles(plan_axes)
     assert len(walk_soles) == len(plan_soles) == len(result.footsteps) >= 4
     colours = {"left": to_rgb("tab:red"), "right": to_rgb("tab:blue")}
     for step, walk_patch, plan_patch in zip(result.footsteps, walk_soles, plan_soles, strict=True):
         pose: Pose2D = step.pose
-        expected = sole_corners(np.array([pose.x, pose.y]), pose.yaw, PARAMETERS.sole_length / 2,
-                                PARAMETERS.sole_width / 2)
+        expected = sole_corners(np.array([pose.x, pose.y]), pose.yaw, PARAMETERS.foot_length / 2,
+                                PARAMETERS.foot_width / 2)
         for patch in (walk_patch, plan_patch):
             assert np.allclose(patch.get_xy()[:4], expected, atol=1e-12)
             assert to_rgb(patch.get_facecolor()) == pytest.approx(colours[step.side])

@@ -12,9 +12,10 @@ from shapely.geometry import MultiPoint, Point, Polygon
 
 from visiwalk.maps.errors import SolverError
 from visiwalk.maps.types import Pose2D
-from visiwalk.pg import mpc
+from visiwalk.pg import qp as qp_module
+from visiwalk.pg.noise import LocalizationNoise
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.walk import LocalizationNoise, simulate, simulate_constant
+from visiwalk.pg.walk import SimulationSettings, simulate, simulate_constant
 
 PARAMETERS = WalkingParameters()
 RIGHT_POLYGON = Polygon([(-0.28, -0.2), (-0.2, -0.3), (0.0, -0.4), (0.2, -0.3), (0.28, -0.2)])
@@ -22,12 +23,20 @@ LEFT_POLYGON = Polygon([(x, -y) for x, y in RIGHT_POLYGON.exterior.coords])
 
 
 def shrunk_sole(step, parameters=PARAMETERS) -> np.ndarray:
-    half_length = parameters.sole_length / 2 - parameters.cop_margin_x
-    half_width = parameters.sole_width / 2 - parameters.cop_margin_y
+    half_length = parameters.foot_length / 2 - parameters.cop_margin_x
+    half_width = parameters.foot_width / 2 - parameters.cop_margin_y
     local = np.array([[half_length, half_width], [-half_length, half_width],
                       [-half_length, -half_width], [half_length, -half_width]])
     c, s = math.cos(step.pose.yaw), math.sin(step.pose.yaw)
     return local @ np.array([[c, s], [-s, c]]) + np.array([step.pose.x, step.pose.y])
+
+
+def fov_fraction(result, landmark=(0.0, 0.0), half_angle=0.25 * math.pi) -> float:
+    """Share of CoM samples whose landmark bearing from the trunk is within ±φ."""
+    delta = np.asarray(landmark) - result.com[:, 1:]
+    bearing = np.array([math.remainder(math.atan2(dy, dx) - yaw, 2 * math.pi)
+                        for (dx, dy), yaw in zip(delta, result.trunk_yaw[:, 1], strict=True)])
+    return float(np.mean(np.abs(bearing) <= half_angle + 1e-9))
 
 
 def contact_feet(result, t: float):
@@ -158,29 +167,29 @@ def test_lateral_reference_moves_sideways():
 
 
 def test_solver_failure_is_recovered_or_raised(monkeypatch):
-    original = mpc.ParametricQP.solve
+    original = qp_module.ParametricQP.solve
     calls = {"count": 0}
 
     def failing_once(self, parameters=None):
         solution = original(self, parameters)
         if self.name == "position" and not self.softened and calls["count"] == 0:
             calls["count"] += 1
-            return mpc.Solution(x=np.zeros(self.size), found=False, status="forced failure",
+            return qp_module.Solution(x=np.zeros(self.size), found=False, status="forced failure",
                                 objective=math.nan, build_time=0.0, solve_time=0.0)
         return solution
 
-    monkeypatch.setattr(mpc.ParametricQP, "solve", failing_once)
+    monkeypatch.setattr(qp_module.ParametricQP, "solve", failing_once)
     result = simulate_constant((0.2, 0.0, 0.0), 1.0, stop=False)
     softened = [record for record in result.iterations if record.position.softened]
     assert len(softened) == 1 and "forced failure" in softened[0].position.status
-    assert result.metrics["softened_solves"] == 1
+    assert result.stats.softened_solves == 1
 
     def always_failing(self, parameters=None):
         original(self, parameters)
-        return mpc.Solution(x=np.zeros(self.size), found=False, status="forced failure",
+        return qp_module.Solution(x=np.zeros(self.size), found=False, status="forced failure",
                             objective=math.nan, build_time=0.0, solve_time=0.0)
 
-    monkeypatch.setattr(mpc.ParametricQP, "solve", always_failing)
+    monkeypatch.setattr(qp_module.ParametricQP, "solve", always_failing)
     with pytest.raises(SolverError) as raised:
         simulate_constant((0.2, 0.0, 0.0), 1.0)
     assert raised.value.iteration == 0 and "forced failure" in raised.value.status
@@ -206,8 +215,7 @@ def paper_walk(paper_field):
 
 
 def test_field_walk_reaches_goal_with_landmark_in_view(paper_walk):
-    metrics = paper_walk.metrics
-    assert metrics["reached"]
+    assert paper_walk.stats.reached
     final = paper_walk.com[-1, 1:]
     assert math.dist(final, (-3.0, 0.0)) <= 0.1
     delta = -paper_walk.com[:, 1:]
@@ -239,8 +247,9 @@ def test_field_walk_follows_field_heading(paper_field, paper_walk):
 
 def test_noisy_walk_is_reproducible_and_finite(paper_field):
     noise = LocalizationNoise(sigma_xy=0.2, sigma_yaw=math.radians(10.0), seed=3)
-    first = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), noise=noise, max_duration=20.0)
-    second = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), noise=noise, max_duration=20.0)
+    settings = SimulationSettings(noise=noise, max_duration=20.0)
+    first = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), settings)
+    second = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), settings)
     np.testing.assert_array_equal(first.com, second.com)
     assert np.all(np.isfinite(first.cop))
     assert_cop_in_support(first)
@@ -273,12 +282,12 @@ def test_two_subsegments_switch_and_reach_the_last_goal():
     second = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=fov, landmark=(0.0, 0.0),
                                   extent=(-4.0, -0.5, -1.5, 2.5), resolution=0.04)
     result = simulate([first, second], Pose2D(0.5, 2.5, -1.7))
-    assert result.metrics["reached"] and result.metrics["subsegments_completed"] == 2
+    assert result.stats.reached and result.stats.subsegments_completed == 2
     switch = int(np.argmax(result.subsegment == 1))
     assert switch > 0 and np.all(result.subsegment[switch:] == 1)
     assert math.dist(result.com[switch, 1:], (-1.5, 1.5)) <= 0.2 + 1e-9
     assert math.dist(result.com[-1, 1:], (-3.0, 0.0)) <= 0.1
-    assert result.metrics["fov_fraction"] >= 0.99
+    assert fov_fraction(result) >= 0.99
     assert_at_rest_in_final_stance(result)
     assert_cop_in_support(result)
 
@@ -318,15 +327,15 @@ def test_lateral_reference_is_tracked_on_average():
 def test_noisy_paper_walks_stay_balanced(paper_field, seed):
     """σ = 0.2 m, 10° (the paper's noise): bounded CoM speed, balance and kinematics kept."""
     noise = LocalizationNoise(sigma_xy=0.2, sigma_yaw=math.radians(10.0), seed=seed)
-    result = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), noise=noise)
-    assert result.metrics["reached"]
+    result = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), SimulationSettings(noise=noise))
+    assert result.stats.reached
     assert np.max(np.abs(result.com_velocity[:, 1:])) < 0.8
     assert_cop_in_support(result)
     assert_reachable(result)
     assert_at_rest_in_final_stance(result)
     # Every softened solve is reported, in the per-iteration records and the metrics.
     softened = sum(record.orientation.softened + record.position.softened for record in result.iterations)
-    assert result.metrics["softened_solves"] == softened
+    assert result.stats.softened_solves == softened
     assert_feet_yaw_within_limit(result)
 
 
@@ -341,7 +350,7 @@ def assert_feet_yaw_within_limit(result, parameters=PARAMETERS, tolerance=1e-6):
 def test_softening_under_noise_relaxes_only_the_field_of_view(paper_field):
     """With the paper's noise the FOV window can be infeasible; the kinematic limits never give."""
     noise = LocalizationNoise(sigma_xy=0.2, sigma_yaw=math.radians(10.0), seed=2)
-    result = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), noise=noise)
+    result = simulate([paper_field], Pose2D(0.5, 2.5, -1.7), SimulationSettings(noise=noise))
     assert any(record.orientation.softened for record in result.iterations)
     assert_feet_yaw_within_limit(result)
     # Mean rate over each sample: the rate is bounded at the samples and, the
@@ -370,7 +379,7 @@ def test_trunk_turns_smoothly_while_the_feet_lag_the_heading(nonholonomic_paper_
     (it used to jump to 0.35 rad/s and back to 0 every 0.8 s), and the support-foot hip window
     and the yaw-rate limit still hold."""
     result = nonholonomic_paper_walk
-    assert result.metrics["reached"] and result.metrics["fov_fraction"] == 1.0
+    assert result.stats.reached and fov_fraction(result) == 1.0
     times, yaw = result.trunk_yaw[:, 0], np.unwrap(result.trunk_yaw[:, 1])
     rate = np.diff(yaw) / PARAMETERS.sampling_period
     window = (times[:-1] >= 13.0) & (times[:-1] <= 26.0)

@@ -1,4 +1,4 @@
-"""The CasADi QPs against an independent dense solve (quadprog) of the same matrices."""
+"""The Herdt QPs (pg.formulation, pg.qp) against an independent dense solve (quadprog) of their matrices."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import pytest
 import quadprog
 
 from visiwalk.maps.types import Pose2D
-from visiwalk.pg import mpc
+from visiwalk.pg import codegen, formulation
+from visiwalk.pg import qp as qp_module
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.reference import VelocityReference, linearized_heading, linearized_velocity_reference
@@ -32,7 +33,7 @@ class CurvedReference:
         return linearized_velocity_reference(0.4, (0.3, -0.2), 0.2, (0.0, 0.0), self.horizon)
 
 
-def quadprog_solve(matrices: mpc.QPMatrices) -> np.ndarray:
+def quadprog_solve(matrices: qp_module.QPMatrices) -> np.ndarray:
     """Dense QP by Goldfarb-Idnani: rows lba <= A u <= uba as two one-sided sets."""
     upper = matrices.uba < 1e19
     lower = matrices.lba > -1e19
@@ -81,7 +82,7 @@ def test_orientation_qp_matches_quadprog(generator):
 
 def test_constant_reference_keeps_axes_decoupled():
     walker = PatternGenerator(PARAMETERS, Pose2D(0.0, 0.0, 0.0))
-    from visiwalk.pg.walk import ConstantReference
+    from visiwalk.pg.reference import ConstantReference
 
     walker.step(ConstantReference(0.2, 0.0, 0.0, PARAMETERS))
     matrices = walker.position_qp.matrices(walker.position_qp.parameters)
@@ -89,9 +90,9 @@ def test_constant_reference_keeps_axes_decoupled():
     assert np.max(np.abs(matrices.H[:n, n + 2:2 * n + 2])) == 0.0
 
 
-@pytest.mark.parametrize("solver", sorted(set(mpc.SOLVER_OPTIONS) - {mpc.DEFAULT_SOLVER}))
+@pytest.mark.parametrize("solver", sorted(set(qp_module.SOLVER_OPTIONS) - {qp_module.DEFAULT_SOLVER}))
 def test_other_solvers_agree(solver, generator):
-    qp, _ = mpc.build_position_qp(PARAMETERS, solver)
+    qp = formulation.position_qp(PARAMETERS, solver)
     qp.parameters[:] = generator.position_qp.parameters
     solution = qp.solve()
     assert solution.found, solution.status
@@ -104,17 +105,17 @@ def test_unknown_solver_is_input_error():
     from visiwalk.maps.errors import InputError
 
     with pytest.raises(InputError):
-        mpc.build_position_qp(PARAMETERS, "gurobi-nope")
+        formulation.position_qp(PARAMETERS, "gurobi-nope")
 
 
 def test_selectable_solvers_exclude_experimental_ones():
-    assert {"daqp", "qpoases", "proxqp", "highs"} <= set(mpc.SOLVER_OPTIONS)
-    assert {"osqp", "qrqp"} <= set(mpc.EXPERIMENTAL_SOLVER_OPTIONS)
-    assert not set(mpc.SOLVER_OPTIONS) & set(mpc.EXPERIMENTAL_SOLVER_OPTIONS)
+    assert {"daqp", "qpoases", "proxqp", "highs"} <= set(qp_module.SOLVER_OPTIONS)
+    assert {"osqp", "qrqp"} <= set(qp_module.EXPERIMENTAL_SOLVER_OPTIONS)
+    assert not set(qp_module.SOLVER_OPTIONS) & set(qp_module.EXPERIMENTAL_SOLVER_OPTIONS)
 
 
 def test_highs_has_a_deterministic_limit():
-    options = mpc.SOLVER_OPTIONS["highs"]["highs"]
+    options = qp_module.SOLVER_OPTIONS["highs"]["highs"]
     assert "time_limit" not in options
     assert options["qp_iteration_limit"] > 0
 
@@ -123,14 +124,15 @@ def test_unknown_solver_message_names_the_choices():
     from visiwalk.maps.errors import InputError
 
     with pytest.raises(InputError) as caught:
-        mpc.build_position_qp(PARAMETERS, "gurobi-nope")
+        formulation.position_qp(PARAMETERS, "gurobi-nope")
     message = str(caught.value)
     assert "daqp" in message and "experimental" in message and "osqp" in message
 
 
 def test_qpoases_prints_nothing_on_stdout(capfd, generator):
     print("before")
-    qp, _ = mpc.build_position_qp.__wrapped__(PARAMETERS, "qpoases")  # a fresh build, not the cached one
+    # a fresh build, not the cached one: the banner prints on construction
+    qp = qp_module.ParametricQP(qp_module.compile_qp(formulation.position_problem(PARAMETERS).qp, "qpoases"))
     qp.parameters[:] = generator.position_qp.parameters
     solution = qp.solve()
     assert solution.found, solution.status
@@ -139,8 +141,8 @@ def test_qpoases_prints_nothing_on_stdout(capfd, generator):
 
 
 def test_experimental_solver_is_accepted_with_a_warning(caplog):
-    with caplog.at_level("WARNING", logger="visiwalk.pg.mpc"):
-        qp, _ = mpc.build_position_qp.__wrapped__(PARAMETERS, "qrqp")
+    with caplog.at_level("WARNING", logger="visiwalk.pg.qp"):
+        qp = qp_module.compile_qp(formulation.position_problem(PARAMETERS).qp, "qrqp")
     assert qp.solver_name == "qrqp"
     assert any("experimental" in record.getMessage() for record in caplog.records)
 
@@ -149,11 +151,11 @@ def test_cache_directory_honours_the_environment(monkeypatch, tmp_path):
     from pathlib import Path
 
     monkeypatch.setenv("VISIWALK_CACHE_DIR", str(tmp_path / "cache"))
-    assert mpc.cache_directory() == tmp_path / "cache"
+    assert codegen.cache_directory() == tmp_path / "cache"
     monkeypatch.delenv("VISIWALK_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert mpc.cache_directory().parent == tmp_path / "xdg" / "visiwalk"
-    assert Path.home() not in mpc.cache_directory().parents
+    assert codegen.cache_directory().parent == tmp_path / "xdg" / "visiwalk"
+    assert Path.home() not in codegen.cache_directory().parents
 
 
 def test_tests_do_not_compile_into_the_home_cache():
@@ -161,5 +163,5 @@ def test_tests_do_not_compile_into_the_home_cache():
     from pathlib import Path
 
     configured = Path(os.environ["VISIWALK_CACHE_DIR"])
-    assert mpc.cache_directory() == configured
+    assert codegen.cache_directory() == configured
     assert Path.home() / ".cache" not in configured.parents

@@ -1,0 +1,404 @@
+"""A generic parametric QP: formulated once with CasADi, solved many times for new parameters.
+
+A :class:`SymbolicQP` is a quadratic objective and affine constraint blocks
+over a decision vector ``u`` and a flat parameter vector ``p`` (SX
+expressions). :func:`compile_qp` extracts, as functions of ``p``, the
+Hessian, gradient, constraint Jacobian and bounds (one CasADi ``Function``,
+compiled to machine code by :mod:`visiwalk.pg.codegen`) and creates a
+``conic`` solver settings for the fixed sparsity: a :class:`CompiledQP`,
+pure and shareable. A :class:`ParametricQP` is one *user* of a compiled
+QP: it owns its ``conic`` solver (solver plugins keep state between calls),
+the parameter buffer, the evaluation buffers and the warm start, so it must
+never be shared between two pattern generators. Each solve evaluates the
+QP data (*build*) and calls the solver warm-started from the previous
+solution (*solve*); both times and the solver status are recorded in a
+:class:`Solution`.
+
+Softened variant: a free slack per softened row, penalised by
+``w/2 ‖ξ‖²``, so that ``lower ≤ rows − ξ ≤ upper`` always has a solution.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from visiwalk.maps.errors import InputError
+from visiwalk.pg.codegen import compile_function, quiet_stdout
+
+logger = logging.getLogger(__name__)
+
+#: Solver plugins that solve the pattern generator's QPs reliably, with their
+#: default options (the set the CLI offers). Measured in ``benchmarks/mpc.py``
+#: (straight, curved and field walks): daqp, qpoases and proxqp agree to
+#: < 1e-4 m on the footsteps, highs to ~1e-3 m. HiGHS gets an iteration limit,
+#: not a wall-clock one: a time limit made the result depend on machine load.
+SOLVER_OPTIONS: dict[str, dict] = {
+    "daqp": {},
+    "qpoases": {"printLevel": "none", "sparse": False, "enableRegularisation": True},
+    "proxqp": {"proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0}},
+    "highs": {"highs": {"output_flag": False, "qp_iteration_limit": 20000}},
+}
+
+#: Experimental plugins: accepted by :func:`compile_qp` (for benchmarks) but
+#: not offered by the CLI, because they fail on these QPs. osqp reaches its
+#: iteration limit at the first iteration of ``HerdtOnline 0.2 0 0`` (also with
+#: ``eps 1e-9``, ``max_iter 200000``, adaptive rho and polishing); qrqp fails to
+#: find a search direction after a few iterations.
+EXPERIMENTAL_SOLVER_OPTIONS: dict[str, dict] = {
+    "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "polish": False,
+                      "max_iter": 20000}},
+    "qrqp": {"print_iter": False, "print_header": False, "print_info": False,
+             "print_problem": False},
+}
+
+#: Plugins whose constructor prints to the C stdout whatever the options
+#: (qpOASES prints its copyright banner before CasADi can pass ``printLevel``).
+_NOISY_CONSTRUCTORS = frozenset({"qpoases"})
+
+#: Default solver: the fastest accurate one in ``benchmarks/mpc.py``.
+DEFAULT_SOLVER = "daqp"
+
+#: Status of a successful solve (CasADi's unified return status).
+SUCCESS_STATUS = "SOLVER_RET_SUCCESS"
+
+#: Value standing for "no bound" in constraint bounds.
+INFINITY = 1e20
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Result of one QP solve (after qpsolvers' ``Solution``).
+
+    Attributes:
+        x: Primal solution (zeros when not found).
+        found: Whether the solver reported success.
+        status: The solver's return status, as text.
+        objective: Objective value at ``x`` (scaled objective, constant term dropped).
+        build_time: Time to pack the parameters and evaluate the QP data, in s.
+        solve_time: Time of the solver call, in s.
+        softened: Whether this is the re-solve with softened constraints.
+        constraint_duals: Multipliers of the linear constraints.
+        bound_duals: Multipliers of the variable bounds.
+    """
+
+    x: np.ndarray
+    found: bool
+    status: str
+    objective: float
+    build_time: float
+    solve_time: float
+    softened: bool = False
+    constraint_duals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    bound_duals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+@dataclass(frozen=True)
+class QPMatrices:
+    """Numeric data of one QP: ``min ½ uᵀHu + gᵀu`` s.t. ``lba ≤ A u ≤ uba``, ``lbx ≤ u ≤ ubx``."""
+
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    lba: np.ndarray
+    uba: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+
+
+class BlockLayout:
+    """Named blocks of a flat vector (parameters or decision variables); packing is numpy slicing."""
+
+    def __init__(self, blocks: list[tuple[str, int]]):
+        self.slices: dict[str, slice] = {}
+        offset = 0
+        for name, size in blocks:
+            self.slices[name] = slice(offset, offset + size)
+            offset += size
+        self.size = offset
+
+    def symbols(self, name: str = "p") -> tuple[ca.SX, dict[str, ca.SX]]:
+        """The symbolic vector and a view of each block."""
+        vector = ca.SX.sym(name, self.size)
+        return vector, {block: vector[part] for block, part in self.slices.items()}
+
+    def views(self, vector: np.ndarray) -> dict[str, np.ndarray]:
+        """Writable numpy views of each block of ``vector`` (size :attr:`size`)."""
+        return {name: vector[part] for name, part in self.slices.items()}
+
+
+@dataclass(frozen=True)
+class ConstraintBlock:
+    """Rows ``lower ≤ rows ≤ upper`` of a QP (SX columns of one length), named."""
+
+    name: str
+    rows: ca.SX
+    lower: ca.SX
+    upper: ca.SX
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicQP:
+    """A QP over ``variables`` with parameters ``parameters``, as CasADi SX expressions.
+
+    Attributes:
+        name: Name of the CasADi functions.
+        variables: Decision vector ``u`` (SX column).
+        parameters: Parameter vector ``p`` (SX column).
+        objective: Scalar SX, quadratic in ``u``.
+        blocks: Constraint blocks, affine in ``u``, stacked in this order.
+    """
+
+    name: str
+    variables: ca.SX
+    parameters: ca.SX
+    objective: ca.SX
+    blocks: tuple[ConstraintBlock, ...]
+
+    @property
+    def constraints(self) -> ca.SX:
+        """All constraint rows, stacked."""
+        return ca.vertcat(*(block.rows for block in self.blocks))
+
+    @property
+    def lower(self) -> ca.SX:
+        """Lower bounds of :attr:`constraints`."""
+        return ca.vertcat(*(block.lower for block in self.blocks))
+
+    @property
+    def upper(self) -> ca.SX:
+        """Upper bounds of :attr:`constraints`."""
+        return ca.vertcat(*(block.upper for block in self.blocks))
+
+    def row_range(self, name: str) -> range:
+        """Indices of the rows of the block ``name`` in :attr:`constraints`."""
+        offset = 0
+        for block in self.blocks:
+            count = int(block.rows.numel())
+            if block.name == name:
+                return range(offset, offset + count)
+            offset += count
+        raise KeyError(f"{self.name} QP has no constraint block {name!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledQP:
+    """The pure, shareable part of a parametric QP: its data function and solver settings.
+
+    The solver itself is not part of it: a CasADi ``conic`` function keeps
+    solver state between calls (qpOASES' hot start survives in the memory it
+    hands to the next user), so each :class:`ParametricQP` creates its own.
+
+    Attributes:
+        name: Name of the QP.
+        solver_name: CasADi conic plugin.
+        plugin_options: Options of the plugin.
+        data: ``p ↦ (H, g, A, lba, uba)`` (compiled when possible), pure.
+        size: Number of decision variables (with the slacks of a softened QP).
+        variable_count: Number of decision variables of the original QP.
+        rows: Number of constraint rows.
+        parameter_count: Size of ``p``.
+        softened: Whether this is the softened variant.
+        build_seconds: Time to build it, in s.
+    """
+
+    name: str
+    solver_name: str
+    plugin_options: dict
+    data: ca.Function
+    size: int
+    variable_count: int
+    rows: int
+    parameter_count: int
+    softened: bool
+    build_seconds: float
+
+    def new_solver(self) -> ca.Function:
+        """A new CasADi ``conic`` solver for the QP's fixed sparsity (with its own state)."""
+        sparsity = {"h": self.data.sparsity_out(0), "a": self.data.sparsity_out(2)}
+        with quiet_stdout(self.solver_name in _NOISY_CONSTRUCTORS):
+            return ca.conic(self.name, self.solver_name, sparsity, self.plugin_options)
+
+    def matrices(self, parameters: np.ndarray) -> QPMatrices:
+        """Numeric QP data for ``parameters`` (dense numpy, for oracles and benchmarks)."""
+        hessian, gradient, jacobian, lower, upper = self.data(ca.DM(parameters))
+        return QPMatrices(np.array(ca.densify(hessian)), np.array(gradient).ravel(),
+                          np.array(ca.densify(jacobian)), np.array(lower).ravel(),
+                          np.array(upper).ravel(), np.full(self.size, -INFINITY),
+                          np.full(self.size, INFINITY))
+
+
+def check_solver(solver: str) -> None:
+    """Refuse an unknown plugin (InputError); warn about an experimental one."""
+    if solver in EXPERIMENTAL_SOLVER_OPTIONS:
+        logger.warning("QP solver %s is experimental: it fails on the pattern generator's QPs", solver)
+    elif solver not in SOLVER_OPTIONS:
+        raise InputError(f"unknown QP solver {solver!r}; choose one of {', '.join(SOLVER_OPTIONS)} "
+                         f"(experimental, known to fail: {', '.join(EXPERIMENTAL_SOLVER_OPTIONS)})")
+
+
+def compile_qp(problem: SymbolicQP, solver: str = DEFAULT_SOLVER, options: dict | None = None,
+               compiled: bool = True, soften_weight: float | None = None,
+               soft_rows: tuple[int, ...] | None = None) -> CompiledQP:
+    """Extract the QP data of ``problem`` as a function of ``p`` (the solver is made per user).
+
+    Args:
+        problem: The symbolic QP.
+        solver: CasADi conic plugin name.
+        options: Extra plugin options (merged over :data:`SOLVER_OPTIONS`).
+        compiled: Compile the QP data function to machine code (C code
+            generation, cached on disk, see :func:`visiwalk.pg.codegen.compile_function`).
+        soften_weight: If set, build the softened QP: a free slack per
+            softened row, penalised by ``soften_weight/2 ‖ξ‖²``, so that
+            ``lower ≤ constraints − ξ ≤ upper`` holds on those rows.
+        soft_rows: Indices of the rows that get a slack (all rows when None);
+            the other rows stay hard.
+
+    Raises:
+        InputError: Unknown solver plugin.
+    """
+    check_solver(solver)
+    started = time.perf_counter()
+    variables, objective = problem.variables, problem.objective
+    constraints, lower, upper = problem.constraints, problem.lower, problem.upper
+    variable_count = int(variables.numel())
+    softened = soften_weight is not None
+    if softened:
+        rows = range(constraints.numel()) if soft_rows is None else soft_rows
+        slack = ca.SX.sym("slack", len(rows))
+        selection = ca.DM.zeros(constraints.numel(), len(rows))
+        for column, row in enumerate(rows):
+            selection[row, column] = 1.0
+        objective = objective + 0.5 * soften_weight * ca.sumsqr(slack)
+        constraints = constraints - ca.mtimes(selection, slack)
+        variables = ca.vertcat(variables, slack)
+    hessian, gradient = ca.hessian(objective, variables)
+    zero = ca.DM.zeros(variables.numel())
+    gradient0 = ca.substitute(gradient, variables, zero)
+    jacobian = ca.jacobian(constraints, variables)
+    offset = ca.substitute(constraints, variables, zero)
+    hessian = ca.densify(hessian) if hessian.nnz() == hessian.numel() else hessian
+    data = ca.Function(f"{problem.name}_data", [problem.parameters],
+                       [hessian, gradient0, jacobian, lower - offset, upper - offset])
+    if compiled:
+        data = compile_function(data)
+    plugin_options = dict({**SOLVER_OPTIONS, **EXPERIMENTAL_SOLVER_OPTIONS}[solver])
+    plugin_options.update(options or {})
+    # A failed solve raises inside CasADi: success needs no stats lookup, and
+    # the solver's own status is read from the stats only on failure.
+    plugin_options["error_on_fail"] = True
+    return CompiledQP(problem.name, solver, plugin_options, data, int(variables.numel()), variable_count,
+                      int(constraints.numel()), int(problem.parameters.numel()), softened,
+                      time.perf_counter() - started)
+
+
+def _failure_status(buffer, error: Exception) -> str:
+    """The solver's own return status after a failed solve, else the error's last line."""
+    try:
+        if "process failed" not in str(error):
+            raise RuntimeError("the solver did not run")
+        stats = buffer.stats()
+        status = stats.get("return_status")
+        unified = stats.get("unified_return_status", "")
+        if status is not None and not stats.get("success", False):
+            return f"{status} ({unified})" if unified else str(status)
+    except RuntimeError:
+        pass
+    lines = str(error).strip().splitlines()
+    return lines[-1] if lines else type(error).__name__
+
+
+class ParametricQP:
+    """One user of a :class:`CompiledQP`: its own solver, parameter and evaluation buffers, warm start.
+
+    Stateful: create one per pattern generator (construction takes about a
+    millisecond, the compiled data function is shared).
+
+    Args:
+        compiled_qp: The shared data function and solver.
+    """
+
+    def __init__(self, compiled_qp: CompiledQP):
+        self.compiled_qp = compiled_qp
+        self.name = compiled_qp.name
+        self.solver_name = compiled_qp.solver_name
+        self.softened = compiled_qp.softened
+        self.variable_count = compiled_qp.variable_count
+        self.size = compiled_qp.size
+        self.rows = compiled_qp.rows
+        data = compiled_qp.data
+        # Zero-copy evaluation: numpy arrays bound once to CasADi function buffers.
+        self.parameters = np.zeros(compiled_qp.parameter_count)
+        self._data_out = [np.zeros(data.sparsity_out(i).nnz()) for i in range(5)]
+        self._data_buffer, self._data_eval = data.buffer()
+        self._data_buffer.set_arg(0, memoryview(self.parameters))
+        for index, array in enumerate(self._data_out):
+            self._data_buffer.set_res(index, memoryview(array))
+        self._bounds = (np.full(self.size, -INFINITY), np.full(self.size, INFINITY))
+        self._warm = (np.zeros(self.size), np.zeros(self.size), np.zeros(self.rows))
+        solver_in = [*self._data_out, *self._bounds, *self._warm]
+        self.solver = compiled_qp.new_solver()
+        with quiet_stdout(self.solver_name in _NOISY_CONSTRUCTORS):
+            self._solver_buffer, self._solver_eval = self.solver.buffer()
+        for index, array in enumerate(solver_in):
+            self._solver_buffer.set_arg(index, memoryview(array))
+        self._solution = (np.zeros(self.size), np.zeros(1), np.zeros(self.rows), np.zeros(self.size))
+        for index, array in enumerate(self._solution):
+            self._solver_buffer.set_res(index, memoryview(array))
+
+    def matrices(self, parameters: np.ndarray) -> QPMatrices:
+        """Numeric QP data for ``parameters`` (dense numpy, for oracles and benchmarks)."""
+        return self.compiled_qp.matrices(parameters)
+
+    def reset_warm_start(self) -> None:
+        """Forget the previous solution."""
+        for array in self._warm:
+            array[:] = 0.0
+
+    def solve(self, parameters: np.ndarray | None = None) -> Solution:
+        """Solve for one parameter vector, warm-started from the previous solve.
+
+        Args:
+            parameters: Flat parameter vector; None means "already written
+                into :attr:`parameters`" (no copy).
+
+        Returns:
+            The solution; ``found`` False on any solver failure (never raises
+            for a failed solve; the caller decides how to recover).
+        """
+        started = time.perf_counter()
+        if parameters is not None:
+            self.parameters[:] = parameters
+        status = SUCCESS_STATUS
+        try:
+            self._data_eval()
+            built = time.perf_counter()
+            self._solver_eval()
+            found = True
+        except RuntimeError as error:
+            built = locals().get("built", started)
+            found = False
+            status = _failure_status(self._solver_buffer, error)
+        solved = time.perf_counter()
+        x_solution, cost, lam_a, lam_x = self._solution
+        if found and not np.isfinite(x_solution).all():
+            found, status = False, "non-finite solution"
+        if found:
+            x = x_solution.copy()
+            self._warm[0][:] = x_solution
+            self._warm[1][:] = lam_x
+            self._warm[2][:] = lam_a
+        else:
+            self.reset_warm_start()
+            x = np.zeros(self.size)
+        return Solution(x=x[: self.variable_count] if self.softened else x, found=found,
+                        status=status,
+                        objective=float(cost[0]) if found else math.nan,
+                        build_time=built - started, solve_time=solved - built,
+                        softened=self.softened, constraint_duals=lam_a.copy(),
+                        bound_duals=lam_x.copy())

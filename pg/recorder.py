@@ -1,0 +1,115 @@
+"""Accumulates the samples of a closed-loop walk and builds its :class:`~visiwalk.pg.result.WalkResult`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from visiwalk.maps.types import Pose2D, bearing, wrap_angles
+from visiwalk.pg.generator import IterationRecord, PatternGenerator
+from visiwalk.pg.lipm import integrate
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.result import Footstep, WalkResult, WalkStats
+
+
+class WalkRecorder:
+    """State after every MPC iteration, the applied jerks and the iteration records.
+
+    Args:
+        generator: The generator being run (its initial state is the first sample).
+    """
+
+    def __init__(self, generator: PatternGenerator):
+        self.generator = generator
+        self.states = [self._state()]
+        self.jerks: list[np.ndarray] = []
+        self.records: list[IterationRecord] = []
+        self.subsegments: list[int] = []
+
+    def _state(self) -> np.ndarray:
+        g = self.generator
+        return np.concatenate([[g.time], g.com_x, g.com_y, g.trunk])
+
+    def add(self, record: IterationRecord, subsegment: int) -> None:
+        """Record one iteration (just run by the generator) and the sub-segment it served."""
+        self.jerks.append(self.generator.last_jerk.copy())
+        self.states.append(self._state())
+        self.records.append(record)
+        self.subsegments.append(subsegment)
+
+    def result(self, solver: str, *, reached: bool | None = None, subsegments_completed: int = 0,
+               samples_outside_field: int = 0, landmarks=None) -> WalkResult:
+        """The walk so far.
+
+        Args:
+            solver: The QP solver plugin used.
+            reached: Whether the final goal was reached (None: no goal).
+            subsegments_completed: Sub-goals reached.
+            samples_outside_field: Iterations whose estimate lay outside the active field.
+            landmarks: One landmark ``(x, y)`` per sub-segment for the largest
+                bearing, or None.
+        """
+        g = self.generator
+        p = g.parameters
+        states = np.asarray(self.states)
+        jerks = np.asarray(self.jerks).reshape(-1, 3)
+        t = states[:, 0]
+        ratio = p.com_height / p.gravity
+        com = np.stack([t, states[:, 1], states[:, 4]], axis=1)
+        velocity = np.stack([t, states[:, 2], states[:, 5]], axis=1)
+        acceleration = np.stack([t, states[:, 3], states[:, 6]], axis=1)
+        cop = np.stack([t, states[:, 1] - ratio * states[:, 3], states[:, 4] - ratio * states[:, 6]], axis=1)
+        trunk = np.stack([t, wrap_angles(states[:, 7])], axis=1)
+        com_jerk = np.stack([t[:-1], jerks[:, 0], jerks[:, 1]], axis=1)
+        com_fine, cop_fine = _interpolate(states, jerks, p)
+        subsegment = np.asarray(self.subsegments, dtype=int)
+        max_bearing = None
+        if landmarks is not None and all(point is not None for point in landmarks):
+            sample = np.append(subsegment, subsegment[-1] if len(subsegment) else 0)
+            alpha = bearing(com[:, 1:3], trunk[:, 1], np.asarray(landmarks, dtype=float)[sample])
+            max_bearing = float(np.max(np.abs(alpha)))
+        totals = np.array([record.total_time for record in self.records] or [0.0])
+        stats = WalkStats(
+            reached=reached, subsegments_completed=subsegments_completed,
+            samples_outside_field=samples_outside_field,
+            softened_solves=int(sum(record.orientation.softened + record.position.softened
+                                    for record in self.records)),
+            iteration_median_s=float(np.median(totals)), iteration_p90_s=float(np.percentile(totals, 90)),
+            max_abs_bearing_rad=max_bearing)
+        return WalkResult(
+            footsteps=_footsteps(g, float(t[-1])), com=com, cop=cop, com_velocity=velocity,
+            com_acceleration=acceleration, com_jerk=com_jerk, trunk_yaw=trunk,
+            com_fine=com_fine, cop_fine=cop_fine, iterations=tuple(self.records),
+            subsegment=subsegment, parameters=p, solver=solver, stats=stats)
+
+
+def _interpolate(states: np.ndarray, jerks: np.ndarray, parameters: WalkingParameters):
+    """CoM and CoP every control period by exact integration of the constant jerks."""
+    steps = parameters.interpolation_steps
+    local = np.arange(steps) * parameters.control_period
+    ratio = parameters.com_height / parameters.gravity
+    rows_com, rows_cop = [], []
+    for index in range(len(jerks)):
+        t0 = states[index, 0]
+        x = integrate(states[index, 1:4], jerks[index, 0], local)
+        y = integrate(states[index, 4:7], jerks[index, 1], local)
+        rows_com.append(np.stack([t0 + local, x[:, 0], y[:, 0]], axis=1))
+        rows_cop.append(np.stack([t0 + local, x[:, 0] - ratio * x[:, 2], y[:, 0] - ratio * y[:, 2]], axis=1))
+    last = states[-1]
+    rows_com.append(np.array([[last[0], last[1], last[4]]]))
+    rows_cop.append(np.array([[last[0], last[1] - ratio * last[3], last[4] - ratio * last[6]]]))
+    return np.vstack(rows_com), np.vstack(rows_cop)
+
+
+def _footsteps(generator: PatternGenerator, end_time: float) -> tuple[Footstep, ...]:
+    timeline = generator.timeline
+    period = generator.parameters.sampling_period
+    steps = []
+    for step in sorted(generator.known):
+        landing = round(timeline.landing_sample(step) * period, 9)
+        if landing > end_time + 1e-9:
+            continue
+        liftoff = timeline.liftoff_sample(step)
+        t_end = end_time if liftoff is None else min(round(liftoff * period, 9), end_time)
+        x, y, yaw = generator.known[step]
+        steps.append(Footstep(step + 1, timeline.side(step), Pose2D(x, y, yaw), landing, t_end))
+    return tuple(steps)

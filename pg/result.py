@@ -1,0 +1,109 @@
+"""What a simulated walk produces: footsteps, sampled trajectories and the generator's own facts."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from visiwalk.maps.types import Pose2D
+from visiwalk.pg.generator import IterationRecord
+from visiwalk.pg.parameters import WalkingParameters
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """One foot placement.
+
+    Attributes:
+        index: Order of placement (0 and 1 are the initial feet).
+        side: "left" or "right".
+        pose: Foot centre and yaw in the world frame.
+        t_start: Time the foot starts supporting (landing), in s.
+        t_end: Time it lifts off (or the end of the walk), in s.
+    """
+
+    index: int
+    side: str
+    pose: Pose2D
+    t_start: float
+    t_end: float
+
+
+@dataclass(frozen=True)
+class WalkStats:
+    """Facts only the pattern generator knows (the walk metrics are computed from the arrays).
+
+    Attributes:
+        reached: Whether the stop was triggered at the final goal (None for a
+            constant-reference walk, which has no goal).
+        subsegments_completed: Sub-goals reached, the final goal included (0 for
+            a constant-reference walk).
+        samples_outside_field: MPC iterations whose estimate lay outside the active field.
+        softened_solves: QP solves that needed softened constraints.
+        iteration_median_s: Median wall time of one MPC iteration, in s.
+        iteration_p90_s: 90th percentile of the iteration time, in s.
+        max_abs_bearing_rad: Largest |bearing| of the active landmark from the
+            trunk over the CoM samples, in rad (None without a landmark).
+    """
+
+    reached: bool | None
+    subsegments_completed: int
+    samples_outside_field: int
+    softened_solves: int
+    iteration_median_s: float
+    iteration_p90_s: float
+    max_abs_bearing_rad: float | None = None
+
+    def as_dict(self) -> dict:
+        """The facts as a JSON-ready dict (field names as keys)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class WalkResult:
+    """A simulated walk, world frame, SI units.
+
+    Attributes:
+        footsteps: Every foot placement in order (initial feet first).
+        com: (n, 3) rows ``[t, x, y]`` at every sample ``T``.
+        cop: (n, 3) rows ``[t, x, y]`` of ``c − (h/g) c̈`` at every sample.
+        com_velocity: (n, 3) rows ``[t, ẋ, ẏ]``.
+        com_acceleration: (n, 3) rows ``[t, ẍ, ÿ]``.
+        com_jerk: (n − 1, 3) rows ``[t, x⃛, y⃛]``, jerk applied on ``[t, t + T)``.
+        trunk_yaw: (n, 2) rows ``[t, yaw]``, yaw wrapped to [−π, π).
+        com_fine: CoM rows ``[t, x, y]`` every control period (5 ms).
+        cop_fine: CoP rows ``[t, x, y]`` every control period.
+        iterations: Per-iteration record (timings, statuses, reference mode).
+        subsegment: (n − 1,) index of the sub-segment active at each iteration.
+        parameters: The walking parameters used.
+        solver: The QP solver plugin used.
+        stats: The generator's facts (:class:`WalkStats`).
+    """
+
+    footsteps: tuple[Footstep, ...]
+    com: np.ndarray
+    cop: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+    com_jerk: np.ndarray
+    trunk_yaw: np.ndarray
+    com_fine: np.ndarray
+    cop_fine: np.ndarray
+    iterations: tuple[IterationRecord, ...]
+    subsegment: np.ndarray
+    parameters: WalkingParameters
+    solver: str
+    stats: WalkStats
+
+    def __post_init__(self) -> None:
+        for name in ("com", "cop", "com_velocity", "com_acceleration", "com_jerk", "trunk_yaw",
+                     "com_fine", "cop_fine"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"internal error: non-finite values in WalkResult.{name}")
+
+    @property
+    def sample_subsegment(self) -> np.ndarray:
+        """(n,) sub-segment active at each CoM sample (the last sample keeps the last one)."""
+        last = self.subsegment[-1] if len(self.subsegment) else 0
+        return np.append(self.subsegment, last).astype(int)

@@ -1,0 +1,98 @@
+"""PatternGenerator instances are independent: no solver state (warm start, buffers) is shared."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from visiwalk.maps.types import Pose2D
+from visiwalk.pg import formulation
+from visiwalk.pg.generator import PatternGenerator
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.reference import ConstantReference, linearized_heading, linearized_velocity_reference
+
+PARAMETERS = WalkingParameters()
+
+
+class CurvedReference:
+    """An Eq. 6 reference with a heading gradient (couples x and y)."""
+
+    mode = "nonholonomic"
+
+    def orientation(self, predicted_xy, trunk_yaw):
+        return linearized_heading(0.4, (0.3, -0.2), (0.0, 0.0), predicted_xy, trunk_yaw)
+
+    def velocity(self, trunk_prediction):
+        return linearized_velocity_reference(0.4, (0.3, -0.2), 0.2, (0.0, 0.0), PARAMETERS.horizon)
+
+
+def make_walkers(solver="daqp"):
+    curved = PatternGenerator(PARAMETERS, Pose2D(0.0, 0.0, 0.3), solver, landmark=(3.0, 1.0),
+                              fov_half_angle=math.radians(45.0))
+    turning = PatternGenerator(PARAMETERS, Pose2D(1.0, -2.0, -1.0), solver, first_support="right")
+    return [(curved, CurvedReference()), (turning, ConstantReference(0.1, 0.05, 0.3, PARAMETERS))]
+
+
+def trace(walker):
+    return np.concatenate([walker.com_x, walker.com_y, walker.trunk,
+                           np.ravel([walker.known[step] for step in sorted(walker.known)])])
+
+
+def run_alone(index: int, iterations: int, solver: str) -> list[np.ndarray]:
+    walker, reference = make_walkers(solver)[index]
+    states = []
+    for _ in range(iterations):
+        walker.step(reference)
+        states.append(trace(walker))
+    return states
+
+
+def run_interleaved(iterations: int, solver: str) -> list[list[np.ndarray]]:
+    walkers = make_walkers(solver)
+    states = [[], []]
+    for _ in range(iterations):
+        for index, (walker, reference) in enumerate(walkers):
+            walker.step(reference)
+            states[index].append(trace(walker))
+    return states
+
+
+def assert_same_walks(solver: str, iterations: int = 40) -> None:
+    together = run_interleaved(iterations, solver)
+    for index in range(2):
+        alone = run_alone(index, iterations, solver)
+        for k, (expected, actual) in enumerate(zip(alone, together[index], strict=True)):
+            assert expected.shape == actual.shape and np.array_equal(expected, actual), \
+                f"generator {index} differs at iteration {k}"
+
+
+# qpOASES keeps a hot start inside its solver object: the case that catches sharing.
+@pytest.mark.parametrize("solver", ["daqp", "qpoases"])
+def test_interleaved_generators_equal_each_run_alone(solver):
+    assert_same_walks(solver)
+
+
+def test_each_generator_owns_its_qps():
+    first, second = (walker for walker, _ in make_walkers())
+    assert first.position_qp is not second.position_qp
+    assert first.orientation_qp is not second.orientation_qp
+    assert first.position_qp.parameters is not second.position_qp.parameters
+    # the compiled, pure part is shared
+    assert first.position_qp.compiled_qp is second.position_qp.compiled_qp
+
+
+def test_a_shared_solver_state_would_be_detected(monkeypatch):
+    """The oracle can fail: sharing one stateful QP between generators changes the walks (qpOASES)."""
+    shared = {}
+
+    def cached(build):
+        def build_once(*args):
+            return shared.setdefault((build, args), build(*args))
+        return build_once
+
+    monkeypatch.setattr(formulation, "position_qp", cached(formulation.position_qp))
+    monkeypatch.setattr(formulation, "orientation_qp", cached(formulation.orientation_qp))
+    with pytest.raises(AssertionError):
+        assert_same_walks("qpoases")
