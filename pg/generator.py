@@ -5,7 +5,7 @@ the support of the predicted samples, solves the orientation QP (trunk and
 footstep yaws), then the position QP (CoM jerks and footstep positions),
 and applies the first jerks. A failed QP is re-solved once with softened
 constraints (reported in the iteration record); if that fails too,
-:class:`visiwalk.maps.errors.SolverError` is raised.
+:class:`visiwalk.errors.SolverError` is raised.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from visiwalk.maps.errors import SolverError
+from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation
 from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, other_side, side_sign
@@ -234,6 +234,35 @@ class PatternGenerator:
         """Yaw (rad, unwrapped) of the current support foot (the closing one when stopping)."""
         steps, _ = self.timeline.phase(self.iteration)
         return self.known[steps[1] if steps[1] != NO_STEP else steps[0]][2]
+
+    # ------------------------------------------------------------------ process noise
+
+    def landed_step(self) -> int | None:
+        """The step that touched down at the current sample, None if none did."""
+        steps, _ = self.timeline.phase(self.iteration)
+        step = steps[1] if steps[1] != NO_STEP else steps[0]
+        if step >= 1 and self.timeline.landing_sample(step) == self.iteration:
+            return step
+        return None
+
+    def displace(self, dx: float, dy: float, dyaw: float = 0.0, from_step: int | None = None) -> None:
+        """Move the true robot (process noise): the CoM by ``(dx, dy)`` m, the trunk by ``dyaw`` rad.
+
+        With ``from_step``, footstep ``from_step`` and every known or planned
+        footstep after it move too (translated, and turned by ``dyaw`` about
+        their own centres): the robot slid on the floor as a whole. Velocities
+        and accelerations are kept.
+        """
+        self.com_x[0] += dx
+        self.com_y[0] += dy
+        self.trunk[0] += dyaw
+        self.predicted_xy += (dx, dy)
+        if from_step is None:
+            return
+        for steps in (self.known, self.last_slots):
+            for step, (x, y, yaw) in list(steps.items()):
+                if step >= from_step:
+                    steps[step] = (x + dx, y + dy, yaw + dyaw)
 
     # ------------------------------------------------------------------ iteration
 

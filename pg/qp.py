@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 from visiwalk.pg.codegen import compile_function, quiet_stdout
 
 logger = logging.getLogger(__name__)

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from visiwalk.maps.types import Pose2D, bearing, wrap_angles
+from visiwalk.maps.types import Footstep, Pose2D, bearing, wrap_angles
 from visiwalk.pg.generator import IterationRecord, PatternGenerator
 from visiwalk.pg.lipm import integrate
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.result import Footstep, WalkResult, WalkStats
+from visiwalk.pg.result import WalkResult, WalkStats
 
 
 class WalkRecorder:
@@ -35,6 +35,10 @@ class WalkRecorder:
         self.states.append(self._state())
         self.records.append(record)
         self.subsegments.append(subsegment)
+
+    def refresh(self) -> None:
+        """Re-record the current sample (the true state was moved by process noise)."""
+        self.states[-1] = self._state()
 
     def result(self, solver: str, *, reached: bool | None = None, subsegments_completed: int = 0,
                samples_outside_field: int = 0, landmarks=None) -> WalkResult:

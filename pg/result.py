@@ -6,28 +6,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from visiwalk.maps.types import Pose2D
+from visiwalk.maps.types import Footstep
 from visiwalk.pg.generator import IterationRecord
 from visiwalk.pg.parameters import WalkingParameters
-
-
-@dataclass(frozen=True)
-class Footstep:
-    """One foot placement.
-
-    Attributes:
-        index: Order of placement (0 and 1 are the initial feet).
-        side: "left" or "right".
-        pose: Foot centre and yaw in the world frame.
-        t_start: Time the foot starts supporting (landing), in s.
-        t_end: Time it lifts off (or the end of the walk), in s.
-    """
-
-    index: int
-    side: str
-    pose: Pose2D
-    t_start: float
-    t_end: float
 
 
 @dataclass(frozen=True)

@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D, wrap_angle
 from visiwalk.pg.generator import PatternGenerator
-from visiwalk.pg.noise import EstimateErrors, LocalizationNoise
+from visiwalk.pg.noise import LocalizationNoise, NoiseModel, NoiseProcess
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import DEFAULT_SOLVER
 from visiwalk.pg.recorder import WalkRecorder
@@ -56,8 +56,11 @@ class SimulationSettings:
         approach_radius: Within this distance (m) of the final goal the field is
             replaced by the approach reference ``(speed / approach_radius) (goal − c)``
             (see :class:`~visiwalk.pg.reference.ApproachReference`); 0 disables it.
-        noise: Localisation noise on the estimate used by the references, the
-            FOV bounds and the sub-goal tests; None for perfect localisation.
+        noise: Noise of the loop (:mod:`visiwalk.pg.noise`): measurement noise
+            on the estimate used by the references, the FOV bounds and the
+            sub-goal tests, and process noise that moves the true robot while
+            it walks (not once the stop is requested); a
+            :class:`~visiwalk.pg.noise.LocalizationNoise` is the ``tick`` model; None: none.
         max_duration: Give up (stop where the robot is) after this time, in s.
     """
 
@@ -68,7 +71,7 @@ class SimulationSettings:
     goal_tolerance: float = 0.05
     subgoal_tolerance: float = 0.2
     approach_radius: float = 0.5
-    noise: LocalizationNoise | None = None
+    noise: NoiseModel | LocalizationNoise | None = None
     max_duration: float = 120.0
 
     def __post_init__(self) -> None:
@@ -154,8 +157,10 @@ class _FieldWalk:
         self.landmarks = [(float(item.landmark[0]), float(item.landmark[1])) for item in fields]
         self.half_angles = [float(item.fov.half_angle) for item in fields]
         self.lookups = [FieldLookup(item) for item in fields]
-        self.errors = EstimateErrors(settings.noise)
-        self.offset = self.errors.draw()
+        noise = settings.noise.model() if isinstance(settings.noise, LocalizationNoise) else settings.noise
+        self.process: NoiseProcess | None = None if noise is None else noise.start(
+            self.parameters.sampling_period)
+        self.offset = self._estimate(False)
         first = self.guidance(0, start.as_array()[:2] + self.offset[:2])
         heading_error = wrap_angle(first.heading - start.yaw)
         lateral = first.speed * math.sin(first.direction - start.yaw)
@@ -186,10 +191,35 @@ class _FieldWalk:
             elif not self._walk_iteration():
                 continue  # the stop was just requested at the goal: same estimate, stop iteration
             _report(progress, generator, max_samples)
-            self.offset = self.errors.draw()
+            landed, moved = self._perturb_truth()
+            if moved:
+                self.recorder.refresh()
+            self.offset = self._estimate(landed)
         return self.recorder.result(self.settings.solver, reached=self.reached,
                                     subsegments_completed=self.active + int(self.reached),
                                     samples_outside_field=self.outside, landmarks=self.landmarks)
+
+    def _estimate(self, landed: bool) -> np.ndarray:
+        """Localisation error (estimated − true) for the coming iteration."""
+        return np.zeros(3) if self.process is None else self.process.estimate(landed)
+
+    def _perturb_truth(self) -> tuple[bool, bool]:
+        """Apply this tick's process noise while walking (none once the stop is requested).
+
+        Returns:
+            ``(landed, moved)``: whether a foot touched down at this sample and
+            whether the true robot was moved.
+        """
+        if self.process is None:
+            return False, False
+        generator = self.generator
+        landed = generator.landed_step()
+        if generator.stopping:
+            return landed is not None, False
+        move = self.process.perturb_truth(landed is not None)
+        if move is not None:
+            generator.displace(move.dx, move.dy, move.dyaw, landed if move.feet else None)
+        return landed is not None, move is not None
 
     def _stop_iteration(self) -> None:
         generator = self.generator

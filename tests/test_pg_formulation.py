@@ -102,7 +102,7 @@ def test_other_solvers_agree(solver, generator):
 
 
 def test_unknown_solver_is_input_error():
-    from visiwalk.maps.errors import InputError
+    from visiwalk.errors import InputError
 
     with pytest.raises(InputError):
         formulation.position_qp(PARAMETERS, "gurobi-nope")
@@ -121,7 +121,7 @@ def test_highs_has_a_deterministic_limit():
 
 
 def test_unknown_solver_message_names_the_choices():
-    from visiwalk.maps.errors import InputError
+    from visiwalk.errors import InputError
 
     with pytest.raises(InputError) as caught:
         formulation.position_qp(PARAMETERS, "gurobi-nope")
