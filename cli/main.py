@@ -48,6 +48,8 @@ COMMANDS: dict[str, Command] = {
                     "plan and walk to a goal keeping a landmark in view (footsteps, CoM, CoP)"),
     "paper": Command("visiwalk.cli.paper_command",
                      "reproduce the three experiments of Garcia et al. 2013, Section V"),
+    "check": Command("visiwalk.cli.check_command",
+                     "check a walk on a whole-body humanoid model (IK per sample, joint limits, camera)"),
 }
 
 EPILOG = """exit codes:
