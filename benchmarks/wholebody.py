@@ -3,7 +3,7 @@
     python benchmarks/wholebody.py [--robots biped talos] [--repeat 3]
 
 Walks: a 10 s forward walk with a slight turn and a 6 s turn on the spot
-(``visiwalk.pg.walk.simulate_constant``, HRP-2 parameters). Prints per robot
+(``visiwalk pg``, HRP-2 parameters). Prints per robot
 and walk: samples, median and mean IK time per sample, mean
 iterations, whole check time, and the largest task residual of the feasible samples.
 """
@@ -11,12 +11,23 @@ iterations, whole check time, and the largest task residual of the feasible samp
 from __future__ import annotations
 
 import argparse
+import json
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
-from visiwalk.cli.walk_json import walk_result_to_json
-from visiwalk.pg.walk import simulate_constant
+from visiwalk.cli.main import main as visiwalk
 from visiwalk.wholebody import check_walk, load_profile, robot_data
+
+
+def pg_walk(vx: float, wz: float, duration: float) -> dict:
+    """A constant-reference MPC walk through ``visiwalk pg`` (HRP-2 parameters)."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "walk.json"
+        visiwalk(["--quiet", "pg", "--vref", str(vx), "0", str(wz), "--duration", str(duration),
+                  "-o", str(path)])
+        return json.loads(path.read_text())
 
 
 def main() -> None:
@@ -24,8 +35,8 @@ def main() -> None:
     parser.add_argument("--robots", nargs="+", default=["biped", "talos"])
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
-    walks = {"forward 0.2 m/s, 0.1 rad/s": walk_result_to_json(simulate_constant((0.2, 0.0, 0.1), 10.0)),
-             "turn 0.1 m/s, 0.4 rad/s": walk_result_to_json(simulate_constant((0.1, 0.0, 0.4), 6.0))}
+    walks = {"forward 0.2 m/s, 0.1 rad/s": pg_walk(0.2, 0.1, 10.0),
+             "turn 0.1 m/s, 0.4 rad/s": pg_walk(0.1, 0.4, 6.0)}
     print(f"{'robot':8} {'walk':28} {'samples':>7} {'median ms':>9} {'mean ms':>7} {'iter':>5} "
           f"{'check ms':>8} {'residual':>9} {'infeasible':>10}")
     for name in args.robots:

@@ -15,9 +15,7 @@ from hypothesis import settings as hypothesis_settings
 from hypothesis import strategies as st
 
 from visiwalk.cli.main import main
-from visiwalk.cli.walk_json import walk_result_to_json
 from visiwalk.errors import InputError, WholeBodyError
-from visiwalk.pg.walk import simulate_constant
 from visiwalk.wholebody import check_walk, load_profile, report_schema, robot_data
 from visiwalk.wholebody.camera import default_vertical_half_angle, view_of
 from visiwalk.wholebody.check import CheckSettings
@@ -30,16 +28,24 @@ needs_talos = pytest.mark.skipif(
     reason="example-robot-data is not installed (pip install 'visiwalk[robots]')")
 
 
-@pytest.fixture(scope="module")
-def straight_walk() -> dict:
-    """A 3 s MPC walk forward with a slight turn (HRP-2 parameters)."""
-    return walk_result_to_json(simulate_constant((0.2, 0.0, 0.1), 3.0))
+def pg_walk(tmp_path_factory, vx: float, wz: float, duration: float) -> dict:
+    """An MPC walk at a constant reference (HRP-2 parameters), through ``visiwalk pg``."""
+    path = tmp_path_factory.mktemp("walks") / "walk.json"
+    assert main(["--quiet", "pg", "--vref", str(vx), "0", str(wz), "--duration", str(duration),
+                 "-o", str(path)]) == 0
+    return json.loads(path.read_text())
 
 
 @pytest.fixture(scope="module")
-def turning_walk() -> dict:
+def straight_walk(tmp_path_factory) -> dict:
+    """A 3 s walk forward with a slight turn."""
+    return pg_walk(tmp_path_factory, 0.2, 0.1, 3.0)
+
+
+@pytest.fixture(scope="module")
+def turning_walk(tmp_path_factory) -> dict:
     """A walk turning on the spot at 0.4 rad/s (rides the pattern generator's hip window)."""
-    return walk_result_to_json(simulate_constant((0.1, 0.0, 0.4), 4.0))
+    return pg_walk(tmp_path_factory, 0.1, 0.4, 4.0)
 
 
 # ---------------------------------------------------------------- profiles
