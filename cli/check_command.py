@@ -35,9 +35,9 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("walk", metavar="WALK.json", help="walk file written by visiwalk walk or pg")
-    parser.add_argument("--robot", default="biped", metavar="NAME|FILE",
-                        help="biped (built-in, default), talos, a profile YAML, or a URDF with a YAML "
-                             "beside it")
+    parser.add_argument("--robot", default=None, metavar="NAME|FILE",
+                        help="biped (built-in), talos, a profile YAML, or a URDF with a YAML beside it "
+                             "(default: the profile of the walk's map, else the biped)")
     parser.add_argument("--map", metavar="FILE", help="the walk's map (default: the map the walk names)")
     parser.add_argument("--sample-period", type=float, default=None, metavar="S",
                         help="check samples about S seconds apart (default: every CoM row)")

@@ -214,10 +214,22 @@ def _require_unique(names, path: str, what: str, source: str) -> None:
 
 
 def _robot(spec: dict, source: str) -> RobotSpec:
+    values = {}
     for key, value in spec.items():
-        if not value > 0:
+        if key == "profile":
+            if not isinstance(value, str) or not value:
+                raise MapError(source, "$.robot.profile", f"must be a profile name or file, got {value!r}")
+            values[key] = value
+        elif key in ("hip_yaw_min", "hip_yaw_max"):
+            if not (-math.pi < value < math.pi) or (value >= 0) == (key == "hip_yaw_min"):
+                allowed = "(-pi, 0)" if key == "hip_yaw_min" else "(0, pi)"
+                raise MapError(source, f"$.robot.{key}", f"must lie in {allowed} rad, got {value}")
+            values[key] = float(value)
+        elif not value > 0:
             raise MapError(source, f"$.robot.{key}", f"must be a positive finite number, got {value}")
-    return RobotSpec(**{key: float(value) for key, value in spec.items()})
+        else:
+            values[key] = float(value)
+    return RobotSpec(**values, explicit=tuple(sorted(values)))
 
 
 def _sensor(spec: dict, source: str) -> SensorSpec:
@@ -231,7 +243,14 @@ def _sensor(spec: dict, source: str) -> SensorSpec:
         allowed = "(0, pi) rad"
     if not 0.0 < value < math.pi:
         raise MapError(source, f"$.sensor.{key}", f"FOV half-angle must be in {allowed}, got {spec[key]}")
-    return SensorSpec(fov_half_angle=value)
+    vertical = None
+    for key, scale in (("fov_vertical_half_angle_deg", math.pi / 180.0), ("fov_vertical_half_angle", 1.0)):
+        if key in spec:
+            vertical = float(spec[key]) * scale
+            if not 0.0 < vertical < math.pi / 2:
+                raise MapError(source, f"$.sensor.{key}", f"vertical half-FOV must be in (0, 90) degrees, "
+                               f"got {spec[key]}")
+    return SensorSpec(fov_half_angle=value, fov_vertical_half_angle=vertical)
 
 
 def _obstacle(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon) -> Obstacle:
@@ -310,7 +329,10 @@ def _landmark(spec: dict, path: str, source: str, obstacle_union) -> Landmark:
         raise MapError(source, f"{path}.range_max", f"must exceed range_min ({range_min}), got {range_max}")
     if obstacle_union is not None and obstacle_union.distance(shapely.Point(position)) < 1e-9:
         raise MapError(source, f"{path}.position", f"landmark {spec['name']!r} is inside an obstacle")
-    return Landmark(spec["name"], position, range_min, range_max)
+    height = spec.get("height")
+    if height is not None and not float(height) >= 0:
+        raise MapError(source, f"{path}.height", f"must be >= 0 m, got {height}")
+    return Landmark(spec["name"], position, range_min, range_max, None if height is None else float(height))
 
 
 def _query(spec: dict, path: str, source: str, bounds_polygon) -> Query:
@@ -337,14 +359,16 @@ def map_to_document(world: Map, target_dir=None) -> dict:
     robot = {
         item.name: getattr(world.robot, item.name)
         for item in fields(RobotSpec)
-        if getattr(world.robot, item.name) != getattr(robot_defaults, item.name)
+        if item.name != "explicit" and getattr(world.robot, item.name) != getattr(robot_defaults, item.name)
     }
     document = {
         "schema_version": SCHEMA_VERSION,
         "name": world.name,
         "bounds": list(world.bounds),
         "robot": robot,
-        "sensor": {"fov_half_angle": world.sensor.fov_half_angle},
+        "sensor": {"fov_half_angle": world.sensor.fov_half_angle,
+                   **({} if world.sensor.fov_vertical_half_angle is None
+                      else {"fov_vertical_half_angle": world.sensor.fov_vertical_half_angle})},
         "landmarks": [_landmark_document(landmark) for landmark in world.landmarks],
         "obstacles": [_obstacle_document(obstacle, world, target_dir) for obstacle in world.obstacles],
         "queries": [
@@ -360,6 +384,8 @@ def _landmark_document(landmark: Landmark) -> dict:
     entry = {"name": landmark.name, "position": list(landmark.position), "range_min": landmark.range_min}
     if math.isfinite(landmark.range_max):
         entry["range_max"] = landmark.range_max
+    if landmark.height is not None:
+        entry["height"] = landmark.height
     return entry
 
 

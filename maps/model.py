@@ -40,6 +40,7 @@ class Landmark:
         position: (x, y) in the world frame, in m.
         range_min: Minimum sensing distance, in m (>= 0).
         range_max: Maximum sensing distance, in m (> range_min).
+        height: Height above the floor, in m (for the 3-D camera check); None: not given.
 
     """
 
@@ -47,6 +48,7 @@ class Landmark:
     position: tuple[float, float]
     range_min: float = 0.0
     range_max: float = math.inf
+    height: float | None = None
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,12 @@ class RobotSpec:
         step_length_max: Longest forward step (foot to foot), in m.
         step_period: Duration of one step, in s.
         com_height: Constant centre-of-mass height of the cart-table model, in m.
+        hip_yaw_min: Smallest (left foot yaw − trunk yaw), in rad; mirrored for the right foot.
+        hip_yaw_max: Largest (left foot yaw − trunk yaw), in rad; mirrored for the right foot.
+        profile: Name (or file) of a whole-body robot profile (``talos``, ``biped``, a
+            YAML); ``visiwalk.wholebody.resolve_robot`` fills the values the map does not
+            give from it. Empty: none.
+        explicit: Names of the fields the map file gave (the rest are defaults).
 
     """
 
@@ -73,6 +81,10 @@ class RobotSpec:
     step_length_max: float = 0.2
     step_period: float = 0.8
     com_height: float = 0.814
+    hip_yaw_min: float = math.radians(-30.0)
+    hip_yaw_max: float = math.radians(45.0)
+    profile: str = ""
+    explicit: tuple[str, ...] = field(default=(), compare=False, hash=False)
 
 
 @dataclass(frozen=True)
@@ -81,10 +93,13 @@ class SensorSpec:
 
     Attributes:
         fov_half_angle: Half of the horizontal FOV, in rad, in (0, pi).
+        fov_vertical_half_angle: Half of the vertical FOV, in rad, in (0, pi/2);
+            None: not given (``docs/wholebody.md`` for the default used there).
 
     """
 
     fov_half_angle: float = math.radians(45.0)
+    fov_vertical_half_angle: float | None = None
 
 
 @dataclass(frozen=True)

@@ -277,3 +277,33 @@ def test_check_command_exit_codes(tmp_path, straight_walk, capsys):
     assert not (tmp_path / "x.json").exists()
     assert main(["--quiet", "check", str(walk_file), "--robot", "nobody",
                  "-o", str(tmp_path / "y.json")]) == 2
+
+
+# ---------------------------------------------------------------- maps
+def test_map_robot_profile_fills_the_values_the_map_does_not_give(tmp_path):
+    from visiwalk.maps import load_map
+    from visiwalk.wholebody import resolve_robot
+
+    path = tmp_path / "map.yaml"
+    path.write_text(json.dumps({
+        "schema_version": 1, "bounds": [0, 0, 5, 5], "obstacles": [],
+        "robot": {"profile": "biped", "com_height": 0.7, "radius": 0.35},
+        "sensor": {"fov_half_angle_deg": 45, "fov_vertical_half_angle_deg": 30},
+        "landmarks": [{"name": "L", "position": [1, 1], "height": 1.2}]}))
+    world = load_map(path)
+    assert world.robot.profile == "biped" and world.landmarks[0].height == 1.2
+    assert world.sensor.fov_vertical_half_angle == pytest.approx(math.radians(30))
+    spec = resolve_robot(world.robot)
+    assert spec.com_height == 0.7 and spec.radius == 0.35
+    assert spec.hip_yaw_min == pytest.approx(math.radians(-30)) and spec.profile == "biped"
+    assert resolve_robot(load_map(path).robot) == spec
+
+
+@needs_talos
+def test_talos_profile_spec_has_talos_hips():
+    from visiwalk.maps.model import RobotSpec
+    from visiwalk.wholebody import resolve_robot
+
+    spec = resolve_robot(RobotSpec(profile="talos", radius=0.4, explicit=("profile", "radius")))
+    assert spec.hip_yaw_min == pytest.approx(-0.349065850399) and spec.radius == 0.4
+    assert spec.foot_separation == pytest.approx(0.17, abs=1e-3)

@@ -16,6 +16,7 @@ import importlib
 _EXPORTS = {
     "RobotProfile": "visiwalk.wholebody.profiles",
     "load_profile": "visiwalk.wholebody.profiles",
+    "resolve_robot": "visiwalk.wholebody.profiles",
     "biped_profile": "visiwalk.wholebody.profiles",
     "BUILTIN_PROFILES": "visiwalk.wholebody.profiles",
     "RobotModel": "visiwalk.wholebody.model",

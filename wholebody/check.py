@@ -107,8 +107,9 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     Args:
         walk: The walk document (dict) or the path of its JSON file.
         robot: A :class:`RobotProfile`, a profile name (``biped``, ``talos``),
-            a profile YAML or URDF path; None: the built-in biped sized from the
-            walk's parameters.
+            a profile YAML or URDF path; None: the profile of the walk's map
+            (``robot.profile``), else the built-in biped sized from the walk's
+            parameters.
         world: The :class:`visiwalk.maps.Map` of the walk (landmarks, sensor);
             None: the walk's ``map.source`` if any (no camera check without a map).
         settings: Tolerances, swing height, camera defaults.
@@ -124,13 +125,15 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     """
     start = time.perf_counter()
     document, walk_name = load_walk_document(walk)
+    world = _resolve_world(world, document, walk_name)
+    if robot is None and world is not None and getattr(world.robot, "profile", ""):
+        robot = world.robot.profile
     profile = _resolve_robot(robot, document)
     model_start = time.perf_counter()
     model = profile.model()
     model_time = time.perf_counter() - model_start
     samples = walk_samples(document, walk_name, settings.sample_period, settings.lift_height,
                            settings.com_height)
-    world = _resolve_world(world, document, walk_name)
     landmarks = _landmarks(world, document, samples, model, settings)
 
     n = len(samples.t)

@@ -103,21 +103,43 @@ class RobotProfile:
         """A :class:`visiwalk.maps.RobotSpec` with this robot's walking values.
 
         Args:
-            base: A spec whose other fields (e.g. ``radius``) are kept; the
-                defaults when None.
+            base: A spec whose other fields (e.g. ``radius``) and whose explicit
+                fields (``base.explicit``, the values a map file gave) are kept;
+                the defaults when None.
 
         Returns:
-            ``base`` with every field the profile supplies replaced.
+            ``base`` with every other field the profile supplies replaced.
 
         """
         from visiwalk.maps.model import RobotSpec
 
         base = RobotSpec() if base is None else base
         names = {item.name for item in dataclasses.fields(base)}
-        changes = {key: value for key, value in self.walking_values().items() if key in names}
-        if "profile" in names:
+        kept = set(getattr(base, "explicit", ()))
+        changes = {key: value for key, value in self.walking_values().items()
+                   if key in names and key not in kept}
+        if "profile" in names and not getattr(base, "profile", ""):
             changes["profile"] = self.name
         return dataclasses.replace(base, **changes)
+
+
+def resolve_robot(spec):
+    """A map's robot spec with its profile's walking values filled in.
+
+    ``robot: {profile: talos, radius: 0.35}`` in a map gives a spec with Talos's
+    sole, feet separation, CoM height and hip-yaw range and the map's radius;
+    values the map gives explicitly win. A spec without a profile is returned
+    unchanged. Pass the result to ``WalkingParameters.from_robot`` so that
+    planning, walking and ``visiwalk check`` use one robot.
+
+    Raises:
+        WholeBodyError: The profile cannot be loaded.
+
+    """
+    name = getattr(spec, "profile", "")
+    if not name:
+        return spec
+    return load_profile(name, spec).robot_spec(spec)
 
 
 def biped_profile(robot=None) -> RobotProfile:
