@@ -1,0 +1,140 @@
+"""Convex free regions (maps/regions.py): never on an inflated obstacle, contain the seed, not tiny.
+
+The oracle builds the region polygon itself, with shapely, as the intersection
+of one large square per half-plane row, and measures distances to the raw
+(non-inflated) obstacles: nothing of the module's geometry is reused.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from random_maps import random_scene
+from shapely import affinity
+from shapely.geometry import Point, Polygon, box
+
+from visiwalk.maps import Map
+from visiwalk.maps.regions import PADDING_OFFSET, RegionBuilder
+
+BOUNDS = (-4.0, -3.0, 4.0, 3.0)
+
+
+def halfplane_polygon(normals: np.ndarray, offsets: np.ndarray, far: float = 1e3) -> Polygon:
+    """``{p : normals @ p <= offsets}`` intersected with a big square, built with shapely."""
+    region = box(-far, -far, far, far)
+    for (a, b), c in zip(normals, offsets, strict=True):
+        norm = math.hypot(a, b)
+        if norm == 0.0:
+            assert c >= 0.0  # a padding row must be harmless
+            continue
+        # square of side 4 far, its near edge on the line a x + b y = c, on the side <= c
+        ux, uy = a / norm, b / norm
+        foot = np.array([ux, uy]) * (c / norm)
+        half = box(-4.0 * far, -2.0 * far, 0.0, 2.0 * far)  # x <= 0 side of the y axis
+        half = affinity.rotate(half, math.atan2(uy, ux), origin=(0.0, 0.0), use_radians=True)
+        region = region.intersection(affinity.translate(half, *foot))
+    return region
+
+
+def obstacle(kind: int, cx: float, cy: float, size: float, yaw: float) -> Polygon:
+    if kind == 0:
+        shape = box(cx - size, cy - size / 2.0, cx + size, cy + size / 2.0)
+    elif kind == 1:  # an L (non-convex)
+        shape = Polygon([(0, 0), (2, 0), (2, 0.6), (0.6, 0.6), (0.6, 2), (0, 2)])
+        shape = affinity.translate(affinity.scale(shape, size, size, origin=(0, 0)), cx, cy)
+    else:
+        shape = Point(cx, cy).buffer(size / 2.0, quad_segs=4)
+    return affinity.rotate(shape, yaw, origin=(cx, cy), use_radians=True)
+
+
+obstacles_strategy = st.lists(
+    st.tuples(st.integers(0, 2), st.floats(-3.5, 3.5), st.floats(-2.5, 2.5), st.floats(0.1, 0.8),
+              st.floats(-math.pi, math.pi)),
+    min_size=0, max_size=7)
+
+
+def check_region(builder, obstacles, seed, inflation, reach):
+    raw = shapely.union_all(obstacles) if obstacles else Polygon()
+    region = builder.region(seed)
+    assert region.normals.shape == (builder.rows, 2) and region.offsets.shape == (builder.rows,)
+    assert np.all(region.offsets[region.used:] == PADDING_OFFSET)
+    polygon = halfplane_polygon(region.normals, region.offsets)
+    assert not polygon.is_empty
+    if not raw.is_empty:
+        assert polygon.distance(raw) >= inflation - 1e-9
+    xmin, ymin, xmax, ymax = BOUNDS
+    inner = box(xmin + inflation, ymin + inflation, xmax - inflation, ymax - inflation)
+    assert inner.buffer(1e-9).contains(polygon)
+    clearance = min(raw.distance(Point(seed)) - inflation if not raw.is_empty else math.inf,
+                    seed[0] - xmin - inflation, xmax - seed[0] - inflation,
+                    seed[1] - ymin - inflation, ymax - seed[1] - inflation, reach)
+    return polygon, clearance
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(obstacles_strategy, st.floats(-3.6, 3.6), st.floats(-2.6, 2.6), st.floats(0.0, 0.4),
+       st.sampled_from([5, 6, 8, 10]))
+def test_region_is_free_contains_the_seed_and_its_free_disk(specs, sx, sy, inflation, rows):
+    obstacles = [obstacle(*spec) for spec in specs]
+    reach = 1.5
+    builder = RegionBuilder(obstacles, BOUNDS, inflation, rows=rows, reach=reach)
+    seed = (sx, sy)
+    raw = shapely.union_all(obstacles) if obstacles else Polygon()
+    polygon, clearance = check_region(builder, obstacles, seed, inflation, reach)
+    if clearance >= 0.05:  # a free seed (with room for the conservative buffer)
+        assert polygon.contains(Point(seed))
+        assert polygon.buffer(1e-9).contains(Point(seed).buffer(clearance / 2.0))
+    elif raw.is_empty or raw.distance(Point(seed)) < inflation:
+        # a seed in collision: the region is a free neighbourhood of a nearby free point
+        assert polygon.area > 0.0
+
+
+def test_region_grows_to_the_box_in_the_open():
+    builder = RegionBuilder([], BOUNDS, 0.2, rows=6, reach=1.0)
+    region = builder.region((0.0, 0.0))
+    assert region.used == 4
+    assert halfplane_polygon(region.normals, region.offsets).equals(box(-1, -1, 1, 1))
+
+
+def test_a_wall_cuts_the_region_at_its_inflated_face():
+    wall = box(1.0, -3.0, 1.2, 3.0)
+    builder = RegionBuilder([wall], BOUNDS, 0.3, rows=6, reach=2.0)
+    polygon = halfplane_polygon(*(lambda r: (r.normals, r.offsets))(builder.region((0.0, 0.0))))
+    assert polygon.bounds[2] == pytest.approx(0.7, abs=0.01)  # 1.0 - 0.3, minus the buffer's slack
+    assert polygon.bounds[2] <= 0.7
+
+
+def test_the_row_budget_shrinks_the_box_and_stays_free():
+    ring = [Point(1.0 * math.cos(a), 1.0 * math.sin(a)).buffer(0.1) for a in np.linspace(0, 2 * math.pi, 12,
+                                                                                      endpoint=False)]
+    builder = RegionBuilder(ring, BOUNDS, 0.1, rows=5, reach=2.0)
+    polygon, clearance = check_region(builder, ring, (0.0, 0.0), 0.1, 2.0)
+    assert polygon.contains(Point(0.0, 0.0).buffer(clearance / 2.0))
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_regions_on_random_maps_for_feet_and_com(seed):
+    scene = random_scene(2000 + seed)
+    if scene is None:
+        pytest.skip("no scene")
+    world = Map.from_dict(scene.document)
+    obstacles = scene.obstacles()
+    rng = np.random.default_rng(seed)
+    foot = math.hypot(world.robot.foot_length, world.robot.foot_width) / 2.0
+    for inflation in (foot, world.robot.radius):
+        builder = RegionBuilder.for_map(world, inflation)
+        raw = shapely.union_all(obstacles)
+        for _ in range(10):
+            x0, y0, x1, y1 = scene.document["bounds"]
+            point = (rng.uniform(x0, x1), rng.uniform(y0, y1))
+            region = builder.region(point)
+            polygon = halfplane_polygon(region.normals, region.offsets)
+            assert polygon.distance(raw) >= inflation - 1e-9
+            if raw.distance(Point(point)) > inflation + 0.05 and box(x0, y0, x1, y1).buffer(
+                    -inflation - 0.05).contains(Point(point)):
+                assert polygon.contains(Point(point))
