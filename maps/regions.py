@@ -50,6 +50,7 @@ the region then does not contain the original seed.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -67,6 +68,9 @@ DEFAULT_REACH = 1.5
 
 #: Strict separation between a region and the obstacles, m.
 SEPARATION = 1e-6
+
+#: How far inside the free set a seed in collision is moved, m.
+SEED_PUSH = 1e-3
 
 #: The padding row ``0 · p <= 1``.
 PADDING_OFFSET = 1.0
@@ -203,24 +207,30 @@ class RegionBuilder:
         return min(border, float(self.inflated.distance(point)))
 
     def free_seed(self, xy) -> np.ndarray:
-        """``xy`` if it is free, else the nearest free point found (see the module docstring)."""
+        """``xy`` if it is free, else the nearest point of the free set eroded by :data:`SEED_PUSH`.
+
+        The free set is the eroded bounds minus the inflated obstacles; when it
+        is empty, ``xy`` (clipped to the bounds) is returned.
+        """
         point = np.array([float(xy[0]), float(xy[1])])
         xmin, ymin, xmax, ymax = self.bounds
         if xmin <= xmax and ymin <= ymax:
             point = np.clip(point, [xmin, ymin], [xmax, ymax])
         if self.inflated.is_empty or not self.inflated.intersects(shapely.Point(point)):
             return point
-        boundary = self.inflated.boundary
-        for push in (1e-4, 1e-3, 1e-2, 5e-2):
-            nearest = np.asarray(shapely.get_coordinates(
-                shapely.shortest_line(boundary, shapely.Point(point)))[0])
-            away = nearest - point
-            length = math.hypot(*away)
-            direction = away / length if length > 0.0 else np.array([1.0, 0.0])
-            candidate = nearest + push * direction
-            if not self.inflated.intersects(shapely.Point(candidate)):
-                return candidate
-        return point
+        core = self._free_core
+        if core.is_empty:
+            return point
+        line = shapely.shortest_line(shapely.Point(point), core)
+        return np.asarray(shapely.get_coordinates(line)[1])
+
+    @functools.cached_property
+    def _free_core(self):
+        xmin, ymin, xmax, ymax = self.bounds
+        if xmin > xmax or ymin > ymax:
+            return Polygon()
+        free = shapely.box(xmin, ymin, xmax, ymax).difference(self.inflated)
+        return free.buffer(-SEED_PUSH) if not free.is_empty else free
 
     def region(self, seed) -> ConvexRegion:
         """The convex free region grown from ``seed`` (m, world frame)."""
