@@ -334,3 +334,26 @@ def noise_model(kind: str | tuple[str, ...], *, sigma_xy: float = 0.0, sigma_yaw
         else:
             components.append(DriftNoise(drift_xy, drift_yaw))
     return NoiseModel(tuple(components), seed)
+
+
+@dataclass(frozen=True)
+class LocalizationNoise:
+    """Gaussian localisation error on the estimated CoM x, y and yaw, redrawn every tick (visiwalk 0.1).
+
+    Attributes:
+        sigma_xy: Standard deviation of x and y, in m (the paper uses 0.2).
+        sigma_yaw: Standard deviation of the yaw, in rad (the paper uses 10°).
+        seed: Seed of the random generator.
+    """
+
+    sigma_xy: float = 0.2
+    sigma_yaw: float = math.radians(10.0)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (self.sigma_xy >= 0.0 and self.sigma_yaw >= 0.0):
+            raise InputError("localisation noise standard deviations must be >= 0")
+
+    def model(self) -> NoiseModel:
+        """The same noise as a :class:`NoiseModel` (the ``tick`` model)."""
+        return NoiseModel.tick(self.sigma_xy, self.sigma_yaw, self.seed)
