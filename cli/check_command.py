@@ -39,6 +39,8 @@ def register(subparsers) -> None:
                         help="biped (built-in), talos, a profile YAML, or a URDF with a YAML beside it "
                              "(default: the profile of the walk's map, else the biped)")
     parser.add_argument("--map", metavar="FILE", help="the walk's map (default: the map the walk names)")
+    parser.add_argument("--example", metavar="NAME",
+                        help="a shipped example map as --map (list: visiwalk map list)")
     parser.add_argument("--sample-period", type=float, default=None, metavar="S",
                         help="check samples about S seconds apart (default: every CoM row)")
     parser.add_argument("--lift-height", type=float, default=None, metavar="H",
@@ -92,6 +94,12 @@ def run(args: argparse.Namespace) -> int:
         if plot:
             check_output_path(plot, (".png", ".svg", ".pdf"), "the figure")
     settings = _settings(args)
+    if args.example is not None:
+        from visiwalk.cli.common import example_path
+
+        if args.map:
+            raise InputError("give either --map FILE or --example NAME, not both")
+        args.map = example_path(args.example)
     from visiwalk.wholebody.check import check_walk
     from visiwalk.wholebody.motion import load_walk_document
 

@@ -47,6 +47,19 @@ def example_maps() -> dict[str, tuple[Path, str]]:
     return found
 
 
+def example_path(name: str) -> str:
+    """The file of the shipped example map ``name``.
+
+    Raises:
+        InputError: No shipped map has that name (the message lists them).
+    """
+    examples = example_maps()
+    if name not in examples:
+        raise InputError(f"--example: no shipped map {name!r} (choose from {', '.join(examples)}; "
+                         "see visiwalk map list)")
+    return str(examples[name][0])
+
+
 def resolve_map_argument(args: argparse.Namespace) -> str:
     """The map file named by ``MAP`` or ``--example NAME``; also stored back in ``args.map``.
 
@@ -56,11 +69,7 @@ def resolve_map_argument(args: argparse.Namespace) -> str:
     if args.example is not None:
         if args.map is not None:
             raise InputError("give either MAP or --example NAME, not both")
-        examples = example_maps()
-        if args.example not in examples:
-            raise InputError(f"--example: no shipped map {args.example!r} (choose from "
-                             f"{', '.join(examples)}; see visiwalk map list)")
-        args.map = str(examples[args.example][0])
+        args.map = example_path(args.example)
     elif args.map is None:
         raise InputError("give a map file MAP or --example NAME (see visiwalk map list)")
     return args.map

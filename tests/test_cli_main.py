@@ -362,3 +362,12 @@ def test_a_signal_during_start_up_is_one_line(tmp_path, delay, signum):
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_check_accepts_example_for_its_map(capsys, tmp_path):
+    code, _, err = run(capsys, "check", tmp_path / "walk.json", "--example", "nope",
+                       "-o", tmp_path / "r.json")
+    assert code == 2 and "no shipped map 'nope'" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "check", tmp_path / "walk.json", "--example", "office", "--map", "x.yaml",
+                       "-o", tmp_path / "r.json")
+    assert code == 2 and "not both" in err
