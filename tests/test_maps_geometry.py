@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+import pytest
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -202,3 +204,162 @@ def test_shadow_of_an_edge_seen_from_very_close():
         if shapely.distance(shadow.boundary, Point(point)) < 1e-6:
             continue
         assert LineString([landmark, point]).intersects(obstacle) == shadow.contains(Point(point)), point
+
+
+# ------------------------------------------------------- far corners of the map
+def one_box_scene(rng):
+    """A landmark and one rotated box on the way to the map corner farthest from it."""
+    bounds = (0.0, 0.0, rng.uniform(6.0, 14.0), rng.uniform(4.0, 10.0))
+    landmark = rng.uniform([0.5, 0.5], [bounds[2] - 0.5, bounds[3] - 0.5])
+    corners = np.array([[bounds[0], bounds[1]], [bounds[0], bounds[3]], [bounds[2], bounds[1]],
+                        [bounds[2], bounds[3]]])
+    corner = corners[np.argmax(np.hypot(*(corners - landmark).T))]
+    centre = landmark + rng.uniform(0.25, 0.6) * (corner - landmark)
+    half = rng.uniform(0.2, 1.0, size=2)
+    yaw = rng.uniform(0.0, math.pi)
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * half
+    rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    box = Polygon(centre + local @ rotation.T)
+    box = box.intersection(shapely.box(*bounds).buffer(-0.05))
+    return bounds, landmark, corner, box
+
+
+def test_shadow_is_exact_near_the_far_corner_of_the_map():
+    """Brute-force line of sight at points within 0.4 m of the corner farthest from the landmark.
+
+    There the shadow's far chords are longest; a far point placed at the
+    reach without the correction for the chord's sag between two rays leaves
+    hidden points outside the shadow.
+    """
+    rng = np.random.default_rng(20150)
+    hidden_checked = 0
+    for _ in range(120):
+        bounds, landmark, corner, box = one_box_scene(rng)
+        if box.is_empty or box.geom_type != "Polygon" or box.distance(Point(landmark)) < 0.1:
+            continue
+        document = {"schema_version": 1, "bounds": list(bounds), "robot": {"radius": 0.1},
+                    "landmarks": [{"name": "L", "position": landmark.tolist()}],
+                    "obstacles": [{"type": "polygon", "points": [list(p) for p in box.exterior.coords[:-1]]}]}
+        world = Map.from_dict(document)
+        shadow = world.shadow("L")
+        inward = np.sign(np.array([bounds[2] / 2, bounds[3] / 2]) - corner)
+        points = corner + inward * rng.uniform(0.0, 0.4, size=(60, 2))
+        hidden = shapely.intersects(box, shapely.linestrings(
+            np.stack([np.broadcast_to(landmark, points.shape), points], axis=1)))
+        contained = shapely.contains_xy(shadow, points[:, 0], points[:, 1])
+        near_border = shapely.distance(shadow.boundary, shapely.points(points)) < 1e-6
+        assert np.array_equal(hidden[~near_border], contained[~near_border]), (bounds, landmark.tolist())
+        hidden_checked += int(np.count_nonzero(hidden & ~near_border))
+    assert hidden_checked > 500  # the scenes do hide the corner
+
+
+# ------------------------------------------------- soles against every obstacle type
+def sole_polygon(x, y, yaw, length, width):
+    """The sole rectangle, from its own formula (not maps.types.sole_corners)."""
+    ux, uy = math.cos(yaw), math.sin(yaw)
+    corners = [(x + sx * length / 2 * ux - sy * width / 2 * uy,
+                y + sx * length / 2 * uy + sy * width / 2 * ux)
+               for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+    return Polygon(corners)
+
+
+def test_feet_collide_with_every_obstacle_type_on_both_backends():
+    """Sole rectangles near a polygon, a rotated rectangle, a circle and the map border.
+
+    Oracle: exact distances between an independently built sole and the true
+    obstacle shapes (the circle as a true disk); poses within 3 mm of contact
+    are skipped, every other one must agree with both backends.
+    """
+    document = {
+        "schema_version": 1, "bounds": [0.0, 0.0, 6.0, 3.0], "robot": {"radius": 0.2},
+        "landmarks": [{"name": "L", "position": [5.8, 2.8]}],
+        "obstacles": [
+            {"type": "polygon", "points": [[0.8, 0.8], [1.8, 1.0], [1.1, 2.0]]},
+            {"type": "rectangle", "rect": [3.0, 1.5, 0.5, 0.2], "yaw_deg": 30},
+            {"type": "circle", "center": [4.7, 1.5], "radius": 0.35},
+        ],
+    }
+    world = Map.from_dict(document)
+    length, width = world.robot.foot_length, world.robot.foot_width
+    triangle = Polygon([(0.8, 0.8), (1.8, 1.0), (1.1, 2.0)])
+    yaw = math.radians(30)
+    rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    rectangle = Polygon(np.array([3.0, 1.5]) + np.array([[0.5, 0.2], [-0.5, 0.2], [-0.5, -0.2], [0.5, -0.2]])
+                        @ rotation.T)
+    circle_centre, circle_radius = Point(4.7, 1.5), 0.35
+    inner_bounds = shapely.box(0.0, 0.0, 6.0, 3.0)
+    rng = np.random.default_rng(11)
+    poses = np.column_stack([rng.uniform(-0.1, 6.1, 3000), rng.uniform(-0.1, 3.1, 3000),
+                             rng.uniform(-math.pi, math.pi, 3000)])
+    margin = 0.003
+    obstacles = {"polygon": triangle, "rectangle": rectangle}
+    expected, decided = [], []
+    touched = {"polygon": 0, "rectangle": 0, "circle": 0, "border": 0}
+    for x, y, heading in poses:
+        sole = sole_polygon(x, y, heading, length, width)
+        shrunk, grown = sole.buffer(-margin), sole.buffer(margin)
+        circle_gap = sole.distance(circle_centre) - circle_radius
+        hits = {kind: shrunk.intersects(shape) for kind, shape in obstacles.items()}
+        hits["circle"] = circle_gap < -margin
+        hits["border"] = not inner_bounds.contains(shrunk)
+        clear = (all(sole.distance(shape) > margin for shape in obstacles.values())
+                 and circle_gap > margin and inner_bounds.contains(grown))
+        for kind, hit in hits.items():
+            touched[kind] += int(hit)
+        expected.append(any(hits.values()))
+        decided.append(any(hits.values()) or clear)
+    decided = np.array(decided)
+    expected = np.array(expected)
+    assert all(count >= 20 for count in touched.values()), touched
+    assert np.count_nonzero(decided & ~expected) > 500
+    for backend in ("shapely", "fcl"):
+        result = world.feet_collide(poses, backend=backend)
+        wrong = np.flatnonzero(decided & (result != expected))
+        assert len(wrong) == 0, (backend, poses[wrong[:3]].tolist())
+
+
+def test_feet_collide_with_a_mesh_obstacle_on_both_backends():
+    world = Map.from_dict(
+        {"schema_version": 1, "bounds": [0.0, 0.0, 8.0, 6.0], "robot": {"radius": 0.3},
+         "landmarks": [{"name": "L", "position": [0.3, 5.5]}],
+         "obstacles": [{"type": "mesh", "file": "kitchen.obj", "height": 0.5}]},
+        base_dir=Path(__file__).parents[1] / "maps" / "examples")
+    furniture = world.obstacle_geometry
+    rng = np.random.default_rng(5)
+    minx, miny, maxx, maxy = furniture.bounds
+    poses = np.column_stack([rng.uniform(minx - 0.3, maxx + 0.3, 600),
+                             rng.uniform(miny - 0.3, maxy + 0.3, 600), rng.uniform(-math.pi, math.pi, 600)])
+    soles = [sole_polygon(x, y, yaw, world.robot.foot_length, world.robot.foot_width) for x, y, yaw in poses]
+    inside = np.array([sole.buffer(-0.003).intersects(furniture) for sole in soles])
+    apart = np.array([sole.distance(furniture) > 0.003 for sole in soles])
+    assert inside.sum() > 100 and apart.sum() > 100
+    for backend in ("shapely", "fcl"):
+        result = world.feet_collide(poses, backend=backend)
+        assert result[inside].all() and not result[apart].any(), backend
+
+
+def test_segment_free_checks_the_middle_of_the_segment_not_only_its_ends():
+    """Both ends free for the landmark, the middle crosses an obstacle's inflation or its shadow."""
+    box = Polygon([(-0.2, -0.2), (0.2, -0.2), (0.2, 0.2), (-0.2, 0.2)])
+    world = build([box], (-4.0, 0.0), radius=0.2)
+    assert world.is_free("L", (0.0, 1.0)) and world.is_free("L", (0.0, -1.0))
+    assert not world.segment_free("L", (0.0, 1.0), (0.0, -1.0))  # through the box
+    assert world.is_free("L", (1.5, 0.9)) and world.is_free("L", (1.5, -0.9))
+    assert not world.segment_free("L", (1.5, 0.9), (1.5, -0.9))  # through the shadow behind it
+    assert world.segment_free("L", (-2.0, 1.0), (-2.0, -1.0))
+
+
+@pytest.mark.parametrize("distance", [0.29, 0.31, 3.99, 4.01])
+def test_sees_tests_both_ends_of_the_range(distance):
+    world = build([Polygon([(3, 3), (4, 3), (4, 4), (3, 4)])], (0.0, 0.0), range_max=4.0)
+    assert world.sees("L", (-distance, 0.0)) == (0.3 <= distance <= 4.0)
+    assert world.is_free("L", (-distance, 0.0)) == (0.3 < distance < 4.0 and distance > 0.3)
+
+
+def test_free_space_excludes_the_range_boundary_and_keep_out_disk_exactly():
+    world = build([], (0.0, 0.0), radius=0.2, range_max=4.0)
+    angles = np.linspace(0, 2 * math.pi, 64, endpoint=False)
+    for radius, free in ((0.29, False), (0.33, True), (3.95, True), (4.02, False)):
+        points = np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
+        inside = (np.abs(points) <= 5.0 - 0.2).all(axis=1)
+        assert (world.is_free("L", points[inside]) == free).all(), radius
