@@ -1,0 +1,136 @@
+"""The global planner's public checks against hand-made paths and counted scenes (fast).
+
+``path_is_valid`` is fed primitives built by hand, each violating exactly one
+condition (a spiral or a rotation outside the FOV, a straight line through an
+obstacle or a shadow between free end points, a path beyond the sensing
+range), next to a twin that satisfies it, so each check is tested on both
+sides. Blind landmark switches are counted by the independent oracle of
+``test_landmark_switch.py`` on a scene that forces one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import yaml
+from conftest import EXAMPLES
+from random_maps import random_scene
+from test_landmark_switch import switch_report
+
+from visiwalk.errors import NoPathError
+from visiwalk.maps import Map
+from visiwalk.maps.types import FOV, Pose2D
+from visiwalk.planner.global_planner import path_is_valid, plan
+from visiwalk.planner.primitives import Line, Rotation, Spiral
+from visiwalk.planner.synthesis import OptimalPath, optimal_path
+
+PHI = math.radians(45.0)
+
+
+def open_map(range_max: float = 8.0, obstacles=()) -> Map:
+    return Map.from_dict({
+        "schema_version": 1, "bounds": [-6.0, -6.0, 6.0, 6.0], "robot": {"radius": 0.2},
+        "sensor": {"fov_half_angle_deg": 45},
+        "landmarks": [{"name": "L", "position": [0.0, 0.0], "range_min": 0.5, "range_max": range_max}],
+        "obstacles": list(obstacles),
+    })
+
+
+def hand_made(word: str, segments, landmark=(0.0, 0.0)) -> OptimalPath:
+    start, end = segments[0].start, segments[-1].end
+    return OptimalPath(word=word, segments=tuple(segments), length=sum(item.length for item in segments),
+                       start=start.xy, goal=end.xy, landmark=landmark, fov=FOV(PHI))
+
+
+def spiral_from(radius: float, polar: float, alpha: float, length: float, direction: int = 1) -> Spiral:
+    """A spiral about the origin whose start heading keeps the landmark at bearing ``alpha``."""
+    start = Pose2D(radius * math.cos(polar), radius * math.sin(polar), polar + math.pi - alpha)
+    return Spiral(start, length, direction, alpha, (0.0, 0.0))
+
+
+@pytest.mark.parametrize(("alpha", "valid"), [(0.7, True), (-0.7, True), (0.9, False), (-0.9, False),
+                                              (PHI - 1e-6, True), (PHI + 1e-3, False)])
+def test_spirals_are_valid_only_inside_the_fov(alpha, valid):
+    world = open_map()
+    path = hand_made("T", [spiral_from(3.0, 0.3, alpha, 1.0)])
+    assert path_is_valid(world, 0, path) is valid
+
+
+@pytest.mark.parametrize(("angle", "valid"), [(0.6, True), (-0.6, True), (1.2, False), (-1.2, False)])
+def test_rotations_in_place_keep_the_landmark_in_the_fov(angle, valid):
+    world = open_map()
+    facing = Pose2D(3.0, 0.0, math.pi)  # bearing 0
+    path = hand_made("*", [Rotation(facing, angle)])
+    assert path_is_valid(world, 0, path) is valid
+
+
+def backward_line() -> OptimalPath:
+    """Backward from (3.5, -0.5) to (5.5, 0.9): the landmark at the origin stays within 0.76 rad."""
+    dx, dy = 2.0, 1.4
+    start = Pose2D(3.5, -0.5, math.atan2(dy, dx) - math.pi)
+    return hand_made("S", [Line(start, math.hypot(dx, dy), -1, end_xy=(5.5, 0.9))])
+
+
+@pytest.mark.parametrize(("box", "valid"), [(None, True), ([4.5, 0.2, 0.1, 0.1], False),
+                                            ([2.0, 0.0, 0.2, 0.2], False), ([2.0, 2.0, 0.2, 0.2], True)])
+def test_a_straight_line_is_checked_between_its_ends_not_only_at_them(box, valid):
+    """Both ends free; the middle crosses a box (4.5, 0.2) or the shadow of one (2, 0), or nothing."""
+    obstacles = [] if box is None else [{"type": "rectangle", "rect": box}]
+    world = open_map(obstacles=obstacles)
+    path = backward_line()
+    line = path.segments[0]
+    assert world.is_free(0, line.start.xy) and world.is_free(0, line.end.xy)
+    assert path_is_valid(world, 0, path) is valid
+
+
+@pytest.mark.parametrize(("range_max", "valid"), [(6.0, True), (4.5, False)])
+def test_paths_beyond_the_sensing_range_are_invalid(range_max, valid):
+    """An optimal path from (5, 0) to (2, 2): out of range at its start when range_max = 4.5 m."""
+    world = open_map(range_max=range_max)
+    path = optimal_path((5.0, 0.0), (2.0, 2.0), FOV(PHI), (0.0, 0.0))
+    assert path_is_valid(world, 0, path) is valid
+
+
+def test_the_synthesis_paths_of_an_open_map_are_valid_and_a_rotated_twin_is_not():
+    world = open_map()
+    path = optimal_path((-3.0, 2.5), (2.0, 1.0), FOV(PHI), (0.0, 0.0))
+    assert path_is_valid(world, 0, path)
+    first = path.segments[0]
+    turned = Pose2D(first.start.x, first.start.y, first.start.yaw + math.pi / 2)
+    wrong = hand_made("S", [Line(turned, 0.5, +1)])
+    assert not path_is_valid(world, 0, wrong)
+
+
+# ------------------------------------------------------------------ blind switches
+def office_document() -> dict:
+    return yaml.safe_load((EXAMPLES / "office.yaml").read_text())
+
+
+@pytest.mark.parametrize("roadmap_size", [400, 800])
+def test_a_blind_switch_the_scene_forces_is_counted(roadmap_size):
+    """Office ``across``: where the path changes from the poster to the door sign no heading sees both."""
+    document = office_document()
+    query = next(item for item in document["queries"] if item["name"] == "across")
+    result = plan(Map.from_dict(document), Pose2D(*query["start"]), Pose2D(*query["goal"]),
+                  landmark_switch="rotate", roadmap_size=roadmap_size)
+    blind, _ = switch_report(document, result)
+    assert blind >= 1
+    assert result.stats.blind_switches == blind
+
+
+def test_blind_switch_counts_match_the_oracle_on_random_rotate_plans():
+    total = 0
+    for seed in range(8):
+        scene = random_scene(1000 + seed, landmarks=(3, 5), obstacles=(0, 3), reach=(3.0, 7.0))
+        if scene is None:
+            continue
+        try:
+            result = plan(Map.from_dict(scene.document), Pose2D(*scene.start), Pose2D(*scene.goal),
+                          landmark_switch="rotate", roadmap_size=600)
+        except NoPathError:
+            continue
+        blind, _ = switch_report(scene.document, result)
+        assert result.stats.blind_switches == blind, seed
+        total += blind
+    assert total >= 1
