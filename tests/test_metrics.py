@@ -6,7 +6,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 
+from visiwalk.cli import metrics as metrics_module
 from visiwalk.cli.metrics import in_place_rotation_episodes, peak_foot_yaw_rate, walk_metrics
 from visiwalk.maps.types import Pose2D
 
@@ -67,3 +69,94 @@ def test_walk_metrics_fov_and_final_errors():
                           fov_half_angle=math.radians(30))
     assert behind["landmark_in_fov_fraction"] == 0.0
     assert behind["in_place_rotations"] == 0 and behind["min_clearance_m"] is None
+
+
+def turn_in_place(rate, duration, speed=0.0):
+    """Walk 2 s straight, turn at ``rate`` rad/s with ``speed`` m/s for ``duration`` s, walk 2 s."""
+    return trajectory([(2.0, 0.2, 0.0), (duration, speed, rate), (2.0, 0.2, 0.0)])
+
+
+@pytest.mark.parametrize(("rate", "count"), [(0.08, 0), (0.12, 1), (-0.12, 1), (-0.08, 0)])
+def test_rotation_rate_threshold_on_both_sides(rate, count):
+    assert metrics_module.ROTATION_RATE_MIN == 0.1
+    assert len(in_place_rotation_episodes(*turn_in_place(rate, 2.0))) == count
+
+
+@pytest.mark.parametrize(("radius", "count"), [(0.2, 1), (0.23, 1), (0.27, 0), (0.35, 0)])
+def test_rotation_radius_threshold_on_both_sides(radius, count):
+    """Arcs of radius 0.2 and 0.23 m are turns on the spot, 0.27 and 0.35 m are not (limit 0.25 m)."""
+    assert metrics_module.ROTATION_RADIUS_MAX == 0.25
+    rate = 0.5
+    assert len(in_place_rotation_episodes(*turn_in_place(rate, 2.0, speed=radius * rate))) == count
+
+
+@pytest.mark.parametrize(("duration", "count"), [(0.1, 0), (0.2, 0), (0.5, 1), (0.8, 1)])
+def test_rotation_duration_threshold_on_both_sides(duration, count):
+    assert metrics_module.ROTATION_DURATION_MIN == 0.3
+    assert len(in_place_rotation_episodes(*turn_in_place(0.5, duration))) == count
+
+
+def test_rotations_en_route_exclude_the_alignment_turns_at_both_ends():
+    com, yaw = trajectory([(1.0, 0.0, 0.5), (2.0, 0.2, 0.0), (1.0, 0.0, 0.5), (2.0, 0.2, 0.0),
+                           (1.0, 0.0, -0.5)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0.0, 1.2), Step("right", Pose2D(0, -0.1, 0), 0.0, 2.0),
+             Step("left", Pose2D(0.4, 0.1, 0), 2.0, 5.9), Step("right", Pose2D(0.4, -0.1, 0), 5.9, 7.0)]
+    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.4, 0.0, 0.0), landmark_xy=(5.0, 0.0),
+                           fov_half_angle=math.pi)
+    assert metrics["in_place_rotations"] == 3
+    assert metrics["in_place_rotations_en_route"] == 1
+
+
+def test_foot_yaw_rates_wrap_across_pi_and_pair_the_same_foot():
+    steps = [Step("left", Pose2D(0, 0.1, 3.1), 0.0, 0.8), Step("right", Pose2D(0, -0.1, 3.1), 0.0, 1.6),
+             Step("left", Pose2D(-0.1, 0.1, -3.1), 1.6, 2.4),
+             Step("right", Pose2D(-0.2, -0.1, 2.9), 2.4, 3.2)]
+    # left: 2 pi - 6.2 = 0.0832 rad in 0.8 s; right: 0.2 rad in 0.8 s (never paired with the left foot).
+    assert math.isclose(peak_foot_yaw_rate(steps), 0.2 / 0.8)
+    com, yaw = trajectory([(3.2, 0.0, 0.0)])
+    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(-0.15, 0.0, -3.1), landmark_xy=(-5.0, 0.0),
+                           fov_half_angle=math.pi)
+    assert math.isclose(metrics["foot_yaw_travel_rad"], (2 * math.pi - 6.2) + 0.2, rel_tol=1e-9)
+    assert math.isclose(metrics["mean_foot_yaw_rate_rad_s"], ((2 * math.pi - 6.2) + 0.2) / 2 / 0.8,
+                        rel_tol=1e-9)
+    # The mean of the last yaws -3.1 and 2.9 (across pi) is 3.0416 rad, the goal -3.1 is 3.1832 rad.
+    assert math.isclose(metrics["final_yaw_error_rad"], math.pi - 3.0, rel_tol=1e-9)
+    assert metrics["steps"] == 2
+
+
+@pytest.mark.parametrize(("half_angle_deg", "fraction"), [(44.0, 0.0), (46.0, 1.0)])
+def test_landmark_in_fov_on_both_sides_of_the_half_angle(half_angle_deg, fraction):
+    """The landmark stays at a bearing of exactly 45 degrees from the trunk."""
+    com, yaw = trajectory([(2.0, 0.0, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.6)]
+    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.0, 0.0, 0.0), landmark_xy=(3.0, 3.0),
+                           fov_half_angle=math.radians(half_angle_deg))
+    assert metrics["landmark_in_fov_fraction"] == fraction
+
+
+def test_walking_time_path_length_and_final_errors_against_hand_computed_values():
+    com, yaw = trajectory([(1.0, 0.3, 0.0), (1.0, 0.3, math.pi / 2)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.6),
+             Step("left", Pose2D(0.5, 0.3, 1.0), 1.6, 2.0), Step("right", Pose2D(0.7, 0.1, 1.2), 1.6, 2.0)]
+    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.0, 0.0, 0.0), landmark_xy=(0.0, 5.0),
+                           fov_half_angle=math.pi)
+    assert math.isclose(metrics["walking_time_s"], 2.0)
+    assert math.isclose(metrics["path_length_m"], 0.6, rel_tol=1e-9)
+    assert math.isclose(metrics["final_position_error_m"], math.hypot(0.6, 0.2))
+    assert math.isclose(metrics["final_com_error_m"], math.hypot(*com[-1, 1:]))
+    assert math.isclose(metrics["final_yaw_error_rad"], 1.1, rel_tol=1e-9)
+
+
+def test_min_clearance_is_the_sole_to_obstacle_distance():
+    from visiwalk.maps import Map
+
+    world = Map.from_dict({"schema_version": 1, "bounds": [-2, -2, 2, 2],
+                           "landmarks": [{"name": "L", "position": [1.5, 1.5]}],
+                           "obstacles": [{"type": "rectangle", "rect": [1.0, 0.0, 0.1, 0.5]}]})
+    length = world.robot.foot_length
+    com, yaw = trajectory([(1.0, 0.0, 0.0)])
+    steps = [Step("left", Pose2D(0.0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0.0, -0.1, 0), 0, 1.0),
+             Step("left", Pose2D(0.5, 0.1, 0), 0.8, 1.0)]
+    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0, 0, 0), landmark_xy=(1.5, 1.5),
+                           fov_half_angle=math.pi, world=world)
+    assert math.isclose(metrics["min_clearance_m"], 0.9 - 0.5 - length / 2, rel_tol=1e-9)

@@ -146,3 +146,30 @@ def test_drift_pushes_the_true_com_and_is_corrected(paper_field):
     clean = simulate([paper_field], START)
     clean_steps = np.hypot(*np.diff(clean.com[:, 1:], axis=0).T)
     assert np.percentile(steps, 99) > np.percentile(clean_steps, 99)
+
+
+@pytest.mark.parametrize("component", [TickNoise(0.2, 0.1), StepNoise(0.2, 0.1),
+                                       CorrelatedNoise(0.2, 0.1, 1.0), SlipNoise(0.03, 0.02),
+                                       DriftNoise(0.01, 0.01)])
+def test_two_seeds_give_two_different_noise_sequences(component):
+    """Seed sensitivity: the same model with seeds 1 and 2 draws different sequences (and 1, 1 the same)."""
+    def sequence(seed):
+        process = NoiseModel((component,), seed=seed).start(PERIOD)
+        rows = []
+        for tick in range(30):
+            landed = tick % 8 == 0
+            move = process.perturb_truth(landed)
+            rows.append([*process.estimate(landed), *((move.dx, move.dy, move.dyaw) if move else (0, 0, 0))])
+        return np.array(rows)
+
+    first, again, second = sequence(1), sequence(1), sequence(2)
+    assert np.array_equal(first, again)
+    assert np.any(first != 0.0)
+    assert not np.allclose(first, second)
+
+
+def test_two_noise_seeds_give_two_different_walks(paper_field):
+    walks = [simulate([paper_field], START, SimulationSettings(
+        noise=NoiseModel.tick(0.2, math.radians(10), seed=seed), max_duration=4.0)) for seed in (1, 2)]
+    assert walks[0].com.shape == walks[1].com.shape
+    assert not np.allclose(walks[0].com[:, 1:], walks[1].com[:, 1:])

@@ -78,14 +78,15 @@ def test_walk_end_to_end(map_name, query, fov_fraction_min, tmp_path, capsys):
     assert plot.read_bytes()[:4] == b"\x89PNG" and b"<svg" in velocities.read_bytes()[:400]
 
 
-def test_noisy_walk_is_reproducible(tmp_path):
-    paths = [tmp_path / "a.json", tmp_path / "b.json"]
-    for path in paths:
+def test_noisy_walk_is_reproducible_and_the_seed_matters(tmp_path):
+    paths = [tmp_path / "a.json", tmp_path / "b.json", tmp_path / "c.json"]
+    for path, seed in zip(paths, ("4", "4", "5"), strict=True):
         assert main(["walk", str(EXAMPLES / "garcia2013.yaml"), "--query", "paper", "--noise-xy", "0.2",
-                     "--noise-yaw", "10", "--seed", "4", "-o", str(path), "--quiet"]) == 0
-    first, second = (json.loads(path.read_text()) for path in paths)
+                     "--noise-yaw", "10", "--seed", seed, "-o", str(path), "--quiet"]) == 0
+    first, second, other = (json.loads(path.read_text()) for path in paths)
     assert first["footsteps"] == second["footsteps"]
     assert first["com"] == second["com"]
+    assert other["com"] != first["com"]
 
 
 def write_map(tmp_path, **changes):
