@@ -165,7 +165,7 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
             status.append("limits" if margins[k].min() < -settings.limit_tolerance else "ok")
             q_previous = q
         if landmarks is not None:
-            placement = model.frame_placement(q, model.camera)
+            placement = model.data.oMf[model.camera]  # the IK's last kinematics are those of q
             axis = placement.rotation[:, 2]
             camera_track.append((*placement.translation[:2], float(np.arctan2(axis[1], axis[0]))))
             views.append(camera_model.view_of(placement.rotation, placement.translation, landmarks["xyz"][k],

@@ -20,6 +20,7 @@ limits means the sample is infeasible (checked by the caller).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,7 +124,8 @@ def solve_stance(robot, target: StanceTarget, q0: np.ndarray,
         settings: Tolerances and caps.
 
     Returns:
-        The last iterate, its residuals and whether it converged.
+        The last iterate, its residuals and whether it converged; ``robot.data``
+        holds the kinematics (joint and frame placements, CoM) of that iterate.
 
     """
     model, data = robot.model, robot.data
@@ -135,7 +137,7 @@ def solve_stance(robot, target: StanceTarget, q0: np.ndarray,
         pin.updateFramePlacements(model, data)
         jacobian_com = pin.jacobianCenterOfMass(model, data, False)
         errors, relative = _errors(robot, target, base_rotation)
-        residuals = tuple(float(np.linalg.norm(error)) for error in errors)
+        residuals = tuple(math.sqrt(float(error @ error)) for error in errors)
         converged = max(residuals) <= settings.tolerance
         if converged or iterations >= settings.max_iterations:
             return IKSolution(q, residuals, iterations, converged)
@@ -148,9 +150,9 @@ def solve_stance(robot, target: StanceTarget, q0: np.ndarray,
         ])
         damping = settings.damping + float(e @ e)
         normal = jacobian.T @ jacobian
-        normal[np.diag_indices_from(normal)] += damping
+        normal.flat[:: normal.shape[0] + 1] += damping
         step = -np.linalg.solve(normal, jacobian.T @ e)
-        length = float(np.linalg.norm(step))
+        length = math.sqrt(float(step @ step))
         if length > settings.max_step:
             step *= settings.max_step / length
         q = pin.integrate(model, q, step)
@@ -160,5 +162,5 @@ def solve_stance(robot, target: StanceTarget, q0: np.ndarray,
             pin.updateFramePlacements(model, data)
             pin.jacobianCenterOfMass(model, data, False)
             errors, _ = _errors(robot, target, base_rotation)
-            residuals = tuple(float(np.linalg.norm(error)) for error in errors)
+            residuals = tuple(math.sqrt(float(error @ error)) for error in errors)
             return IKSolution(q, residuals, iterations, max(residuals) <= settings.tolerance)
