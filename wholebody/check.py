@@ -2,7 +2,8 @@
 
 Per sample of the walk (every CoM row, 0.1 s by default): the stance IK of
 :mod:`visiwalk.wholebody.ik` (both soles, CoM at the planned height, base
-yaw = trunk yaw), warm-started from the previous sample; then the joint-limit
+yaw = trunk yaw), warm-started from the previous sample's solution moved by
+the last change of configuration (a constant-velocity prediction); then the joint-limit
 margins of the leg joints and, when the walk names its map, the camera's view of
 the active landmark (:mod:`visiwalk.wholebody.camera`). A sample is infeasible
 when the IK does not reach the targets (residual above ``reach_tolerance``:
@@ -148,12 +149,14 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     views = []
     camera_track = []
     q_previous = _initial_guess(model, samples.com[0], samples.trunk_yaw[0])
+    velocity = np.zeros(model.model.nv)  # configuration change over the last sample (warm-start prediction)
     for k in range(n):
         left, right = samples.left[k], samples.right[k]
         target = StanceTarget(sole_placement(*left[:3], left[3]), sole_placement(*right[:3], right[3]),
                               samples.com[k], float(samples.trunk_yaw[k]))
         tic = time.perf_counter()
-        solution = solve_stance(model, target, q_previous, settings.ik)
+        guess = pin.integrate(model.model, q_previous, velocity)
+        solution = solve_stance(model, target, guess, settings.ik)
         solve_times[k] = time.perf_counter() - tic
         residuals[k] = solution.residuals
         iterations[k] = solution.iterations
@@ -163,6 +166,7 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
             status.append("unreachable")
         else:
             status.append("limits" if margins[k].min() < -settings.limit_tolerance else "ok")
+            velocity = pin.difference(model.model, q_previous, q) if k > 0 else velocity
             q_previous = q
         if landmarks is not None:
             placement = model.data.oMf[model.camera]  # the IK's last kinematics are those of q

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 #: Task names, in the order of :attr:`IKSolution.residuals`.
 TASKS = ("left_sole", "right_sole", "com", "base_orientation")
@@ -100,17 +101,22 @@ def sole_placement(x: float, y: float, z: float, yaw: float) -> pin.SE3:
     return pin.SE3(yaw_rotation(yaw), np.array([x, y, z], dtype=float))
 
 
-def _errors(robot, target: StanceTarget, base_rotation: np.ndarray):
-    """Task errors and the relative placements their Jacobians need (kinematics already computed)."""
-    data = robot.data
+def _evaluate(robot, target: StanceTarget, base_rotation: np.ndarray, q: np.ndarray, error: np.ndarray):
+    """Kinematics at ``q``, the stacked task error (written into ``error``) and the relative placements."""
+    model, data = robot.model, robot.data
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    pin.jacobianCenterOfMass(model, data, False)
     left = target.left_sole.actInv(data.oMf[robot.left_sole])
     right = target.right_sole.actInv(data.oMf[robot.right_sole])
     base = base_rotation.T @ data.oMf[robot.base].rotation
-    e_left = pin.log6(left).vector
-    e_right = pin.log6(right).vector
-    e_com = data.com[0] - target.com
-    e_base = pin.log3(base)
-    return (e_left, e_right, e_com, e_base), (left, right, base)
+    error[0:6] = pin.log6(left).vector
+    error[6:12] = pin.log6(right).vector
+    error[12:15] = data.com[0] - target.com
+    error[15:18] = pin.log3(base)
+    residuals = tuple(math.sqrt(float(part @ part))
+                      for part in (error[0:6], error[6:12], error[12:15], error[15:18]))
+    return residuals, (left, right, base)
 
 
 def solve_stance(robot, target: StanceTarget, q0: np.ndarray,
@@ -131,36 +137,30 @@ def solve_stance(robot, target: StanceTarget, q0: np.ndarray,
     model, data = robot.model, robot.data
     base_rotation = yaw_rotation(target.base_yaw)
     q = np.array(q0, dtype=float)
+    error = np.empty(18)
+    jacobian = np.empty((18, model.nv))
     iterations = 0
+    stalled = False
     while True:
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        jacobian_com = pin.jacobianCenterOfMass(model, data, False)
-        errors, relative = _errors(robot, target, base_rotation)
-        residuals = tuple(math.sqrt(float(error @ error)) for error in errors)
+        residuals, (left, right, base) = _evaluate(robot, target, base_rotation, q, error)
         converged = max(residuals) <= settings.tolerance
-        if converged or iterations >= settings.max_iterations:
+        if converged or stalled or iterations >= settings.max_iterations:
             return IKSolution(q, residuals, iterations, converged)
-        e = np.concatenate(errors)
-        jacobian = np.vstack([
-            pin.Jlog6(relative[0]) @ pin.getFrameJacobian(model, data, robot.left_sole, pin.LOCAL),
-            pin.Jlog6(relative[1]) @ pin.getFrameJacobian(model, data, robot.right_sole, pin.LOCAL),
-            jacobian_com,
-            pin.Jlog3(relative[2]) @ pin.getFrameJacobian(model, data, robot.base, pin.LOCAL)[3:],
-        ])
-        damping = settings.damping + float(e @ e)
+        np.matmul(pin.Jlog6(left), pin.getFrameJacobian(model, data, robot.left_sole, pin.LOCAL),
+                  out=jacobian[0:6])
+        np.matmul(pin.Jlog6(right), pin.getFrameJacobian(model, data, robot.right_sole, pin.LOCAL),
+                  out=jacobian[6:12])
+        jacobian[12:15] = data.Jcom
+        np.matmul(pin.Jlog3(base), pin.getFrameJacobian(model, data, robot.base, pin.LOCAL)[3:],
+                  out=jacobian[15:18])
         normal = jacobian.T @ jacobian
-        normal.flat[:: normal.shape[0] + 1] += damping
-        step = -np.linalg.solve(normal, jacobian.T @ e)
+        normal.flat[:: model.nv + 1] += settings.damping + float(error @ error)
+        _, step, info = lapack.dposv(normal, -(jacobian.T @ error))
+        if info != 0:  # not positive definite (cannot happen with damping > 0): least squares
+            step = np.linalg.lstsq(jacobian, -error, rcond=None)[0]
         length = math.sqrt(float(step @ step))
         if length > settings.max_step:
             step *= settings.max_step / length
         q = pin.integrate(model, q, step)
         iterations += 1
-        if length < 1e-14:
-            pin.computeJointJacobians(model, data, q)
-            pin.updateFramePlacements(model, data)
-            pin.jacobianCenterOfMass(model, data, False)
-            errors, _ = _errors(robot, target, base_rotation)
-            residuals = tuple(math.sqrt(float(error @ error)) for error in errors)
-            return IKSolution(q, residuals, iterations, max(residuals) <= settings.tolerance)
+        stalled = length < 1e-14
