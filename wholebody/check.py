@@ -142,6 +142,7 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     indices = model.joint_indices
     lower, upper = model.lower, model.upper
     margins = np.zeros((n, len(joints)))
+    angles = np.zeros((n, len(joints)))
     residuals = np.zeros((n, len(TASKS)))
     iterations = np.zeros(n, dtype=int)
     status = []
@@ -162,6 +163,7 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
         iterations[k] = solution.iterations
         q = solution.q
         margins[k] = np.minimum(q[indices] - lower, upper - q[indices])
+        angles[k] = q[indices]
         if solution.residual > settings.reach_tolerance:
             status.append("unreachable")
         else:
@@ -174,8 +176,18 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
             camera_track.append((*placement.translation[:2], float(np.arctan2(axis[1], axis[0]))))
             views.append(camera_model.view_of(placement.rotation, placement.translation, landmarks["xyz"][k],
                                               landmarks["horizontal"], landmarks["vertical"]))
+    reachable = np.array([item != "unreachable" for item in status])
+    velocities = _peak_velocities(samples.t[reachable], angles[reachable])
     return _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status,
-                   solve_times, views, camera_track, landmarks, model_time, time.perf_counter() - start)
+                   solve_times, views, camera_track, landmarks, model_time, time.perf_counter() - start,
+                   velocities)
+
+
+def _peak_velocities(t: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Largest |finite-difference joint rate| per joint over consecutive samples, rad/s."""
+    if len(t) < 2:
+        return np.zeros(angles.shape[1])
+    return np.max(np.abs(np.diff(angles, axis=0)) / np.diff(t)[:, None], axis=0)
 
 
 def _landmarks(world, document: dict, samples, model, settings: CheckSettings) -> dict | None:
@@ -210,7 +222,7 @@ def _landmarks(world, document: dict, samples, model, settings: CheckSettings) -
 
 
 def _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status, solve_times,
-            views, camera_track, landmarks, model_time, total_time) -> WholeBodyReport:
+            views, camera_track, landmarks, model_time, total_time, velocities) -> WholeBodyReport:
     names = [info.name for info in model.joints]
     status_array = np.array(status)
     bad = status_array != "ok"
@@ -264,6 +276,8 @@ def _report(profile, model, settings, walk_name, samples, margins, residuals, it
         timings=timings, t=samples.t, status=tuple(status), margins=margins, residuals=residuals,
         iterations=iterations, views=tuple(views), swing=samples.swing, include_rows=settings.rows,
         camera_track=np.array(camera_track).reshape(-1, 3),
+        peak_velocity={name: float(value) for name, value in zip(names, velocities, strict=True)},
+        velocity_limit={info.name: info.velocity for info in model.joints},
         landmarks=np.zeros((0, 3)) if landmarks is None else landmarks["xyz"],
         walking_values=profile.walking_values(), com_height=samples.com_height,
         lower=tuple(float(value) for value in model.lower),

@@ -73,6 +73,9 @@ class CameraSummary:
 class WholeBodyReport:
     """Result of :func:`visiwalk.wholebody.check.check_walk`.
 
+    ``peak_velocity`` (rad/s, finite differences between consecutive reachable
+    samples) is informative: it does not enter ``feasible`` (the swing
+    interpolation, not the walk, sets the joint rates between samples).
     Scalars are what the JSON holds; the arrays (``t``, ``margins``, ...) are
     per sample, for figures and for the optional rows: ``camera_track`` rows
     ``[x, y, heading]`` (camera position and the yaw of its optical axis, world),
@@ -101,6 +104,8 @@ class WholeBodyReport:
     com_height: float
     lower: tuple[float, ...]
     upper: tuple[float, ...]
+    peak_velocity: dict
+    velocity_limit: dict
     t: np.ndarray = field(repr=False, compare=False)
     status: tuple[str, ...] = field(repr=False, compare=False)
     margins: np.ndarray = field(repr=False, compare=False)
@@ -155,6 +160,9 @@ class WholeBodyReport:
             "worst_excess": dict(self.worst_excess),
             "smallest_margin": self.smallest_margin,
             "joint_margins": self._joint_margins(),
+            "peak_joint_velocity": dict(self.peak_velocity),
+            "velocity_limits_exceeded": sorted(name for name, value in self.peak_velocity.items()
+                                               if value > self.velocity_limit[name]),
             "max_residual": dict(self.max_residual),
             "camera": None if self.camera is None else {
                 "in_view_fraction": self.camera.in_view_fraction,
