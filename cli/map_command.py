@@ -1,4 +1,4 @@
-"""``visiwalk map validate|show``: check a map file, summarise it, draw it."""
+"""``visiwalk map validate|show|import-grid``: check a map file, summarise it, draw it, import a grid."""
 
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ def register(subparsers) -> None:
         help="validate, summarise and draw map files",
         description="Validate, summarise and draw map files.",
         epilog="examples:\n  visiwalk map validate maps/examples/office.yaml\n"
-        "  visiwalk map show maps/examples/office.yaml --plot office.png",
+        "  visiwalk map show maps/examples/office.yaml --plot office.png\n"
+        "  visiwalk map import-grid maps/examples/grids/office.yaml --landmark poster 2 6.5 -o office.yaml",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     actions = parser.add_subparsers(dest="map_action", metavar="ACTION", parser_class=type(parser))
@@ -28,6 +29,9 @@ def register(subparsers) -> None:
     show.add_argument("map", metavar="MAP", help="map file (.yaml, .yml or .json)")
     show.add_argument("--plot", metavar="FILE", help="write a picture (.png, .svg or .pdf)")
     show.set_defaults(handler=run_show)
+    from visiwalk.cli.grid_command import register_action
+
+    register_action(actions)
 
 
 def run_validate(args: argparse.Namespace) -> int:

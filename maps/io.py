@@ -16,6 +16,7 @@ Document structure (``schema_version: 1``)::
       - {type: rectangle, rect: [cx, cy, half_x, half_y], yaw_deg: 30}
       - {type: circle, center: [x, y], radius: r}
       - {type: mesh, file: table.stl, height: 0.5, scale: 1, offset: [x, y], yaw: 0}
+      - {type: occupancy_grid, file: grids/office.yaml, unknown: obstacle, tolerance: 0.01}
     queries: [{name: main, start: [x, y, yaw], goal: [x, y, yaw]}]
 """
 
@@ -244,6 +245,8 @@ def _obstacle(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon
         if not spec["radius"] > 0:
             raise MapError(source, f"{path}.radius", f"must be positive, got {spec['radius']}")
         polygon = geometry.outer_disk(spec["center"], float(spec["radius"]))
+    elif kind == "occupancy_grid":
+        polygon = _occupancy_grid(spec, path, source, base_dir, bounds_polygon)
     else:
         polygon = _mesh(spec, path, source, base_dir)
     if not bounds_polygon.covers(polygon):
@@ -298,6 +301,24 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
         )
     except MeshSliceError as error:
         raise MapError(source, f"{path}.file", str(error)) from None
+
+
+def _occupancy_grid(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon):
+    """Obstacles of a map_server grid (``visiwalk.maps.grid``), clipped to the map bounds."""
+    from visiwalk.maps.grid import grid_obstacles, load_occupancy_grid
+
+    grid_path = base_dir / spec["file"]
+    if not grid_path.is_file():
+        raise MapError(source, f"{path}.file", f"occupancy grid YAML not found: {grid_path}")
+    grid = load_occupancy_grid(grid_path)
+    tolerance = spec.get("tolerance")
+    if tolerance is not None and not tolerance >= 0:
+        raise MapError(source, f"{path}.tolerance", f"must be >= 0 m, got {tolerance}")
+    polygons = grid_obstacles(grid, unknown_is_obstacle=spec.get("unknown", "obstacle") == "obstacle",
+                              tolerance=tolerance)
+    if polygons.is_empty:
+        raise MapError(source, f"{path}.file", "the grid has no obstacle cell")
+    return shapely.intersection(polygons, bounds_polygon)
 
 
 def _landmark(spec: dict, path: str, source: str, obstacle_union) -> Landmark:
@@ -383,7 +404,7 @@ def _obstacle_document(obstacle: Obstacle, world: Map, target_dir) -> dict:
             "points": [list(point) for point in polygon.exterior.coords[:-1]],
             "holes": [[list(point) for point in ring.coords[:-1]] for ring in polygon.interiors],
         }
-    if spec["type"] == "mesh" and target_dir is not None:
+    if spec["type"] in ("mesh", "occupancy_grid") and target_dir is not None:
         source_dir = Path(world.source).parent if world.source != "<memory>" else Path(".")
         absolute = (source_dir / spec["file"]).resolve()
         spec["file"] = os.path.relpath(absolute, Path(target_dir).resolve())
