@@ -25,7 +25,8 @@ import numpy as np
 import shapely
 import yaml
 
-from visiwalk.maps import NoPathError, load_map
+from visiwalk.errors import NoPathError
+from visiwalk.maps import load_map
 from visiwalk.maps.grid import map_server_document, rasterize, write_pgm
 from visiwalk.planner.global_planner import plan
 

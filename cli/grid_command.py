@@ -10,7 +10,7 @@ from pathlib import Path
 import yaml
 
 from visiwalk.cli.output import check_output_path, write_atomic
-from visiwalk.maps.errors import InputError
+from visiwalk.errors import InputError
 
 EXAMPLES = """examples:
   visiwalk map import-grid maps/examples/grids/office.yaml --landmark poster 2 6.5 \\

@@ -38,7 +38,7 @@ import shapely
 import yaml
 from shapely import affinity
 
-from visiwalk.maps.errors import MapError
+from visiwalk.errors import MapError
 from visiwalk.maps.types import Pose2D
 
 #: map_server modes.

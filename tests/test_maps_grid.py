@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from PIL import Image
 
 from visiwalk.cli.main import main
-from visiwalk.maps import MapError, load_map
+from visiwalk.errors import MapError
+from visiwalk.maps import load_map
 from visiwalk.maps.grid import (
     OccupancyGrid,
     cell_union,

@@ -1,12 +1,12 @@
 """Rasterise ``office.yaml`` into a ROS map_server grid and a visiwalk map that uses it.
 
-Writes ``grids/office.pgm`` (trinary, 5 cm cells, a 0.25 m band of unknown
+Writes ``grids/office.pgm`` (trinary, 4 cm cells, a 0.25 m band of unknown
 cells around the office), ``grids/office.yaml`` (its map_server YAML) and,
 next to this script, ``office_from_grid.yaml`` (the visiwalk map: the
 office's landmarks, robot, sensor and queries, obstacles from the grid). Run
 from anywhere::
 
-    python maps/examples/make_office_grid.py [--resolution 0.05] [--output-dir DIR]
+    python maps/examples/make_office_grid.py [--resolution 0.04] [--output-dir DIR]
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ HERE = Path(__file__).resolve().parent
 def main(argv=None) -> None:
     """Write the three files."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--resolution", type=float, default=0.05, help="cell side, m (default 0.05)")
+    parser.add_argument("--resolution", type=float, default=0.04, help="cell side, m (default 0.04)")
     parser.add_argument("--margin", type=float, default=0.25, help="unknown band around the office, m")
     parser.add_argument("--output-dir", type=Path, default=HERE)
     args = parser.parse_args(argv)
