@@ -95,6 +95,7 @@ which bend around that band, on pieces short enough to fit in ``F_l``.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -102,7 +103,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from visiwalk.errors import NoPathError
+from visiwalk.errors import InputError, NoPathError
 from visiwalk.maps.types import FOV, Footstep, Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.footprints import (
@@ -112,6 +113,8 @@ from visiwalk.planner.footprints import (
     footsteps_along,
 )
 from visiwalk.planner.synthesis import OptimalPath, optimal_path
+
+logger = logging.getLogger(__name__)
 
 #: Default number of roadmap milestones.
 DEFAULT_ROADMAP_SIZE = 2000
@@ -278,9 +281,12 @@ def plan(
         The plan.
 
     Raises:
-        NoPathError: ``"start invalid"``, ``"goal invalid"``, ``"no roadmap
-            connection"``, ``"recursion limit"`` or ``"footstep collision"``,
-            with the numbers in ``detail``.
+        InputError: The robot disk does not fit at the start or the goal
+            (outside the map bounds, on an obstacle, across the border).
+        NoPathError: ``"start invalid"``, ``"goal invalid"`` (in no
+            landmark's free space, or, with ``strict_headings``, no landmark
+            in view), ``"no roadmap connection"``, ``"recursion limit"`` or
+            ``"footstep collision"``, with the numbers in ``detail``.
     """
     started = time.perf_counter()
     start = _as_pose(start)
@@ -328,6 +334,13 @@ def plan(
         start_heading_sees_landmark=solver.sees(first_landmark, start),
         goal_heading_sees_landmark=solver.sees(last_landmark, goal),
         blind_switches=blind_switches,
+    )
+    logger.info(
+        "plan: %d sub-segments (%s), %.3f m, %d footsteps, roadmap %d milestones in %.2f s, depth %d, "
+        "%d optimal paths, %.2f s",
+        len(subsegments), ", ".join(segment.word for segment in subsegments),
+        sum(segment.length for segment in subsegments), len(footprints), stats.roadmap_size,
+        stats.roadmap_time, stats.recursion_depth, stats.optimal_paths, stats.planning_time,
     )
     return GlobalPlan(
         start=start,
@@ -469,7 +482,10 @@ class _Recursion:
     def allowed_at_endpoint(self, pose: Pose2D, role: str, strict: bool) -> list[int]:
         free = self.free_landmarks(pose.xy)
         if not free:
-            raise NoPathError(f"{role} invalid", self._explain_not_free(pose, role))
+            problem = self._pose_problem(pose, role)
+            if problem is not None:
+                raise InputError(f"bad {role} pose: {problem}")
+            raise NoPathError(f"{role} invalid", self._explain_not_free(pose))
         if not strict:
             return free
         seen = [index for index in free if self.sees(index, pose)]
@@ -485,11 +501,12 @@ class _Recursion:
             )
         return seen
 
-    def _explain_not_free(self, pose: Pose2D, role: str) -> str:
+    def _pose_problem(self, pose: Pose2D, role: str) -> str | None:
+        """Why the robot disk cannot stand at ``pose`` (outside the bounds, on an obstacle), or None."""
         world = self.world
         xmin, ymin, xmax, ymax = world.bounds
         if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
-            return f"{role} ({pose.x:.3f}, {pose.y:.3f}) is outside the map bounds {world.bounds}"
+            return f"{role} ({pose.x:.6g}, {pose.y:.6g}) is outside the map bounds {world.bounds}"
         clearance = float(world.clearance(pose.xy))
         if clearance < world.robot.radius:
             return (
@@ -502,6 +519,11 @@ class _Recursion:
                 f"{role} ({pose.x:.3f}, {pose.y:.3f}) is {edge:.3f} m from the map border,"
                 f" closer than the robot radius {world.robot.radius} m"
             )
+        return None
+
+    def _explain_not_free(self, pose: Pose2D) -> str:
+        """Why a pose where the robot fits is in no landmark's free space."""
+        world = self.world
         reasons = []
         for index, landmark in enumerate(world.landmarks):
             distance = _distance(pose.xy, landmark.position)

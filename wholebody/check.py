@@ -2,7 +2,8 @@
 
 Per sample of the walk (every CoM row, 0.1 s by default): the stance IK of
 :mod:`visiwalk.wholebody.ik` (both soles, CoM at the planned height, base
-yaw = trunk yaw), warm-started from the previous sample; then the joint-limit
+yaw = trunk yaw), warm-started from the previous sample's solution moved by
+the last change of configuration (a constant-velocity prediction); then the joint-limit
 margins of the leg joints and, when the walk names its map, the camera's view of
 the active landmark (:mod:`visiwalk.wholebody.camera`). A sample is infeasible
 when the IK does not reach the targets (residual above ``reach_tolerance``:
@@ -107,8 +108,9 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     Args:
         walk: The walk document (dict) or the path of its JSON file.
         robot: A :class:`RobotProfile`, a profile name (``biped``, ``talos``),
-            a profile YAML or URDF path; None: the built-in biped sized from the
-            walk's parameters.
+            a profile YAML or URDF path; None: the profile of the walk's map
+            (``robot.profile``), else the built-in biped sized from the walk's
+            parameters.
         world: The :class:`visiwalk.maps.Map` of the walk (landmarks, sensor);
             None: the walk's ``map.source`` if any (no camera check without a map).
         settings: Tolerances, swing height, camera defaults.
@@ -124,13 +126,15 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     """
     start = time.perf_counter()
     document, walk_name = load_walk_document(walk)
+    world = _resolve_world(world, document, walk_name)
+    if robot is None and world is not None and getattr(world.robot, "profile", ""):
+        robot = world.robot.profile
     profile = _resolve_robot(robot, document)
     model_start = time.perf_counter()
     model = profile.model()
     model_time = time.perf_counter() - model_start
     samples = walk_samples(document, walk_name, settings.sample_period, settings.lift_height,
                            settings.com_height)
-    world = _resolve_world(world, document, walk_name)
     landmarks = _landmarks(world, document, samples, model, settings)
 
     n = len(samples.t)
@@ -145,12 +149,14 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     views = []
     camera_track = []
     q_previous = _initial_guess(model, samples.com[0], samples.trunk_yaw[0])
+    velocity = np.zeros(model.model.nv)  # configuration change over the last sample (warm-start prediction)
     for k in range(n):
         left, right = samples.left[k], samples.right[k]
         target = StanceTarget(sole_placement(*left[:3], left[3]), sole_placement(*right[:3], right[3]),
                               samples.com[k], float(samples.trunk_yaw[k]))
         tic = time.perf_counter()
-        solution = solve_stance(model, target, q_previous, settings.ik)
+        guess = pin.integrate(model.model, q_previous, velocity)
+        solution = solve_stance(model, target, guess, settings.ik)
         solve_times[k] = time.perf_counter() - tic
         residuals[k] = solution.residuals
         iterations[k] = solution.iterations
@@ -160,9 +166,10 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
             status.append("unreachable")
         else:
             status.append("limits" if margins[k].min() < -settings.limit_tolerance else "ok")
+            velocity = pin.difference(model.model, q_previous, q) if k > 0 else velocity
             q_previous = q
         if landmarks is not None:
-            placement = model.frame_placement(q, model.camera)
+            placement = model.data.oMf[model.camera]  # the IK's last kinematics are those of q
             axis = placement.rotation[:, 2]
             camera_track.append((*placement.translation[:2], float(np.arctan2(axis[1], axis[0]))))
             views.append(camera_model.view_of(placement.rotation, placement.translation, landmarks["xyz"][k],
