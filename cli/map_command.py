@@ -1,4 +1,4 @@
-"""``visiwalk map list|validate|show|import-grid``: the shipped maps; check, summarise, draw, import a grid."""
+"""``visiwalk map list|validate|show|import-grid``: list, check, summarise, draw maps; import a grid."""
 
 from __future__ import annotations
 
