@@ -73,6 +73,39 @@ def disjoint_obstacles(obstacles, landmark):
     return kept
 
 
+def test_sees_and_shadow_agree_with_line_of_sight_on_a_fixed_scene():
+    """A fast deterministic twin of the random test below: a grid of points around two boxes."""
+    boxes = [Polygon([(1, -1), (2, -1), (2, 1), (1, 1)]), Polygon([(-3, 2), (-2, 2), (-2, 3), (-3, 3)])]
+    world = build(boxes, (0.0, 0.0), range_max=6.0)
+    union = shapely.union_all(boxes)
+    axis = np.linspace(-4.9, 4.9, 23)
+    points = np.array([(x, y) for x in axis for y in axis])
+    lines = shapely.linestrings(np.stack([np.zeros_like(points), points], axis=1))
+    hidden = shapely.intersects(union, lines)
+    distance = np.hypot(points[:, 0], points[:, 1])
+    expected = ~hidden & (distance >= 0.3) & (distance <= 6.0)
+    assert hidden.sum() > 20 and expected.sum() > 100
+    assert np.array_equal(world.sees("L", points), expected)
+    shadow = world.shadow("L")
+    near = shapely.distance(shadow.boundary, shapely.points(points)) < 1e-6
+    assert np.array_equal(shapely.contains_xy(shadow, points[:, 0], points[:, 1])[~near], hidden[~near])
+
+
+def test_is_free_any_is_free_for_at_least_one_landmark():
+    """Two landmarks on either side of a wall: each side is free for one of them only."""
+    document = {
+        "schema_version": 1, "bounds": BOUNDS, "robot": {"radius": 0.2},
+        "landmarks": [{"name": "west", "position": [-4.0, 0.0]}, {"name": "east", "position": [4.0, 0.0]}],
+        "obstacles": [{"type": "rectangle", "rect": [0.0, 0.0, 0.1, 5.0]}],
+    }
+    world = Map.from_dict(document)
+    points = np.array([[-2.0, 1.0], [2.0, -1.0], [0.0, 0.0], [-2.0, -3.0]])
+    west, east = world.is_free("west", points), world.is_free("east", points)
+    assert west.tolist() == [True, False, False, True] and east.tolist() == [False, True, False, False]
+    assert world.is_free_any(points).tolist() == [True, True, False, True]
+    assert world.is_free_any(np.array([2.0, -1.0])) is True
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     obstacles=st.lists(random_obstacle(), min_size=1, max_size=5),

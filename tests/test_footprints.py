@@ -1,0 +1,58 @@
+"""Baseline footprints along a sampled path (planner/footprints.py), against direct recomputation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from visiwalk.planner.footprints import footprint_reach, footsteps_along, step_centres
+
+
+def arc(radius: float, turn: float, count: int = 400) -> np.ndarray:
+    """Rows [x, y, theta] of a circular arc turning by ``turn`` rad (negative: to the right)."""
+    angles = np.linspace(0.0, turn, count)
+    sign = math.copysign(1.0, turn)
+    x = radius * np.sin(np.abs(angles))
+    y = sign * radius * (1.0 - np.cos(angles))
+    return np.column_stack([x, y, angles])
+
+
+@pytest.mark.parametrize("turn", [2.0, -2.0])
+@pytest.mark.parametrize(("length_max", "yaw_max"), [(0.3, 0.2), (0.1, 0.5), (1.0, 0.1)])
+def test_every_step_respects_both_limits_turning_left_or_right(turn, length_max, yaw_max):
+    path = arc(1.0, turn)
+    centres = step_centres(path, length_max, yaw_max)
+    assert centres[0] == 0 and centres[-1] == len(path) - 1
+    assert np.all(np.diff(centres) > 0)
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path[:, :2], axis=0).T))])
+    for first, second in zip(centres[:-1], centres[1:], strict=True):
+        if second == first + 1:
+            continue  # a single sample step is always allowed
+        assert travelled[second] - travelled[first] <= length_max + 1e-12
+        assert abs(path[second, 2] - path[first, 2]) <= yaw_max + 1e-12
+    # Greedy: each step is the longest allowed, so the count is the brute-force minimum.
+    per_step = min(length_max, yaw_max * 1.0)  # unit radius: 1 rad of turn is 1 m of path
+    assert len(centres) - 1 == pytest.approx(math.ceil(2.0 / per_step), abs=1)
+
+
+def test_footsteps_alternate_and_sit_half_the_separation_beside_the_path():
+    path = arc(2.0, -1.5)
+    steps = footsteps_along(path, 0.2, 0.25, 0.8)
+    sides = [step.side for step in steps]
+    assert sides[:2] == ["right", "left"]
+    assert all(a != b for a, b in zip(sides[1:], sides[2:], strict=False))
+    for step in steps:
+        # The foot is 0.1 m to the left (left foot) or right of the path sample with its yaw.
+        sign = 1.0 if step.side == "left" else -1.0
+        centre = np.array([step.pose.x + sign * 0.1 * math.sin(step.pose.yaw),
+                           step.pose.y - sign * 0.1 * math.cos(step.pose.yaw)])
+        assert np.min(np.hypot(*(path[:, :2] - centre).T)) < 1e-9
+    final = steps[-2:]
+    assert math.isclose(math.dist(final[0].pose.xy, final[1].pose.xy), 0.2)
+    assert [step.t_start for step in steps[2:]] == pytest.approx([0.8 * k for k in range(1, len(steps) - 1)])
+
+
+def test_footprint_reach_is_half_the_separation_plus_half_the_sole_diagonal():
+    assert footprint_reach(0.2, 0.1, 0.3) == pytest.approx(0.15 + 0.5 * math.hypot(0.2, 0.1))

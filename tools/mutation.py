@@ -1,0 +1,235 @@
+"""Hand-written mutation testing: plausible one-line bugs, each against its module's own tests.
+
+Each mutant replaces one exact piece of source text (found by text, never by
+line number, so it survives code moving around; a file may be given as
+several candidate paths, e.g. before and after a module moved) by a plausible
+bug, runs that module's own test files with ``pytest -x`` under a timeout, and
+restores the file. A mutant is *killed* when the tests fail within the
+timeout (hypothesis without shrinking: the ``mutation`` profile of
+``tests/conftest.py``); *survived* when they pass; *timeout* counts as not killed (the
+target is a kill by the module's own tests in <= 30 s); *stale* means the
+text is no longer in the file (the mutant needs updating) and is reported
+apart, not counted.
+
+The set below was chosen independently of issue #15's list: off-by-a-factor
+formulas, dropped negations, swapped signs, wrong comparison operators,
+confused half/full widths, across maps, planner, pg and the metrics.
+
+    python tools/mutation.py                 # every mutant, 30 s each
+    python tools/mutation.py --only maps-    # names starting with maps-
+    python tools/mutation.py --list          # the mutants and whether their text is found
+
+The source files are modified in place (the package is installed editable)
+and always restored, also on Ctrl-C; do not run it while editing those files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """One plausible bug.
+
+    Attributes:
+        name: Short unique name, prefixed by the package.
+        files: Candidate source paths (relative to the repo); the first one
+            holding ``before`` is mutated.
+        before: Exact text replaced (must occur once).
+        after: The bug.
+        tests: The module's own test files (those that exist are run).
+        why: What the bug would do.
+    """
+
+    name: str
+    files: tuple[str, ...]
+    before: str
+    after: str
+    tests: tuple[str, ...]
+    why: str
+
+
+MAPS_TESTS = ("tests/test_maps_geometry.py",)
+METRICS_FILES = ("core/metrics.py", "cli/metrics.py")
+METRICS_TESTS = ("tests/test_metrics.py",)
+
+MUTANTS: tuple[Mutant, ...] = (
+    # ------------------------------------------------------------------ maps
+    Mutant("maps-outward-radius", ("maps/geometry.py",),
+           "return radius / math.cos(math.pi / (4 * quad_segments))",
+           "return radius * math.cos(math.pi / (4 * quad_segments))",
+           MAPS_TESTS, "polygonised disks cut inside the true circle: inflation not conservative"),
+    Mutant("maps-keep-out-min", ("maps/model.py",),
+           "keep_out_radius = max(landmark.range_min, self.robot.radius)",
+           "keep_out_radius = min(landmark.range_min, self.robot.radius)",
+           MAPS_TESTS, "the robot may stand closer to the landmark than range_min"),
+    Mutant("maps-free-any-and", ("maps/model.py",),
+           "result |= shapely.contains_xy(item.free_space, points[..., 0], points[..., 1])",
+           "result &= shapely.contains_xy(item.free_space, points[..., 0], points[..., 1])",
+           MAPS_TESTS, "is_free_any answers 'free for every landmark' (never true from all False)"),
+    Mutant("maps-sees-negation", ("maps/model.py",),
+           "visible[candidates] = ~shapely.intersects(self.obstacle_geometry, lines)",
+           "visible[candidates] = shapely.intersects(self.obstacle_geometry, lines)",
+           MAPS_TESTS, "line of sight inverted"),
+    Mutant("maps-feet-bounds-intersects", ("maps/model.py",),
+           "outside = ~shapely.within(feet, self.bounds_polygon)",
+           "outside = ~shapely.intersects(feet, self.bounds_polygon)",
+           MAPS_TESTS, "a sole straddling the map border counts as inside"),
+    Mutant("maps-rectangle-rotation", ("maps/io.py",),
+           "rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])",
+           "rotation = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])",
+           MAPS_TESTS, "rectangle obstacles rotated the wrong way"),
+    Mutant("maps-sole-half-width", ("maps/types.py",),
+           "half_length, half_width = foot_length / 2.0, foot_width / 2.0",
+           "half_length, half_width = foot_length / 2.0, foot_width",
+           MAPS_TESTS, "soles twice as wide as the robot's"),
+    Mutant("maps-obstacle-outside-bounds", ("maps/io.py",),
+           "if not bounds_polygon.covers(polygon):",
+           "if not bounds_polygon.intersects(polygon):",
+           ("tests/test_maps_io.py",), "an obstacle partly outside the map is accepted"),
+    # --------------------------------------------------------------- planner
+    Mutant("planner-spiral-radius-sign", ("planner/primitives.py",),
+           "rho = rho0 - self.direction * math.cos(self.alpha) * s",
+           "rho = rho0 + self.direction * math.cos(self.alpha) * s",
+           ("tests/test_primitives.py",), "forward spirals move away from the landmark"),
+    Mutant("planner-line-direction", ("planner/primitives.py",),
+           "rows[:, 0] = self.start.x + self.direction * s * cos_h",
+           "rows[:, 0] = self.start.x + s * cos_h",
+           ("tests/test_primitives.py",), "backward lines sampled forward along x"),
+    Mutant("planner-bearing-tolerance", ("planner/global_planner.py",),
+           "if np.any(np.abs(bearings) > self.phi + BEARING_TOLERANCE):",
+           "if np.any(np.abs(bearings) > self.phi + 0.05):",
+           ("tests/test_global_planner_validity.py",), "paths up to 3 degrees outside the FOV accepted"),
+    Mutant("planner-switch-yaw-condition", ("planner/global_planner.py",),
+           "if following != landmark and not self.sees(following, probe):",
+           "if following != landmark and self.sees(following, probe):",
+           ("tests/test_global_planner_validity.py",), "sub-goal yaws at landmark switches chosen backwards"),
+    Mutant("planner-footstep-turn-abs", ("planner/footprints.py",),
+           "turned = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(path[:, 2])))])",
+           "turned = np.concatenate([[0.0], np.cumsum(np.diff(path[:, 2]))])",
+           ("tests/test_footprints.py",), "right turns never limit a step's yaw change"),
+    Mutant("planner-lateral-band-width", ("planner/field.py",),
+           "lateral = near_regions & (locus_distance <= 0.5 * lateral_width) & (lateral_width > 0.0)",
+           "lateral = near_regions & (locus_distance <= lateral_width) & (lateral_width > 0.0)",
+           ("tests/test_field.py",), "lateral band twice as wide (full width taken as half width)"),
+    # --------------------------------------------------------------------- pg
+    Mutant("pg-lipm-jerk-coefficient", ("pg/lipm.py",),
+           "control = np.array([period**3 / 6.0, period**2 / 2.0, period])",
+           "control = np.array([period**3 / 2.0, period**2 / 2.0, period])",
+           ("tests/test_pg_lipm.py",), "jerk integrated into the position with 1/2 instead of 1/6"),
+    Mutant("pg-hip-bounds-right", ("pg/orientation.py",),
+           "return -hip_max, -hip_min",
+           "return hip_min, hip_max",
+           ("tests/test_pg_orientation.py",), "the right leg's hip yaw limits not mirrored"),
+    Mutant("pg-fov-margin-sign", ("pg/orientation.py",),
+           "width = max(half_angle - margin, 0.0)",
+           "width = max(half_angle + margin, 0.0)",
+           ("tests/test_pg_orientation.py",), "the FOV window widened by the margin instead of shrunk"),
+    Mutant("pg-ar1-innovation", ("pg/noise.py",),
+           "value = a * memory + math.sqrt(1.0 - a * a) * fresh",
+           "value = a * memory + (1.0 - a * a) * fresh",
+           ("tests/test_pg_noise.py",), "AR(1) noise loses its stationary spread"),
+    Mutant("pg-step-noise-redraw", ("pg/noise.py",),
+           "if memory is None or landed:",
+           "if memory is None or not landed:",
+           ("tests/test_pg_noise.py",), "step noise redrawn between landings, held at them"),
+    Mutant("pg-support-alternation", ("pg/support.py",),
+           "return self.first_support if step % 2 == 0 else other_side(self.first_support)",
+           "return self.first_support if step % 2 == 1 else other_side(self.first_support)",
+           ("tests/test_pg_feet.py", "tests/test_pg_generator.py"), "support sides swapped"),
+    # ---------------------------------------------------------------- metrics
+    Mutant("metrics-rotation-radius", METRICS_FILES,
+           "(speed < ROTATION_RADIUS_MAX * np.abs(yaw_rate))",
+           "(speed < ROTATION_RADIUS_MAX / np.abs(yaw_rate))",
+           METRICS_TESTS, "turning radius threshold divided instead of multiplied"),
+    Mutant("metrics-final-position-last-step", METRICS_FILES,
+           "last_two = list(footsteps)[-2:]",
+           "last_two = list(footsteps)[-1:]",
+           METRICS_TESTS, "final position from the last footstep instead of the feet midpoint"),
+    Mutant("metrics-fov-abs", METRICS_FILES,
+           "np.abs(alpha) <= fov_half_angle + 1e-9",
+           "alpha <= fov_half_angle + 1e-9",
+           METRICS_TESTS, "a landmark on the right counts as in view at any bearing"),
+    Mutant("metrics-swing-duration", METRICS_FILES,
+           "duration = step.t_start - earlier.t_end",
+           "duration = step.t_end - earlier.t_end",
+           METRICS_TESTS, "swing time includes the next support phase"),
+)
+
+
+def locate(mutant: Mutant) -> Path | None:
+    """The first candidate file that holds the mutant's text exactly once."""
+    for relative in mutant.files:
+        path = ROOT / relative
+        if path.is_file() and path.read_text().count(mutant.before) == 1:
+            return path
+    return None
+
+
+def run_tests(tests: list[str], timeout: float) -> tuple[str, float]:
+    """Run the test files with ``pytest -x``; ("killed" | "survived" | "timeout", seconds)."""
+    command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--no-header", *tests]
+    started = time.perf_counter()
+    environment = dict(os.environ, VISIWALK_HYPOTHESIS_PROFILE="mutation")
+    process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                               start_new_session=True, env=environment)
+    try:
+        code = process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+        return "timeout", time.perf_counter() - started
+    elapsed = time.perf_counter() - started
+    return ("survived" if code == 0 else "killed"), elapsed
+
+
+def main() -> int:
+    """Run the chosen mutants; exit 0 when every one was killed."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", default="", help="run the mutants whose name starts with this")
+    parser.add_argument("--timeout", type=float, default=30.0, help="seconds per mutant (default 30)")
+    parser.add_argument("--list", action="store_true", help="list the mutants and exit")
+    args = parser.parse_args()
+    chosen = [mutant for mutant in MUTANTS if mutant.name.startswith(args.only)]
+    if args.list:
+        for mutant in chosen:
+            path = locate(mutant)
+            print(f"{mutant.name:<36} {path.relative_to(ROOT) if path else 'STALE'}  {mutant.why}")
+        return 0
+    results = []
+    for mutant in chosen:
+        path = locate(mutant)
+        tests = [test for test in mutant.tests if (ROOT / test).is_file()]
+        if path is None or not tests:
+            results.append((mutant, "stale", 0.0))
+            print(f"{mutant.name:<36} stale (text or tests not found)", flush=True)
+            continue
+        original = path.read_text()
+        try:
+            path.write_text(original.replace(mutant.before, mutant.after))
+            outcome, elapsed = run_tests(tests, args.timeout)
+        finally:
+            path.write_text(original)
+        results.append((mutant, outcome, elapsed))
+        print(f"{mutant.name:<36} {outcome:<8} {elapsed:5.1f} s  {' '.join(tests)}", flush=True)
+    counted = [item for item in results if item[1] != "stale"]
+    killed = sum(1 for item in counted if item[1] == "killed")
+    slowest = max((elapsed for _, outcome, elapsed in counted if outcome == "killed"), default=0.0)
+    print(f"killed {killed}/{len(counted)} = {100.0 * killed / max(len(counted), 1):.0f} % "
+          f"(slowest kill {slowest:.1f} s, timeout {args.timeout:g} s); "
+          f"stale {len(results) - len(counted)}")
+    return 0 if killed == len(counted) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
