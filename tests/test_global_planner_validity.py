@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import yaml
 from conftest import EXAMPLES
@@ -134,3 +135,24 @@ def test_blind_switch_counts_match_the_oracle_on_random_rotate_plans():
         assert result.stats.blind_switches == blind, seed
         total += blind
     assert total >= 1
+
+
+# ------------------------------------------------------------------ the recursion's split
+@pytest.mark.parametrize("box", [[2.5, 0.0, 0.3, 0.6], [2.0, 0.0, 0.3, 0.3]])
+def test_the_first_split_is_at_the_arc_length_middle_of_the_roadmap_path(box):
+    """A box between landmark and goal: the direct path is invalid, the recursion splits the
+    shortest roadmap path (one landmark: no label change) at its arc-length middle first, so
+    that point, computed here from the path's vertices, is one of the plan's sub-goals."""
+    world = open_map(obstacles=[{"type": "rectangle", "rect": box}])
+    start = Pose2D(4.0, 2.0, math.atan2(-2.0, -4.0))
+    goal = Pose2D(4.0, -2.0, math.atan2(2.0, -4.0))
+    result = plan(world, start, goal, roadmap_size=400)
+    assert result.stats.recursion_depth >= 1 and result.roadmap_path is not None
+    points = np.asarray(result.roadmap_path.points)
+    lengths = np.hypot(*np.diff(points, axis=0).T)
+    walked = np.concatenate([[0.0], np.cumsum(lengths)])
+    half = walked[-1] / 2.0
+    leg = int(np.flatnonzero(walked <= half)[-1])
+    leg = min(leg, len(lengths) - 1)
+    middle = points[leg] + (half - walked[leg]) / lengths[leg] * (points[leg + 1] - points[leg])
+    assert min(math.dist(subgoal.xy, middle) for subgoal in result.subgoals) < 1e-9

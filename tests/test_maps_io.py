@@ -136,6 +136,8 @@ BAD_DOCUMENTS = {
     ),
     "range order": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 3,
                                         "range_max": 2}]), "$.landmarks[0].range_max", "exceed"),
+    "empty range": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 2,
+                                        "range_max": 2}]), "$.landmarks[0].range_max", "exceed"),
     "infinite point": (
         variant(obstacles=[{"type": "polygon", "points": [[2, 2], [4, 2], [4, math.inf]]}]),
         "$.obstacles[0].points[2][1]", "finite",

@@ -160,3 +160,23 @@ def test_min_clearance_is_the_sole_to_obstacle_distance():
     metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0, 0, 0), landmark_xy=(1.5, 1.5),
                            fov_half_angle=math.pi, world=world)
     assert math.isclose(metrics["min_clearance_m"], 0.9 - 0.5 - length / 2, rel_tol=1e-9)
+
+
+def test_a_turn_during_the_first_step_is_en_route():
+    """The first lift-off is the earlier of the two initial feet's."""
+    com, yaw = trajectory([(1.3, 0.2, 0.0), (0.6, 0.0, 0.8), (2.0, 0.2, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0.0, 1.2), Step("right", Pose2D(0, -0.1, 0), 0.0, 2.4),
+             Step("left", Pose2D(0.4, 0.1, 0), 2.4, 3.9), Step("right", Pose2D(0.4, -0.1, 0), 3.6, 3.9)]
+    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.4, 0.0, 0.0), landmark_xy=(5.0, 0.0),
+                           fov_half_angle=math.pi)
+    assert metrics["in_place_rotations"] == 1 and metrics["in_place_rotations_en_route"] == 1
+
+
+def test_a_trunk_yaw_wrapped_across_pi_is_no_turn():
+    """Walking west, the wrapped yaw flips between -pi and pi; only the real turn counts."""
+    com, yaw = trajectory([(2.0, 0.2, 0.0), (2.0, 0.0, 0.5), (2.0, 0.2, 0.0)])
+    com[:, 1:] *= -1.0  # mirror through the origin: heading pi + the same turn
+    jitter = 1e-3 * (-1.0) ** np.arange(len(yaw))  # estimate noise around the heading pi
+    yaw[:, 1] = (yaw[:, 1] + math.pi + jitter + math.pi) % (2 * math.pi) - math.pi
+    assert np.count_nonzero(np.abs(np.diff(yaw[:, 1])) > math.pi) >= 20  # the samples do jump
+    assert len(in_place_rotation_episodes(com, yaw)) == 1

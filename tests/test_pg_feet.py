@@ -17,7 +17,7 @@ from visiwalk.pg.feet import (
     single_support_region,
 )
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.support import SupportTimeline, horizon_layout
+from visiwalk.pg.support import NO_STEP, SupportTimeline, horizon_layout
 
 PARAMETERS = WalkingParameters()
 # mpc.md: right foot relative to a left support.
@@ -154,3 +154,27 @@ def test_plan_and_walk_plots_draw_the_same_soles():
             assert to_rgb(patch.get_facecolor()) == pytest.approx(colours[step.side])
     labels = walk_axes.get_legend_handles_labels()[1]
     assert "left sole" in labels and "right sole" in labels
+
+
+def test_side_signs_put_the_left_foot_on_the_left():
+    from visiwalk.pg.feet import other_side, side_sign
+
+    assert side_sign("left") == 1.0 and side_sign("right") == -1.0
+    assert other_side("left") == "right" and other_side("right") == "left"
+    parameters = WalkingParameters()
+    # Reachable positions of the left foot (relative to the right one) lie on its left, and mirrored.
+    assert np.all(reachability_vertices(parameters, "left")[:, 1] > 0.0)
+    assert np.all(reachability_vertices(parameters, "right")[:, 1] < 0.0)
+
+
+@pytest.mark.parametrize(("double", "single"), [(8, 8), (2, 5), (10, 3)])
+def test_landings_liftoffs_and_phases_agree(double, single):
+    timeline = SupportTimeline(double, single, "right")
+    for step in range(1, 6):
+        landing = timeline.landing_sample(step)
+        assert landing == double + single * step
+        assert timeline.phase(landing)[0] == (step, NO_STEP)
+        assert timeline.phase(landing - 1)[0][0] == step - 1
+        assert timeline.liftoff_sample(step) == timeline.landing_sample(step + 1)
+        assert timeline.phase(landing)[1] == timeline.liftoff_sample(step)
+    assert timeline.liftoff_sample(-1) == double and timeline.landing_sample(0) == 0

@@ -87,3 +87,13 @@ def test_rotation_turns_in_place():
 def test_bad_sampling_step_is_rejected():
     with pytest.raises(ValueError, match="positive"):
         Line(Pose2D(0.0, 0.0, 0.0), 1.0, 1).sample(0.0)
+
+
+@pytest.mark.parametrize("angle", [2.0, -2.0, 0.05, -0.05, -math.pi])
+def test_rotation_samples_every_angle_step_in_both_directions(angle):
+    step = math.radians(5.0)
+    rows = Rotation(Pose2D(1.0, 2.0, 0.3), angle).sample(0.1, step)
+    assert len(rows) == max(1, math.ceil(abs(angle) / step - 1e-12)) + 1
+    assert np.all(np.abs(np.diff(rows[:, 2])) <= step + 1e-12)
+    assert math.isclose(rows[0, 2], 0.3) and math.isclose(rows[-1, 2], 0.3 + angle)
+    assert np.all(rows[:, :2] == [1.0, 2.0])

@@ -49,6 +49,9 @@ class Mutant:
         after: The bug.
         tests: The module's own test files (those that exist are run).
         why: What the bug would do.
+        batch: 1 for the first set (the tests were completed against its
+            survivors), 2 for the held-out set written afterwards and run
+            once, blind, with no test change after it.
     """
 
     name: str
@@ -57,6 +60,7 @@ class Mutant:
     after: str
     tests: tuple[str, ...]
     why: str
+    batch: int = 1
 
 
 MAPS_TESTS = ("tests/test_maps_geometry.py",)
@@ -164,6 +168,56 @@ MUTANTS: tuple[Mutant, ...] = (
            "duration = step.t_start - earlier.t_end",
            "duration = step.t_end - earlier.t_end",
            METRICS_TESTS, "swing time includes the next support phase"),
+    # ------------------------------------------ batch 2: held out, run blind once
+    Mutant("maps-buffer-simplify-sign", ("maps/geometry.py",),
+           "distance = outward_radius(radius, quad_segments) * (1.0 + BUFFER_SIMPLIFY_FACTOR)",
+           "distance = outward_radius(radius, quad_segments) * (1.0 - BUFFER_SIMPLIFY_FACTOR)",
+           MAPS_TESTS, "GEOS's input simplification compensated the wrong way", 2),
+    Mutant("maps-segment-free-intersects", ("maps/model.py",),
+           "return bool(free.covers(LineString([start, end])))",
+           "return bool(free.intersects(LineString([start, end])))",
+           MAPS_TESTS, "a segment counts as free when any part of it is", 2),
+    Mutant("maps-range-equal", ("maps/io.py",),
+           "if not range_max > range_min:",
+           "if not range_max >= range_min:",
+           ("tests/test_maps_io.py",), "a landmark with an empty range ring accepted", 2),
+    Mutant("maps-robot-zero", ("maps/io.py",),
+           "elif not value > 0:",
+           "elif not value >= 0:",
+           ("tests/test_maps_io.py",), "a robot of zero size accepted", 2),
+    Mutant("planner-rotation-sample-abs", ("planner/primitives.py",),
+           "count = max(1, math.ceil(abs(self.angle) / angle_step - 1e-12))",
+           "count = max(1, math.ceil(self.angle / angle_step - 1e-12))",
+           ("tests/test_primitives.py",), "clockwise rotations sampled at their ends only", 2),
+    Mutant("planner-split-fraction", ("planner/global_planner.py",),
+           "fraction = (total / 2.0 - cumulative[leg]) / legs[leg]",
+           "fraction = (total / 2.0 - cumulative[leg]) / total",
+           ("tests/test_global_planner_validity.py", "tests/test_global_planner.py"),
+           "the split point is not the arc-length middle of the roadmap path", 2),
+    Mutant("pg-side-sign", ("pg/feet.py",),
+           'return 1.0 if side == "left" else -1.0',
+           'return -1.0 if side == "left" else 1.0',
+           ("tests/test_pg_feet.py",), "left and right feet placed on the wrong sides", 2),
+    Mutant("pg-lipm-velocity-lag", ("pg/lipm.py",),
+           "Pvu = np.where(lower, (1.0 + 2.0 * lag) * period**2 / 2.0, 0.0)",
+           "Pvu = np.where(lower, (1.0 + lag) * period**2 / 2.0, 0.0)",
+           ("tests/test_pg_lipm.py",), "the velocity preview matrix loses half of the lag term", 2),
+    Mutant("pg-landing-sample", ("pg/support.py",),
+           "return 0 if step <= 0 else self.double_support_samples + self.step_samples * step",
+           "return 0 if step <= 0 else self.double_support_samples + self.step_samples * (step - 1)",
+           ("tests/test_pg_feet.py",), "every landing one step period early", 2),
+    Mutant("metrics-steps-count", METRICS_FILES,
+           '"steps": max(0, len(footsteps) - 2),',
+           '"steps": max(0, len(footsteps) - 1),',
+           METRICS_TESTS, "the initial stance counted as a step", 2),
+    Mutant("metrics-first-liftoff", METRICS_FILES,
+           "first_liftoff = min(step.t_end for step in steps[:2])",
+           "first_liftoff = max(step.t_end for step in steps[:2])",
+           METRICS_TESTS, "turns during the first step not counted en route", 2),
+    Mutant("metrics-yaw-unwrap", METRICS_FILES,
+           "yaw = np.unwrap(trunk_yaw[:, 1])",
+           "yaw = trunk_yaw[:, 1]",
+           METRICS_TESTS, "a trunk yaw crossing pi looks like a 2 pi turn", 2),
 )
 
 
@@ -198,13 +252,16 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default="", help="run the mutants whose name starts with this")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds per mutant (default 30)")
+    parser.add_argument("--batch", type=int, default=0, help="only batch 1 or 2 (default both)")
     parser.add_argument("--list", action="store_true", help="list the mutants and exit")
     args = parser.parse_args()
-    chosen = [mutant for mutant in MUTANTS if mutant.name.startswith(args.only)]
+    chosen = [mutant for mutant in MUTANTS
+              if mutant.name.startswith(args.only) and args.batch in (0, mutant.batch)]
     if args.list:
         for mutant in chosen:
             path = locate(mutant)
-            print(f"{mutant.name:<36} {path.relative_to(ROOT) if path else 'STALE'}  {mutant.why}")
+            print(f"{mutant.batch} {mutant.name:<36} {path.relative_to(ROOT) if path else 'STALE'}  "
+                  f"{mutant.why}")
         return 0
     results = []
     for mutant in chosen:
@@ -221,8 +278,13 @@ def main() -> int:
         finally:
             path.write_text(original)
         results.append((mutant, outcome, elapsed))
-        print(f"{mutant.name:<36} {outcome:<8} {elapsed:5.1f} s  {' '.join(tests)}", flush=True)
+        print(f"{mutant.batch} {mutant.name:<36} {outcome:<8} {elapsed:5.1f} s  {' '.join(tests)}",
+              flush=True)
     counted = [item for item in results if item[1] != "stale"]
+    for batch in sorted({mutant.batch for mutant, _, _ in counted}):
+        in_batch = [item for item in counted if item[0].batch == batch]
+        batch_killed = sum(1 for item in in_batch if item[1] == "killed")
+        print(f"batch {batch}: killed {batch_killed}/{len(in_batch)}")
     killed = sum(1 for item in counted if item[1] == "killed")
     slowest = max((elapsed for _, outcome, elapsed in counted if outcome == "killed"), default=0.0)
     print(f"killed {killed}/{len(counted)} = {100.0 * killed / max(len(counted), 1):.0f} % "
