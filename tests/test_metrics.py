@@ -176,7 +176,10 @@ def test_a_trunk_yaw_wrapped_across_pi_is_no_turn():
     """Walking west, the wrapped yaw flips between -pi and pi; only the real turn counts."""
     com, yaw = trajectory([(2.0, 0.2, 0.0), (2.0, 0.0, 0.5), (2.0, 0.2, 0.0)])
     com[:, 1:] *= -1.0  # mirror through the origin: heading pi + the same turn
-    jitter = 1e-3 * (-1.0) ** np.arange(len(yaw))  # estimate noise around the heading pi
+    # Estimate noise around the heading pi, flipping sign every two samples (so that central
+    # differences of the wrapped samples do not cancel).
+    sample = np.arange(len(yaw))
+    jitter = np.where(sample < 15, 1e-3 * np.where(sample // 2 % 2 == 0, 1.0, -1.0), 0.0)
     yaw[:, 1] = (yaw[:, 1] + math.pi + jitter + math.pi) % (2 * math.pi) - math.pi
-    assert np.count_nonzero(np.abs(np.diff(yaw[:, 1])) > math.pi) >= 20  # the samples do jump
+    assert np.count_nonzero(np.abs(np.diff(yaw[:, 1])) > math.pi) >= 6  # the samples do jump
     assert len(in_place_rotation_episodes(com, yaw)) == 1
