@@ -65,6 +65,8 @@ class IterationRecord:
         position: The position QP solve.
         reference_time: Time spent computing references and layouts, in s.
         total_time: Wall time of the whole iteration, in s.
+        heading_reference: Trunk yaw target of the first predicted sample, rad
+            (true frame, unwrapped near the trunk yaw).
     """
 
     iteration: int
@@ -74,6 +76,7 @@ class IterationRecord:
     position: SolveRecord
     reference_time: float
     total_time: float
+    heading_reference: float = math.nan
 
 
 def _record(solution: mpc.Solution, previous: mpc.Solution | None) -> SolveRecord:
@@ -500,7 +503,8 @@ class PatternGenerator:
         record = IterationRecord(self.iteration, self.time, reference.mode,
                                  _record(*orientation), _record(*position),
                                  reference_time + preparation_time,
-                                 time.perf_counter() - started + preparation_time)
+                                 time.perf_counter() - started + preparation_time,
+                                 float(o["reference"][0]))
         self.iteration += 1
         return record
 
