@@ -124,6 +124,36 @@ def draw_field(axes, field: HeadingField, *, lateral: bool = False, arrow_width:
     return category
 
 
+def field_legend_handles(field: HeadingField, category: np.ndarray, lateral: bool) -> list:
+    """Legend handles of :func:`draw_field`: the regions present, the θ* arrows, the locus, the band.
+
+    Args:
+        field: The field drawn.
+        category: What :func:`draw_field` returned.
+        lateral: Whether the lateral band was drawn.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    present = set(np.unique(category).tolist())
+    handles = [Patch(facecolor=colour, edgecolor="#555555", label=label)
+               for index, (label, colour) in enumerate(CATEGORIES) if index in present]
+    handles += [
+        Line2D([], [], color="black", marker=r"$\rightarrow$", markersize=12, linestyle="none",
+               label="θ*, v* = +1 (forward)"),
+        Line2D([], [], color="white", markeredgecolor="black", marker=r"$\rightarrow$",
+               markersize=12, linestyle="none", label="θ*, v* = −1 (walks backward)"),
+        Line2D([], [], color="#111111", linewidth=2.2, label="locus of in-place rotations"),
+    ]
+    if lateral and field.lateral.any():
+        handles += [
+            Patch(facecolor="white", edgecolor="#555555", label=f"lateral band ({field.lateral_width:g} m)"),
+            Line2D([], [], color="#0030ff", marker=r"$\rightarrow$", markersize=12, linestyle="none",
+                   label="lateral motion"),
+        ]
+    return handles
+
+
 def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0):
     """The Fig. 3 style picture of a heading field.
 
@@ -139,7 +169,6 @@ def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0)
     """
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
     xmin, xmax, ymin, ymax = field.extent
     half = 0.5 * field.resolution
@@ -167,24 +196,13 @@ def field_figure(field: HeadingField, lateral: bool = False, width: float = 9.0)
         f"{field.landmark[1]:g}), φ = {math.degrees(field.fov.half_angle):g}°",
         fontsize=10,
     )
-    present = set(np.unique(category).tolist())
-    handles = [Patch(facecolor=colour, edgecolor="#555555", label=label)
-               for index, (label, colour) in enumerate(CATEGORIES) if index in present]
+    handles = field_legend_handles(field, category, lateral)
     handles += [
-        Line2D([], [], color="black", marker=r"$\rightarrow$", markersize=12, linestyle="none",
-               label="θ*, v* = +1 (forward)"),
-        Line2D([], [], color="white", markeredgecolor="black", marker=r"$\rightarrow$",
-               markersize=12, linestyle="none", label="θ*, v* = −1 (walks backward)"),
-        Line2D([], [], color="#111111", linewidth=2.2, label="locus of in-place rotations"),
         Line2D([], [], color="#ffd700", markeredgecolor="black", marker="*", markersize=12,
                linestyle="none", label="landmark"),
         Line2D([], [], color="#d7191c", markeredgecolor="black", marker="o", linestyle="none",
                label="goal (arrow: goal yaw)"),
     ]
-    if lateral:
-        handles.append(Line2D([], [], color="#0030ff", marker=r"$\rightarrow$", markersize=12,
-                              linestyle="none",
-                              label=f"lateral motion (band {field.lateral_width:g} m)"))
     axes.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
                 frameon=False)
     return figure
