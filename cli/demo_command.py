@@ -14,10 +14,10 @@ from pathlib import Path
 
 from visiwalk.cli.folders import prepare_output_folder
 from visiwalk.cli.map_command import map_figure, summary
-from visiwalk.cli.output import figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
+from visiwalk.output import figure_bytes, json_bytes, write_files
 
 
 def paper_map_path() -> Path:
@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
                "walk-velocities.png": velocity_figure(outcome, title=title)}
     files = [(output / "walk.json", json_bytes(walk_document(world, outcome, settings)))]
     files += [(output / name, figure_bytes(figure, output / name)) for name, figure in figures.items()]
-    write_all_atomic(files)
+    write_files(files)
     print(f"walk: {describe(outcome)}")
     print(f"wrote {output}/map.png, walk.json, walk.png, walk-velocities.png")
     return 0

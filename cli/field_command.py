@@ -9,9 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from visiwalk.cli.output import check_output_path, figure_bytes, write_all_atomic
+from visiwalk.cli.output import check_output_path
 from visiwalk.errors import InputError
 from visiwalk.maps.types import FOV
+from visiwalk.output import figure_bytes, write_files
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.synthesis import WORDS
 
@@ -124,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         from visiwalk.cli.field_plot import field_figure
 
         files.append((plot, figure_bytes(field_figure(field, lateral=args.lateral), plot)))
-    write_all_atomic(files)
+    write_files(files)
     print(summary(field, elapsed))
     print(f"wrote {output}" + (f" and {plot}" if plot is not None else ""))
     return 0

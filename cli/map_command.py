@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from visiwalk.cli.output import save_figure_atomic
 from visiwalk.maps import Map, load_map
+from visiwalk.output import figure_bytes, write_file
 
 
 def register(subparsers) -> None:
@@ -94,6 +94,6 @@ def run_show(args: argparse.Namespace) -> int:
     world = load_map(args.map).build_geometry()
     print(summary(world))
     if args.plot:
-        save_figure_atomic(map_figure(world), args.plot)
+        write_file(args.plot, figure_bytes(map_figure(world), args.plot))
         print(f"wrote {args.plot}")
     return 0

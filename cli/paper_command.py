@@ -22,11 +22,11 @@ from dataclasses import dataclass, replace
 
 from visiwalk.cli.demo_command import paper_map_path
 from visiwalk.cli.folders import prepare_output_folder
-from visiwalk.cli.output import figure_bytes, json_bytes, write_all_atomic
 from visiwalk.cli.pipeline import WalkOutcome, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.errors import InputError
 from visiwalk.maps import Map, load_map
+from visiwalk.output import figure_bytes, json_bytes, write_files
 
 #: Localisation noise of experiments 2 and 3 (paper Sec. V).
 PAPER_NOISE_XY = 0.2
@@ -233,7 +233,7 @@ def run(args: argparse.Namespace) -> int:
     table = markdown_table(summaries, chosen, args.seeds, claim)
     files = [(output / "metrics.json", json_bytes(document)), (output / "metrics.md", table.encode())]
     files += [(output / name, figure_bytes(figure, output / name)) for figure, name in figures]
-    write_all_atomic(files)
+    write_files(files)
     print(table)
     print(f"wrote {output / 'metrics.json'}, {output / 'metrics.md'} and {len(figures)} figures")
     return 0

@@ -6,9 +6,10 @@ import argparse
 import math
 
 from visiwalk.cli.common import pose_from_option
-from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
+from visiwalk.cli.output import check_output_path
 from visiwalk.cli.walk_json import walk_result_to_json
 from visiwalk.errors import InputError
+from visiwalk.output import figure_bytes, json_bytes, write_files
 
 
 def register(subparsers) -> None:
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         figure = walk_figure(result, title=f"visiwalk pg --vref {vx:g} {vy:g} {wz:g} "
                                            f"({args.solver})")
         files.append((args.plot, figure_bytes(figure, args.plot)))
-    write_all_atomic(files)
+    write_files(files)
     metrics = result.metrics
     print(f"{len(result.footsteps)} footsteps over {metrics['duration']:.1f} s, "
           f"CoM path {metrics['distance']:.2f} m, iteration median "

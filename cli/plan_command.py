@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 
 from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
-from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
+from visiwalk.cli.output import check_output_path
 from visiwalk.maps import load_map
+from visiwalk.output import figure_bytes, json_bytes, write_files
 from visiwalk.planner.global_planner import build_map_roadmap, plan
 
 EXAMPLES = """examples:
@@ -66,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         if args.plot_roadmap:
             roadmap = result.roadmap or build_map_roadmap(world, args.roadmap_size, seed=args.seed)
         files.append((args.plot, figure_bytes(plan_figure(world, result, roadmap=roadmap), args.plot)))
-    write_all_atomic(files)
+    write_files(files)
     print(
         f"{world.name}: {len(result.subsegments)} sub-segments "
         f"({', '.join(segment.word for segment in result.subsegments[:5])}"

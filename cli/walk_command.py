@@ -8,10 +8,11 @@ import math
 import numpy as np
 
 from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
-from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
+from visiwalk.cli.output import check_output_path
 from visiwalk.cli.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
 from visiwalk.maps import load_map
+from visiwalk.output import figure_bytes, json_bytes, write_files
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/garcia2013.yaml --query paper -o walk.json --plot walk.png
@@ -149,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
             figures.append((velocity_figure(outcome, title=title), args.plot_velocities))
     files = [(args.output, json_bytes(document))]
     files += [(path, figure_bytes(figure, path)) for figure, path in figures]
-    write_all_atomic(files)
+    write_files(files)
     print(f"{world.name}: {describe(outcome)}")
     print(f"wrote {', '.join([args.output] + [path for _, path in figures])}")
     return 0

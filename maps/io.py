@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import fields
 from functools import cache
 from importlib import resources
@@ -40,6 +39,7 @@ from visiwalk.errors import MapError
 from visiwalk.maps import geometry
 from visiwalk.maps.model import Landmark, Map, Obstacle, Query, RobotSpec, SensorSpec
 from visiwalk.maps.types import Pose2D
+from visiwalk.output import write_file
 
 SCHEMA_VERSION = 1
 
@@ -391,54 +391,15 @@ def _obstacle_document(obstacle: Obstacle, world: Map, target_dir) -> dict:
 
 
 def save_map(world: Map, path: str | os.PathLike) -> None:
-    """Write a map as YAML (``.yaml``/``.yml``) or JSON (``.json``), atomically."""
+    """Write a map as YAML (``.yaml``/``.yml``) or JSON (``.json``), atomically.
+
+    Raises:
+        InputError: The folder is missing or the file cannot be written.
+    """
     path = Path(path)
     document = map_to_document(world, target_dir=path.parent)
     if path.suffix.lower() == ".json":
         text = json.dumps(document, indent=1, allow_nan=False) + "\n"
     else:
         text = yaml.safe_dump(document, sort_keys=False, default_flow_style=None)
-    write_atomic(path, text.encode("utf-8"))
-
-
-def write_temporary(path: str | os.PathLike, data: bytes) -> str:
-    """Write ``data`` to a new temporary file beside ``path``, with the usual file mode.
-
-    Returns:
-        The temporary's name; the caller renames it onto ``path`` (or removes it).
-
-    Raises:
-        OSError: The folder does not exist or is not writable (nothing is left behind).
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.chmod(temporary, 0o666 & ~_umask())
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return temporary
-
-
-def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and an atomic rename.
-
-    Raises:
-        OSError: The folder does not exist or is not writable (nothing is left behind).
-    """
-    temporary = write_temporary(path, data)
-    try:
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    """The process umask (mkstemp creates files 0600; outputs get the usual mode)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    write_file(path, text.encode("utf-8"))

@@ -50,8 +50,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from visiwalk.errors import InputError
-from visiwalk.maps.io import write_atomic
 from visiwalk.maps.types import FOV, Pose2D, wrap_angles
+from visiwalk.output import write_file
 from visiwalk.planner.synthesis import (
     UNDEFINED_REGION,
     WORDS,
@@ -344,8 +344,12 @@ class HeadingField:
         return buffer.getvalue()
 
     def save(self, path: str | os.PathLike) -> None:
-        """Write the field to a ``.npz`` file atomically (temporary file + rename)."""
-        write_atomic(path, self.to_npz_bytes())
+        """Write the field to a ``.npz`` file atomically (:func:`visiwalk.output.write_file`).
+
+        Raises:
+            InputError: The folder is missing or the file cannot be written.
+        """
+        write_file(path, self.to_npz_bytes())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> HeadingField:

@@ -62,9 +62,9 @@ def test_pg_command_checks_outputs_before_work(tmp_path, capsys):
 
 
 def test_field_walk_json_and_plot(tmp_path):
-    from visiwalk.cli.output import save_figure_atomic
     from visiwalk.cli.pg_plot import walk_figure
     from visiwalk.maps.types import FOV, Pose2D
+    from visiwalk.output import figure_bytes, write_file
     from visiwalk.pg.walk import simulate
     from visiwalk.planner.field import HeadingField
 
@@ -75,5 +75,5 @@ def test_field_walk_json_and_plot(tmp_path):
     jsonschema.validate(document, walk_schema())
     assert {timing["mode"] for timing in document["timings"]} >= {"nonholonomic", "stop"}
     figure = walk_figure(result, landmark=field.landmark, fov_half_angle=field.fov.half_angle, title="field")
-    save_figure_atomic(figure, tmp_path / "walk.svg")
+    write_file(tmp_path / "walk.svg", figure_bytes(figure, tmp_path / "walk.svg"))
     assert (tmp_path / "walk.svg").stat().st_size > 10_000

@@ -222,13 +222,13 @@ def test_an_unwritable_output_leaves_no_plot(argv, name, tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_write_all_atomic_writes_every_file_with_the_usual_mode(tmp_path):
+def test_write_files_writes_every_file_with_the_usual_mode(tmp_path):
     import os
 
-    from visiwalk.cli.output import write_all_atomic
+    from visiwalk.output import write_files
 
     (tmp_path / "b.bin").write_bytes(b"old")
-    write_all_atomic([(tmp_path / "a.json", b"{}\n"), (str(tmp_path / "b.bin"), b"\x00\x01")])
+    write_files([(tmp_path / "a.json", b"{}\n"), (str(tmp_path / "b.bin"), b"\x00\x01")])
     assert (tmp_path / "a.json").read_bytes() == b"{}\n"
     assert (tmp_path / "b.bin").read_bytes() == b"\x00\x01"
     mask = os.umask(0)
@@ -237,14 +237,14 @@ def test_write_all_atomic_writes_every_file_with_the_usual_mode(tmp_path):
     assert sorted(path.name for path in tmp_path.iterdir()) == ["a.json", "b.bin"]
 
 
-def test_write_all_atomic_touches_nothing_when_one_file_fails(tmp_path):
-    from visiwalk.cli.output import write_all_atomic
+def test_write_files_touches_nothing_when_one_file_fails(tmp_path):
     from visiwalk.errors import InputError
+    from visiwalk.output import write_files
 
     (tmp_path / "keep.json").write_bytes(b"old")
     for failing in (f"{UNWRITABLE}.png", tmp_path / "missing" / "x.png"):
         with pytest.raises(InputError):
-            write_all_atomic([(tmp_path / "keep.json", b"new"), (tmp_path / "new.npz", b"data"),
+            write_files([(tmp_path / "keep.json", b"new"), (tmp_path / "new.npz", b"data"),
                               (failing, b"png")])
         assert sorted(path.name for path in tmp_path.iterdir()) == ["keep.json"]
         assert (tmp_path / "keep.json").read_bytes() == b"old"
@@ -253,8 +253,8 @@ def test_write_all_atomic_touches_nothing_when_one_file_fails(tmp_path):
 def test_figure_bytes_follows_the_suffix():
     from matplotlib.figure import Figure
 
-    from visiwalk.cli.output import figure_bytes
     from visiwalk.errors import InputError
+    from visiwalk.output import figure_bytes
 
     figure = Figure()
     figure.add_subplot().plot([0, 1], [1, 0])
