@@ -8,10 +8,7 @@ from collections.abc import Sequence
 
 from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
-from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE
-
-#: Largest roadmap accepted on the command line.
-MAX_ROADMAP_SIZE = 200_000
+from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
 
 
 def add_pose_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,13 +30,13 @@ def add_planning_arguments(parser: argparse.ArgumentParser, seed_help: str) -> N
 
 
 def check_planning_arguments(args: argparse.Namespace) -> None:
-    """Refuse a negative ``--seed`` or a ``--roadmap-size`` outside [1, MAX_ROADMAP_SIZE].
+    """Refuse a negative ``--seed`` or a ``--roadmap-size`` outside [1, ROADMAP_SIZE_MAX].
 
     Raises:
         InputError: One line naming the option.
     """
-    if not 1 <= args.roadmap_size <= MAX_ROADMAP_SIZE:
-        raise InputError(f"--roadmap-size must be in [1, {MAX_ROADMAP_SIZE}], got {args.roadmap_size}")
+    if not 1 <= args.roadmap_size <= ROADMAP_SIZE_MAX:
+        raise InputError(f"--roadmap-size must be in [1, {ROADMAP_SIZE_MAX}], got {args.roadmap_size}")
     if args.seed < 0:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
 

@@ -9,20 +9,14 @@ the MPC (lateral motion near the rotation locus), then writes ``map.png``,
 from __future__ import annotations
 
 import argparse
-from importlib import resources
-from pathlib import Path
 
 from visiwalk.cli.folders import prepare_output_folder
 from visiwalk.cli.map_command import map_figure, summary
-from visiwalk.cli.pipeline import WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
+from visiwalk.experiments import paper_map_path
 from visiwalk.maps import load_map
 from visiwalk.output import figure_bytes, json_bytes, write_files
-
-
-def paper_map_path() -> Path:
-    """Path of the shipped paper scene ``garcia2013.yaml``."""
-    return Path(str(resources.files("visiwalk.maps").joinpath("examples/garcia2013.yaml")))
+from visiwalk.pipeline import WalkSettings, walk
 
 
 def register(subparsers) -> None:
@@ -41,7 +35,6 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Walk the paper scene and write the demo outputs."""
-    from visiwalk.cli.walk_command import describe, walk_document
     from visiwalk.cli.walk_plot import velocity_figure, walk_figure
 
     output = prepare_output_folder(args.output)
@@ -51,15 +44,15 @@ def run(args: argparse.Namespace) -> int:
     settings = WalkSettings()
     with progress_bar(not args.quiet) as bars:
         task = bars.add_task("walking", total=1.0)
-        outcome = run_walk(world, query.start, query.goal, settings,
-                           progress=lambda stage, fraction: bars.update(task, description=stage,
-                                                                        completed=fraction))
+        walked = walk(world, query.start, query.goal, settings,
+                      progress=lambda stage, fraction: bars.update(task, description=stage,
+                                                                   completed=fraction))
     title = "Garcia et al. 2013 scene: lateral field, no noise"
-    figures = {"map.png": map_figure(world), "walk.png": walk_figure(world, outcome, title=title),
-               "walk-velocities.png": velocity_figure(outcome, title=title)}
-    files = [(output / "walk.json", json_bytes(walk_document(world, outcome, settings)))]
+    figures = {"map.png": map_figure(world), "walk.png": walk_figure(world, walked, title=title),
+               "walk-velocities.png": velocity_figure(walked, title=title)}
+    files = [(output / "walk.json", json_bytes(walked.to_json()))]
     files += [(output / name, figure_bytes(figure, output / name)) for name, figure in figures.items()]
     write_files(files)
-    print(f"walk: {describe(outcome)}")
+    print(f"walk: {walked.summary()}")
     print(f"wrote {output}/map.png, walk.json, walk.png, walk-velocities.png")
     return 0

@@ -7,7 +7,6 @@ import math
 
 from visiwalk.cli.common import pose_from_option
 from visiwalk.cli.output import check_output_path
-from visiwalk.cli.walk_json import walk_result_to_json
 from visiwalk.errors import InputError
 from visiwalk.output import figure_bytes, json_bytes, write_files
 
@@ -43,7 +42,9 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Simulate, write the JSON (and the plot), print a summary line."""
+    from visiwalk.metrics import walk_metrics
     from visiwalk.pg.walk import simulate_constant
+    from visiwalk.results import walk_result_to_json
 
     if not all(math.isfinite(value) for value in args.vref):
         raise InputError("--vref values must be finite numbers")
@@ -55,8 +56,9 @@ def run(args: argparse.Namespace) -> int:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the plot")
     result = simulate_constant(tuple(args.vref), args.duration, start=start,
                                solver=args.solver, stop=not args.no_stop)
-    document = walk_result_to_json(result, {"command": "pg", "reference": list(args.vref),
-                                            "duration": args.duration})
+    metrics = walk_metrics(result)
+    document = walk_result_to_json(result, metrics, {"command": "pg", "reference": list(args.vref),
+                                                     "duration": args.duration})
     files = [(args.output, json_bytes(document))]
     if args.plot is not None:
         from visiwalk.cli.pg_plot import walk_figure
@@ -66,9 +68,8 @@ def run(args: argparse.Namespace) -> int:
                                            f"({args.solver})")
         files.append((args.plot, figure_bytes(figure, args.plot)))
     write_files(files)
-    metrics = result.metrics
-    print(f"{len(result.footsteps)} footsteps over {metrics['duration']:.1f} s, "
-          f"CoM path {metrics['distance']:.2f} m, iteration median "
+    print(f"{len(result.footsteps)} footsteps over {metrics['walking_time_s']:.1f} s, "
+          f"CoM path {metrics['path_length_m']:.2f} m, iteration median "
           f"{metrics['iteration_median_s'] * 1e6:.0f} us ({args.solver}), "
           f"{metrics['softened_solves']} softened solves -> {args.output}")
     return 0

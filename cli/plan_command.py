@@ -46,8 +46,6 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, write the JSON (and the figure); exit code 0, or raise."""
-    from visiwalk.cli.plan_json import plan_to_json
-
     check_output_path(args.output, (".json",), "the plan file")
     if args.plot:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the figure")
@@ -56,10 +54,7 @@ def run(args: argparse.Namespace) -> int:
     start, goal = resolve_poses(args, world)
     result = plan(world, start, goal, seed=args.seed, roadmap_size=args.roadmap_size,
                   strict_headings=args.strict_headings, landmark_switch=args.switch)
-    parameters = {"seed": args.seed, "roadmap_size": args.roadmap_size, "switch": args.switch,
-                  "strict_headings": bool(args.strict_headings)}
-    document = plan_to_json(result, world, parameters)
-    files = [(args.output, json_bytes(document))]
+    files = [(args.output, json_bytes(result.to_json()))]
     if args.plot:
         from visiwalk.cli.plan_plot import plan_figure
 

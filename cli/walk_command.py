@@ -5,14 +5,13 @@ from __future__ import annotations
 import argparse
 import math
 
-import numpy as np
-
 from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
 from visiwalk.cli.output import check_output_path
-from visiwalk.cli.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, run_walk
 from visiwalk.cli.progress import progress_bar
+from visiwalk.errors import InputError
 from visiwalk.maps import load_map
 from visiwalk.output import figure_bytes, json_bytes, write_files
+from visiwalk.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, walk
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/garcia2013.yaml --query paper -o walk.json --plot walk.png
@@ -57,67 +56,32 @@ def register(subparsers) -> None:
 
 
 def settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
-    """The :class:`WalkSettings` of the command line (degrees converted to radians)."""
+    """The :class:`WalkSettings` of the command line (degrees converted to radians).
+
+    Raises:
+        InputError: A bad value; the library's message ``walk setting NAME ...``
+            is given the option's name ``--NAME`` instead.
+    """
     check_planning_arguments(args)
-    return WalkSettings(
-        seed=args.seed,
-        roadmap_size=args.roadmap_size,
-        noise_xy=args.noise_xy,
-        noise_yaw=math.radians(args.noise_yaw),
-        lateral=not args.no_lateral,
-        lateral_width=args.lateral_width,
-        speed=args.speed,
-        resolution=args.resolution,
-        solver=args.solver,
-    )
-
-
-def walk_document(world, outcome, settings: WalkSettings) -> dict:
-    """The JSON document of ``visiwalk walk`` (layout of ``cli/schemas/walk.schema.json``)."""
-    from visiwalk.cli.walk_json import pose_document, walk_result_to_json
-
-    result = outcome.result
-    yaw = np.unwrap(result.trunk_yaw[:, 1])
-    yaw_rate = np.gradient(yaw, result.trunk_yaw[:, 0]) if len(yaw) > 1 else np.zeros_like(yaw)
-    velocities = np.column_stack([result.com_velocity, yaw_rate])
-
-    extra = {
-        "command": "walk",
-        "map": {"name": world.name, "source": world.source},
-        "settings": {
-            "seed": settings.seed, "roadmap_size": settings.roadmap_size, "noise_xy": settings.noise_xy,
-            "noise_yaw": settings.noise_yaw, "lateral": settings.lateral,
-            "lateral_width": settings.lateral_width, "speed": settings.speed,
-            "field_resolution": [field.resolution for field in outcome.fields],
-        },
-        "start": pose_document(outcome.plan.start),
-        "goal": pose_document(outcome.plan.goal),
-        "subgoals": [pose_document(subgoal) for subgoal in outcome.plan.subgoals],
-        "segments": [
-            {"landmark": segment.landmark, "word": segment.word, "length": segment.length,
-             "start": pose_document(segment.start), "goal": pose_document(segment.goal)}
-            for segment in outcome.plan.subsegments
-        ],
-        "velocities": np.round(velocities, 9).tolist(),
-        "com_segment": outcome.active_segment.tolist(),
-        "stage_times": dict(outcome.stage_times),
-        "metrics": dict(outcome.metrics),
-    }
-    return walk_result_to_json(result, extra)
-
-
-def describe(outcome) -> str:
-    """One-line summary of a walk."""
-    metrics = outcome.metrics
-    return (
-        f"{metrics['steps']} steps, {metrics['walking_time_s']:.1f} s, CoM path "
-        f"{metrics['path_length_m']:.2f} m (plan {outcome.plan.length:.2f} m, "
-        f"{len(outcome.plan.subsegments)} sub-segments), final error "
-        f"{metrics['final_position_error_m']:.3f} m, landmark in FOV "
-        f"{100 * metrics['landmark_in_fov_fraction']:.1f} %, in-place rotations "
-        f"{metrics['in_place_rotations']}, peak foot yaw rate "
-        f"{math.degrees(metrics['peak_foot_yaw_rate_rad_s']):.1f} °/s"
-    )
+    try:
+        return WalkSettings(
+            seed=args.seed,
+            roadmap_size=args.roadmap_size,
+            noise_xy=args.noise_xy,
+            noise_yaw=math.radians(args.noise_yaw),
+            lateral=not args.no_lateral,
+            lateral_width=args.lateral_width,
+            speed=args.speed,
+            resolution=args.resolution,
+            solver=args.solver,
+        )
+    except InputError as error:
+        message = str(error)
+        for name in vars(args):
+            prefix = f"walk setting {name} "
+            if message.startswith(prefix):
+                message = f"--{name.replace('_', '-')} " + message[len(prefix):]
+        raise InputError(message) from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -135,22 +99,19 @@ def run(args: argparse.Namespace) -> int:
         def report(stage: str, fraction: float) -> None:
             bars.update(task, description=stage, completed=fraction)
 
-        outcome = run_walk(world, start, goal, settings, progress=report)
-    document = walk_document(world, outcome, settings)
+        walked = walk(world, start, goal, settings, progress=report)
     figures = []
     if args.plot or args.plot_velocities:
         from visiwalk.cli.walk_plot import velocity_figure, walk_figure
 
-        title = f"{world.name}: {'lateral' if settings.lateral else 'non-holonomic'} field"
-        if settings.noise_xy or settings.noise_yaw:
-            title += f", noise {settings.noise_xy:g} m / {math.degrees(settings.noise_yaw):g}°"
+        title = walked.title()
         if args.plot:
-            figures.append((walk_figure(world, outcome, title=title, lateral=settings.lateral), args.plot))
+            figures.append((walk_figure(world, walked, title=title, lateral=settings.lateral), args.plot))
         if args.plot_velocities:
-            figures.append((velocity_figure(outcome, title=title), args.plot_velocities))
-    files = [(args.output, json_bytes(document))]
+            figures.append((velocity_figure(walked, title=title), args.plot_velocities))
+    files = [(args.output, json_bytes(walked.to_json()))]
     files += [(path, figure_bytes(figure, path)) for figure, path in figures]
     write_files(files)
-    print(f"{world.name}: {describe(outcome)}")
+    print(f"{world.name}: {walked.summary()}")
     print(f"wrote {', '.join([args.output] + [path for _, path in figures])}")
     return 0

@@ -36,7 +36,7 @@ def walk_figure(world, outcome, *, title: str | None = None, lateral: bool = Tru
 
     Args:
         world: The map.
-        outcome: A :class:`visiwalk.cli.pipeline.WalkOutcome`.
+        outcome: A :class:`visiwalk.pipeline.Walk`.
         title: Figure title.
         lateral: Draw the lateral band of the field.
 

@@ -11,8 +11,13 @@ or the pattern generator::
 
     import visiwalk
     world = visiwalk.load_map("maps/examples/garcia2013.yaml")
+    walked = visiwalk.walk(world, (0.5, 2.5, -1.7), (-3.0, 0.0, 0.0))
+    walked.save("walk.json")
 
-Subpackages: :mod:`visiwalk.maps` (map model, file format, free space),
+Modules of the root: :mod:`visiwalk.errors`, :mod:`visiwalk.output` (the atomic
+writer), :mod:`visiwalk.pipeline` (:func:`walk`), :mod:`visiwalk.metrics`,
+:mod:`visiwalk.results` (JSON documents and schemas), :mod:`visiwalk.experiments`
+(Section V). Subpackages: :mod:`visiwalk.maps` (map model, file format, free space),
 :mod:`visiwalk.planner` (synthesis, heading fields, global planner),
 :mod:`visiwalk.pg` (walking pattern generator), :mod:`visiwalk.cli` (the
 ``visiwalk`` command).
@@ -40,11 +45,16 @@ _EXPORTS: dict[str, str] = {
     "Pose2D": "visiwalk.maps.types",
     "SolverError": "visiwalk.errors",
     "VisiwalkError": "visiwalk.errors",
+    "Walk": "visiwalk.pipeline",
+    "WalkSettings": "visiwalk.pipeline",
     "WholeBodyError": "visiwalk.errors",
     "load_map": "visiwalk.maps.io",
     "optimal_path": "visiwalk.planner.synthesis",
     "plan": "visiwalk.planner.global_planner",
     "simulate": "visiwalk.pg.walk",
+    "walk": "visiwalk.pipeline",
+    "walk_metrics": "visiwalk.metrics",
+    "run_paper": "visiwalk.experiments",
 }
 
 __all__ = [
@@ -60,11 +70,16 @@ __all__ = [
     "Pose2D",
     "SolverError",
     "VisiwalkError",
+    "Walk",
+    "WalkSettings",
     "WholeBodyError",
     "load_map",
     "optimal_path",
     "plan",
+    "run_paper",
     "simulate",
+    "walk",
+    "walk_metrics",
     "__version__",
 ]
 
@@ -78,10 +93,13 @@ if TYPE_CHECKING:  # static checkers and IDEs see the real objects
         VisiwalkError,
         WholeBodyError,
     )
+    from visiwalk.experiments import run_paper
     from visiwalk.maps.io import load_map
     from visiwalk.maps.model import Map
     from visiwalk.maps.types import FOV, Footstep, Pose2D
+    from visiwalk.metrics import walk_metrics
     from visiwalk.pg.walk import simulate
+    from visiwalk.pipeline import Walk, WalkSettings, walk
     from visiwalk.planner.field import HeadingField
     from visiwalk.planner.global_planner import GlobalPlan, plan
     from visiwalk.planner.synthesis import optimal_path

@@ -7,7 +7,7 @@ Entry point::
     world.is_free("L", (0.5, 2.5))
 """
 
-from visiwalk.maps.io import load_map, map_schema, save_map
+from visiwalk.maps.io import as_map, load_map, map_schema, save_map
 from visiwalk.maps.model import (
     Landmark,
     LandmarkGeometry,
@@ -28,6 +28,7 @@ __all__ = [
     "Query",
     "RobotSpec",
     "SensorSpec",
+    "as_map",
     "load_map",
     "map_schema",
     "save_map",

@@ -58,6 +58,19 @@ def map_schema() -> dict:
 MAP_SUFFIXES = (".yaml", ".yml", ".json")
 
 
+def as_map(map_or_path: Map | str | os.PathLike) -> Map:
+    """A :class:`Map` as given, or the map file at a path, read and built.
+
+    Every library function that takes a map accepts either.
+
+    Raises:
+        MapError: As :func:`load_map`.
+    """
+    if isinstance(map_or_path, Map):
+        return map_or_path
+    return load_map(map_or_path).build_geometry()
+
+
 def load_map(path: str | os.PathLike) -> Map:
     """Read, validate and build a map file (``.yaml``, ``.yml`` or ``.json``).
 

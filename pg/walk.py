@@ -73,7 +73,9 @@ class WalkResult:
         subsegment: (n − 1,) index of the sub-segment active at each iteration.
         parameters: The walking parameters used.
         solver: The QP solver plugin used.
-        metrics: Summary numbers (see :func:`walk_metrics`).
+        metrics: The generator's status (``reached``, ``subsegments_completed``,
+            ``samples_outside_field`` for field walks); every metric of a walk is
+            computed by :func:`visiwalk.metrics.walk_metrics`.
     """
 
     footsteps: tuple[Footstep, ...]
@@ -337,7 +339,7 @@ class _Recorder:
         self.records.append(record)
         self.subsegments.append(subsegment)
 
-    def result(self, solver: str, extra_metrics: dict) -> WalkResult:
+    def result(self, solver: str, status: dict) -> WalkResult:
         g = self.generator
         p = g.parameters
         states = np.asarray(self.states)
@@ -356,10 +358,8 @@ class _Recorder:
             footsteps=footsteps, com=com, cop=cop, com_velocity=velocity,
             com_acceleration=acceleration, com_jerk=com_jerk, trunk_yaw=trunk,
             com_fine=com_fine, cop_fine=cop_fine, iterations=tuple(self.records),
-            subsegment=np.asarray(self.subsegments, dtype=int), parameters=p, solver=solver)
-        metrics = walk_metrics(result)
-        metrics.update(extra_metrics)
-        object.__setattr__(result, "metrics", metrics)
+            subsegment=np.asarray(self.subsegments, dtype=int), parameters=p, solver=solver,
+            metrics=dict(status))
         for name in ("com", "cop", "com_velocity", "com_acceleration", "com_jerk", "trunk_yaw",
                      "com_fine", "cop_fine"):
             if not np.all(np.isfinite(getattr(result, name))):
@@ -398,38 +398,6 @@ def _footsteps(generator: PatternGenerator, end_time: float) -> tuple[Footstep, 
         x, y, yaw = generator.known[step]
         steps.append(Footstep(step + 1, timeline.side(step), Pose2D(x, y, yaw), landing, t_end))
     return tuple(steps)
-
-
-def walk_metrics(result: WalkResult, goal: Pose2D | None = None, landmark=None,
-                 fov_half_angle: float | None = None) -> dict:
-    """Summary numbers of a walk.
-
-    Returns:
-        ``duration`` (s), ``footstep_count``, ``distance`` (m, CoM path),
-        ``softened_solves``, ``iteration_median_s``, ``iteration_p90_s`` and,
-        when given, ``final_goal_distance`` (m) and ``fov_fraction`` (share of
-        samples whose landmark bearing from the trunk is within ±φ) with
-        ``max_abs_bearing`` (rad). ``landmark`` may be one (x, y) or one row per
-        sample, ``fov_half_angle`` one value or one per sample.
-    """
-    com = result.com
-    totals = np.array([record.total_time for record in result.iterations] or [0.0])
-    metrics = {
-        "duration": float(com[-1, 0]),
-        "footstep_count": len(result.footsteps),
-        "distance": float(np.sum(np.hypot(np.diff(com[:, 1]), np.diff(com[:, 2])))),
-        "softened_solves": int(sum(record.orientation.softened + record.position.softened
-                                   for record in result.iterations)),
-        "iteration_median_s": float(np.median(totals)),
-        "iteration_p90_s": float(np.percentile(totals, 90)),
-    }
-    if goal is not None:
-        metrics["final_goal_distance"] = float(math.hypot(com[-1, 1] - goal.x, com[-1, 2] - goal.y))
-    if landmark is not None and fov_half_angle is not None:
-        alpha = bearing(com[:, 1:3], result.trunk_yaw[:, 1], landmark)
-        metrics["fov_fraction"] = float(np.mean(np.abs(alpha) <= np.asarray(fov_half_angle) + 1e-9))
-        metrics["max_abs_bearing"] = float(np.max(np.abs(alpha)))
-    return metrics
 
 
 # ---------------------------------------------------------------------- simulations
@@ -482,7 +450,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
             recorder.add(generator.step(hold), 0)
             if progress is not None:
                 progress(min(generator.iteration / total, 1.0))
-    return recorder.result(solver, {"reference": [vx, vy, wz]})
+    return recorder.result(solver, {})
 
 
 def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed: float = 0.2,
@@ -519,8 +487,8 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         progress: Called with the fraction of ``max_duration`` done.
 
     Returns:
-        The walk; ``metrics`` has ``final_goal_distance``, ``fov_fraction``,
-        ``reached`` (bool) and ``subsegments_completed``.
+        The walk; ``metrics`` holds the status ``reached`` (bool),
+        ``subsegments_completed`` and ``samples_outside_field``.
 
     Raises:
         InputError: No fields, or a field without goal, or a bad FOV.
@@ -616,12 +584,4 @@ def simulate(fields: Sequence, start: Pose2D, *, landmark=None, fov=None, speed:
         offset = estimate_offset()
     result = recorder.result(solver, {"reached": reached, "subsegments_completed": active + int(reached),
                                       "samples_outside_field": outside})
-    sample_subsegment = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0)
-    if all(point is not None for point in landmarks) and all(a is not None for a in half_angles):
-        sample_landmarks = np.asarray(landmarks, dtype=float)[sample_subsegment]
-        sample_half_angles = np.asarray(half_angles, dtype=float)[sample_subsegment]
-    else:
-        sample_landmarks = sample_half_angles = None
-    extra = walk_metrics(result, goals[-1], sample_landmarks, sample_half_angles)
-    result.metrics.update({k: v for k, v in extra.items() if k not in result.metrics})
     return result

@@ -92,13 +92,16 @@ which bend around that band, on pieces short enough to fit in ``F_l``.
 from __future__ import annotations
 
 import math
+import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
 
 from visiwalk.errors import NoPathError
+from visiwalk.maps.io import as_map
+from visiwalk.maps.model import Map
 from visiwalk.maps.types import FOV, Footstep, Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.footprints import (
@@ -111,6 +114,8 @@ from visiwalk.planner.synthesis import OptimalPath, optimal_path
 
 #: Default number of roadmap milestones.
 DEFAULT_ROADMAP_SIZE = 2000
+#: Largest roadmap the pipeline and the command line accept.
+ROADMAP_SIZE_MAX = 200_000
 
 #: Deepest recursion level before giving up (pieces shrink by 2 per level).
 MAX_DEPTH = 30
@@ -220,6 +225,9 @@ class GlobalPlan:
         stats: Timing and effort.
         roadmap: The roadmap used (None if the direct path was accepted).
         roadmap_path: The labelled roadmap polyline (None if unused).
+        map: The map it was planned on (recorded in the JSON document).
+        parameters: The planner options: ``seed``, ``roadmap_size``,
+            ``switch`` and ``strict_headings``.
     """
 
     start: Pose2D
@@ -232,11 +240,43 @@ class GlobalPlan:
     stats: PlanStats
     roadmap: roadmaps.Roadmap | None = None
     roadmap_path: roadmaps.LabelledPath | None = None
+    map: Map | None = field(default=None, repr=False)
+    parameters: dict = field(default_factory=dict)
 
     @property
     def subgoals(self) -> tuple[Pose2D, ...]:
         """The poses q_s of every sub-segment but the last (the intermediate goals)."""
         return tuple(segment.goal for segment in self.subsegments[:-1])
+
+    def to_json(self) -> dict:
+        """The JSON document ``visiwalk plan`` writes (:func:`visiwalk.results.plan_document`)."""
+        from visiwalk.results import plan_document
+
+        return plan_document(self)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write :meth:`to_json` to a ``.json`` file atomically (:mod:`visiwalk.output`)."""
+        from visiwalk.output import json_bytes, write_file
+
+        write_file(path, json_bytes(self.to_json()))
+
+    def plot(self, path: str | os.PathLike, *, roadmap: bool = False) -> None:
+        """Write the top-view figure of ``visiwalk plan --plot`` (``.png``, ``.svg`` or ``.pdf``).
+
+        Args:
+            path: The figure file; the format follows the suffix.
+            roadmap: Draw the roadmap too (built with the plan's seed and size if
+                the plan did not need one).
+        """
+        from visiwalk.cli.plan_plot import plan_figure
+        from visiwalk.output import figure_bytes, write_file
+
+        drawn = None
+        if roadmap:
+            drawn = self.roadmap or build_map_roadmap(self.map, self.parameters.get("roadmap_size",
+                                                                                    DEFAULT_ROADMAP_SIZE),
+                                                      seed=self.parameters.get("seed", 0))
+        write_file(path, figure_bytes(plan_figure(self.map, self, roadmap=drawn), path))
 
 
 def plan(
@@ -254,7 +294,7 @@ def plan(
     """Plan a visibility-constrained path and its footprints.
 
     Args:
-        world: The :class:`visiwalk.maps.Map`.
+        world: The :class:`visiwalk.maps.Map`, or the path of a map file.
         start: Start pose (world frame).
         goal: Goal pose (world frame).
         seed: Roadmap seed (same seed, same plan).
@@ -279,6 +319,7 @@ def plan(
             with the numbers in ``detail``.
     """
     started = time.perf_counter()
+    world = as_map(world)
     start = _as_pose(start)
     goal = _as_pose(goal)
     if landmark_switch not in ("rotate", "fov"):
@@ -336,6 +377,9 @@ def plan(
         stats=stats,
         roadmap=built,
         roadmap_path=solver.roadmap_path,
+        map=world,
+        parameters={"seed": int(seed), "roadmap_size": int(roadmap_size), "switch": landmark_switch,
+                    "strict_headings": bool(strict_headings)},
     )
 
 

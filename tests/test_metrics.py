@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from visiwalk.cli.metrics import in_place_rotation_episodes, peak_foot_yaw_rate, walk_metrics
 from visiwalk.maps.types import Pose2D
+from visiwalk.metrics import in_place_rotation_episodes, peak_foot_yaw_rate, walk_metrics
 
 T = 0.1
 
@@ -19,6 +19,17 @@ class Step:
     pose: Pose2D
     t_start: float
     t_end: float
+
+
+@dataclass(frozen=True)
+class Walked:
+    """The parts of a ``WalkResult`` the metrics read."""
+
+    footsteps: list
+    com: np.ndarray
+    trunk_yaw: np.ndarray
+    iterations: tuple = ()
+    metrics: dict = field(default_factory=dict)
 
 
 def trajectory(segments):
@@ -56,14 +67,28 @@ def test_walk_metrics_fov_and_final_errors():
     com, yaw = trajectory([(3.0, 0.2, 0.0)])
     steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.6),
              Step("left", Pose2D(0.6, 0.1, 0), 1.6, 3.0), Step("right", Pose2D(0.6, -0.1, 0), 2.4, 3.0)]
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.6, 0.0, 0.1), landmark_xy=(5.0, 0.0),
+    walked = Walked(steps, com, yaw, metrics={"reached": True})
+    metrics = walk_metrics(walked, goal=Pose2D(0.6, 0.0, 0.1), landmark_xy=(5.0, 0.0),
                            fov_half_angle=math.radians(30))
     assert metrics["steps"] == 2
     assert math.isclose(metrics["final_position_error_m"], 0.0, abs_tol=1e-12)
     assert math.isclose(metrics["final_yaw_error_rad"], 0.1)
     assert metrics["landmark_in_fov_fraction"] == 1.0
     assert math.isclose(metrics["path_length_m"], 0.6, rel_tol=1e-9)
-    behind = walk_metrics(steps, com, yaw, goal=Pose2D(0.6, 0.0, 0.0), landmark_xy=(-5.0, 0.0),
+    assert metrics["reached"] is True and metrics["softened_solves"] == 0
+    assert math.isclose(metrics["max_abs_bearing_rad"], 0.0, abs_tol=1e-12)
+    behind = walk_metrics(walked, goal=Pose2D(0.6, 0.0, 0.0), landmark_xy=(-5.0, 0.0),
                           fov_half_angle=math.radians(30))
     assert behind["landmark_in_fov_fraction"] == 0.0
+    assert math.isclose(behind["max_abs_bearing_rad"], math.pi)
     assert behind["in_place_rotations"] == 0 and behind["min_clearance_m"] is None
+
+
+def test_metrics_without_goal_landmark_or_map_are_none():
+    com, yaw = trajectory([(1.0, 0.2, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.0)]
+    metrics = walk_metrics(Walked(steps, com, yaw))
+    undefined = ("final_position_error_m", "final_com_error_m", "final_yaw_error_rad",
+                 "landmark_in_fov_fraction", "max_abs_bearing_rad", "min_clearance_m")
+    assert all(metrics[key] is None for key in undefined)
+    assert metrics["steps"] == 0 and "reached" not in metrics

@@ -9,8 +9,9 @@ import jsonschema
 import numpy as np
 
 from visiwalk.cli.main import main
-from visiwalk.cli.walk_json import walk_result_to_json, walk_schema
+from visiwalk.metrics import walk_metrics
 from visiwalk.pg.walk import simulate_constant
+from visiwalk.results import walk_result_to_json, walk_schema
 
 
 def test_pg_command_writes_valid_json_and_plot(tmp_path, capsys):
@@ -45,7 +46,7 @@ def test_pg_command_rejects_bad_input_and_writes_nothing(tmp_path, capsys):
 
 def test_walk_json_roundtrip_matches_result():
     result = simulate_constant((0.1, 0.05, 0.0), 2.0)
-    document = json.loads(json.dumps(walk_result_to_json(result), allow_nan=False))
+    document = json.loads(json.dumps(walk_result_to_json(result, walk_metrics(result)), allow_nan=False))
     jsonschema.validate(document, walk_schema())
     assert len(document["footsteps"]) == len(result.footsteps)
     np.testing.assert_allclose(np.array(document["cop"]), result.cop, atol=1e-9)
@@ -71,7 +72,7 @@ def test_field_walk_json_and_plot(tmp_path):
     field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
                                  landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.05)
     result = simulate([field], Pose2D(0.5, 2.5, -1.7), max_duration=12.0)
-    document = walk_result_to_json(result, {"command": "pg"})
+    document = walk_result_to_json(result, walk_metrics(result), {"command": "pg"})
     jsonschema.validate(document, walk_schema())
     assert {timing["mode"] for timing in document["timings"]} >= {"nonholonomic", "stop"}
     figure = walk_figure(result, landmark=field.landmark, fov_half_angle=field.fov.half_angle, title="field")

@@ -12,6 +12,7 @@ from shapely.geometry import MultiPoint, Point, Polygon
 
 from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
+from visiwalk.metrics import walk_metrics
 from visiwalk.pg import mpc
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.walk import LocalizationNoise, simulate, simulate_constant
@@ -173,7 +174,7 @@ def test_solver_failure_is_recovered_or_raised(monkeypatch):
     result = simulate_constant((0.2, 0.0, 0.0), 1.0, stop=False)
     softened = [record for record in result.iterations if record.position.softened]
     assert len(softened) == 1 and "forced failure" in softened[0].position.status
-    assert result.metrics["softened_solves"] == 1
+    assert walk_metrics(result)["softened_solves"] == 1
 
     def always_failing(self, parameters=None):
         original(self, parameters)
@@ -278,7 +279,8 @@ def test_two_subsegments_switch_and_reach_the_last_goal():
     assert switch > 0 and np.all(result.subsegment[switch:] == 1)
     assert math.dist(result.com[switch, 1:], (-1.5, 1.5)) <= 0.2 + 1e-9
     assert math.dist(result.com[-1, 1:], (-3.0, 0.0)) <= 0.1
-    assert result.metrics["fov_fraction"] >= 0.99
+    assert walk_metrics(result, landmark_xy=(0.0, 0.0), fov_half_angle=fov.half_angle)[
+        "landmark_in_fov_fraction"] >= 0.99
     assert_at_rest_in_final_stance(result)
     assert_cop_in_support(result)
 
@@ -326,7 +328,7 @@ def test_noisy_paper_walks_stay_balanced(paper_field, seed):
     assert_at_rest_in_final_stance(result)
     # Every softened solve is reported, in the per-iteration records and the metrics.
     softened = sum(record.orientation.softened + record.position.softened for record in result.iterations)
-    assert result.metrics["softened_solves"] == softened
+    assert walk_metrics(result)["softened_solves"] == softened
     assert_feet_yaw_within_limit(result)
 
 
@@ -370,7 +372,9 @@ def test_trunk_turns_smoothly_while_the_feet_lag_the_heading(nonholonomic_paper_
     (it used to jump to 0.35 rad/s and back to 0 every 0.8 s), and the support-foot hip window
     and the yaw-rate limit still hold."""
     result = nonholonomic_paper_walk
-    assert result.metrics["reached"] and result.metrics["fov_fraction"] == 1.0
+    assert result.metrics["reached"]
+    assert walk_metrics(result, landmark_xy=(0.0, 0.0), fov_half_angle=math.radians(45.0))[
+        "landmark_in_fov_fraction"] == 1.0
     times, yaw = result.trunk_yaw[:, 0], np.unwrap(result.trunk_yaw[:, 1])
     rate = np.diff(yaw) / PARAMETERS.sampling_period
     window = (times[:-1] >= 13.0) & (times[:-1] <= 26.0)

@@ -11,8 +11,8 @@ import pytest
 from conftest import EXAMPLES, SHIPPED_MAPS
 
 from visiwalk.cli.main import main
-from visiwalk.cli.plan_json import plan_schema
 from visiwalk.maps import load_map
+from visiwalk.results import plan_schema
 
 
 def run(capsys, *argv):

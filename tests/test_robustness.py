@@ -11,9 +11,8 @@ import pytest
 from conftest import EXAMPLES
 
 from visiwalk.cli.main import main
-from visiwalk.cli.plan_json import plan_schema
-from visiwalk.cli.walk_json import walk_schema
 from visiwalk.maps.types import Pose2D, wrap_angle, wrap_angles
+from visiwalk.results import plan_schema, walk_schema
 
 GARCIA = EXAMPLES / "garcia2013.yaml"
 PI = math.pi
@@ -57,7 +56,7 @@ def test_wrap_angles_of_an_angle_next_to_pi(angle):
 
 @pytest.mark.parametrize("angle", NEAR_PI)
 def test_json_yaws_stay_inside_the_schema_bounds(angle):
-    from visiwalk.cli.walk_json import json_yaws
+    from visiwalk.results import json_yaws
 
     bound = plan_schema()["$defs"]["yaw"]
     for value in (json_yaws(angle), *json_yaws(np.array([angle, angle]))):

@@ -12,9 +12,9 @@ import shapely
 from conftest import EXAMPLES
 
 from visiwalk.cli.main import main
-from visiwalk.cli.paper_command import TABLE_METRICS
-from visiwalk.cli.walk_json import walk_schema
+from visiwalk.experiments import TABLE_METRICS
 from visiwalk.maps import load_map
+from visiwalk.results import walk_schema
 
 WALK_METRICS = {key for key, _, _ in TABLE_METRICS} | {"final_com_error_m", "reached"}
 

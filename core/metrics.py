@@ -1,6 +1,9 @@
-"""Metrics of a walk, as reported by ``visiwalk walk`` and ``visiwalk paper``.
+"""Metrics of a walk: the one metric vocabulary of visiwalk (units in the names).
 
-Pure functions of the walk's arrays (no I/O). Definitions:
+Pure functions of a :class:`visiwalk.pg.walk.WalkResult` (no I/O), used by
+:func:`visiwalk.walk`, ``visiwalk walk``, ``visiwalk pg`` and the paper's
+experiments (:mod:`visiwalk.experiments`); the walk JSON schema types every key.
+Definitions:
 
 * ``steps``: footsteps placed by the walk, i.e. every footstep except the two
   feet the robot stands on at the start.
@@ -27,9 +30,17 @@ Pure functions of the walk's arrays (no I/O). Definitions:
   footsteps to the goal; ``final_com_error_m``: from the last CoM sample.
 * ``final_yaw_error_rad``: |wrap(mean yaw of the last two footsteps − goal yaw)|.
 * ``landmark_in_fov_fraction``: fraction of CoM samples at which the bearing
-  of the landmark from the trunk heading is within the FOV half-angle.
+  of the landmark from the trunk heading is within the FOV half-angle;
+  ``max_abs_bearing_rad``: the largest |bearing| over the samples.
 * ``min_clearance_m``: smallest distance between a sole rectangle and an
   obstacle (``None`` on a map without obstacles).
+* ``softened_solves``: QP solves (orientation and position) that needed
+  softened constraints; ``iteration_median_s``, ``iteration_p90_s``: wall time
+  of one MPC iteration, median and 90th percentile.
+* ``reached``, ``subsegments_completed``, ``samples_outside_field``: the
+  generator's own status (``WalkResult.metrics``), copied when present.
+
+Metrics that need an input not given (no goal, no landmark, no map) are ``None``.
 """
 
 from __future__ import annotations
@@ -99,57 +110,90 @@ def peak_foot_yaw_rate(footsteps) -> float:
     return max((turn / duration for turn, duration in foot_swings(footsteps)), default=0.0)
 
 
-def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, landmark_xy,
-                 fov_half_angle: float, world=None) -> dict:
+def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, world=None) -> dict:
     """All metrics of a walk (see the module docstring for the definitions).
 
     Args:
-        footsteps: Sequence of footsteps with ``side``, ``pose`` (Pose2D),
-            ``t_start`` and ``t_end``; the first two are the initial stance.
-        com: CoM rows ``[t, x, y]`` at the MPC period.
-        trunk_yaw: Rows ``[t, yaw]`` at the same times.
-        goal: Final goal pose (Pose2D).
+        result: A :class:`visiwalk.pg.walk.WalkResult` (footsteps, ``com`` and
+            ``trunk_yaw`` rows, per-iteration records, generator status).
+        goal: Final goal pose (:class:`~visiwalk.maps.types.Pose2D`).
         landmark_xy: The landmark to keep in view, ``(2,)``, or the landmark
             of the active sub-segment at each CoM sample, ``(n, 2)``, in m.
-        fov_half_angle: FOV half-angle, in rad.
-        world: The map, for the clearance (optional).
+        fov_half_angle: FOV half-angle, rad (one value, or one per CoM sample).
+        world: The map, for the clearance.
 
     Returns:
         A JSON-ready dict of numbers (``None`` where undefined).
     """
-    com = np.asarray(com, dtype=float)
-    trunk_yaw = np.asarray(trunk_yaw, dtype=float)
-    landmark = np.broadcast_to(np.asarray(landmark_xy, dtype=float), (len(com), 2))
-    alpha = bearing(com[:, 1:3], trunk_yaw[:, 1], landmark)
-    last_two = list(footsteps)[-2:]
-    middle = np.mean([[step.pose.x, step.pose.y] for step in last_two], axis=0)
-    mean_yaw = math.atan2(
-        sum(math.sin(step.pose.yaw) for step in last_two), sum(math.cos(step.pose.yaw) for step in last_two)
-    )
+    footsteps = list(result.footsteps)
+    com = np.asarray(result.com, dtype=float)
+    trunk_yaw = np.asarray(result.trunk_yaw, dtype=float)
+    metrics = {
+        "steps": max(0, len(footsteps) - 2),
+        "walking_time_s": float(com[-1, 0]),
+        "path_length_m": float(np.sum(np.hypot(*np.diff(com[:, 1:], axis=0).T))),
+    }
+    metrics.update(_turning_metrics(footsteps, com, trunk_yaw))
+    metrics.update(_goal_metrics(footsteps, com, goal))
+    metrics.update(_view_metrics(com, trunk_yaw, landmark_xy, fov_half_angle))
     clearance = None
     if world is not None and world.obstacles:
         poses = np.array([[step.pose.x, step.pose.y, step.pose.yaw] for step in footsteps])
         clearance = float(np.min(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses))))
+    metrics["min_clearance_m"] = clearance
+    totals = np.array([record.total_time for record in result.iterations] or [0.0])
+    metrics.update({
+        "softened_solves": int(sum(record.orientation.softened + record.position.softened
+                                   for record in result.iterations)),
+        "iteration_median_s": float(np.median(totals)),
+        "iteration_p90_s": float(np.percentile(totals, 90)),
+    })
+    metrics.update({key: result.metrics[key] for key in GENERATOR_STATUS if key in result.metrics})
+    return metrics
+
+
+#: Keys of the generator's status (``WalkResult.metrics``) reported with the metrics.
+GENERATOR_STATUS = ("reached", "subsegments_completed", "samples_outside_field")
+
+
+def _turning_metrics(footsteps: list, com: np.ndarray, trunk_yaw: np.ndarray) -> dict:
     episodes = in_place_rotation_episodes(com, trunk_yaw)
-    steps = list(footsteps)
-    swings = foot_swings(steps)
-    first_liftoff = min(step.t_end for step in steps[:2])
-    final_landing = max(step.t_start for step in steps[-2:])
+    swings = foot_swings(footsteps)
+    first_liftoff = min(step.t_end for step in footsteps[:2])
+    final_landing = max(step.t_start for step in footsteps[-2:])
     en_route = [episode for episode in episodes
                 if episode[0] >= first_liftoff - 1e-9 and episode[1] <= final_landing + 1e-9]
     return {
-        "steps": max(0, len(footsteps) - 2),
-        "walking_time_s": float(com[-1, 0]),
-        "path_length_m": float(np.sum(np.hypot(*np.diff(com[:, 1:], axis=0).T))),
         "in_place_rotations": len(episodes),
         "in_place_rotations_en_route": len(en_route),
         "peak_foot_yaw_rate_rad_s": float(peak_foot_yaw_rate(footsteps)),
         "mean_foot_yaw_rate_rad_s": float(np.mean([turn / duration for turn, duration in swings]))
         if swings else 0.0,
         "foot_yaw_travel_rad": float(sum(turn for turn, _ in swings)),
+    }
+
+
+def _goal_metrics(footsteps: list, com: np.ndarray, goal) -> dict:
+    if goal is None:
+        return {"final_position_error_m": None, "final_com_error_m": None, "final_yaw_error_rad": None}
+    last_two = footsteps[-2:]
+    middle = np.mean([[step.pose.x, step.pose.y] for step in last_two], axis=0)
+    mean_yaw = math.atan2(
+        sum(math.sin(step.pose.yaw) for step in last_two), sum(math.cos(step.pose.yaw) for step in last_two)
+    )
+    return {
         "final_position_error_m": float(math.dist(middle, (goal.x, goal.y))),
         "final_com_error_m": float(math.dist(com[-1, 1:], (goal.x, goal.y))),
         "final_yaw_error_rad": abs(wrap_angle(mean_yaw - goal.yaw)),
-        "landmark_in_fov_fraction": float(np.mean(np.abs(alpha) <= fov_half_angle + 1e-9)),
-        "min_clearance_m": clearance,
+    }
+
+
+def _view_metrics(com: np.ndarray, trunk_yaw: np.ndarray, landmark_xy, fov_half_angle) -> dict:
+    if landmark_xy is None or fov_half_angle is None:
+        return {"landmark_in_fov_fraction": None, "max_abs_bearing_rad": None}
+    landmark = np.broadcast_to(np.asarray(landmark_xy, dtype=float), (len(com), 2))
+    alpha = np.abs(bearing(com[:, 1:3], trunk_yaw[:, 1], landmark))
+    return {
+        "landmark_in_fov_fraction": float(np.mean(alpha <= np.asarray(fov_half_angle, dtype=float) + 1e-9)),
+        "max_abs_bearing_rad": float(np.max(alpha)),
     }

@@ -1,0 +1,287 @@
+"""The whole pipeline of :func:`visiwalk.walk` (and ``visiwalk walk``).
+
+    map + (start, goal) ──► planner.global_planner.plan ──► GlobalPlan
+        ──► one planner.field.HeadingField per sub-segment
+        ──► pg.walk.simulate ──► WalkResult
+        ──► visiwalk.metrics.walk_metrics ──► Walk
+
+Each stage consumes the previous stage's value; nothing here writes files
+except :meth:`Walk.save` and :meth:`Walk.plot`, on request.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from visiwalk.errors import InputError
+from visiwalk.maps.io import as_map
+from visiwalk.maps.model import Map
+from visiwalk.maps.types import FOV, Pose2D
+from visiwalk.metrics import walk_metrics
+from visiwalk.pg.walk import LocalizationNoise, WalkResult, simulate
+from visiwalk.planner.field import HeadingField
+from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
+
+#: Default grid step of the heading fields, m.
+FIELD_RESOLUTION = 0.02
+
+#: Default full width of the lateral band around the rotation locus, m.
+LATERAL_WIDTH = 0.3
+
+#: Largest number of nodes of one heading field (the step grows beyond it).
+FIELD_NODES_MAX = 400_000
+
+#: Margin around a sub-segment's path covered by its field, m (plus 3 σ of noise).
+FIELD_MARGIN = 1.0
+
+
+@dataclass(frozen=True)
+class WalkSettings:
+    """Options of a walk.
+
+    Attributes:
+        seed: Seed of the roadmap and of the localisation noise (>= 0).
+        roadmap_size: Milestones of the roadmap (built only when needed).
+        noise_xy: Standard deviation of the localisation noise on x and y, m.
+        noise_yaw: Standard deviation of the localisation noise on the yaw, rad.
+        lateral: Use lateral motion near the locus of in-place rotations (Sec. IV).
+        lateral_width: Full width of the lateral band, m.
+        speed: Walking speed for |v*| = 1, m/s.
+        resolution: Grid step of the heading fields, m.
+        solver: QP solver of the pattern generator (None: the default).
+        max_duration: Longest simulated walk, s.
+
+    Raises:
+        InputError: A value out of its range (the message names the attribute).
+    """
+
+    seed: int = 0
+    roadmap_size: int = DEFAULT_ROADMAP_SIZE
+    noise_xy: float = 0.0
+    noise_yaw: float = 0.0
+    lateral: bool = True
+    lateral_width: float = LATERAL_WIDTH
+    speed: float = 0.2
+    resolution: float = FIELD_RESOLUTION
+    solver: str | None = None
+    max_duration: float = 240.0
+
+    def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise InputError(f"walk setting seed must be >= 0, got {self.seed}")
+        for name, unit in (("noise_xy", "m"), ("noise_yaw", "rad")):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise InputError(f"walk setting {name} must be a finite number >= 0 {unit}, got {value}")
+        if not (math.isfinite(self.lateral_width) and self.lateral_width >= 0.0):
+            raise InputError(f"walk setting lateral_width must be a finite number >= 0 m, "
+                             f"got {self.lateral_width}")
+        if not (math.isfinite(self.speed) and 0.0 < self.speed <= 1.0):
+            raise InputError(f"walk setting speed must be in (0, 1] m/s, got {self.speed}")
+        if not (math.isfinite(self.resolution) and self.resolution > 0.0):
+            raise InputError(f"walk setting resolution must be > 0 m, got {self.resolution}")
+        if not 1 <= self.roadmap_size <= ROADMAP_SIZE_MAX:
+            raise InputError(f"walk setting roadmap_size must be in [1, {ROADMAP_SIZE_MAX}], "
+                             f"got {self.roadmap_size}")
+        if not (math.isfinite(self.max_duration) and self.max_duration > 0.0):
+            raise InputError(f"walk setting max_duration must be > 0 s, got {self.max_duration}")
+
+
+@dataclass(frozen=True, eq=False)
+class Walk:
+    """Everything a walk produced: what :func:`walk` returns.
+
+    Attributes:
+        map: The map walked on.
+        settings: The walk options.
+        plan: The global plan.
+        fields: One heading field per sub-segment.
+        result: The closed-loop walk (footsteps, CoM, CoP, trunk yaw, timings).
+        metrics: Walk metrics (:mod:`visiwalk.metrics`).
+        active_segment: ``(n,)`` sub-segment active at each CoM sample.
+        stage_times: Wall time of each stage, s (``plan``, ``fields``, ``walk``).
+    """
+
+    map: Map = field(repr=False)
+    settings: WalkSettings
+    plan: GlobalPlan = field(repr=False)
+    fields: tuple[HeadingField, ...] = field(repr=False)
+    result: WalkResult = field(repr=False)
+    metrics: dict
+    active_segment: np.ndarray = field(repr=False)
+    stage_times: dict
+
+    @property
+    def start(self) -> Pose2D:
+        """Start pose of the walk."""
+        return self.plan.start
+
+    @property
+    def goal(self) -> Pose2D:
+        """Goal pose of the walk."""
+        return self.plan.goal
+
+    def to_json(self) -> dict:
+        """The JSON document ``visiwalk walk`` writes (:func:`visiwalk.results.walk_document`)."""
+        from visiwalk.results import walk_document
+
+        return walk_document(self)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write :meth:`to_json` to a ``.json`` file atomically (:mod:`visiwalk.output`).
+
+        Raises:
+            InputError: The folder is missing or the file cannot be written.
+        """
+        from visiwalk.output import json_bytes, write_file
+
+        write_file(path, json_bytes(self.to_json()))
+
+    def plot(self, path: str | os.PathLike, *, velocities: bool = False, title: str | None = None) -> None:
+        """Write a figure of the walk (``.png``, ``.svg`` or ``.pdf``, after the suffix).
+
+        Args:
+            path: The figure file.
+            velocities: The velocity profiles (``visiwalk walk --plot-velocities``)
+                instead of the top view (``--plot``).
+            title: Figure title (default: the map and the walk options).
+
+        Raises:
+            InputError: Another suffix, or the file cannot be written.
+        """
+        from visiwalk.cli.walk_plot import velocity_figure, walk_figure
+        from visiwalk.output import figure_bytes, write_file
+
+        title = self.title() if title is None else title
+        if velocities:
+            figure = velocity_figure(self, title=title)
+        else:
+            figure = walk_figure(self.map, self, title=title, lateral=self.settings.lateral)
+        write_file(path, figure_bytes(figure, path))
+
+    def title(self) -> str:
+        """Short description for figures: the map, the field kind and the noise."""
+        settings = self.settings
+        text = f"{self.map.name}: {'lateral' if settings.lateral else 'non-holonomic'} field"
+        if settings.noise_xy or settings.noise_yaw:
+            text += f", noise {settings.noise_xy:g} m / {math.degrees(settings.noise_yaw):g}°"
+        return text
+
+    def summary(self) -> str:
+        """One line: steps, time, path, final error, time in view, rotations, peak foot yaw rate."""
+        metrics = self.metrics
+        return (
+            f"{metrics['steps']} steps, {metrics['walking_time_s']:.1f} s, CoM path "
+            f"{metrics['path_length_m']:.2f} m (plan {self.plan.length:.2f} m, "
+            f"{len(self.plan.subsegments)} sub-segments), final error "
+            f"{metrics['final_position_error_m']:.3f} m, landmark in FOV "
+            f"{100 * metrics['landmark_in_fov_fraction']:.1f} %, in-place rotations "
+            f"{metrics['in_place_rotations']}, peak foot yaw rate "
+            f"{math.degrees(metrics['peak_foot_yaw_rate_rad_s']):.1f} °/s"
+        )
+
+
+def field_extent(world: Map, subsegment, margin: float) -> tuple[float, float, float, float]:
+    """Region ``(xmin, xmax, ymin, ymax)`` covered by a sub-segment's heading field.
+
+    The bounding box of the sub-segment's optimal path grown by ``margin``,
+    clipped to the map bounds.
+    """
+    samples = subsegment.path.sample(0.05)[:, :2]
+    low = samples.min(axis=0) - margin
+    high = samples.max(axis=0) + margin
+    xmin, ymin, xmax, ymax = world.bounds
+    return (max(low[0], xmin), min(high[0], xmax), max(low[1], ymin), min(high[1], ymax))
+
+
+def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) -> tuple[HeadingField, ...]:
+    """One heading field per sub-segment, goal q_s, landmark of the sub-segment."""
+    fov = FOV.symmetric(world.sensor.fov_half_angle)
+    margin = FIELD_MARGIN + 3.0 * settings.noise_xy
+    fields = []
+    for subsegment in global_plan.subsegments:
+        extent = field_extent(world, subsegment, margin)
+        area = (extent[1] - extent[0]) * (extent[3] - extent[2])
+        resolution = max(settings.resolution, math.sqrt(area / FIELD_NODES_MAX) * 1.01)
+        fields.append(HeadingField.compute(
+            goal=subsegment.goal,
+            fov=fov,
+            landmark=world.landmark(subsegment.landmark).position,
+            extent=extent,
+            resolution=resolution,
+            lateral_width=settings.lateral_width if settings.lateral else 0.0,
+        ))
+    return tuple(fields)
+
+
+def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettings | None = None, *,
+         progress: Callable[[str, float], None] | None = None) -> Walk:
+    """Plan, build the heading fields and walk closed-loop: what ``visiwalk walk`` does.
+
+    Args:
+        map_or_path: The map, or the path of a map file.
+        start: Start pose (CoM between the parallel feet), world frame: a
+            :class:`~visiwalk.maps.types.Pose2D` or ``(x, y, yaw)``.
+        goal: Goal pose, world frame, likewise.
+        settings: Walk options (default :class:`WalkSettings`).
+        progress: Called with a stage name (``plan``, ``fields``, ``walk``) and
+            the fraction of it done.
+
+    Returns:
+        The :class:`Walk`.
+
+    Raises:
+        MapError: The map file is wrong.
+        NoPathError: The planner found no path.
+        SolverError: A QP failed even with softened constraints.
+    """
+    world = as_map(map_or_path)
+    settings = WalkSettings() if settings is None else settings
+    start, goal = _pose(start, "start"), _pose(goal, "goal")
+    report = progress or (lambda stage, fraction: None)
+    times = {}
+    started = time.perf_counter()
+    report("plan", 0.0)
+    global_plan = plan(world, start, goal, seed=settings.seed, roadmap_size=settings.roadmap_size)
+    times["plan"] = time.perf_counter() - started
+    report("fields", 0.0)
+    started = time.perf_counter()
+    fields = heading_fields(world, global_plan, settings)
+    times["fields"] = time.perf_counter() - started
+    noise = None
+    if settings.noise_xy > 0.0 or settings.noise_yaw > 0.0:
+        noise = LocalizationNoise(settings.noise_xy, settings.noise_yaw, settings.seed)
+    started = time.perf_counter()
+    options = {} if settings.solver is None else {"solver": settings.solver}
+    result = simulate(
+        fields,
+        start,
+        speed=settings.speed,
+        noise=noise,
+        max_duration=settings.max_duration,
+        progress=lambda fraction: report("walk", fraction),
+        **options,
+    )
+    times["walk"] = time.perf_counter() - started
+    landmarks = np.array([field.landmark for field in fields])
+    # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
+    active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)
+    metrics = walk_metrics(result, goal=goal, landmark_xy=landmarks[active],
+                           fov_half_angle=world.sensor.fov_half_angle, world=world)
+    return Walk(world, settings, global_plan, fields, result, metrics, active, times)
+
+
+def _pose(value, name: str) -> Pose2D:
+    """A :class:`Pose2D` from a pose or ``(x, y[, yaw])``; InputError naming ``name`` otherwise."""
+    if isinstance(value, Pose2D):
+        return value
+    try:
+        return Pose2D.from_sequence(value)
+    except (TypeError, ValueError) as error:
+        raise InputError(f"{name} pose: {error}") from None
