@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D
+from visiwalk.metrics import walk_metrics
 from visiwalk.pg.noise import (
     CorrelatedNoise,
     DriftNoise,
@@ -127,7 +128,7 @@ def test_slip_moves_the_landed_feet_rigidly_and_the_walk_still_arrives(paper_fie
     clean = simulate([paper_field], START)
     slipping = simulate([paper_field], START, noise=NoiseModel((SlipNoise(0.03, 0.02),), seed=1))
     assert slipping.metrics["reached"]
-    assert slipping.metrics["final_goal_distance"] <= 0.05 + 1e-9
+    assert walk_metrics(slipping, goal=Pose2D(-3.0, 0.0, 0.0))["final_com_error_m"] <= 0.05 + 1e-9
     moved = [abs(a.pose.x - b.pose.x) + abs(a.pose.y - b.pose.y)
              for a, b in zip(clean.footsteps[2:6], slipping.footsteps[2:6], strict=True)]
     assert max(moved) > 0.01
