@@ -78,3 +78,99 @@ def resolve_poses(args: argparse.Namespace, world: Map) -> tuple[Pose2D, Pose2D]
         raise InputError("give --query NAME or both --start X Y YAW and --goal X Y YAW")
     return pose_from_option(args.start, "--start"), pose_from_option(args.goal, "--goal")
 
+
+
+#: Experiment-setting options: (flag, WalkSettings attribute, metavar, degrees?, help).
+SETTING_OPTIONS = (
+    ("--noise-xy", "noise_xy", "M", False, "measurement noise, standard deviation on x and y in m"),
+    ("--noise-yaw", "noise_yaw", "DEG", True, "measurement noise, standard deviation on the yaw in degrees"),
+    ("--noise-tau", "noise_time_constant", "S", False, "correlation time of the ar1 noise in s"),
+    ("--slip-xy", "slip_xy", "M", False, "slip at every landing, standard deviation in m"),
+    ("--slip-yaw", "slip_yaw", "DEG", True, "turn of the slip at every landing, standard deviation in °"),
+    ("--drift-xy", "drift_xy", "M", False, "push of the true CoM at every tick, standard deviation in m"),
+    ("--drift-yaw", "drift_yaw", "DEG", True, "push of the trunk yaw at every tick, standard deviation in °"),
+    ("--lateral-width", "lateral_width", "M", False,
+     "full width of the lateral band in m (default: 4 x --noise-xy, at least 0.3)"),
+    ("--speed", "speed", "V", False, "walking speed in m/s"),
+    ("--approach-radius", "approach_radius", "M", False,
+     "distance to the goal in m below which the approach reference replaces the field (0: off)"),
+    ("--fov", "fov_half_angle", "DEG", True, "FOV half-angle in degrees (default: the map's sensor)"),
+)
+
+#: Generator limits with their own option: (flag, WalkingParameters field, metavar, degrees?, help).
+LIMIT_OPTIONS = (
+    ("--feet-yaw-max", "feet_yaw_max", "DEG", True, "largest yaw of a footstep relative to the other foot"),
+    ("--trunk-yaw-rate-max", "trunk_yaw_rate_max", "RAD_S", False, "largest trunk yaw rate in rad/s"),
+)
+
+
+def add_setting_arguments(parser: argparse.ArgumentParser, defaults, noise_default: str) -> None:
+    """Add the experiment settings (noise model and levels, band, limits, approach, FOV, speed).
+
+    Args:
+        parser: The subcommand's parser.
+        defaults: The :class:`visiwalk.pipeline.WalkSettings` an option left out keeps.
+        noise_default: How the help names the default noise.
+    """
+    group = parser.add_argument_group("experiment settings (every one is recorded in the walk JSON)")
+    group.add_argument("--noise", metavar="KINDS", default=None,
+                       help="noise kinds, comma-separated: tick (white estimate error every 0.1 s), step "
+                            "(redrawn at each landing), ar1 (correlated, --noise-tau), slip (the robot "
+                            "slides at each landing), drift (the true CoM is pushed every tick), or none "
+                            f"(default: {noise_default})")
+    for flag, name, metavar, degrees, text in SETTING_OPTIONS:
+        value = getattr(defaults, name)
+        if value is not None and degrees:
+            value = round(math.degrees(value), 6)
+        shown = "" if value is None else f" (default {value:g})"
+        group.add_argument(flag, type=float, default=None, metavar=metavar, help=text + shown)
+    for flag, _, metavar, degrees, text in LIMIT_OPTIONS:
+        group.add_argument(flag, type=float, default=None, metavar=metavar,
+                           help=text + (" in degrees" if degrees else ""))
+    group.add_argument("--walking", action="append", default=[], metavar="NAME=VALUE",
+                       help="override any pattern-generator parameter (SI units), e.g. "
+                            "--walking hip_yaw_rate_max=1.5; repeatable")
+
+
+def settings_from_arguments(args: argparse.Namespace, base):
+    """``base`` with the experiment-setting options given on the command line.
+
+    Raises:
+        InputError: A bad value, named by its option.
+    """
+    from dataclasses import replace
+
+    changes: dict = {}
+    if args.noise is not None:
+        kinds = tuple(kind.strip() for kind in args.noise.split(",") if kind.strip())
+        changes["noise"] = () if kinds in ((), ("none",)) else kinds
+    for flag, name, _, degrees, _ in SETTING_OPTIONS:
+        value = getattr(args, flag[2:].replace("-", "_"))
+        if value is not None:
+            if not math.isfinite(value):
+                raise InputError(f"{flag} must be a finite number, got {value}")
+            changes[name] = math.radians(value) if degrees else value
+    walking = dict(base.walking)
+    for flag, name, _, degrees, _ in LIMIT_OPTIONS:
+        value = getattr(args, flag[2:].replace("-", "_"))
+        if value is not None:
+            walking[name] = math.radians(value) if degrees else value
+    for item in args.walking:
+        name, separator, text = item.partition("=")
+        try:
+            walking[name.strip()] = float(text)
+        except ValueError:
+            raise InputError(f"--walking expects NAME=VALUE with a number, got {item!r}") from None
+        if not separator:
+            raise InputError(f"--walking expects NAME=VALUE, got {item!r}")
+    if walking:
+        changes["walking"] = tuple(sorted(walking.items()))
+    try:
+        return replace(base, **changes)
+    except InputError as error:
+        message = str(error)
+        for flag, name, *_ in SETTING_OPTIONS:
+            prefix = f"walk setting {name} "
+            if message.startswith(prefix):
+                message = f"{flag} " + message[len(prefix):]
+        raise InputError(message) from None

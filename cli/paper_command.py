@@ -1,19 +1,38 @@
 """``visiwalk paper``: the three experiments of Garcia et al. 2013, Section V.
 
-The experiments, their metrics and the claim check are :mod:`visiwalk.experiments`;
-this command runs them with a progress bar and writes one top-view and one
-velocity figure per experiment (seed 0 for the noisy ones), ``metrics.json``
-(every walk and the summaries) and ``metrics.md``.
+The experiments, their metrics, the paired statistics and the verdict are
+:mod:`visiwalk.experiments`; this command runs them with a progress bar and
+writes ``metrics.json`` (every walk's metrics, the summaries, the paired
+comparisons and the verdict), ``metrics.md``, every walk as
+``runs/<experiment>-<seed>.json`` (the walk schema, so anyone can recompute
+the metrics), and the paper's figures: ``fig1-noiseless.png``,
+``fig4-nonholonomic.png`` (zoom near the goal), ``fig5-velocities.png``
+((2) and (3) of one seed, robot frame) and ``fig6-lateral.png`` (zoom near
+the locus). ``--sensitivity`` also runs the settings of
+:data:`visiwalk.experiments.SENSITIVITY_SETTINGS` and writes ``sensitivity.md``.
 """
 
 from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
+from visiwalk.cli.common import add_setting_arguments, settings_from_arguments
 from visiwalk.cli.folders import prepare_output_folder
 from visiwalk.cli.progress import progress_bar
 from visiwalk.errors import InputError
-from visiwalk.experiments import PaperResults, experiments, run_paper
+from visiwalk.experiments import (
+    LATERAL,
+    NOISELESS,
+    NONHOLONOMIC,
+    SENSITIVITY_SETTINGS,
+    PaperResults,
+    paper_settings,
+    run_paper,
+    sensitivity,
+    sensitivity_table,
+)
 from visiwalk.output import figure_bytes, json_bytes, write_files
 
 
@@ -21,49 +40,89 @@ def register(subparsers) -> None:
     """Add the ``paper`` subcommand."""
     parser = subparsers.add_parser(
         "paper",
-        help="reproduce the three experiments of Garcia et al. 2013, Section V",
+        help="reproduce the three experiments of Garcia et al. 2013, Section V, and judge the claim",
         description=(
             "Run the paper's experiments on the shipped scene (start (0.5, 2.5), landmark (0, 0), "
-            "goal (-3, 0)): (1) no noise, (2) noise 0.2 m / 10° non-holonomic, (3) the same noise "
-            "with lateral motion. Writes figures, metrics.json and metrics.md."
+            "goal (-3, 0)): (1) no noise, (2) noise, non-holonomic, (3) the same noise and seeds with "
+            "lateral motion near the rotation locus. Default noise: the robot slides (true CoM pushed "
+            "1 cm per 0.1 s tick) and its localisation is noisy (0.2 m / 10 deg on the estimate). "
+            "Writes metrics.json, metrics.md, runs/*.json and the paper's figures 1, 4, 5, 6."
         ),
-        epilog="example:\n  visiwalk paper -o paper --seeds 20",
+        epilog=("examples:\n  visiwalk paper -o paper --seeds 20\n"
+                "  visiwalk paper -o paper-tick --noise tick --lateral-width 0.3   # visiwalk 0.1's setting\n"
+                "  visiwalk paper -o paper --seeds 20 --sensitivity"),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("-o", "--output", default="visiwalk-paper", metavar="DIR",
                         help="output folder (default ./visiwalk-paper)")
     parser.add_argument("--seeds", type=int, default=20, metavar="N",
                         help="noise seeds for experiments 2 and 3 (default 20)")
+    parser.add_argument("--sensitivity", action="store_true",
+                        help=f"also run {len(SENSITIVITY_SETTINGS)} other settings and write sensitivity.md")
+    add_setting_arguments(parser, paper_settings(), "tick,drift")
     parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the experiments and write figures and tables."""
+    """Run the experiments and write figures, tables and every walk."""
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
+    setting = settings_from_arguments(args, paper_settings())
     output = prepare_output_folder(args.output)
+    prepare_output_folder(str(output / "runs"))
+    walks_total = (1 + 2 * args.seeds) * (1 + (len(SENSITIVITY_SETTINGS) if args.sensitivity else 0))
     with progress_bar(not args.quiet) as bars:
-        task = bars.add_task("paper experiments", total=1 + 2 * args.seeds)
-        results = run_paper(seeds=args.seeds, progress=lambda: bars.advance(task))
-    figures = _figures(results)
+        task = bars.add_task("paper experiments", total=walks_total)
+        results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task))
+        rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task)) if args.sensitivity else None)
     table = results.table()
     files = [(output / "metrics.json", json_bytes(results.to_json())),
              (output / "metrics.md", table.encode())]
+    for key, pairs in results.walks.items():
+        files += [(output / "runs" / f"{key}-{seed}.json", json_bytes(walked.to_json()))
+                  for seed, walked in pairs]
+    if rows is not None:
+        files.append((output / "sensitivity.md", sensitivity_table(rows).encode()))
+    figures = _figures(results)
     files += [(output / name, figure_bytes(figure, output / name)) for figure, name in figures]
     write_files(files)
     print(table)
-    print(f"wrote {output / 'metrics.json'}, {output / 'metrics.md'} and {len(figures)} figures")
+    if rows is not None:
+        print(sensitivity_table(rows))
+    print(f"wrote {output / 'metrics.json'}, {output / 'metrics.md'}, {len(files) - len(figures) - 2} walk "
+          f"files and {len(figures)} figures")
     return 0
 
 
-def _figures(results: PaperResults) -> list:
-    from visiwalk.cli.walk_plot import velocity_figure, walk_figure
+def representative_seed(results: PaperResults, metric: str = "stride_rotations") -> int:
+    """The seed whose (2) − (3) difference of ``metric`` is the median one (ties: the lowest seed)."""
+    before = {seed: walked.metrics[metric] for seed, walked in results.walks[NONHOLONOMIC]}
+    after = {seed: walked.metrics[metric] for seed, walked in results.walks[LATERAL]}
+    seeds = sorted(before)
+    difference = np.array([before[seed] - after[seed] for seed in seeds], dtype=float)
+    median = float(np.median(difference))
+    return seeds[int(np.argmin(np.abs(difference - median)))]
 
-    figures = []
-    for experiment in experiments():
-        seed, walked = results.walks[experiment.key][0]
-        title = experiment.title + (f", seed {seed}" if experiment.noisy else "")
-        figures.append((walk_figure(results.map, walked, title=title, lateral=experiment.settings.lateral),
-                        f"{experiment.key}.png"))
-        figures.append((velocity_figure(walked, title=title), f"{experiment.key}-velocities.png"))
-    return figures
+
+def _figures(results: PaperResults) -> list:
+    from visiwalk.cli.paper_plot import robot_frame_velocity_figure, top_view_figure
+
+    chosen = {experiment.key: experiment for experiment in results.experiments()}
+    seed = representative_seed(results)
+    walks = {key: dict(pairs) for key, pairs in results.walks.items()}
+    noiseless = walks[NOISELESS][0]
+    nonholonomic, lateral = walks[NONHOLONOMIC][seed], walks[LATERAL][seed]
+    note = f"\nseed {seed} (median paired difference of in-place rotations)"
+    velocity_title = ("Fig. 5: CoM velocity in the robot (trunk) frame and trunk yaw rate, noise "
+                      + results.setting.noise_label())
+    return [
+        (top_view_figure(results.map, noiseless, title="Fig. 1: " + chosen[NOISELESS].title, lateral=False,
+                         zoom="locus"), "fig1-noiseless.png"),
+        (top_view_figure(results.map, nonholonomic, title="Fig. 4: " + chosen[NONHOLONOMIC].title + note,
+                         lateral=False, zoom="goal"), "fig4-nonholonomic.png"),
+        (robot_frame_velocity_figure([("(2) non-holonomic", nonholonomic), ("(3) lateral", lateral)],
+                                     title=velocity_title + note),
+         "fig5-velocities.png"),
+        (top_view_figure(results.map, lateral, title="Fig. 6: " + chosen[LATERAL].title + note, lateral=True,
+                         zoom="locus"), "fig6-lateral.png"),
+    ]

@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import math
 
-from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
+from visiwalk.cli.common import (
+    add_planning_arguments,
+    add_setting_arguments,
+    check_planning_arguments,
+    resolve_poses,
+    settings_from_arguments,
+)
 from visiwalk.cli.output import check_output_path
 from visiwalk.cli.progress import progress_bar
-from visiwalk.errors import InputError
 from visiwalk.maps import load_map
 from visiwalk.output import figure_bytes, json_bytes, write_files
-from visiwalk.pipeline import FIELD_RESOLUTION, LATERAL_WIDTH, WalkSettings, walk
+from visiwalk.pipeline import FIELD_RESOLUTION, WalkSettings, walk
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/garcia2013.yaml --query paper -o walk.json --plot walk.png
@@ -36,16 +40,9 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_planning_arguments(parser, seed_help="seed of the roadmap and the noise (default 0)")
-    parser.add_argument("--noise-xy", type=float, default=0.0, metavar="S",
-                        help="localisation noise, standard deviation on x and y in m (paper: 0.2)")
-    parser.add_argument("--noise-yaw", type=float, default=0.0, metavar="DEG",
-                        help="localisation noise, standard deviation on the yaw in degrees (paper: 10)")
     parser.add_argument("--no-lateral", action="store_true",
                         help="purely non-holonomic: no lateral motion near the rotation locus")
-    parser.add_argument("--lateral-width", type=float, default=LATERAL_WIDTH, metavar="W",
-                        help=f"full width of the lateral band in m (default {LATERAL_WIDTH})")
-    parser.add_argument("--speed", type=float, default=0.2, metavar="V",
-                        help="walking speed in m/s (default 0.2)")
+    add_setting_arguments(parser, WalkSettings(), "tick, i.e. with --noise-xy/--noise-yaw the 0.1 noise")
     parser.add_argument("--resolution", type=float, default=FIELD_RESOLUTION, metavar="R",
                         help=f"heading-field grid step in m (default {FIELD_RESOLUTION})")
     parser.add_argument("--solver", default=None, help="QP solver (default: the measured fastest)")
@@ -55,7 +52,7 @@ def register(subparsers) -> None:
     parser.set_defaults(handler=run)
 
 
-def settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
+def walk_settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
     """The :class:`WalkSettings` of the command line (degrees converted to radians).
 
     Raises:
@@ -63,25 +60,9 @@ def settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
             is given the option's name ``--NAME`` instead.
     """
     check_planning_arguments(args)
-    try:
-        return WalkSettings(
-            seed=args.seed,
-            roadmap_size=args.roadmap_size,
-            noise_xy=args.noise_xy,
-            noise_yaw=math.radians(args.noise_yaw),
-            lateral=not args.no_lateral,
-            lateral_width=args.lateral_width,
-            speed=args.speed,
-            resolution=args.resolution,
-            solver=args.solver,
-        )
-    except InputError as error:
-        message = str(error)
-        for name in vars(args):
-            prefix = f"walk setting {name} "
-            if message.startswith(prefix):
-                message = f"--{name.replace('_', '-')} " + message[len(prefix):]
-        raise InputError(message) from None
+    base = WalkSettings(seed=args.seed, roadmap_size=args.roadmap_size, lateral=not args.no_lateral,
+                        resolution=args.resolution, solver=args.solver)
+    return settings_from_arguments(args, base)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -90,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     for plot in (args.plot, args.plot_velocities):
         if plot:
             check_output_path(plot, (".png", ".svg", ".pdf"), "the figure")
-    settings = settings_from_arguments(args)
+    settings = walk_settings_from_arguments(args)
     world = load_map(args.map).build_geometry()
     start, goal = resolve_poses(args, world)
     with progress_bar(not args.quiet) as bars:

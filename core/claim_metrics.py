@@ -286,6 +286,15 @@ def feet_statistics(footsteps, swing_cap: float) -> dict:
 # ---------------------------------------------------------------------- all
 
 
+def swing_cap(parameters) -> float:
+    """Largest |yaw change| of one swing the orientation stage allows, rad.
+
+    Each footstep's yaw lies within ``feet_yaw_max`` of the other foot, so a
+    foot turns at most ``2 feet_yaw_max`` between two of its placements.
+    """
+    return 2.0 * float(parameters.feet_yaw_max)
+
+
 def claim_metrics(com, trunk_yaw, footsteps, *, heading_reference, locus_distance, rate_limit: float,
                   swing_cap: float) -> dict:
     """Every metric of this module for one walk, en route (see the module docstring).
@@ -295,7 +304,8 @@ def claim_metrics(com, trunk_yaw, footsteps, *, heading_reference, locus_distanc
         trunk_yaw: Rows ``[t, yaw]``.
         footsteps: Footsteps in order, the initial stance first.
         heading_reference: Rows ``[t, θ_ref]``, one per iteration.
-        locus_distance: Rows ``[t, d]`` at the CoM times.
+        locus_distance: Rows ``[t, d]`` at the CoM times, or None (the yaw
+            travel near / away from the locus is then None).
         rate_limit: Trunk yaw rate limit, rad/s.
         swing_cap: Largest swing yaw change allowed, rad.
 
@@ -306,7 +316,10 @@ def claim_metrics(com, trunk_yaw, footsteps, *, heading_reference, locus_distanc
     trunk_yaw = np.asarray(trunk_yaw, dtype=float)
     span = en_route_span(footsteps)
     episodes, rotation_yaw = stride_rotations(com, trunk_yaw, span)
-    near, away = yaw_travel_by_locus(trunk_yaw, np.asarray(locus_distance, dtype=float), span)
+    if locus_distance is None:
+        near = away = None
+    else:
+        near, away = yaw_travel_by_locus(trunk_yaw, np.asarray(locus_distance, dtype=float), span)
     metrics = {
         "stride_rotations": episodes,
         "stride_rotation_yaw_rad": rotation_yaw,

@@ -1,22 +1,32 @@
-"""The three experiments of Garcia et al. 2013, Section V (library side of ``visiwalk paper``).
+"""The three experiments of Garcia et al. 2013, Section V, and the check of the paper's claim.
 
 All three start at (0.5, 2.5), keep the landmark at (0, 0) in view and end at
 (-3, 0) on the shipped scene ``maps/examples/garcia2013.yaml``:
 
-1. no localisation noise, purely non-holonomic field (paper Fig. 1);
-2. localisation noise σ = 0.2 m and 10° on x, y, yaw, non-holonomic (Fig. 4, 5);
-3. the same noise, with lateral motion near the locus of in-place rotations
-   (Sec. IV, Fig. 6).
+1. no noise, purely non-holonomic field (paper Fig. 1);
+2. noise, non-holonomic (Fig. 4, 5);
+3. the same noise (same seeds), with lateral motion near the locus of
+   in-place rotations (Sec. IV, Fig. 6).
 
-Experiments 2 and 3 run over the same seeds (paired). :func:`run_paper` runs
-them and returns a :class:`PaperResults` (every walk's metrics, the summaries,
-the paper's claim checked, the JSON document and the Markdown table).
+The noise of 2 and 3 is a :class:`~visiwalk.pipeline.WalkSettings` (the
+*setting*): :func:`paper_settings` is the default of ``visiwalk paper``, the
+reading of the paper's text (Sec. V) that this package takes: the robot
+slides (the true CoM is pushed at every control tick, ``drift`` 1 cm) and its
+localisation is noisy (``tick`` noise σ = 0.2 m and 10° on the estimate),
+with a lateral band 4 σ = 0.8 m wide. Every other setting can be given.
+
+The claim: lateral motion (3) removes the in-place rotations and the high
+foot rotation speeds that noise causes in (2). It is judged from the paired
+comparison (:mod:`visiwalk.statistics`) of the primary metrics of
+:data:`CLAIM_METRICS` over the same seeds; metrics pinned at a limit of the
+generator in more than half of the runs are flagged and left out of the
+verdict. :func:`run_one` is the one walk of one experiment and seed: a plain
+function that a campaign engine can map over seeds.
 """
 
 from __future__ import annotations
 
 import math
-import statistics
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -25,29 +35,89 @@ from pathlib import Path
 from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
 from visiwalk.pipeline import Walk, WalkSettings, walk
+from visiwalk.statistics import PairedComparison, judge, paired_comparison, saturated, summarise
 
-#: Localisation noise of experiments 2 and 3 (paper Sec. V).
+#: Measurement (localisation) noise of experiments 2 and 3 (paper Sec. V: σ = 0.2 m and 10°).
 PAPER_NOISE_XY = 0.2
 PAPER_NOISE_YAW = math.radians(10.0)
 
-#: Differences below this are ties in the claim check (both metrics are O(1)).
-CLAIM_TOLERANCE = 1e-6
+#: Push of the true CoM per control tick (0.1 s), standard deviation, m: the "sliding".
+PAPER_DRIFT_XY = 0.01
 
-#: Metrics reported in the table, with their display names and units.
+#: The keys of the three experiments.
+NOISELESS, NONHOLONOMIC, LATERAL = "1-noiseless", "2-noise-nonholonomic", "3-noise-lateral"
+
+
+@dataclass(frozen=True)
+class ClaimMetric:
+    """A metric of the claim table.
+
+    Attributes:
+        key: Name in the walk metrics.
+        label: Display name.
+        unit: Unit ("" for counts).
+        primary: Whether the verdict rests on it.
+        cap: Name of the limit it may sit at (``"trunk_yaw_rate_max"``,
+            ``"swing_rate_cap"``) or None; a metric at its cap in more than half
+            of the runs is flagged as saturated and never judged.
+    """
+
+    key: str
+    label: str
+    unit: str = ""
+    primary: bool = False
+    cap: str | None = None
+
+
+#: The claim's metrics (lower is better for all): in-place rotations, then foot and trunk rotation speeds.
+CLAIM_METRICS = (
+    ClaimMetric("stride_rotations", "in-place rotations (stride window)", primary=True),
+    ClaimMetric("stride_rotation_yaw_rad", "yaw turned in place", "rad"),
+    ClaimMetric("swings_large", "swings turning the foot > 0.1 rad", primary=True),
+    ClaimMetric("time_yaw_rate_high_s", "time with trunk yaw rate > 0.3 rad/s", "s"),
+    ClaimMetric("yaw_rate_p95_rad_s", "trunk yaw rate p95", "rad/s", cap="trunk_yaw_rate_max"),
+    ClaimMetric("yaw_rate_p99_rad_s", "trunk yaw rate p99", "rad/s", cap="trunk_yaw_rate_max"),
+    ClaimMetric("fraction_at_yaw_rate_limit", "time at the trunk yaw rate limit", "fraction"),
+    ClaimMetric("yaw_travel_near_locus_rad", "trunk yaw travel near the locus", "rad"),
+    ClaimMetric("yaw_travel_away_rad", "trunk yaw travel away from the locus", "rad"),
+    ClaimMetric("turn_backs", "turn-backs (≥ 0.15 rad)"),
+    ClaimMetric("reference_jumps", "heading-reference jumps > 60°"),
+    ClaimMetric("mean_heading_error_rad", "mean heading error", "rad"),
+    ClaimMetric("time_heading_error_high_s", "time with heading error > 30°", "s"),
+    ClaimMetric("increment_reversals", "foot yaw increment reversals"),
+    ClaimMetric("fraction_swings_at_cap", "swings at the feet-yaw cap", "fraction"),
+    ClaimMetric("peak_foot_yaw_rate_rad_s", "peak foot yaw rate", "rad/s", cap="swing_rate_cap"),
+    ClaimMetric("in_place_rotations_en_route", "in-place rotations (instantaneous, 0.1 definition)"),
+)
+
+#: Descriptive metrics of the walks, with display names and units.
 TABLE_METRICS = (
     ("steps", "steps", ""),
     ("walking_time_s", "walking time", "s"),
     ("path_length_m", "CoM path length", "m"),
-    ("in_place_rotations", "in-place rotations", ""),
-    ("in_place_rotations_en_route", "in-place rotations en route", ""),
-    ("peak_foot_yaw_rate_rad_s", "peak foot yaw rate", "rad/s"),
-    ("mean_foot_yaw_rate_rad_s", "mean foot yaw rate", "rad/s"),
-    ("foot_yaw_travel_rad", "foot yaw travel", "rad"),
     ("final_position_error_m", "final position error", "m"),
     ("final_yaw_error_rad", "final yaw error", "rad"),
     ("landmark_in_fov_fraction", "landmark in FOV", "fraction"),
-    ("min_clearance_m", "min clearance", "m"),
+    ("softened_solves", "softened QP solves", ""),
 )
+
+#: Sentence of the claim (paper Sec. V, Fig. 4-6).
+CLAIM = ("Paper claim, lateral motion (3) removes the in-place rotations and the high foot rotation "
+         "speeds that noise causes in (2)")
+
+
+def paper_settings(**changes) -> WalkSettings:
+    """The default setting of ``visiwalk paper`` (sliding + noisy localisation), with ``changes``.
+
+    The paper "perturbed the current position of the CoM with white gaussian
+    noise" (σ = 0.2 m, 10°), motivated by sliding on the floor and a noisy
+    localisation: here the estimate gets the white noise at every control tick
+    and the true CoM is pushed by :data:`PAPER_DRIFT_XY` per tick. The band
+    is left to its default width, 4 σ = 0.8 m.
+    """
+    base = WalkSettings(noise=("tick", "drift"), noise_xy=PAPER_NOISE_XY, noise_yaw=PAPER_NOISE_YAW,
+                        drift_xy=PAPER_DRIFT_XY)
+    return replace(base, **changes)
 
 
 @dataclass(frozen=True)
@@ -67,98 +137,17 @@ class Experiment:
     noisy: bool
 
 
-def experiments() -> tuple[Experiment, ...]:
-    """The three experiments of the paper."""
-    noise = {"noise_xy": PAPER_NOISE_XY, "noise_yaw": PAPER_NOISE_YAW}
+def experiments(setting: WalkSettings | None = None) -> tuple[Experiment, ...]:
+    """The three experiments for a noise setting (default :func:`paper_settings`)."""
+    setting = paper_settings() if setting is None else setting
+    noise = setting.noise_label()
+    noiseless = replace(setting, noise=(), lateral=False)
     return (
-        Experiment("1-noiseless", "(1) no noise, non-holonomic", WalkSettings(lateral=False), False),
-        Experiment("2-noise-nonholonomic", "(2) noise 0.2 m / 10°, non-holonomic",
-                   WalkSettings(lateral=False, **noise), True),
-        Experiment("3-noise-lateral", "(3) noise 0.2 m / 10°, lateral motion near the locus",
-                   WalkSettings(lateral=True, **noise), True),
+        Experiment(NOISELESS, "(1) no noise, non-holonomic", noiseless, False),
+        Experiment(NONHOLONOMIC, f"(2) noise {noise}, non-holonomic", replace(setting, lateral=False), True),
+        Experiment(LATERAL, f"(3) noise {noise}, lateral band {setting.band_width():g} m",
+                   replace(setting, lateral=True), True),
     )
-
-
-def summarise(values: list) -> dict:
-    """Mean, standard deviation (sample, n − 1), min and max of the defined values."""
-    defined = [float(value) for value in values if value is not None]
-    if not defined:
-        return {"mean": None, "std": None, "min": None, "max": None, "count": 0}
-    return {
-        "mean": statistics.fmean(defined),
-        "std": statistics.stdev(defined) if len(defined) > 1 else 0.0,
-        "min": min(defined),
-        "max": max(defined),
-        "count": len(defined),
-    }
-
-
-def claim_check(runs: dict[str, list[dict]]) -> dict:
-    """The paper's claim: (3) has fewer in-place rotations and a lower peak foot yaw rate than (2).
-
-    In-place rotations are counted en route (the alignment turns standing at
-    the start and at the goal are the same task in both experiments).
-    """
-    nonholonomic, lateral = runs["2-noise-nonholonomic"], runs["3-noise-lateral"]
-    result = {}
-    for key in ("in_place_rotations_en_route", "peak_foot_yaw_rate_rad_s"):
-        before = summarise([run[key] for run in nonholonomic])["mean"]
-        after = summarise([run[key] for run in lateral])["mean"]
-        wins = sum(b[key] > a[key] + CLAIM_TOLERANCE for b, a in zip(nonholonomic, lateral, strict=True))
-        result[key] = {"experiment_2_mean": before, "experiment_3_mean": after,
-                       "lower_in_3": after < before - CLAIM_TOLERANCE, "seeds_where_3_is_lower": wins,
-                       "seeds": len(lateral)}
-    result["holds"] = all(item["lower_in_3"] for item in result.values())
-    travel = "foot_yaw_travel_rad"
-    result["supplementary"] = {
-        travel: {"experiment_2_mean": summarise([run[travel] for run in nonholonomic])["mean"],
-                 "experiment_3_mean": summarise([run[travel] for run in lateral])["mean"],
-                 "seeds_where_3_is_lower": sum(b[travel] > a[travel] + CLAIM_TOLERANCE
-                                               for b, a in zip(nonholonomic, lateral, strict=True))},
-    }
-    return result
-
-
-def _cell(summary: dict, unit: str, noisy: bool) -> str:
-    if summary["mean"] is None:
-        return "n/a (no obstacles)" if unit == "m" else "n/a"
-    digits = 0 if unit == "" and not noisy else 3
-    text = f"{summary['mean']:.{digits}f}"
-    if noisy:
-        text += f" ± {summary['std']:.{max(digits, 2)}f}"
-    return text
-
-
-def markdown_table(summaries: dict[str, dict], chosen: tuple[Experiment, ...], seeds: int,
-                   claim: dict) -> str:
-    """The metrics table (Markdown), one column per experiment."""
-    header = "| metric | " + " | ".join(experiment.title for experiment in chosen) + " |"
-    lines = [header, "|---|" + "---|" * len(chosen)]
-    for key, name, unit in TABLE_METRICS:
-        cells = [_cell(summaries[experiment.key][key], unit, experiment.noisy) for experiment in chosen]
-        label = f"{name} ({unit})" if unit and unit != "fraction" else name
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    rotations = claim["in_place_rotations_en_route"]
-    travel = claim["supplementary"]["foot_yaw_travel_rad"]
-    yaw_rate = claim["peak_foot_yaw_rate_rad_s"]
-    lines += [
-        "",
-        f"Noisy experiments: mean ± sample standard deviation over {seeds} seeds (the same seeds for "
-        "(2) and (3)).",
-        "",
-        "Paper claim, (3) has fewer in-place rotations and a lower peak foot yaw rate than (2): "
-        f"**{'holds' if claim['holds'] else 'does not hold'}** here "
-        f"(en-route rotations {rotations['experiment_2_mean']:.2f} → {rotations['experiment_3_mean']:.2f}, "
-        f"lower in {rotations['seeds_where_3_is_lower']}/{rotations['seeds']} seeds; "
-        f"peak foot yaw rate {yaw_rate['experiment_2_mean']:.3f} → "
-        f"{yaw_rate['experiment_3_mean']:.3f} rad/s, "
-        f"lower in {yaw_rate['seeds_where_3_is_lower']}/{yaw_rate['seeds']} seeds).",
-        "",
-        f"Supplementary: total foot yaw travel {travel['experiment_2_mean']:.3f} → "
-        f"{travel['experiment_3_mean']:.3f} rad, lower in {travel['seeds_where_3_is_lower']}/"
-        f"{yaw_rate['seeds']} seeds.",
-    ]
-    return "\n".join(lines) + "\n"
 
 
 def paper_map_path() -> Path:
@@ -166,19 +155,84 @@ def paper_map_path() -> Path:
     return Path(str(resources.files("visiwalk.maps").joinpath("examples/garcia2013.yaml")))
 
 
-def run_experiments(world: Map, seeds: int,
-                    progress: Callable[[], None] | None = None) -> dict[str, list[tuple[int, Walk]]]:
-    """Run every experiment; returns, per experiment key, the (seed, walk) pairs."""
-    query = world.query("paper")
-    walks: dict[str, list[tuple[int, Walk]]] = {}
-    for experiment in experiments():
-        walks[experiment.key] = []
-        for seed in range(seeds if experiment.noisy else 1):
-            settings = replace(experiment.settings, seed=seed)
-            walks[experiment.key].append((seed, walk(world, query.start, query.goal, settings)))
+def run_one(world: Map, experiment: Experiment, seed: int, query: str = "paper") -> Walk:
+    """One walk of one experiment with one seed (a plain function: campaigns map it over seeds)."""
+    poses = world.query(query)
+    return walk(world, poses.start, poses.goal, replace(experiment.settings, seed=seed))
+
+
+def run_experiments(world: Map, seeds: int, setting: WalkSettings | None = None,
+                    progress: Callable[[], None] | None = None,
+                    runner: Callable[[list[tuple[Experiment, int]]], list[Walk]] | None = None,
+                    ) -> dict[str, list[tuple[int, Walk]]]:
+    """Run every experiment; returns, per experiment key, the (seed, walk) pairs.
+
+    Args:
+        world: The scene (with a query ``paper``).
+        seeds: Seeds of experiments 2 and 3 (``0 .. seeds − 1``, the same for both).
+        setting: The noise setting (default :func:`paper_settings`).
+        progress: Called after each walk when walks run here.
+        runner: Runs a list of ``(experiment, seed)`` jobs and returns their walks in
+            order (e.g. on a Dask cluster with :func:`run_one`); default: one by one.
+    """
+    jobs = [(experiment, seed) for experiment in experiments(setting)
+            for seed in range(seeds if experiment.noisy else 1)]
+    if runner is None:
+        walks = []
+        for experiment, seed in jobs:
+            walks.append(run_one(world, experiment, seed))
             if progress is not None:
                 progress()
-    return walks
+    else:
+        walks = list(runner(jobs))
+    result: dict[str, list[tuple[int, Walk]]] = {}
+    for (experiment, seed), walked in zip(jobs, walks, strict=True):
+        result.setdefault(experiment.key, []).append((seed, walked))
+    return result
+
+
+def metric_caps(walked: Walk) -> dict[str, float]:
+    """The limits a claim metric may sit at, for one walk's generator parameters."""
+    from visiwalk.claim_metrics import swing_cap
+
+    parameters = walked.result.parameters
+    return {"trunk_yaw_rate_max": parameters.trunk_yaw_rate_max,
+            "swing_rate_cap": swing_cap(parameters) / parameters.step_period}
+
+
+def compare(runs: dict[str, list[dict]], caps: dict[str, float]) -> dict:
+    """Paired comparisons (2) → (3) of every claim metric, with saturation flags and the verdict.
+
+    Args:
+        runs: Per experiment key, each walk's metrics in seed order.
+        caps: The limits of :func:`metric_caps`.
+
+    Returns:
+        ``{"comparisons": {key: PairedComparison.as_dict() + "saturated"},
+        "verdict": ..., "sentence": ..., "primary": [...], "saturated": [...]}``.
+    """
+    before, after = runs[NONHOLONOMIC], runs[LATERAL]
+    comparisons: dict[str, PairedComparison] = {}
+    flags: dict[str, bool] = {}
+    for metric in CLAIM_METRICS:
+        a = [run[metric.key] for run in before]
+        b = [run[metric.key] for run in after]
+        if any(value is None for value in a + b):
+            continue
+        comparisons[metric.key] = paired_comparison(metric.key, a, b)
+        cap = caps.get(metric.cap) if metric.cap else None
+        flags[metric.key] = cap is not None and (saturated(a, cap, tolerance=0.02)
+                                                 or saturated(b, cap, tolerance=0.02))
+    primary = [comparisons[m.key] for m in CLAIM_METRICS
+               if m.primary and m.key in comparisons and not flags[m.key]]
+    units = {m.key: m.unit for m in CLAIM_METRICS if m.unit not in ("", "fraction")}
+    verdict = judge(CLAIM, primary, units)
+    return {
+        "comparisons": {key: {**c.as_dict(), "saturated": flags[key]} for key, c in comparisons.items()},
+        "primary": [c.metric for c in primary],
+        "saturated": [key for key, flag in flags.items() if flag],
+        **verdict,
+    }
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,60 +241,165 @@ class PaperResults:
 
     Attributes:
         map: The scene.
-        seeds: Noise seeds of experiments 2 and 3.
+        seeds: Seeds of experiments 2 and 3.
+        setting: The noise setting.
         walks: Per experiment key, the (seed, walk) pairs.
         runs: Per experiment key, each walk's metrics with its ``seed``.
-        summaries: Per experiment key and table metric, :func:`summarise` of the runs.
-        claim: :func:`claim_check` of the runs.
+        summaries: Per experiment key and metric, :func:`~visiwalk.statistics.summarise`.
+        claim: :func:`compare` of the runs.
     """
 
     map: Map = field(repr=False)
     seeds: int
+    setting: WalkSettings
     walks: dict = field(repr=False)
     runs: dict = field(repr=False)
     summaries: dict = field(repr=False)
     claim: dict
 
+    def experiments(self) -> tuple[Experiment, ...]:
+        """The experiments run."""
+        return experiments(self.setting)
+
     def to_json(self) -> dict:
         """The ``metrics.json`` document of ``visiwalk paper``."""
         query = self.map.query("paper")
         return {
-            "schema_version": 1,
+            "schema_version": 2,
             "scene": {"map": self.map.name, "start": list(query.start.xy), "goal": list(query.goal.xy),
                       "landmark": list(self.map.landmarks[0].position),
                       "fov_half_angle": self.map.sensor.fov_half_angle},
             "seeds": self.seeds,
-            "noise": {"sigma_xy": PAPER_NOISE_XY, "sigma_yaw": PAPER_NOISE_YAW},
+            "setting": self.setting.describe(),
             "experiments": {
-                experiment.key: {"title": experiment.title, "lateral": experiment.settings.lateral,
+                experiment.key: {"title": experiment.title, "settings": experiment.settings.describe(),
                                  "noisy": experiment.noisy, "runs": self.runs[experiment.key],
                                  "summary": self.summaries[experiment.key]}
-                for experiment in experiments()
+                for experiment in self.experiments()
             },
             "claim": self.claim,
         }
 
     def table(self) -> str:
-        """The Markdown table of ``metrics.md`` (:func:`markdown_table`)."""
-        return markdown_table(self.summaries, experiments(), self.seeds, self.claim)
+        """The Markdown tables of ``metrics.md`` (:func:`markdown_table`)."""
+        return markdown_table(self)
 
 
-def run_paper(map_or_path: Map | str | None = None, seeds: int = 20,
-              progress: Callable[[], None] | None = None) -> PaperResults:
+def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: WalkSettings | None = None,
+              progress: Callable[[], None] | None = None, runner=None) -> PaperResults:
     """Run the three experiments and check the paper's claim.
 
     Args:
         map_or_path: The scene (default the shipped ``garcia2013.yaml``); it needs
             a query named ``paper``.
-        seeds: Noise seeds of experiments 2 and 3 (the same for both).
+        seeds: Seeds of experiments 2 and 3 (the same for both).
+        setting: The noise setting (default :func:`paper_settings`).
         progress: Called after each walk (``1 + 2 * seeds`` walks).
+        runner: See :func:`run_experiments`.
 
     Returns:
         The :class:`PaperResults`.
     """
     world = as_map(paper_map_path() if map_or_path is None else map_or_path)
-    walks = run_experiments(world, seeds, progress)
+    setting = paper_settings() if setting is None else setting
+    walks = run_experiments(world, seeds, setting, progress, runner)
     runs = {key: [dict(walked.metrics, seed=seed) for seed, walked in pairs] for key, pairs in walks.items()}
-    summaries = {key: {metric: summarise([run[metric] for run in items]) for metric, _, _ in TABLE_METRICS}
+    names = [key for key, _, _ in TABLE_METRICS] + [metric.key for metric in CLAIM_METRICS]
+    summaries = {key: {name: summarise([run.get(name) for run in items]) for name in names}
                  for key, items in runs.items()}
-    return PaperResults(world, seeds, walks, runs, summaries, claim_check(runs))
+    claim = compare(runs, metric_caps(walks[NONHOLONOMIC][0][1]))
+    return PaperResults(world, seeds, setting, walks, runs, summaries, claim)
+
+
+# ---------------------------------------------------------------------- tables
+
+
+def _cell(summary: dict, unit: str, noisy: bool) -> str:
+    if summary["mean"] is None:
+        return "n/a"
+    digits = 0 if unit == "" and not noisy else (2 if unit == "" else 3)
+    text = f"{summary['mean']:.{digits}f}"
+    if noisy:
+        text += f" ± {summary['std']:.{max(digits, 2)}f}"
+    return text
+
+
+def _label(name: str, unit: str) -> str:
+    return f"{name} ({unit})" if unit and unit != "fraction" else name
+
+
+def markdown_table(results: PaperResults) -> str:
+    """The claim table (paired statistics) and the descriptive table (Markdown)."""
+    chosen = results.experiments()
+    claim = results.claim
+    setting = results.setting
+    lines = [f"Setting: noise {setting.noise_label()}, lateral band {setting.band_width():g} m, "
+             f"{results.seeds} paired seeds.", "",
+             "| claim metric | (1) no noise | (2) non-holonomic | (3) lateral | (3) better / worse / tie | "
+             "Wilcoxon p |", "|---|---|---|---|---|---|"]
+    summaries = results.summaries
+    for metric in CLAIM_METRICS:
+        comparison = claim["comparisons"].get(metric.key)
+        if comparison is None:
+            continue
+        cells = [_cell(summaries[e.key][metric.key], metric.unit, e.noisy) for e in chosen]
+        name = _label(metric.label, metric.unit)
+        if metric.primary:
+            name = f"**{name}**"
+        flag = " (saturated: at its cap in > 50 % of runs, not judged)" if comparison["saturated"] else ""
+        lines.append(f"| {name}{flag} | " + " | ".join(cells)
+                     + f" | {comparison['wins']} / {comparison['losses']} / {comparison['ties']} "
+                       f"| {comparison['p_value']:.2g} |")
+    lines += ["", "Primary metrics in bold; mean ± sample standard deviation over the seeds; "
+              "(3) better = lower on the same seed; two-sided Wilcoxon signed-rank test on the pairs.", "",
+              claim["sentence"], "",
+              "| metric | " + " | ".join(e.title for e in chosen) + " |", "|---|" + "---|" * len(chosen)]
+    for key, name, unit in TABLE_METRICS:
+        cells = [_cell(summaries[e.key][key], unit, e.noisy) for e in chosen]
+        lines.append(f"| {_label(name, unit)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------- sensitivity
+
+
+#: The settings of the sensitivity table: name → changes to :func:`paper_settings`.
+SENSITIVITY_SETTINGS: dict[str, dict] = {
+    "default: tick 0.2 m / 10° + drift 1 cm, band 0.8 m": {},
+    "0.1 noise: tick only, band 0.3 m": {"noise": ("tick",), "drift_xy": 0.0, "lateral_width": 0.3},
+    "tick only (no slide), band 0.8 m": {"noise": ("tick",), "drift_xy": 0.0},
+    "slide only (drift 1 cm), band 0.3 m": {"noise": ("drift",), "noise_xy": 0.0, "noise_yaw": 0.0},
+    "narrow band 0.3 m": {"lateral_width": 0.3},
+    "slip at landings 3 cm / 1° + tick": {"noise": ("tick", "slip"), "drift_xy": 0.0, "slip_xy": 0.03,
+                                           "slip_yaw": math.radians(1.0)},
+    "correlated localisation (ar1, τ 1 s) + drift": {"noise": ("ar1", "drift")},
+    "symmetric feet limit 0.09 rad (0.1)": {"walking": (("feet_yaw_max", 0.09),)},
+}
+
+#: Metrics shown in the sensitivity table.
+SENSITIVITY_METRICS = ("stride_rotations", "swings_large", "time_yaw_rate_high_s", "turn_backs",
+                       "fraction_swings_at_cap")
+
+
+def sensitivity(seeds: int, settings: dict[str, dict] | None = None, map_or_path=None,
+                progress: Callable[[], None] | None = None) -> list[tuple[str, PaperResults]]:
+    """Run the paper's experiments under several settings (default :data:`SENSITIVITY_SETTINGS`)."""
+    settings = SENSITIVITY_SETTINGS if settings is None else settings
+    world = as_map(paper_map_path() if map_or_path is None else map_or_path)
+    return [(name, run_paper(world, seeds, paper_settings(**changes), progress))
+            for name, changes in settings.items()]
+
+
+def sensitivity_table(rows: list[tuple[str, PaperResults]]) -> str:
+    """Markdown: per setting, (2) → (3) of the key metrics with wins/losses and p, and the verdict."""
+    labels = {metric.key: _label(metric.label, metric.unit) for metric in CLAIM_METRICS}
+    header = "| setting | " + " | ".join(labels[key] for key in SENSITIVITY_METRICS) + " | verdict |"
+    lines = [header, "|---|" + "---|" * (len(SENSITIVITY_METRICS) + 1)]
+    for name, results in rows:
+        cells = []
+        for key in SENSITIVITY_METRICS:
+            c = results.claim["comparisons"][key]
+            cells.append(f"{c['mean_before']:.2f} → {c['mean_after']:.2f} ({c['wins']}/{c['losses']}, "
+                         f"p = {c['p_value']:.2g})")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {results.claim['verdict']} |")
+    return "\n".join(lines) + "\n"

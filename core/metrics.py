@@ -40,6 +40,10 @@ Definitions:
 * ``reached``, ``subsegments_completed``, ``samples_outside_field``: the
   generator's own status (``WalkResult.metrics``), copied when present.
 
+* the metrics of the paper's claim (stride-window in-place rotations, trunk
+  yaw rate statistics, yaw travel near the locus, turn-backs, heading
+  reference jumps and error, feet swings): :mod:`visiwalk.claim_metrics`.
+
 Metrics that need an input not given (no goal, no landmark, no map) are ``None``.
 """
 
@@ -50,7 +54,9 @@ import math
 import numpy as np
 import shapely
 
+from visiwalk.claim_metrics import claim_metrics, swing_cap
 from visiwalk.maps.types import bearing, wrap_angle
+from visiwalk.pg.parameters import WalkingParameters
 
 ROTATION_RATE_MIN = 0.1
 ROTATION_RADIUS_MAX = 0.25
@@ -110,7 +116,8 @@ def peak_foot_yaw_rate(footsteps) -> float:
     return max((turn / duration for turn, duration in foot_swings(footsteps)), default=0.0)
 
 
-def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, world=None) -> dict:
+def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, world=None,
+                 locus_distance=None) -> dict:
     """All metrics of a walk (see the module docstring for the definitions).
 
     Args:
@@ -121,6 +128,8 @@ def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, wo
             of the active sub-segment at each CoM sample, ``(n, 2)``, in m.
         fov_half_angle: FOV half-angle, rad (one value, or one per CoM sample).
         world: The map, for the clearance.
+        locus_distance: Rows ``[t, d]``: distance (m) of the CoM to the locus of
+            in-place rotations at each CoM sample, for the yaw travel near it.
 
     Returns:
         A JSON-ready dict of numbers (``None`` where undefined).
@@ -149,7 +158,20 @@ def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, wo
         "iteration_p90_s": float(np.percentile(totals, 90)),
     })
     metrics.update({key: result.metrics[key] for key in GENERATOR_STATUS if key in result.metrics})
+    # a result without its generator parameters is compared with the defaults' limits
+    parameters = getattr(result, "parameters", None) or WalkingParameters()
+    metrics.update(claim_metrics(
+        com, trunk_yaw, footsteps, heading_reference=heading_reference_rows(result),
+        locus_distance=locus_distance, rate_limit=parameters.trunk_yaw_rate_max,
+        swing_cap=swing_cap(parameters)))
     return metrics
+
+
+def heading_reference_rows(result) -> np.ndarray:
+    """Rows ``[t, θ_ref]`` (s, rad): the trunk yaw target set at each MPC iteration."""
+    rows = [[record.time, getattr(record, "heading_reference", math.nan)]
+            for record in getattr(result, "iterations", ())]
+    return np.asarray(rows, dtype=float).reshape(-1, 2)
 
 
 #: Keys of the generator's status (``WalkResult.metrics``) reported with the metrics.

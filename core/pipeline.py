@@ -11,6 +11,7 @@ except :meth:`Walk.save` and :meth:`Walk.plot`, on request.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -24,7 +25,9 @@ from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.metrics import walk_metrics
-from visiwalk.pg.walk import LocalizationNoise, WalkResult, simulate
+from visiwalk.pg.noise import NoiseModel, noise_model
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.walk import WalkResult, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
 
@@ -43,16 +46,35 @@ FIELD_MARGIN = 1.0
 
 @dataclass(frozen=True)
 class WalkSettings:
-    """Options of a walk.
+    """Options of a walk: everything the result may depend on (all recorded in the walk JSON).
 
     Attributes:
-        seed: Seed of the roadmap and of the localisation noise (>= 0).
+        seed: Seed of the roadmap and of the noise streams (>= 0).
         roadmap_size: Milestones of the roadmap (built only when needed).
-        noise_xy: Standard deviation of the localisation noise on x and y, m.
-        noise_yaw: Standard deviation of the localisation noise on the yaw, rad.
+        noise: Kinds of noise combined (:mod:`visiwalk.pg.noise`): measurement
+            ``tick`` (white, every control tick: visiwalk 0.1's), ``step``
+            (redrawn at every landing), ``ar1`` (correlated, time constant
+            ``noise_time_constant``), process ``slip`` (the robot slides at
+            every landing) and ``drift`` (the true CoM is pushed every tick).
+            A kind whose levels are all zero adds nothing; all zero: no noise.
+        noise_xy: Standard deviation of the measurement noise on x and y, m.
+        noise_yaw: Standard deviation of the measurement noise on the yaw, rad.
+        noise_time_constant: Correlation time of the ``ar1`` noise, s.
+        slip_xy: Standard deviation of the slide at a landing, m.
+        slip_yaw: Standard deviation of the turn at a landing, rad.
+        drift_xy: Standard deviation of the push of the true CoM per tick, m.
+        drift_yaw: Standard deviation of the push of the trunk yaw per tick, rad.
         lateral: Use lateral motion near the locus of in-place rotations (Sec. IV).
-        lateral_width: Full width of the lateral band, m.
+        lateral_width: Full width of the lateral band, m; None: :func:`lateral_band_width`
+            of ``noise_xy`` (at least 4 σ, so that an estimate of a CoM on the locus
+            falls inside the band with 95 % probability).
         speed: Walking speed for |v*| = 1, m/s.
+        approach_radius: Distance to the final goal (m) below which the field is
+            replaced by the approach reference; 0 disables it.
+        fov_half_angle: FOV half-angle, rad; None: the map's sensor.
+        walking: Overrides of :class:`visiwalk.pg.parameters.WalkingParameters`
+            fields as ``(name, value)`` pairs (e.g. ``feet_yaw_max``,
+            ``trunk_yaw_rate_max``).
         resolution: Grid step of the heading fields, m.
         solver: QP solver of the pattern generator (None: the default).
         max_duration: Longest simulated walk, s.
@@ -63,11 +85,20 @@ class WalkSettings:
 
     seed: int = 0
     roadmap_size: int = DEFAULT_ROADMAP_SIZE
+    noise: tuple[str, ...] = ("tick",)
     noise_xy: float = 0.0
     noise_yaw: float = 0.0
+    noise_time_constant: float = 1.0
+    slip_xy: float = 0.0
+    slip_yaw: float = 0.0
+    drift_xy: float = 0.0
+    drift_yaw: float = 0.0
     lateral: bool = True
-    lateral_width: float = LATERAL_WIDTH
+    lateral_width: float | None = None
     speed: float = 0.2
+    approach_radius: float = 0.5
+    fov_half_angle: float | None = None
+    walking: tuple[tuple[str, float], ...] = ()
     resolution: float = FIELD_RESOLUTION
     solver: str | None = None
     max_duration: float = 240.0
@@ -75,13 +106,26 @@ class WalkSettings:
     def __post_init__(self) -> None:
         if self.seed < 0:
             raise InputError(f"walk setting seed must be >= 0, got {self.seed}")
-        for name, unit in (("noise_xy", "m"), ("noise_yaw", "rad")):
+        for name, unit in (("noise_xy", "m"), ("noise_yaw", "rad"), ("slip_xy", "m"), ("slip_yaw", "rad"),
+                           ("drift_xy", "m"), ("drift_yaw", "rad"), ("noise_time_constant", "s")):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"walk setting {name} must be a finite number >= 0 {unit}, got {value}")
-        if not (math.isfinite(self.lateral_width) and self.lateral_width >= 0.0):
+        try:
+            self.noise_model()
+        except InputError as error:
+            raise InputError(f"walk setting noise: {error}") from None
+        if not (self.lateral_width is None
+                or (math.isfinite(self.lateral_width) and self.lateral_width >= 0.0)):
             raise InputError(f"walk setting lateral_width must be a finite number >= 0 m, "
                              f"got {self.lateral_width}")
+        if not (math.isfinite(self.approach_radius) and self.approach_radius >= 0.0):
+            raise InputError(f"walk setting approach_radius must be a finite number >= 0 m, "
+                             f"got {self.approach_radius}")
+        if self.fov_half_angle is not None and not 0.0 < self.fov_half_angle < math.pi:
+            raise InputError(f"walk setting fov_half_angle must lie in (0, pi) rad, "
+                             f"got {self.fov_half_angle}")
+        self.walking_parameters()  # InputError for an unknown or bad generator parameter
         if not (math.isfinite(self.speed) and 0.0 < self.speed <= 1.0):
             raise InputError(f"walk setting speed must be in (0, 1] m/s, got {self.speed}")
         if not (math.isfinite(self.resolution) and self.resolution > 0.0):
@@ -91,6 +135,76 @@ class WalkSettings:
                              f"got {self.roadmap_size}")
         if not (math.isfinite(self.max_duration) and self.max_duration > 0.0):
             raise InputError(f"walk setting max_duration must be > 0 s, got {self.max_duration}")
+
+
+    def noise_model(self) -> NoiseModel | None:
+        """The :class:`visiwalk.pg.noise.NoiseModel` of these settings (None: no noise at all)."""
+        model = noise_model(self.noise, sigma_xy=self.noise_xy, sigma_yaw=self.noise_yaw,
+                            time_constant=self.noise_time_constant, slip_xy=self.slip_xy,
+                            slip_yaw=self.slip_yaw, drift_xy=self.drift_xy, drift_yaw=self.drift_yaw,
+                            seed=self.seed)
+        if model.is_noiseless:
+            return None
+        # components whose levels are all zero draw nothing that matters: leave them out
+        active = tuple(c for c in model.components if c.sigma_xy > 0.0 or c.sigma_yaw > 0.0)
+        return NoiseModel(active, self.seed)
+
+    @property
+    def noisy(self) -> bool:
+        """Whether any noise level is non-zero."""
+        return self.noise_model() is not None
+
+    def noise_label(self) -> str:
+        """Short text of the noise, e.g. ``tick 0.2 m / 10° + drift 0.01 m``, or ``none``."""
+        model = self.noise_model()
+        if model is None:
+            return "none"
+        parts = []
+        for component in model.components:
+            text = f"{component.kind} {component.sigma_xy:g} m"
+            if component.sigma_yaw:
+                text += f" / {math.degrees(component.sigma_yaw):g}°"
+            if component.kind == "ar1":
+                text += f", τ {self.noise_time_constant:g} s"
+            parts.append(text)
+        return " + ".join(parts)
+
+    def band_width(self) -> float:
+        """Full width of the lateral band, m (``lateral_width`` or its noise-based default)."""
+        return lateral_band_width(self.noise_xy) if self.lateral_width is None else self.lateral_width
+
+    def walking_parameters(self) -> WalkingParameters:
+        """The pattern generator's parameters: the defaults with ``walking`` applied."""
+        names = {f.name for f in dataclasses.fields(WalkingParameters)}
+        changes = {}
+        for name, value in self.walking:
+            if name not in names:
+                raise InputError(f"walk setting walking: unknown generator parameter {name!r}")
+            changes[name] = value
+        try:
+            return WalkingParameters(**changes)
+        except (TypeError, ValueError) as error:
+            raise InputError(f"walk setting walking: {error}") from None
+
+    def describe(self) -> dict:
+        """Every setting, JSON-ready (what the walk JSON records under ``settings``)."""
+        document = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        document["noise"] = list(self.noise)
+        document["walking"] = {name: value for name, value in self.walking}
+        document["lateral_band_width"] = self.band_width()
+        model = self.noise_model()
+        document["noise_model"] = None if model is None else model.describe()
+        return document
+
+
+def lateral_band_width(noise_xy: float) -> float:
+    """Default full width of the lateral band for a measurement noise ``noise_xy`` (m).
+
+    A CoM on the locus is estimated within ±1.96 σ of it (perpendicular to
+    the locus) with 95 % probability: the band's half width is 2 σ, its full
+    width 4 σ, and never below :data:`LATERAL_WIDTH`.
+    """
+    return max(LATERAL_WIDTH, 4.0 * noise_xy)
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,8 +283,8 @@ class Walk:
         """Short description for figures: the map, the field kind and the noise."""
         settings = self.settings
         text = f"{self.map.name}: {'lateral' if settings.lateral else 'non-holonomic'} field"
-        if settings.noise_xy or settings.noise_yaw:
-            text += f", noise {settings.noise_xy:g} m / {math.degrees(settings.noise_yaw):g}°"
+        if settings.noisy:
+            text += f", noise {settings.noise_label()}"
         return text
 
     def summary(self) -> str:
@@ -200,9 +314,14 @@ def field_extent(world: Map, subsegment, margin: float) -> tuple[float, float, f
     return (max(low[0], xmin), min(high[0], xmax), max(low[1], ymin), min(high[1], ymax))
 
 
+def fov_half_angle(world: Map, settings: WalkSettings) -> float:
+    """The FOV half-angle of a walk, rad: the setting, else the map's sensor."""
+    return world.sensor.fov_half_angle if settings.fov_half_angle is None else settings.fov_half_angle
+
+
 def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) -> tuple[HeadingField, ...]:
     """One heading field per sub-segment, goal q_s, landmark of the sub-segment."""
-    fov = FOV.symmetric(world.sensor.fov_half_angle)
+    fov = FOV.symmetric(fov_half_angle(world, settings))
     margin = FIELD_MARGIN + 3.0 * settings.noise_xy
     fields = []
     for subsegment in global_plan.subsegments:
@@ -215,7 +334,7 @@ def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) 
             landmark=world.landmark(subsegment.landmark).position,
             extent=extent,
             resolution=resolution,
-            lateral_width=settings.lateral_width if settings.lateral else 0.0,
+            lateral_width=settings.band_width() if settings.lateral else 0.0,
         ))
     return tuple(fields)
 
@@ -254,16 +373,15 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     started = time.perf_counter()
     fields = heading_fields(world, global_plan, settings)
     times["fields"] = time.perf_counter() - started
-    noise = None
-    if settings.noise_xy > 0.0 or settings.noise_yaw > 0.0:
-        noise = LocalizationNoise(settings.noise_xy, settings.noise_yaw, settings.seed)
     started = time.perf_counter()
     options = {} if settings.solver is None else {"solver": settings.solver}
     result = simulate(
         fields,
         start,
         speed=settings.speed,
-        noise=noise,
+        parameters=settings.walking_parameters(),
+        approach_radius=settings.approach_radius,
+        noise=settings.noise_model(),
         max_duration=settings.max_duration,
         progress=lambda fraction: report("walk", fraction),
         **options,
@@ -273,8 +391,23 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
     active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)
     metrics = walk_metrics(result, goal=goal, landmark_xy=landmarks[active],
-                           fov_half_angle=world.sensor.fov_half_angle, world=world)
+                           fov_half_angle=fov_half_angle(world, settings), world=world,
+                           locus_distance=locus_distance_rows(result.com, fields, active))
     return Walk(world, settings, global_plan, fields, result, metrics, active, times)
+
+
+def locus_distance_rows(com: np.ndarray, fields, active: np.ndarray) -> np.ndarray:
+    """Rows ``[t, d]``: distance (m) of each CoM sample to the rotation locus of its active field.
+
+    Outside a field's grid the nearest node's distance is used.
+    """
+    distance = np.empty(len(com))
+    for index, heading_field in enumerate(fields):
+        chosen = active == index
+        if np.any(chosen):
+            iy, ix = heading_field.nearest_index(com[chosen, 1], com[chosen, 2])
+            distance[chosen] = heading_field.locus_distance[iy, ix]
+    return np.column_stack([com[:, 0], distance])
 
 
 def _pose(value, name: str) -> Pose2D:

@@ -39,7 +39,9 @@ from importlib import resources
 
 import numpy as np
 
+from visiwalk.claim_metrics import swing_cap
 from visiwalk.maps.types import wrap_angles
+from visiwalk.metrics import heading_reference_rows
 
 #: Version of the walk layout; bump on incompatible changes.
 SCHEMA_VERSION = 1
@@ -151,6 +153,8 @@ def walk_document(walk) -> dict:
     Returns:
         A dict of plain JSON types (no NaN), valid against :func:`walk_schema`.
     """
+    from visiwalk.pipeline import locus_distance_rows
+
     result, settings = walk.result, walk.settings
     yaw = np.unwrap(result.trunk_yaw[:, 1])
     yaw_rate = np.gradient(yaw, result.trunk_yaw[:, 0]) if len(yaw) > 1 else np.zeros_like(yaw)
@@ -158,12 +162,13 @@ def walk_document(walk) -> dict:
     extra = {
         "command": "walk",
         "map": {"name": walk.map.name, "source": walk.map.source},
-        "settings": {
-            "seed": settings.seed, "roadmap_size": settings.roadmap_size, "noise_xy": settings.noise_xy,
-            "noise_yaw": settings.noise_yaw, "lateral": settings.lateral,
-            "lateral_width": settings.lateral_width, "speed": settings.speed,
-            "field_resolution": [field.resolution for field in walk.fields],
-        },
+        "settings": {**settings.describe(),
+                     "field_resolution": [field.resolution for field in walk.fields]},
+        "noise": noise_document(settings),
+        "heading_reference": _rows(heading_reference_rows(result)),
+        "locus_distance": _rows(locus_distance_rows(result.com, walk.fields, walk.active_segment)),
+        "claim_settings": {"trunk_yaw_rate_max": result.parameters.trunk_yaw_rate_max,
+                           "swing_cap_rad": swing_cap(result.parameters)},
         "start": pose_document(walk.plan.start),
         "goal": pose_document(walk.plan.goal),
         "subgoals": [pose_document(subgoal) for subgoal in walk.plan.subgoals],
@@ -177,6 +182,12 @@ def walk_document(walk) -> dict:
         "stage_times": dict(walk.stage_times),
     }
     return walk_result_to_json(result, walk.metrics, extra)
+
+
+def noise_document(settings) -> dict:
+    """The ``noise`` member of a walk document: model kinds, levels and seed (``model`` None: no noise)."""
+    model = settings.noise_model()
+    return {"label": settings.noise_label(), "model": None if model is None else model.describe()}
 
 
 def walk_schema() -> dict:

@@ -137,23 +137,6 @@ def test_walk_bad_map_file(tmp_path, capsys):
     assert not output.exists()
 
 
-def test_paper_experiments_three_seeds(tmp_path, capsys):
-    assert main(["paper", "-o", str(tmp_path), "--seeds", "3", "--quiet"]) == 0
-    metrics = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(metrics["experiments"]) == {"1-noiseless", "2-noise-nonholonomic", "3-noise-lateral"}
-    for key, experiment in metrics["experiments"].items():
-        assert len(experiment["runs"]) == (1 if key == "1-noiseless" else 3)
-        for run in experiment["runs"]:
-            assert WALK_METRICS <= set(run)
-        for metric, _, _ in TABLE_METRICS:
-            assert set(experiment["summary"][metric]) == {"mean", "std", "min", "max", "count"}
-    assert {"in_place_rotations_en_route", "peak_foot_yaw_rate_rad_s", "holds"} <= set(metrics["claim"])
-    table = (tmp_path / "metrics.md").read_text()
-    assert "in-place rotations" in table and ("**holds**" in table or "**does not hold**" in table)
-    for name in ("1-noiseless.png", "2-noise-nonholonomic.png", "3-noise-lateral-velocities.png"):
-        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
-
-
 def test_demo_writes_its_outputs(tmp_path, capsys):
     assert main(["demo", "-o", str(tmp_path / "demo"), "--quiet"]) == 0
     names = sorted(path.name for path in (tmp_path / "demo").iterdir())

@@ -1,0 +1,120 @@
+"""Section V end to end: ``visiwalk paper`` outputs, every run recomputed by an independent script."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import math
+
+import jsonschema
+import pytest
+from conftest import ROOT
+
+from visiwalk.cli.main import main
+from visiwalk.experiments import CLAIM_METRICS, LATERAL, NONHOLONOMIC, TABLE_METRICS, paper_settings
+from visiwalk.pipeline import WalkSettings
+from visiwalk.results import walk_schema
+
+
+def recompute_script():
+    spec = importlib.util.spec_from_file_location("recompute", ROOT / "benchmarks" / "recompute_section_v.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def paper_folder(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("paper")
+    assert main(["paper", "-o", str(folder), "--seeds", "3", "--quiet"]) == 0
+    return folder
+
+
+def test_paper_writes_tables_runs_and_figures(paper_folder):
+    metrics = json.loads((paper_folder / "metrics.json").read_text())
+    assert set(metrics["experiments"]) == {"1-noiseless", NONHOLONOMIC, LATERAL}
+    names = sorted(path.name for path in (paper_folder / "runs").iterdir())
+    assert names == ["1-noiseless-0.json"] + [f"{key}-{seed}.json" for key in (NONHOLONOMIC, LATERAL)
+                                              for seed in range(3)]
+    for name in ("fig1-noiseless.png", "fig4-nonholonomic.png", "fig5-velocities.png", "fig6-lateral.png"):
+        assert (paper_folder / name).read_bytes()[:4] == b"\x89PNG"
+    for key, experiment in metrics["experiments"].items():
+        for metric in [m.key for m in CLAIM_METRICS] + [k for k, _, _ in TABLE_METRICS]:
+            assert set(experiment["summary"][metric]) == {"mean", "std", "min", "max", "count"}
+    claim = metrics["claim"]
+    assert claim["verdict"] in ("holds", "partly holds", "does not hold")
+    assert "Wilcoxon p = " in claim["sentence"] and claim["primary"]
+    for comparison in claim["comparisons"].values():
+        assert 0.0 <= comparison["p_value"] <= 1.0
+        assert comparison["wins"] + comparison["losses"] + comparison["ties"] == 3
+    # the peak foot yaw rate sits at its cap (0.225 rad/s) in every run: flagged, never judged
+    assert "peak_foot_yaw_rate_rad_s" in claim["saturated"]
+    assert "peak_foot_yaw_rate_rad_s" not in claim["primary"]
+    table = (paper_folder / "metrics.md").read_text()
+    assert claim["sentence"] in table and "saturated" in table
+
+
+def test_every_run_is_a_valid_walk_recording_every_setting(paper_folder):
+    schema = walk_schema()
+    fields = {f.name for f in dataclasses.fields(WalkSettings)}
+    default = paper_settings()
+    for path in sorted((paper_folder / "runs").iterdir()):
+        document = json.loads(path.read_text())
+        jsonschema.validate(document, schema)
+        settings = document["settings"]
+        assert fields <= set(settings)
+        noisy = not path.name.startswith("1-")
+        assert settings["lateral"] == path.name.startswith("3-")
+        assert settings["lateral_band_width"] == pytest.approx(0.8)
+        if noisy:
+            assert settings["noise"] == ["tick", "drift"] and settings["drift_xy"] == default.drift_xy
+            assert settings["noise_yaw"] == pytest.approx(math.radians(10.0))
+            kinds = [c["kind"] for c in document["noise"]["model"]["components"]]
+            assert kinds == ["tick", "drift"] and document["noise"]["model"]["seed"] == settings["seed"]
+        else:
+            assert document["noise"]["model"] is None
+        assert len(document["heading_reference"]) == len(document["com"]) - 1
+        assert len(document["locus_distance"]) == len(document["com"])
+
+
+def test_recomputed_metrics_equal_the_table(paper_folder):
+    assert recompute_script().compare(paper_folder) == []
+
+
+def test_the_recomputation_can_fail(paper_folder, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(paper_folder, copy)
+    path = copy / "runs" / f"{NONHOLONOMIC}-1.json"
+    document = json.loads(path.read_text())
+    document["trunk_yaw"] = [[t, 0.0] for t, _ in document["trunk_yaw"]]  # a walk that never turns
+    path.write_text(json.dumps(document))
+    problems = recompute_script().compare(copy)
+    assert problems and all(f"{NONHOLONOMIC} seed 1 " in problem for problem in problems)
+
+
+def test_paper_settings_on_the_command_line_are_recorded(tmp_path):
+    assert main(["paper", "-o", str(tmp_path), "--seeds", "1", "--quiet", "--noise", "tick",
+                 "--lateral-width", "0.5", "--feet-yaw-max", "6", "--approach-radius", "0.4",
+                 "--fov", "40", "--speed", "0.18", "--trunk-yaw-rate-max", "0.6"]) == 0
+    document = json.loads((tmp_path / "runs" / f"{LATERAL}-0.json").read_text())
+    settings = document["settings"]
+    assert settings["noise"] == ["tick"] and settings["lateral_band_width"] == 0.5
+    assert settings["walking"] == {"feet_yaw_max": pytest.approx(math.radians(6)), "trunk_yaw_rate_max": 0.6}
+    assert document["parameters"]["feet_yaw_max"] == pytest.approx(math.radians(6))
+    assert settings["approach_radius"] == 0.4 and settings["speed"] == 0.18
+    assert settings["fov_half_angle"] == pytest.approx(math.radians(40))
+    assert document["claim_settings"]["swing_cap_rad"] == pytest.approx(2 * math.radians(6))
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--noise", "wobble"], "unknown noise kind"),
+    (["--noise-xy", "-1"], "--noise-xy"),
+    (["--walking", "no_such=1"], "unknown generator parameter"),
+    (["--fov", "200"], "--fov"),
+])
+def test_bad_settings_are_one_line_errors(arguments, message, tmp_path, capsys):
+    assert main(["paper", "-o", str(tmp_path / "out"), "--seeds", "1", "--quiet", *arguments]) == 2
+    assert message in capsys.readouterr().err
