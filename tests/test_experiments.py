@@ -39,7 +39,7 @@ def test_paper_writes_tables_runs_and_figures(paper_folder):
                                               for seed in range(3)]
     for name in ("fig1-noiseless.png", "fig4-nonholonomic.png", "fig5-velocities.png", "fig6-lateral.png"):
         assert (paper_folder / name).read_bytes()[:4] == b"\x89PNG"
-    for key, experiment in metrics["experiments"].items():
+    for experiment in metrics["experiments"].values():
         for metric in [m.key for m in CLAIM_METRICS] + [k for k, _, _ in TABLE_METRICS]:
             assert set(experiment["summary"][metric]) == {"mean", "std", "min", "max", "count"}
     claim = metrics["claim"]
