@@ -13,7 +13,7 @@ from visiwalk.output import figure_bytes, json_bytes, write_files
 
 def register(subparsers) -> None:
     """Add the ``pg`` subcommand."""
-    from visiwalk.pg.mpc import DEFAULT_SOLVER, SOLVER_OPTIONS
+    from visiwalk.pg.qp import DEFAULT_SOLVER, SOLVER_OPTIONS
 
     parser = subparsers.add_parser(
         "pg",
@@ -43,7 +43,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     """Simulate, write the JSON (and the plot), print a summary line."""
     from visiwalk.metrics import walk_metrics
-    from visiwalk.pg.walk import simulate_constant
+    from visiwalk.pg.walk import SimulationSettings, simulate_constant
     from visiwalk.results import walk_result_to_json
 
     if not all(math.isfinite(value) for value in args.vref):
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the plot")
     result = simulate_constant(tuple(args.vref), args.duration, start=start,
-                               solver=args.solver, stop=not args.no_stop)
+                               settings=SimulationSettings(solver=args.solver), stop=not args.no_stop)
     metrics = walk_metrics(result)
     document = walk_result_to_json(result, metrics, {"command": "pg", "reference": list(args.vref),
                                                      "duration": args.duration})

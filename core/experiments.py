@@ -16,7 +16,6 @@ the paper's claim checked, the JSON document and the Markdown table).
 from __future__ import annotations
 
 import math
-import statistics
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -25,6 +24,7 @@ from pathlib import Path
 from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
 from visiwalk.pipeline import Walk, WalkSettings, walk
+from visiwalk.statistics import summarise
 
 #: Localisation noise of experiments 2 and 3 (paper Sec. V).
 PAPER_NOISE_XY = 0.2
@@ -77,20 +77,6 @@ def experiments() -> tuple[Experiment, ...]:
         Experiment("3-noise-lateral", "(3) noise 0.2 m / 10°, lateral motion near the locus",
                    WalkSettings(lateral=True, **noise), True),
     )
-
-
-def summarise(values: list) -> dict:
-    """Mean, standard deviation (sample, n − 1), min and max of the defined values."""
-    defined = [float(value) for value in values if value is not None]
-    if not defined:
-        return {"mean": None, "std": None, "min": None, "max": None, "count": 0}
-    return {
-        "mean": statistics.fmean(defined),
-        "std": statistics.stdev(defined) if len(defined) > 1 else 0.0,
-        "min": min(defined),
-        "max": max(defined),
-        "count": len(defined),
-    }
 
 
 def claim_check(runs: dict[str, list[dict]]) -> dict:
@@ -190,7 +176,7 @@ class PaperResults:
         seeds: Noise seeds of experiments 2 and 3.
         walks: Per experiment key, the (seed, walk) pairs.
         runs: Per experiment key, each walk's metrics with its ``seed``.
-        summaries: Per experiment key and table metric, :func:`summarise` of the runs.
+        summaries: Per experiment key and table metric, :func:`visiwalk.statistics.summarise` of the runs.
         claim: :func:`claim_check` of the runs.
     """
 

@@ -2,7 +2,7 @@
 
     map + (start, goal) ──► planner.global_planner.plan ──► GlobalPlan
         ──► one planner.field.HeadingField per sub-segment
-        ──► pg.walk.simulate ──► WalkResult
+        ──► pg.walk.simulate ──► pg.result.WalkResult
         ──► visiwalk.metrics.walk_metrics ──► Walk
 
 Each stage consumes the previous stage's value; nothing here writes files
@@ -24,7 +24,9 @@ from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.metrics import walk_metrics
-from visiwalk.pg.walk import LocalizationNoise, WalkResult, simulate
+from visiwalk.pg.noise import LocalizationNoise
+from visiwalk.pg.result import WalkResult
+from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
 
@@ -259,15 +261,9 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
         noise = LocalizationNoise(settings.noise_xy, settings.noise_yaw, settings.seed)
     started = time.perf_counter()
     options = {} if settings.solver is None else {"solver": settings.solver}
-    result = simulate(
-        fields,
-        start,
-        speed=settings.speed,
-        noise=noise,
-        max_duration=settings.max_duration,
-        progress=lambda fraction: report("walk", fraction),
-        **options,
-    )
+    simulation = SimulationSettings(speed=settings.speed, noise=noise, max_duration=settings.max_duration,
+                                    **options)
+    result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
     times["walk"] = time.perf_counter() - started
     landmarks = np.array([field.landmark for field in fields])
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.

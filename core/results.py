@@ -101,17 +101,22 @@ def _number(value):
     return value
 
 
-def walk_result_to_json(result, metrics: dict, extra: dict | None = None) -> dict:
+def walk_result_to_json(result, metrics: dict | None = None, extra: dict | None = None) -> dict:
     """The JSON document of a walk.
 
     Args:
-        result: A :class:`visiwalk.pg.walk.WalkResult`.
-        metrics: Its metrics (:func:`visiwalk.metrics.walk_metrics`).
+        result: A :class:`visiwalk.pg.result.WalkResult`.
+        metrics: Its metrics (default :func:`visiwalk.metrics.walk_metrics` of
+            the result alone: no goal, landmark or map).
         extra: More top-level members (e.g. ``"map"``, ``"command"``).
 
     Returns:
         A dict of plain JSON types (no NaN).
     """
+    if metrics is None:
+        from visiwalk.metrics import walk_metrics
+
+        metrics = walk_metrics(result)
     footsteps = [footstep_document(step) for step in result.footsteps]
     timings = [
         {"iteration": record.iteration, "t": round(record.time, 9), "mode": record.mode,
