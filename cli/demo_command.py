@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from visiwalk.cli.folders import prepare_output_folder
+from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.map_command import map_figure, summary
 from visiwalk.cli.progress import progress_bar
 from visiwalk.experiments import paper_map_path
@@ -30,6 +30,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("-o", "--output", default="visiwalk-demo", metavar="DIR",
                         help="output folder (default: ./visiwalk-demo)")
+    add_force_argument(parser)
     parser.set_defaults(handler=run)
 
 
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     """Walk the paper scene and write the demo outputs."""
     from visiwalk.cli.walk_plot import velocity_figure, walk_figure
 
-    output = prepare_output_folder(args.output)
+    output = prepare_output_folder(args.output, force=args.force)
     world = load_map(paper_map_path()).build_geometry()
     print(summary(world))
     query = world.query("paper")

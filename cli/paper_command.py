@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from visiwalk.cli.folders import prepare_output_folder
+from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.progress import progress_bar
 from visiwalk.errors import InputError
 from visiwalk.experiments import PaperResults, experiments, run_paper
@@ -32,6 +32,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("-o", "--output", default="visiwalk-paper", metavar="DIR",
                         help="output folder (default ./visiwalk-paper)")
+    add_force_argument(parser)
     parser.add_argument("--seeds", type=int, default=20, metavar="N",
                         help="noise seeds for experiments 2 and 3 (default 20)")
     parser.set_defaults(handler=run)
@@ -41,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures and tables."""
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
-    output = prepare_output_folder(args.output)
+    output = prepare_output_folder(args.output, force=args.force)
     with progress_bar(not args.quiet) as bars:
         task = bars.add_task("paper experiments", total=1 + 2 * args.seeds)
         results = run_paper(seeds=args.seeds, progress=lambda: bars.advance(task))

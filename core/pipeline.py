@@ -11,6 +11,7 @@ except :meth:`Walk.save` and :meth:`Walk.plot`, on request.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import time
@@ -29,6 +30,8 @@ from visiwalk.pg.result import WalkResult
 from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
+
+logger = logging.getLogger(__name__)
 
 #: Default grid step of the heading fields, m.
 FIELD_RESOLUTION = 0.02
@@ -252,10 +255,12 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     report("plan", 0.0)
     global_plan = plan(world, start, goal, seed=settings.seed, roadmap_size=settings.roadmap_size)
     times["plan"] = time.perf_counter() - started
+    logger.info("stage plan: %.2f s", times["plan"])
     report("fields", 0.0)
     started = time.perf_counter()
     fields = heading_fields(world, global_plan, settings)
     times["fields"] = time.perf_counter() - started
+    logger.info("stage fields: %d heading fields, %.2f s", len(fields), times["fields"])
     noise = None
     if settings.noise_xy > 0.0 or settings.noise_yaw > 0.0:
         noise = LocalizationNoise(settings.noise_xy, settings.noise_yaw, settings.seed)
@@ -265,6 +270,8 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
                                     **options)
     result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
     times["walk"] = time.perf_counter() - started
+    logger.info("stage walk: %d MPC iterations, %d footsteps, %.2f s", len(result.com) - 1,
+                len(result.footsteps), times["walk"])
     landmarks = np.array([field.landmark for field in fields])
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
     active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)
