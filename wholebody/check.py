@@ -2,7 +2,8 @@
 
 Per sample of the walk (every CoM row, 0.1 s by default): the stance IK of
 :mod:`visiwalk.wholebody.ik` (both soles, CoM at the planned height, base
-yaw = trunk yaw), warm-started from the previous sample; then the joint-limit
+yaw = trunk yaw), warm-started from the previous sample's solution moved by
+the last change of configuration (a constant-velocity prediction); then the joint-limit
 margins of the leg joints and, when the walk names its map, the camera's view of
 the active landmark (:mod:`visiwalk.wholebody.camera`). A sample is infeasible
 when the IK does not reach the targets (residual above ``reach_tolerance``:
@@ -141,6 +142,7 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     indices = model.joint_indices
     lower, upper = model.lower, model.upper
     margins = np.zeros((n, len(joints)))
+    angles = np.zeros((n, len(joints)))
     residuals = np.zeros((n, len(TASKS)))
     iterations = np.zeros(n, dtype=int)
     status = []
@@ -148,30 +150,44 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     views = []
     camera_track = []
     q_previous = _initial_guess(model, samples.com[0], samples.trunk_yaw[0])
+    velocity = np.zeros(model.model.nv)  # configuration change over the last sample (warm-start prediction)
     for k in range(n):
         left, right = samples.left[k], samples.right[k]
         target = StanceTarget(sole_placement(*left[:3], left[3]), sole_placement(*right[:3], right[3]),
                               samples.com[k], float(samples.trunk_yaw[k]))
         tic = time.perf_counter()
-        solution = solve_stance(model, target, q_previous, settings.ik)
+        guess = pin.integrate(model.model, q_previous, velocity)
+        solution = solve_stance(model, target, guess, settings.ik)
         solve_times[k] = time.perf_counter() - tic
         residuals[k] = solution.residuals
         iterations[k] = solution.iterations
         q = solution.q
         margins[k] = np.minimum(q[indices] - lower, upper - q[indices])
+        angles[k] = q[indices]
         if solution.residual > settings.reach_tolerance:
             status.append("unreachable")
         else:
             status.append("limits" if margins[k].min() < -settings.limit_tolerance else "ok")
+            velocity = pin.difference(model.model, q_previous, q) if k > 0 else velocity
             q_previous = q
         if landmarks is not None:
-            placement = model.frame_placement(q, model.camera)
+            placement = model.data.oMf[model.camera]  # the IK's last kinematics are those of q
             axis = placement.rotation[:, 2]
             camera_track.append((*placement.translation[:2], float(np.arctan2(axis[1], axis[0]))))
             views.append(camera_model.view_of(placement.rotation, placement.translation, landmarks["xyz"][k],
                                               landmarks["horizontal"], landmarks["vertical"]))
+    reachable = np.array([item != "unreachable" for item in status])
+    velocities = _peak_velocities(samples.t[reachable], angles[reachable])
     return _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status,
-                   solve_times, views, camera_track, landmarks, model_time, time.perf_counter() - start)
+                   solve_times, views, camera_track, landmarks, model_time, time.perf_counter() - start,
+                   velocities)
+
+
+def _peak_velocities(t: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Largest |finite-difference joint rate| per joint over consecutive samples, rad/s."""
+    if len(t) < 2:
+        return np.zeros(angles.shape[1])
+    return np.max(np.abs(np.diff(angles, axis=0)) / np.diff(t)[:, None], axis=0)
 
 
 def _landmarks(world, document: dict, samples, model, settings: CheckSettings) -> dict | None:
@@ -206,7 +222,7 @@ def _landmarks(world, document: dict, samples, model, settings: CheckSettings) -
 
 
 def _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status, solve_times,
-            views, camera_track, landmarks, model_time, total_time) -> WholeBodyReport:
+            views, camera_track, landmarks, model_time, total_time, velocities) -> WholeBodyReport:
     names = [info.name for info in model.joints]
     status_array = np.array(status)
     bad = status_array != "ok"
@@ -260,6 +276,8 @@ def _report(profile, model, settings, walk_name, samples, margins, residuals, it
         timings=timings, t=samples.t, status=tuple(status), margins=margins, residuals=residuals,
         iterations=iterations, views=tuple(views), swing=samples.swing, include_rows=settings.rows,
         camera_track=np.array(camera_track).reshape(-1, 3),
+        peak_velocity={name: float(value) for name, value in zip(names, velocities, strict=True)},
+        velocity_limit={info.name: info.velocity for info in model.joints},
         landmarks=np.zeros((0, 3)) if landmarks is None else landmarks["xyz"],
         walking_values=profile.walking_values(), com_height=samples.com_height,
         lower=tuple(float(value) for value in model.lower),
