@@ -23,6 +23,7 @@ from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.types import FOV
 from visiwalk.pg.walk import LocalizationNoise, WalkResult, simulate
 from visiwalk.planner.field import HeadingField
+from visiwalk.planner.field_cache import cached_field
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, GlobalPlan, plan
 
 #: Default grid step of the heading fields, m.
@@ -120,7 +121,11 @@ def field_extent(world: Map, subsegment, margin: float) -> tuple[float, float, f
 
 
 def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) -> tuple[HeadingField, ...]:
-    """One heading field per sub-segment, goal q_s, landmark of the sub-segment."""
+    """One heading field per sub-segment, goal q_s, landmark of the sub-segment.
+
+    Fields come from :func:`visiwalk.planner.field_cache.cached_field` (memory and
+    ``$VISIWALK_CACHE_DIR/fields``): equal inputs are computed once.
+    """
     fov = FOV.symmetric(world.sensor.fov_half_angle)
     margin = FIELD_MARGIN + 3.0 * settings.noise_xy
     fields = []
@@ -128,7 +133,7 @@ def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) 
         extent = field_extent(world, subsegment, margin)
         area = (extent[1] - extent[0]) * (extent[3] - extent[2])
         resolution = max(settings.resolution, math.sqrt(area / FIELD_NODES_MAX) * 1.01)
-        fields.append(HeadingField.compute(
+        fields.append(cached_field(
             goal=subsegment.goal,
             fov=fov,
             landmark=world.landmark(subsegment.landmark).position,

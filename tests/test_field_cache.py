@@ -1,0 +1,146 @@
+"""Field cache: hits and misses, key sensitivity, corrupt files, two processes sharing a folder."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from visiwalk.maps.types import FOV, Pose2D
+from visiwalk.planner import field_cache
+from visiwalk.planner.field import HeadingField
+from visiwalk.planner.field_cache import FieldCache, FieldRequest, cached_field
+
+REQUEST = FieldRequest.make(goal=(-2.0, 0.5, 0.3), fov=FOV(math.radians(45.0)), landmark=(0.1, -0.2),
+                            extent=(-3.0, 1.0, -1.5, 2.0), resolution=0.05, lateral_width=0.3)
+GRIDS = ("x", "y", "theta", "dtheta_dx", "dtheta_dy", "derivative_valid", "v", "omega", "length",
+         "region", "side", "locus_distance", "lateral", "lateral_sign")
+
+
+def assert_same_field(first: HeadingField, second: HeadingField) -> None:
+    for name in GRIDS:
+        assert getattr(first, name).dtype == getattr(second, name).dtype, name
+        assert np.array_equal(getattr(first, name), getattr(second, name)), name
+    for name in ("goal", "landmark", "fov", "resolution", "lateral_width"):
+        assert getattr(first, name) == getattr(second, name), name
+
+
+def test_miss_then_memory_hit_then_disk_hit_in_a_new_cache(tmp_path):
+    cache = FieldCache(tmp_path)
+    first = cache.get(REQUEST)
+    assert (cache.stats.misses, cache.stats.memory_hits, cache.stats.disk_hits) == (1, 0, 0)
+    assert cache.get(REQUEST) is first
+    assert cache.stats.memory_hits == 1
+    assert [path.name for path in tmp_path.iterdir()] == [f"{REQUEST.key()}.npz"]
+    other = FieldCache(tmp_path)  # another process: empty memory, same folder
+    loaded = other.get(REQUEST)
+    assert (other.stats.misses, other.stats.disk_hits) == (0, 1)
+    assert_same_field(loaded, REQUEST.compute())
+    assert not loaded.theta.flags.writeable  # shared fields are read-only
+
+
+def test_cached_field_equals_a_fresh_computation_and_uses_the_environment_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("VISIWALK_CACHE_DIR", str(tmp_path))
+    cache = FieldCache()
+    field = cached_field(goal=(-2.0, 0.5, 0.3), fov=FOV(math.radians(45.0)), landmark=(0.1, -0.2),
+                         extent=(-3.0, 1.0, -1.5, 2.0), resolution=0.05, lateral_width=0.3, cache=cache)
+    assert_same_field(field, HeadingField.compute(goal=(-2.0, 0.5, 0.3), fov=FOV(math.radians(45.0)),
+                                                  landmark=(0.1, -0.2), extent=(-3.0, 1.0, -1.5, 2.0),
+                                                  resolution=0.05, lateral_width=0.3))
+    assert (tmp_path / "fields" / f"{REQUEST.key()}.npz").exists()
+
+
+@pytest.mark.parametrize("change", [
+    {"goal": Pose2D(-2.0 + 1e-12, 0.5, 0.3)},
+    {"goal": Pose2D(-2.0, 0.5 - 1e-12, 0.3)},
+    {"goal": Pose2D(-2.0, 0.5, 0.3 + 1e-12)},
+    {"landmark": (0.1 + 1e-12, -0.2)},
+    {"landmark": (0.1, -0.2 - 1e-12)},
+    {"fov": FOV(math.radians(45.0) + 1e-12)},
+    {"extent": (-3.0 - 1e-12, 1.0, -1.5, 2.0)},
+    {"extent": (-3.0, 1.0 + 1e-12, -1.5, 2.0)},
+    {"extent": (-3.0, 1.0, -1.5 + 1e-12, 2.0)},
+    {"extent": (-3.0, 1.0, -1.5, 2.0 - 1e-12)},
+    {"resolution": 0.05 + 1e-15},
+    {"lateral_width": 0.3 + 1e-15},
+], ids=lambda change: next(iter(change)))
+def test_key_changes_with_every_input(change):
+    assert replace(REQUEST, **change).key() != REQUEST.key()
+    assert FieldRequest.make(**{**REQUEST.__dict__, **change}).key() == replace(REQUEST, **change).key()
+
+
+def test_key_changes_with_the_code_version(monkeypatch):
+    before = REQUEST.key()
+    monkeypatch.setattr(field_cache, "_code_version", "another-version")
+    assert REQUEST.key() != before
+
+
+def test_key_does_not_depend_on_the_argument_types():
+    same = FieldRequest.make(goal=[-2, 0.5, 0.3], fov=FOV(math.radians(45.0)), landmark=np.array([0.1, -0.2]),
+                             extent=[-3, 1, -1.5, 2], resolution=0.05, lateral_width=0.3)
+    assert same.key() == REQUEST.key()
+
+
+@pytest.mark.parametrize("content", [b"", b"garbage", b"PK\x03\x04 truncated zip"])
+def test_a_corrupt_file_is_ignored_recomputed_and_replaced(tmp_path, content):
+    path = FieldCache(tmp_path).path(REQUEST)
+    path.write_bytes(content)
+    cache = FieldCache(tmp_path)
+    field = cache.get(REQUEST)
+    assert (cache.stats.corrupt, cache.stats.misses, cache.stats.disk_hits) == (1, 1, 0)
+    assert_same_field(field, REQUEST.compute())
+    fresh = FieldCache(tmp_path)
+    fresh.get(REQUEST)
+    assert fresh.stats.disk_hits == 1  # the file was rewritten whole
+
+
+def test_a_file_of_other_inputs_under_the_key_is_ignored(tmp_path):
+    other = replace(REQUEST, lateral_width=0.5)
+    FieldCache(tmp_path).get(other)
+    os.replace(FieldCache(tmp_path).path(other), FieldCache(tmp_path).path(REQUEST))
+    cache = FieldCache(tmp_path)
+    field = cache.get(REQUEST)
+    assert cache.stats.corrupt == 1 and field.lateral_width == 0.3
+
+
+def test_memory_limit_evicts_the_least_recently_used(tmp_path):
+    size = sum(getattr(REQUEST.compute(), name).nbytes for name in GRIDS)
+    cache = FieldCache(tmp_path, disk=False, memory_limit=2 * size + 1)
+    requests = [replace(REQUEST, lateral_width=width) for width in (0.1, 0.2, 0.3)]
+    for request in requests:
+        cache.get(request)
+    cache.get(requests[0])  # evicted by the third
+    assert cache.stats.misses == 4 and cache.stats.memory_hits == 0
+    cache.get(requests[2])
+    assert cache.stats.memory_hits == 1
+    assert list(tmp_path.iterdir()) == []  # disk=False writes nothing
+
+
+def _worker(directory: str, queue) -> None:
+    cache = FieldCache(directory)
+    field = cache.get(REQUEST)
+    queue.put((cache.stats.misses + cache.stats.disk_hits, float(np.nansum(field.length)),
+               int(field.lateral.sum())))
+
+
+def test_two_processes_share_one_folder(tmp_path):
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    workers = [context.Process(target=_worker, args=(str(tmp_path), queue)) for _ in range(2)]
+    for worker in workers:
+        worker.start()
+    results = [queue.get(timeout=120) for _ in workers]
+    for worker in workers:
+        worker.join(timeout=60)
+        assert worker.exitcode == 0
+    field = REQUEST.compute()
+    expected = (1, float(np.nansum(field.length)), int(field.lateral.sum()))
+    assert results == [expected, expected]
+    assert sorted(path.name for path in tmp_path.iterdir()) == [f"{REQUEST.key()}.npz"]  # no temp left
+    cache = FieldCache(tmp_path)
+    assert_same_field(cache.get(REQUEST), field)
+    assert cache.stats.disk_hits == 1
