@@ -9,8 +9,17 @@ that lie entirely inside *one* ``F_l``:
     edge (a, b) valid  ⇔  ∃ l : [a, b] ⊂ F_l
 
 checked **exactly** (one shapely ``covers`` test of the segment against the
-polygon per landmark, no discretisation) by a Python ``MotionValidator``.
-For every edge the roadmap records the set of landmarks it is valid for.
+polygon per landmark, no discretisation). For every edge the roadmap records
+the set of landmarks it is valid for.
+
+Edge checks are vectorised outside OMPL: PRM tries to connect each new
+milestone to its k nearest earlier milestones whatever the answers are, so
+OMPL is asked to accept every motion in C++ (an all-valid state checker, no
+Python callback per edge) and the candidate edges it returns are checked
+afterwards in one shapely pass; invalid ones are dropped and the vertices
+numbered as OMPL numbers them, which reproduces the graph of an exact
+per-edge ``MotionValidator`` bit for bit (components are recomputed with
+scipy, the same partition).
 
 Reproducibility: OMPL's global seed is set first (``ou.RNG.setSeed``), but
 OMPL lets a process seed itself only once, so the milestones themselves come
@@ -69,11 +78,11 @@ class Roadmap:
         edge_lengths: ``(m,)`` Euclidean edge lengths, m.
         edge_landmarks: ``(m, k)`` bool, ``[e, l]`` True iff edge e lies in ``F_l``.
         vertex_landmarks: ``(n, k)`` bool, ``[v, l]`` True iff vertex v lies in ``F_l``.
-        components: ``(n,)`` connected-component tag of each vertex (OMPL's
-            disjoint sets; connectivity ignoring landmark switches).
+        components: ``(n,)`` connected-component label of each vertex
+            (connectivity ignoring landmark switches).
         seed: Seed the roadmap was built with.
         build_time: Wall time of construction, s.
-        checked_motions: Number of candidate edges the motion validator tested.
+        checked_motions: Number of candidate edges checked (PRM's connection attempts).
         milestones: PRM's milestone count. OMPL 2.0.1's ``PlannerData`` omits
             milestones without any edge, so ``size`` may be smaller; an
             edge-less milestone cannot lie on any path.
@@ -232,22 +241,13 @@ def build_roadmap(
     space.setBounds(box)
     information = ob.SpaceInformation(space)
     errors: list[BaseException] = []
-
-    def state_valid(state) -> bool:
-        try:
-            x, y = state[0], state[1]
-            return any(bool(shapely.contains_xy(free, x, y)) for free in free_spaces)
-        except BaseException as error:  # an exception escaping aborts OMPL
-            errors.append(error)
-            return False
-
-    information.setStateValidityChecker(state_valid)
-    point_masks = np.column_stack(
-        [shapely.contains_xy(free, points[:, 0], points[:, 1]) for free in free_spaces]
-    )
-    masks = {(float(x), float(y)): row for (x, y), row in zip(points, point_masks, strict=True)}
-    validator = _SegmentValidator(information, free_spaces, errors, masks)
-    information.setMotionValidator(validator)
+    # Every motion OMPL asks about is accepted in C++ (all-valid checker, one step per
+    # motion): PRM's candidate edges do not depend on the answers (each new milestone
+    # tries its k nearest earlier ones, and the neighbour structure holds every
+    # milestone), so they are checked afterwards in one vectorised shapely pass and
+    # the invalid ones dropped, which gives the graph a per-edge check would have built.
+    information.setStateValidityChecker(ob.AllValidStateValidityChecker(information))
+    information.setStateValidityCheckingResolution(0.999)
     supplier = _SampleSupplier(points)
     samplers: list = []
 
@@ -273,35 +273,32 @@ def build_roadmap(
     data = ob.PlannerData(information)
     planner.getPlannerData(data)
     data.decoupleFromPlanner()
-    vertex_count = data.numVertices()
-    vertices = np.empty((vertex_count, 2))
-    components = np.empty(vertex_count, dtype=np.int64)
-    pairs: list[tuple[int, int]] = []
-    for index in range(vertex_count):
-        vertex = data.getVertex(index)
-        state = vertex.getState()
-        vertices[index, 0] = state[0]
-        vertices[index, 1] = state[1]
-        components[index] = vertex.getTag()
-        pairs.extend((index, other) for other in data.getEdges(index) if other > index)
-    checked = validator.checked
     milestone_count = planner.milestoneCount()
-    edges = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+    candidate_count = data.numVertices()
+    positions = np.empty((candidate_count, 2))
+    pairs: list[tuple[int, int]] = []
+    for index in range(candidate_count):
+        state = data.getVertex(index).getState()
+        positions[index, 0] = state[0]
+        positions[index, 1] = state[1]
+        pairs.extend((index, other) for other in data.getEdges(index) if other > index)
+    candidates = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+    vertices, edges, vertex_landmarks, edge_landmarks = _valid_graph(
+        points, positions, candidates, free_spaces)
+    _, components = csgraph.connected_components(
+        sparse.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])),
+                          shape=(len(vertices), len(vertices))), directed=False)
     edge_lengths = np.hypot(*(vertices[edges[:, 1]] - vertices[edges[:, 0]]).T)
-    vertex_landmarks = np.column_stack(
-        [shapely.contains_xy(free, vertices[:, 0], vertices[:, 1]) for free in free_spaces]
-    ).reshape(vertex_count, landmark_count)
-    edge_landmarks = _edge_landmark_masks(vertices, edges, vertex_landmarks, free_spaces)
     return Roadmap(
         vertices=vertices,
         edges=edges,
         edge_lengths=edge_lengths,
         edge_landmarks=edge_landmarks,
         vertex_landmarks=vertex_landmarks,
-        components=components,
+        components=components.astype(np.int64),
         seed=int(seed),
         build_time=time.perf_counter() - started,
-        checked_motions=int(checked),
+        checked_motions=int(len(candidates)),
         milestones=int(milestone_count),
     )
 
@@ -518,20 +515,55 @@ def _links(roadmap, point, candidates, free_spaces, landmarks) -> Attachment:
     )
 
 
+def _valid_graph(points, positions, candidates, free_spaces):
+    """The PRM graph a per-edge exact check would have built, from PRM's candidate edges.
+
+    ``points`` are the milestones in insertion order, ``positions`` the
+    vertices of OMPL's planner data and ``candidates`` its edges (``i < j``).
+    Keeps the candidates that lie in some ``F_l`` (vectorised ``covers``) and
+    numbers the vertices as OMPL's planner data does (first appearance over
+    the kept edges in insertion order: milestone by milestone, each one's
+    neighbours by increasing distance, older end first), so the result equals
+    the one of the former per-edge Python validator.
+
+    Returns:
+        ``(vertices, edges, vertex_landmarks, edge_landmarks)``.
+    """
+    landmark_count = len(free_spaces)
+    order = {(float(x), float(y)): index for index, (x, y) in enumerate(points)}
+    milestone = np.array([order[(float(x), float(y))] for x, y in positions], dtype=np.int64)
+    landmarks_at = np.column_stack(
+        [shapely.contains_xy(free, positions[:, 0], positions[:, 1]) for free in free_spaces]
+    ).reshape(len(positions), landmark_count)
+    masks = _edge_landmark_masks(positions, candidates, landmarks_at, free_spaces)
+    valid = masks.any(axis=1)
+    kept, masks = candidates[valid], masks[valid]
+    older = np.where(milestone[kept[:, 0]] < milestone[kept[:, 1]], kept[:, 0], kept[:, 1])
+    newer = np.where(older == kept[:, 0], kept[:, 1], kept[:, 0])
+    distance = np.hypot(*(positions[kept[:, 1]] - positions[kept[:, 0]]).T)
+    sequence = np.lexsort((distance, milestone[newer]))
+    appearance = np.column_stack([older[sequence], newer[sequence]]).ravel()
+    _, first = np.unique(appearance, return_index=True)
+    used = appearance[np.sort(first)]
+    renumber = np.full(len(positions), -1, dtype=np.int64)
+    renumber[used] = np.arange(len(used))
+    edges = np.sort(renumber[kept], axis=1)
+    edge_order = np.lexsort((edges[:, 1], edges[:, 0]))
+    return (positions[used], edges[edge_order].reshape(-1, 2), landmarks_at[used],
+            masks[edge_order].reshape(-1, landmark_count))
+
+
 def _edge_landmark_masks(vertices, edges, vertex_landmarks, free_spaces) -> np.ndarray:
     masks = np.zeros((len(edges), len(free_spaces)), dtype=bool)
     if len(edges) == 0:
         return masks
+    segments = shapely.linestrings(np.stack([vertices[edges[:, 0]], vertices[edges[:, 1]]], axis=1))
     for landmark, free in enumerate(free_spaces):
         candidates = np.flatnonzero(
             vertex_landmarks[edges[:, 0], landmark] & vertex_landmarks[edges[:, 1], landmark]
         )
-        if len(candidates) == 0:
-            continue
-        segments = shapely.linestrings(
-            np.stack([vertices[edges[candidates, 0]], vertices[edges[candidates, 1]]], axis=1)
-        )
-        masks[candidates, landmark] = shapely.covers(free, segments)
+        if len(candidates):
+            masks[candidates, landmark] = shapely.covers(free, segments[candidates])
     return masks
 
 
@@ -596,52 +628,6 @@ def _make_list_sampler():
             return self.sample(state)
 
     return ListSampler
-
-
-@functools.cache
-def _make_segment_validator():
-    from ompl import base as ob
-
-    class SegmentValidator(ob.MotionValidator):
-        """Exact motion check: the segment lies inside ``F_l`` for some l."""
-
-        def __init__(self, information, free_spaces: list, errors: list, masks: dict) -> None:
-            super().__init__(information)
-            self.free_spaces = free_spaces
-            self.errors = errors
-            self.masks = masks
-            self.checked = 0
-
-        def checkMotion(self, first, second) -> bool:
-            self.checked += 1
-            try:
-                a, b = (first[0], first[1]), (second[0], second[1])
-                common = self._mask(a) & self._mask(b)
-                if not common.any():
-                    return False
-                segment = shapely.linestrings([a, b])
-                return any(
-                    bool(self.free_spaces[landmark].covers(segment))
-                    for landmark in np.flatnonzero(common)
-                )
-            except BaseException as error:  # an exception escaping aborts OMPL
-                self.errors.append(error)
-                return False
-
-        def _mask(self, point: tuple[float, float]) -> np.ndarray:
-            mask = self.masks.get(point)
-            if mask is None:
-                mask = np.array(
-                    [bool(shapely.contains_xy(free, *point)) for free in self.free_spaces]
-                )
-                self.masks[point] = mask
-            return mask
-
-    return SegmentValidator
-
-
-def _SegmentValidator(information, free_spaces, errors, masks):  # noqa: N802
-    return _make_segment_validator()(information, free_spaces, errors, masks)
 
 
 def _ListSampler(information, supplier, errors):  # noqa: N802

@@ -58,6 +58,46 @@ def assert_edges_exact(world, built) -> None:
         assert distance.min() >= max(spec.range_min, radius) - 1e-9
 
 
+@pytest.mark.parametrize(("name", "milestones", "seed"), [("office", 400, 2), ("garcia2013", 250, 5)])
+def test_graph_equals_prm_with_an_exact_per_edge_check(name, milestones, seed):
+    """Oracle: PRM's rule written out (each milestone, in sampling order, tries its k nearest
+    earlier milestones; an edge exists iff the segment lies in some F_l), brute force."""
+    world = load_map(EXAMPLES / f"{name}.yaml").build_geometry()
+    spaces = free_spaces(world)
+    built = roadmaps.build_roadmap(spaces, world.bounds, milestones, seed=seed, neighbors=6)
+    for space in spaces:
+        shapely.prepare(space)
+    points = roadmaps.sample_free_points(spaces, world.bounds, milestones + roadmaps.SPARE_SAMPLES,
+                                         np.random.default_rng(seed))[:built.milestones]
+    expected = set()
+    tried = 0
+    for index in range(1, len(points)):
+        distance = np.hypot(*(points[:index] - points[index]).T)
+        for other in np.argsort(distance, kind="stable")[:6]:
+            tried += 1
+            segment = shapely.LineString([points[other], points[index]])
+            if any(space.covers(segment) for space in spaces):
+                expected.add(frozenset({tuple(points[other]), tuple(points[index])}))
+    found = {frozenset({tuple(built.vertices[i]), tuple(built.vertices[j])}) for i, j in built.edges}
+    assert found == expected
+    assert built.checked_motions == tried
+    assert len(expected) > 3 * milestones  # the oracle is not vacuous
+    # Vertices without edges are not kept; the components are the graph's.
+    assert {tuple(point) for pair in expected for point in pair} == {tuple(v) for v in built.vertices}
+    parent = list(range(built.size))
+
+    def root(vertex):
+        while parent[vertex] != vertex:
+            vertex = parent[vertex]
+        return vertex
+
+    for i, j in built.edges:
+        parent[root(i)] = root(j)
+    roots = np.array([root(vertex) for vertex in range(built.size)])
+    pairs = {(int(a), int(b)) for a, b in zip(roots, built.components, strict=True)}
+    assert len(pairs) == len(set(roots.tolist())) == len(set(built.components.tolist()))
+
+
 def test_every_edge_lies_in_the_free_space_of_its_landmarks(office):
     built = roadmaps.build_roadmap(free_spaces(office), office.bounds, 300, seed=1)
     assert len(built.edges) > 300
