@@ -15,9 +15,7 @@ from hypothesis import settings as hypothesis_settings
 from hypothesis import strategies as st
 
 from visiwalk.cli.main import main
-from visiwalk.cli.walk_json import walk_result_to_json
 from visiwalk.errors import InputError, WholeBodyError
-from visiwalk.pg.walk import simulate_constant
 from visiwalk.wholebody import check_walk, load_profile, report_schema, robot_data
 from visiwalk.wholebody.camera import default_vertical_half_angle, view_of
 from visiwalk.wholebody.check import CheckSettings
@@ -30,16 +28,24 @@ needs_talos = pytest.mark.skipif(
     reason="example-robot-data is not installed (pip install 'visiwalk[robots]')")
 
 
-@pytest.fixture(scope="module")
-def straight_walk() -> dict:
-    """A 3 s MPC walk forward with a slight turn (HRP-2 parameters)."""
-    return walk_result_to_json(simulate_constant((0.2, 0.0, 0.1), 3.0))
+def pg_walk(tmp_path_factory, vx: float, wz: float, duration: float) -> dict:
+    """An MPC walk at a constant reference (HRP-2 parameters), through ``visiwalk pg``."""
+    path = tmp_path_factory.mktemp("walks") / "walk.json"
+    assert main(["--quiet", "pg", "--vref", str(vx), "0", str(wz), "--duration", str(duration),
+                 "-o", str(path)]) == 0
+    return json.loads(path.read_text())
 
 
 @pytest.fixture(scope="module")
-def turning_walk() -> dict:
+def straight_walk(tmp_path_factory) -> dict:
+    """A 3 s walk forward with a slight turn."""
+    return pg_walk(tmp_path_factory, 0.2, 0.1, 3.0)
+
+
+@pytest.fixture(scope="module")
+def turning_walk(tmp_path_factory) -> dict:
     """A walk turning on the spot at 0.4 rad/s (rides the pattern generator's hip window)."""
-    return walk_result_to_json(simulate_constant((0.1, 0.0, 0.4), 4.0))
+    return pg_walk(tmp_path_factory, 0.1, 0.4, 4.0)
 
 
 # ---------------------------------------------------------------- profiles
@@ -271,3 +277,33 @@ def test_check_command_exit_codes(tmp_path, straight_walk, capsys):
     assert not (tmp_path / "x.json").exists()
     assert main(["--quiet", "check", str(walk_file), "--robot", "nobody",
                  "-o", str(tmp_path / "y.json")]) == 2
+
+
+# ---------------------------------------------------------------- maps
+def test_map_robot_profile_fills_the_values_the_map_does_not_give(tmp_path):
+    from visiwalk.maps import load_map
+    from visiwalk.wholebody import resolve_robot
+
+    path = tmp_path / "map.yaml"
+    path.write_text(json.dumps({
+        "schema_version": 1, "bounds": [0, 0, 5, 5], "obstacles": [],
+        "robot": {"profile": "biped", "com_height": 0.7, "radius": 0.35},
+        "sensor": {"fov_half_angle_deg": 45, "fov_vertical_half_angle_deg": 30},
+        "landmarks": [{"name": "L", "position": [1, 1], "height": 1.2}]}))
+    world = load_map(path)
+    assert world.robot.profile == "biped" and world.landmarks[0].height == 1.2
+    assert world.sensor.fov_vertical_half_angle == pytest.approx(math.radians(30))
+    spec = resolve_robot(world.robot)
+    assert spec.com_height == 0.7 and spec.radius == 0.35
+    assert spec.hip_yaw_min == pytest.approx(math.radians(-30)) and spec.profile == "biped"
+    assert resolve_robot(load_map(path).robot) == spec
+
+
+@needs_talos
+def test_talos_profile_spec_has_talos_hips():
+    from visiwalk.maps.model import RobotSpec
+    from visiwalk.wholebody import resolve_robot
+
+    spec = resolve_robot(RobotSpec(profile="talos", radius=0.4, explicit=("profile", "radius")))
+    assert spec.hip_yaw_min == pytest.approx(-0.349065850399) and spec.radius == 0.4
+    assert spec.foot_separation == pytest.approx(0.17, abs=1e-3)
