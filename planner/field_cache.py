@@ -171,8 +171,11 @@ class FieldCache:
             if field is not None:
                 self._memory.move_to_end(key)
                 self.stats.memory_hits += 1
+                _log_hit(field, "memory")
                 return field
         field = self._read(request, key) if self.disk else None
+        if field is not None:
+            _log_hit(field, "disk")
         if field is None:
             field = _read_only(request.compute())
             self.stats.misses += 1
@@ -230,6 +233,11 @@ class FieldCache:
                 raise
         except OSError as error:  # a read-only or full disk must not fail the walk
             logger.warning("cannot write the field cache in %s (%s)", directory, error)
+
+
+def _log_hit(field: HeadingField, where: str) -> None:
+    logger.info("heading field: goal (%.3f, %.3f), %d x %d nodes at %.3f m, from the %s cache",
+                field.goal.x, field.goal.y, field.x.size, field.y.size, field.resolution, where)
 
 
 def _read_only(field: HeadingField) -> HeadingField:
