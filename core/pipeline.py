@@ -29,6 +29,7 @@ from visiwalk.pg.noise import LocalizationNoise
 from visiwalk.pg.result import WalkResult
 from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
+from visiwalk.planner.field_cache import cached_field
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
 
 logger = logging.getLogger(__name__)
@@ -206,7 +207,11 @@ def field_extent(world: Map, subsegment, margin: float) -> tuple[float, float, f
 
 
 def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) -> tuple[HeadingField, ...]:
-    """One heading field per sub-segment, goal q_s, landmark of the sub-segment."""
+    """One heading field per sub-segment, goal q_s, landmark of the sub-segment.
+
+    Fields come from :func:`visiwalk.planner.field_cache.cached_field` (memory and
+    ``$VISIWALK_CACHE_DIR/fields``): equal inputs are computed once.
+    """
     fov = FOV.symmetric(world.sensor.fov_half_angle)
     margin = FIELD_MARGIN + 3.0 * settings.noise_xy
     fields = []
@@ -214,7 +219,7 @@ def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) 
         extent = field_extent(world, subsegment, margin)
         area = (extent[1] - extent[0]) * (extent[3] - extent[2])
         resolution = max(settings.resolution, math.sqrt(area / FIELD_NODES_MAX) * 1.01)
-        fields.append(HeadingField.compute(
+        fields.append(cached_field(
             goal=subsegment.goal,
             fov=fov,
             landmark=world.landmark(subsegment.landmark).position,
