@@ -19,7 +19,7 @@ import argparse
 import numpy as np
 
 from visiwalk.cli.common import add_setting_arguments, settings_from_arguments
-from visiwalk.cli.folders import prepare_output_folder
+from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.progress import progress_bar
 from visiwalk.errors import InputError
 from visiwalk.experiments import (
@@ -40,7 +40,7 @@ def register(subparsers) -> None:
     """Add the ``paper`` subcommand."""
     parser = subparsers.add_parser(
         "paper",
-        help="reproduce the three experiments of Garcia et al. 2013, Section V, and judge the claim",
+        help="reproduce the three experiments of Garcia et al. 2013, Section V",
         description=(
             "Run the paper's experiments on the shipped scene (start (0.5, 2.5), landmark (0, 0), "
             "goal (-3, 0)): (1) no noise, (2) noise, non-holonomic, (3) the same noise and seeds with "
@@ -55,6 +55,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("-o", "--output", default="visiwalk-paper", metavar="DIR",
                         help="output folder (default ./visiwalk-paper)")
+    add_force_argument(parser)
     parser.add_argument("--seeds", type=int, default=20, metavar="N",
                         help="noise seeds for experiments 2 and 3 (default 20)")
     parser.add_argument("--sensitivity", action="store_true",
@@ -68,8 +69,8 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
     setting = settings_from_arguments(args, paper_settings())
-    output = prepare_output_folder(args.output)
-    prepare_output_folder(str(output / "runs"))
+    output = prepare_output_folder(args.output, force=args.force)
+    prepare_output_folder(str(output / "runs"), force=True)
     walks_total = (1 + 2 * args.seeds) * (1 + (len(SENSITIVITY_SETTINGS) if args.sensitivity else 0))
     with progress_bar(not args.quiet) as bars:
         task = bars.add_task("paper experiments", total=walks_total)

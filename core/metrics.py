@@ -30,15 +30,13 @@ Definitions:
   footsteps to the goal; ``final_com_error_m``: from the last CoM sample.
 * ``final_yaw_error_rad``: |wrap(mean yaw of the last two footsteps − goal yaw)|.
 * ``landmark_in_fov_fraction``: fraction of CoM samples at which the bearing
-  of the landmark from the trunk heading is within the FOV half-angle;
-  ``max_abs_bearing_rad``: the largest |bearing| over the samples.
+  of the landmark from the trunk heading is within the FOV half-angle.
 * ``min_clearance_m``: smallest distance between a sole rectangle and an
   obstacle (``None`` on a map without obstacles).
-* ``softened_solves``: QP solves (orientation and position) that needed
-  softened constraints; ``iteration_median_s``, ``iteration_p90_s``: wall time
-  of one MPC iteration, median and 90th percentile.
-* ``reached``, ``subsegments_completed``, ``samples_outside_field``: the
-  generator's own status (``WalkResult.metrics``), copied when present.
+* ``reached``, ``subsegments_completed``, ``samples_outside_field``,
+  ``softened_solves``, ``iteration_median_s``, ``iteration_p90_s``,
+  ``max_abs_bearing_rad``: the facts only the generator knows, copied from
+  ``WalkResult.stats`` (:class:`visiwalk.pg.result.WalkStats`).
 
 * the metrics of the paper's claim (stride-window in-place rotations, trunk
   yaw rate statistics, yaw travel near the locus, turn-backs, heading
@@ -121,8 +119,8 @@ def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, wo
     """All metrics of a walk (see the module docstring for the definitions).
 
     Args:
-        result: A :class:`visiwalk.pg.walk.WalkResult` (footsteps, ``com`` and
-            ``trunk_yaw`` rows, per-iteration records, generator status).
+        result: A :class:`visiwalk.pg.result.WalkResult` (footsteps, ``com`` and
+            ``trunk_yaw`` rows, the generator's ``stats``).
         goal: Final goal pose (:class:`~visiwalk.maps.types.Pose2D`).
         landmark_xy: The landmark to keep in view, ``(2,)``, or the landmark
             of the active sub-segment at each CoM sample, ``(n, 2)``, in m.
@@ -150,14 +148,7 @@ def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, wo
         poses = np.array([[step.pose.x, step.pose.y, step.pose.yaw] for step in footsteps])
         clearance = float(np.min(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses))))
     metrics["min_clearance_m"] = clearance
-    totals = np.array([record.total_time for record in result.iterations] or [0.0])
-    metrics.update({
-        "softened_solves": int(sum(record.orientation.softened + record.position.softened
-                                   for record in result.iterations)),
-        "iteration_median_s": float(np.median(totals)),
-        "iteration_p90_s": float(np.percentile(totals, 90)),
-    })
-    metrics.update({key: result.metrics[key] for key in GENERATOR_STATUS if key in result.metrics})
+    metrics.update(result.stats.as_dict())
     # a result without its generator parameters is compared with the defaults' limits
     parameters = getattr(result, "parameters", None) or WalkingParameters()
     metrics.update(claim_metrics(
@@ -172,10 +163,6 @@ def heading_reference_rows(result) -> np.ndarray:
     rows = [[record.time, getattr(record, "heading_reference", math.nan)]
             for record in getattr(result, "iterations", ())]
     return np.asarray(rows, dtype=float).reshape(-1, 2)
-
-
-#: Keys of the generator's status (``WalkResult.metrics``) reported with the metrics.
-GENERATOR_STATUS = ("reached", "subsegments_completed", "samples_outside_field")
 
 
 def _turning_metrics(footsteps: list, com: np.ndarray, trunk_yaw: np.ndarray) -> dict:
@@ -212,10 +199,8 @@ def _goal_metrics(footsteps: list, com: np.ndarray, goal) -> dict:
 
 def _view_metrics(com: np.ndarray, trunk_yaw: np.ndarray, landmark_xy, fov_half_angle) -> dict:
     if landmark_xy is None or fov_half_angle is None:
-        return {"landmark_in_fov_fraction": None, "max_abs_bearing_rad": None}
+        return {"landmark_in_fov_fraction": None}
     landmark = np.broadcast_to(np.asarray(landmark_xy, dtype=float), (len(com), 2))
     alpha = np.abs(bearing(com[:, 1:3], trunk_yaw[:, 1], landmark))
-    return {
-        "landmark_in_fov_fraction": float(np.mean(alpha <= np.asarray(fov_half_angle, dtype=float) + 1e-9)),
-        "max_abs_bearing_rad": float(np.max(alpha)),
-    }
+    inside = alpha <= np.asarray(fov_half_angle, dtype=float) + 1e-9
+    return {"landmark_in_fov_fraction": float(np.mean(inside))}

@@ -2,7 +2,7 @@
 
     map + (start, goal) ──► planner.global_planner.plan ──► GlobalPlan
         ──► one planner.field.HeadingField per sub-segment
-        ──► pg.walk.simulate ──► WalkResult
+        ──► pg.walk.simulate ──► pg.result.WalkResult
         ──► visiwalk.metrics.walk_metrics ──► Walk
 
 Each stage consumes the previous stage's value; nothing here writes files
@@ -12,6 +12,7 @@ except :meth:`Walk.save` and :meth:`Walk.plot`, on request.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import os
 import time
@@ -27,9 +28,13 @@ from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.metrics import walk_metrics
 from visiwalk.pg.noise import NoiseModel, noise_model
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.walk import WalkResult, simulate
+from visiwalk.pg.result import WalkResult
+from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
+from visiwalk.planner.field_cache import cached_field
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
+
+logger = logging.getLogger(__name__)
 
 #: Default grid step of the heading fields, m.
 FIELD_RESOLUTION = 0.02
@@ -320,7 +325,11 @@ def fov_half_angle(world: Map, settings: WalkSettings) -> float:
 
 
 def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) -> tuple[HeadingField, ...]:
-    """One heading field per sub-segment, goal q_s, landmark of the sub-segment."""
+    """One heading field per sub-segment, goal q_s, landmark of the sub-segment.
+
+    Fields come from :func:`visiwalk.planner.field_cache.cached_field` (memory and
+    ``$VISIWALK_CACHE_DIR/fields``): equal inputs are computed once.
+    """
     fov = FOV.symmetric(fov_half_angle(world, settings))
     margin = FIELD_MARGIN + 3.0 * settings.noise_xy
     fields = []
@@ -328,7 +337,7 @@ def heading_fields(world: Map, global_plan: GlobalPlan, settings: WalkSettings) 
         extent = field_extent(world, subsegment, margin)
         area = (extent[1] - extent[0]) * (extent[3] - extent[2])
         resolution = max(settings.resolution, math.sqrt(area / FIELD_NODES_MAX) * 1.01)
-        fields.append(HeadingField.compute(
+        fields.append(cached_field(
             goal=subsegment.goal,
             fov=fov,
             landmark=world.landmark(subsegment.landmark).position,
@@ -369,24 +378,21 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     report("plan", 0.0)
     global_plan = plan(world, start, goal, seed=settings.seed, roadmap_size=settings.roadmap_size)
     times["plan"] = time.perf_counter() - started
+    logger.info("stage plan: %.2f s", times["plan"])
     report("fields", 0.0)
     started = time.perf_counter()
     fields = heading_fields(world, global_plan, settings)
     times["fields"] = time.perf_counter() - started
+    logger.info("stage fields: %d heading fields, %.2f s", len(fields), times["fields"])
     started = time.perf_counter()
     options = {} if settings.solver is None else {"solver": settings.solver}
-    result = simulate(
-        fields,
-        start,
-        speed=settings.speed,
-        parameters=settings.walking_parameters(),
-        approach_radius=settings.approach_radius,
-        noise=settings.noise_model(),
-        max_duration=settings.max_duration,
-        progress=lambda fraction: report("walk", fraction),
-        **options,
-    )
+    simulation = SimulationSettings(parameters=settings.walking_parameters(), speed=settings.speed,
+                                    approach_radius=settings.approach_radius, noise=settings.noise_model(),
+                                    max_duration=settings.max_duration, **options)
+    result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
     times["walk"] = time.perf_counter() - started
+    logger.info("stage walk: %d MPC iterations, %d footsteps, %.2f s", len(result.com) - 1,
+                len(result.footsteps), times["walk"])
     landmarks = np.array([field.landmark for field in fields])
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
     active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)

@@ -42,8 +42,10 @@ goal is free); the orientation stage aligns the robot with it at the end.
 from __future__ import annotations
 
 import io
+import logging
 import math
 import os
+import time
 import zipfile
 from dataclasses import dataclass
 
@@ -64,6 +66,8 @@ LOCUS_REGIONS: tuple[int, ...] = (WORDS.index("T S"), WORDS.index("T*T"), WORDS.
 MAX_HEADING_JUMP = math.pi / 3
 #: Largest number of grid nodes :meth:`HeadingField.compute` accepts.
 MAX_NODES = 25_000_000
+
+logger = logging.getLogger(__name__)
 _FORMAT_VERSION = 1
 #: Grid nodes evaluated at once (bounds the temporaries of the synthesis and derivatives).
 _BLOCK_NODES = 16_384
@@ -71,6 +75,34 @@ _BLOCK_NODES = 16_384
 _LOCUS_NEWTON_ITERATIONS = 60
 #: First bytes of a ``.npz`` file (a zip archive).
 _NPZ_MAGIC = b"PK\x03\x04"
+
+
+#: Smallest squared distance (m²) to the landmark used by the lateral
+#: linearisation (the polar angle is singular at the landmark).
+LATERAL_RADIUS_SQUARED_MIN = 1e-6
+
+
+def lateral_polar_angle(x0: float, y0: float, landmark_xy) -> tuple[float, tuple[float, float]]:
+    """Polar angle ``psi`` of a node about the landmark and its gradient (Sec. IV lateral motion).
+
+    The one lateral linearisation of the project: in the band the heading is
+    ``psi + pi`` (facing the landmark), the sideways motion direction
+    ``psi + eps pi/2``, and both change with the position as
+    ``grad psi = (-(y0 - ly), x0 - lx) / rho^2``, with ``rho^2`` at least
+    ``LATERAL_RADIUS_SQUARED_MIN``.
+
+    Args:
+        x0: Node x, in m.
+        y0: Node y, in m.
+        landmark_xy: Landmark ``(lx, ly)``, in m.
+
+    Returns:
+        ``(psi, (dpsi_dx, dpsi_dy))`` in rad and rad/m.
+    """
+    relative_x, relative_y = x0 - float(landmark_xy[0]), y0 - float(landmark_xy[1])
+    radius_squared = max(relative_x**2 + relative_y**2, LATERAL_RADIUS_SQUARED_MIN)
+    polar = math.atan2(relative_y, relative_x)
+    return polar, (-relative_y / radius_squared, relative_x / radius_squared)
 
 
 @dataclass(frozen=True)
@@ -214,6 +246,7 @@ class HeadingField:
                 f"grid of {count_x} x {count_y} nodes is too large (max {MAX_NODES}): "
                 "raise the resolution or shrink the extent"
             )
+        started = time.perf_counter()
         x = xmin + resolution * np.arange(count_x)
         y = ymin + resolution * np.arange(count_y)
         shape = (count_y, count_x)
@@ -249,6 +282,9 @@ class HeadingField:
         lateral = near_regions & (locus_distance <= 0.5 * lateral_width) & (lateral_width > 0.0)
         del near_regions
         lateral_sign = np.where(lateral, side, 0).astype(np.int8)
+        logger.info("heading field: goal (%.3f, %.3f), %d x %d nodes at %.3f m, lateral band %d nodes, "
+                    "%.2f s", goal_pose.x, goal_pose.y, count_x, count_y, resolution,
+                    int(np.count_nonzero(lateral)), time.perf_counter() - started)
         return cls(
             x=x,
             y=y,
@@ -338,12 +374,12 @@ class HeadingField:
         x0, y0 = float(self.x[ix]), float(self.y[iy])
         if self.lateral[iy, ix]:
             sign = int(self.lateral_sign[iy, ix])
-            rx, ry = x0 - self.landmark[0], y0 - self.landmark[1]
-            rho2 = rx * rx + ry * ry
-            psi = math.atan2(ry, rx)
+            psi, (dpsi_dx, dpsi_dy) = lateral_polar_angle(x0, y0, self.landmark)
             theta0 = float(wrap_angles(psi + math.pi))
+            rx, ry = x0 - self.landmark[0], y0 - self.landmark[1]
+            rho2 = max(rx * rx + ry * ry, LATERAL_RADIUS_SQUARED_MIN)
             return Linearization(
-                x0, y0, theta0, -ry / rho2, rx / rho2, 0.0, sign / math.sqrt(rho2), "lateral",
+                x0, y0, theta0, dpsi_dx, dpsi_dy, 0.0, sign / math.sqrt(rho2), "lateral",
                 sign, (-sign * math.sin(psi), sign * math.cos(psi)), True, (iy, ix), inside,
             )
         theta0 = float(self.theta[iy, ix])

@@ -11,17 +11,17 @@ from hypothesis import strategies as st
 
 from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D
-from visiwalk.metrics import walk_metrics
 from visiwalk.pg.noise import (
     CorrelatedNoise,
     DriftNoise,
+    LocalizationNoise,
     NoiseModel,
     SlipNoise,
     StepNoise,
     TickNoise,
     noise_model,
 )
-from visiwalk.pg.walk import LocalizationNoise, simulate
+from visiwalk.pg.walk import SimulationSettings, simulate
 
 PERIOD = 0.1
 
@@ -106,8 +106,8 @@ def test_noise_model_builder_and_description():
 
 @pytest.fixture(scope="module")
 def paper_field():
+    from visiwalk.maps.types import FOV
     from visiwalk.planner.field import HeadingField
-    from visiwalk.planner.synthesis import FOV
 
     return HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV.symmetric(math.radians(45.0)),
                                 landmark=(0.0, 0.0), extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.02)
@@ -117,18 +117,19 @@ START = Pose2D(0.5, 2.5, -1.7)
 
 
 def test_localization_noise_is_the_tick_model(paper_field):
-    old = simulate([paper_field], START, noise=LocalizationNoise(0.2, math.radians(10), seed=3),
-                   max_duration=8.0)
-    new = simulate([paper_field], START, noise=NoiseModel.tick(0.2, math.radians(10), seed=3),
-                   max_duration=8.0)
+    old = simulate([paper_field], START, SimulationSettings(
+        noise=LocalizationNoise(0.2, math.radians(10), seed=3), max_duration=8.0))
+    new = simulate([paper_field], START, SimulationSettings(
+        noise=NoiseModel.tick(0.2, math.radians(10), seed=3), max_duration=8.0))
     assert np.array_equal(old.com, new.com) and np.array_equal(old.trunk_yaw, new.trunk_yaw)
 
 
 def test_slip_moves_the_landed_feet_rigidly_and_the_walk_still_arrives(paper_field):
     clean = simulate([paper_field], START)
-    slipping = simulate([paper_field], START, noise=NoiseModel((SlipNoise(0.03, 0.02),), seed=1))
-    assert slipping.metrics["reached"]
-    assert walk_metrics(slipping, goal=Pose2D(-3.0, 0.0, 0.0))["final_com_error_m"] <= 0.05 + 1e-9
+    slipping = simulate([paper_field], START, SimulationSettings(noise=NoiseModel((SlipNoise(0.03, 0.02),),
+                                                                                  seed=1)))
+    assert slipping.stats.reached
+    assert math.dist(slipping.com[-1, 1:], (-3.0, 0.0)) <= 0.05 + 1e-9
     moved = [abs(a.pose.x - b.pose.x) + abs(a.pose.y - b.pose.y)
              for a, b in zip(clean.footsteps[2:6], slipping.footsteps[2:6], strict=True)]
     assert max(moved) > 0.01
@@ -138,8 +139,9 @@ def test_slip_moves_the_landed_feet_rigidly_and_the_walk_still_arrives(paper_fie
 
 
 def test_drift_pushes_the_true_com_and_is_corrected(paper_field):
-    drifting = simulate([paper_field], START, noise=NoiseModel((DriftNoise(0.01),), seed=2))
-    assert drifting.metrics["reached"]
+    drifting = simulate([paper_field], START,
+                        SimulationSettings(noise=NoiseModel((DriftNoise(0.01),), seed=2)))
+    assert drifting.stats.reached
     steps = np.hypot(*np.diff(drifting.com[:, 1:], axis=0).T)
     clean = simulate([paper_field], START)
     clean_steps = np.hypot(*np.diff(clean.com[:, 1:], axis=0).T)
