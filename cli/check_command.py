@@ -7,8 +7,9 @@ import math
 from pathlib import Path
 
 from visiwalk.cli import exit_codes
-from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
+from visiwalk.cli.output import check_output_path
 from visiwalk.errors import InputError
+from visiwalk.output import figure_bytes, json_bytes, write_files
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/garcia2013.yaml --query paper -o walk.json
@@ -123,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
                                  "(the walk names none; use --map)")
             figure = camera_figure(report, document, title=name)
             files.append((args.plot_camera, figure_bytes(figure, args.plot_camera)))
-    write_all_atomic(files)
+    write_files(files)
     line = describe(report)
     print(line)
     print(f"wrote {', '.join(path for path, _ in files)}")

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
 
-from visiwalk.cli import metrics as metrics_module
-from visiwalk.cli.metrics import in_place_rotation_episodes, peak_foot_yaw_rate, walk_metrics
+from visiwalk import metrics as metrics_module
 from visiwalk.maps.types import Pose2D
+from visiwalk.metrics import in_place_rotation_episodes, peak_foot_yaw_rate, walk_metrics
+from visiwalk.pg.result import WalkStats
 
 T = 0.1
 
@@ -21,6 +22,22 @@ class Step:
     pose: Pose2D
     t_start: float
     t_end: float
+
+
+def stats(**changes) -> WalkStats:
+    values = {"reached": None, "subsegments_completed": 0, "samples_outside_field": 0, "softened_solves": 0,
+              "iteration_median_s": 0.0, "iteration_p90_s": 0.0}
+    return WalkStats(**(values | changes))
+
+
+@dataclass(frozen=True)
+class Walked:
+    """The parts of a ``WalkResult`` the metrics read."""
+
+    footsteps: list
+    com: np.ndarray
+    trunk_yaw: np.ndarray
+    stats: WalkStats = field(default_factory=stats)
 
 
 def trajectory(segments):
@@ -58,17 +75,29 @@ def test_walk_metrics_fov_and_final_errors():
     com, yaw = trajectory([(3.0, 0.2, 0.0)])
     steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.6),
              Step("left", Pose2D(0.6, 0.1, 0), 1.6, 3.0), Step("right", Pose2D(0.6, -0.1, 0), 2.4, 3.0)]
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.6, 0.0, 0.1), landmark_xy=(5.0, 0.0),
+    walked = Walked(steps, com, yaw, stats(reached=True, softened_solves=2))
+    metrics = walk_metrics(walked, goal=Pose2D(0.6, 0.0, 0.1), landmark_xy=(5.0, 0.0),
                            fov_half_angle=math.radians(30))
     assert metrics["steps"] == 2
     assert math.isclose(metrics["final_position_error_m"], 0.0, abs_tol=1e-12)
     assert math.isclose(metrics["final_yaw_error_rad"], 0.1)
     assert metrics["landmark_in_fov_fraction"] == 1.0
     assert math.isclose(metrics["path_length_m"], 0.6, rel_tol=1e-9)
-    behind = walk_metrics(steps, com, yaw, goal=Pose2D(0.6, 0.0, 0.0), landmark_xy=(-5.0, 0.0),
+    assert metrics["reached"] is True and metrics["softened_solves"] == 2  # the generator's facts
+    behind = walk_metrics(walked, goal=Pose2D(0.6, 0.0, 0.0), landmark_xy=(-5.0, 0.0),
                           fov_half_angle=math.radians(30))
     assert behind["landmark_in_fov_fraction"] == 0.0
     assert behind["in_place_rotations"] == 0 and behind["min_clearance_m"] is None
+
+
+def test_metrics_without_goal_landmark_or_map_are_none():
+    com, yaw = trajectory([(1.0, 0.2, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.0)]
+    metrics = walk_metrics(Walked(steps, com, yaw))
+    undefined = ("final_position_error_m", "final_com_error_m", "final_yaw_error_rad",
+                 "landmark_in_fov_fraction", "min_clearance_m")
+    assert all(metrics[key] is None for key in undefined)
+    assert metrics["steps"] == 0 and metrics["reached"] is None
 
 
 def turn_in_place(rate, duration, speed=0.0):
@@ -101,7 +130,7 @@ def test_rotations_en_route_exclude_the_alignment_turns_at_both_ends():
                            (1.0, 0.0, -0.5)])
     steps = [Step("left", Pose2D(0, 0.1, 0), 0.0, 1.2), Step("right", Pose2D(0, -0.1, 0), 0.0, 2.0),
              Step("left", Pose2D(0.4, 0.1, 0), 2.0, 5.9), Step("right", Pose2D(0.4, -0.1, 0), 5.9, 7.0)]
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.4, 0.0, 0.0), landmark_xy=(5.0, 0.0),
+    metrics = walk_metrics(Walked(steps, com, yaw), goal=Pose2D(0.4, 0.0, 0.0), landmark_xy=(5.0, 0.0),
                            fov_half_angle=math.pi)
     assert metrics["in_place_rotations"] == 3
     assert metrics["in_place_rotations_en_route"] == 1
@@ -114,7 +143,7 @@ def test_foot_yaw_rates_wrap_across_pi_and_pair_the_same_foot():
     # left: 2 pi - 6.2 = 0.0832 rad in 0.8 s; right: 0.2 rad in 0.8 s (never paired with the left foot).
     assert math.isclose(peak_foot_yaw_rate(steps), 0.2 / 0.8)
     com, yaw = trajectory([(3.2, 0.0, 0.0)])
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(-0.15, 0.0, -3.1), landmark_xy=(-5.0, 0.0),
+    metrics = walk_metrics(Walked(steps, com, yaw), goal=Pose2D(-0.15, 0.0, -3.1), landmark_xy=(-5.0, 0.0),
                            fov_half_angle=math.pi)
     assert math.isclose(metrics["foot_yaw_travel_rad"], (2 * math.pi - 6.2) + 0.2, rel_tol=1e-9)
     assert math.isclose(metrics["mean_foot_yaw_rate_rad_s"], ((2 * math.pi - 6.2) + 0.2) / 2 / 0.8,
@@ -129,7 +158,7 @@ def test_landmark_in_fov_on_both_sides_of_the_half_angle(half_angle_deg, fractio
     """The landmark stays at a bearing of exactly 45 degrees from the trunk."""
     com, yaw = trajectory([(2.0, 0.0, 0.0)])
     steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.6)]
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.0, 0.0, 0.0), landmark_xy=(3.0, 3.0),
+    metrics = walk_metrics(Walked(steps, com, yaw), goal=Pose2D(0.0, 0.0, 0.0), landmark_xy=(3.0, 3.0),
                            fov_half_angle=math.radians(half_angle_deg))
     assert metrics["landmark_in_fov_fraction"] == fraction
 
@@ -138,7 +167,7 @@ def test_walking_time_path_length_and_final_errors_against_hand_computed_values(
     com, yaw = trajectory([(1.0, 0.3, 0.0), (1.0, 0.3, math.pi / 2)])
     steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.6),
              Step("left", Pose2D(0.5, 0.3, 1.0), 1.6, 2.0), Step("right", Pose2D(0.7, 0.1, 1.2), 1.6, 2.0)]
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.0, 0.0, 0.0), landmark_xy=(0.0, 5.0),
+    metrics = walk_metrics(Walked(steps, com, yaw), goal=Pose2D(0.0, 0.0, 0.0), landmark_xy=(0.0, 5.0),
                            fov_half_angle=math.pi)
     assert math.isclose(metrics["walking_time_s"], 2.0)
     assert math.isclose(metrics["path_length_m"], 0.6, rel_tol=1e-9)
@@ -157,7 +186,7 @@ def test_min_clearance_is_the_sole_to_obstacle_distance():
     com, yaw = trajectory([(1.0, 0.0, 0.0)])
     steps = [Step("left", Pose2D(0.0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0.0, -0.1, 0), 0, 1.0),
              Step("left", Pose2D(0.5, 0.1, 0), 0.8, 1.0)]
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0, 0, 0), landmark_xy=(1.5, 1.5),
+    metrics = walk_metrics(Walked(steps, com, yaw), goal=Pose2D(0, 0, 0), landmark_xy=(1.5, 1.5),
                            fov_half_angle=math.pi, world=world)
     assert math.isclose(metrics["min_clearance_m"], 0.9 - 0.5 - length / 2, rel_tol=1e-9)
 
@@ -167,7 +196,7 @@ def test_a_turn_during_the_first_step_is_en_route():
     com, yaw = trajectory([(1.3, 0.2, 0.0), (0.6, 0.0, 0.8), (2.0, 0.2, 0.0)])
     steps = [Step("left", Pose2D(0, 0.1, 0), 0.0, 1.2), Step("right", Pose2D(0, -0.1, 0), 0.0, 2.4),
              Step("left", Pose2D(0.4, 0.1, 0), 2.4, 3.9), Step("right", Pose2D(0.4, -0.1, 0), 3.6, 3.9)]
-    metrics = walk_metrics(steps, com, yaw, goal=Pose2D(0.4, 0.0, 0.0), landmark_xy=(5.0, 0.0),
+    metrics = walk_metrics(Walked(steps, com, yaw), goal=Pose2D(0.4, 0.0, 0.0), landmark_xy=(5.0, 0.0),
                            fov_half_angle=math.pi)
     assert metrics["in_place_rotations"] == 1 and metrics["in_place_rotations_en_route"] == 1
 

@@ -1,6 +1,9 @@
-"""Metrics of a walk, as reported by ``visiwalk walk`` and ``visiwalk paper``.
+"""Metrics of a walk: the one metric vocabulary of visiwalk (units in the names).
 
-Pure functions of the walk's arrays (no I/O). Definitions:
+Pure functions of a :class:`visiwalk.pg.walk.WalkResult` (no I/O), used by
+:func:`visiwalk.walk`, ``visiwalk walk``, ``visiwalk pg`` and the paper's
+experiments (:mod:`visiwalk.experiments`); the walk JSON schema types every key.
+Definitions:
 
 * ``steps``: footsteps placed by the walk, i.e. every footstep except the two
   feet the robot stands on at the start.
@@ -30,6 +33,16 @@ Pure functions of the walk's arrays (no I/O). Definitions:
   of the landmark from the trunk heading is within the FOV half-angle.
 * ``min_clearance_m``: smallest distance between a sole rectangle and an
   obstacle (``None`` on a map without obstacles).
+* ``reached``, ``subsegments_completed``, ``samples_outside_field``,
+  ``softened_solves``, ``iteration_median_s``, ``iteration_p90_s``,
+  ``max_abs_bearing_rad``: the facts only the generator knows, copied from
+  ``WalkResult.stats`` (:class:`visiwalk.pg.result.WalkStats`).
+
+* the metrics of the paper's claim (stride-window in-place rotations, trunk
+  yaw rate statistics, yaw travel near the locus, turn-backs, heading
+  reference jumps and error, feet swings): :mod:`visiwalk.claim_metrics`.
+
+Metrics that need an input not given (no goal, no landmark, no map) are ``None``.
 """
 
 from __future__ import annotations
@@ -39,7 +52,9 @@ import math
 import numpy as np
 import shapely
 
+from visiwalk.claim_metrics import claim_metrics, swing_cap
 from visiwalk.maps.types import bearing, wrap_angle
+from visiwalk.pg.parameters import WalkingParameters
 
 ROTATION_RATE_MIN = 0.1
 ROTATION_RADIUS_MAX = 0.25
@@ -99,57 +114,93 @@ def peak_foot_yaw_rate(footsteps) -> float:
     return max((turn / duration for turn, duration in foot_swings(footsteps)), default=0.0)
 
 
-def walk_metrics(footsteps, com: np.ndarray, trunk_yaw: np.ndarray, *, goal, landmark_xy,
-                 fov_half_angle: float, world=None) -> dict:
+def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, world=None,
+                 locus_distance=None) -> dict:
     """All metrics of a walk (see the module docstring for the definitions).
 
     Args:
-        footsteps: Sequence of footsteps with ``side``, ``pose`` (Pose2D),
-            ``t_start`` and ``t_end``; the first two are the initial stance.
-        com: CoM rows ``[t, x, y]`` at the MPC period.
-        trunk_yaw: Rows ``[t, yaw]`` at the same times.
-        goal: Final goal pose (Pose2D).
+        result: A :class:`visiwalk.pg.result.WalkResult` (footsteps, ``com`` and
+            ``trunk_yaw`` rows, the generator's ``stats``).
+        goal: Final goal pose (:class:`~visiwalk.maps.types.Pose2D`).
         landmark_xy: The landmark to keep in view, ``(2,)``, or the landmark
             of the active sub-segment at each CoM sample, ``(n, 2)``, in m.
-        fov_half_angle: FOV half-angle, in rad.
-        world: The map, for the clearance (optional).
+        fov_half_angle: FOV half-angle, rad (one value, or one per CoM sample).
+        world: The map, for the clearance.
+        locus_distance: Rows ``[t, d]``: distance (m) of the CoM to the locus of
+            in-place rotations at each CoM sample, for the yaw travel near it.
 
     Returns:
         A JSON-ready dict of numbers (``None`` where undefined).
     """
-    com = np.asarray(com, dtype=float)
-    trunk_yaw = np.asarray(trunk_yaw, dtype=float)
-    landmark = np.broadcast_to(np.asarray(landmark_xy, dtype=float), (len(com), 2))
-    alpha = bearing(com[:, 1:3], trunk_yaw[:, 1], landmark)
-    last_two = list(footsteps)[-2:]
-    middle = np.mean([[step.pose.x, step.pose.y] for step in last_two], axis=0)
-    mean_yaw = math.atan2(
-        sum(math.sin(step.pose.yaw) for step in last_two), sum(math.cos(step.pose.yaw) for step in last_two)
-    )
+    footsteps = list(result.footsteps)
+    com = np.asarray(result.com, dtype=float)
+    trunk_yaw = np.asarray(result.trunk_yaw, dtype=float)
+    metrics = {
+        "steps": max(0, len(footsteps) - 2),
+        "walking_time_s": float(com[-1, 0]),
+        "path_length_m": float(np.sum(np.hypot(*np.diff(com[:, 1:], axis=0).T))),
+    }
+    metrics.update(_turning_metrics(footsteps, com, trunk_yaw))
+    metrics.update(_goal_metrics(footsteps, com, goal))
+    metrics.update(_view_metrics(com, trunk_yaw, landmark_xy, fov_half_angle))
     clearance = None
     if world is not None and world.obstacles:
         poses = np.array([[step.pose.x, step.pose.y, step.pose.yaw] for step in footsteps])
         clearance = float(np.min(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses))))
+    metrics["min_clearance_m"] = clearance
+    metrics.update(result.stats.as_dict())
+    # a result without its generator parameters is compared with the defaults' limits
+    parameters = getattr(result, "parameters", None) or WalkingParameters()
+    metrics.update(claim_metrics(
+        com, trunk_yaw, footsteps, heading_reference=heading_reference_rows(result),
+        locus_distance=locus_distance, rate_limit=parameters.trunk_yaw_rate_max,
+        swing_cap=swing_cap(parameters)))
+    return metrics
+
+
+def heading_reference_rows(result) -> np.ndarray:
+    """Rows ``[t, θ_ref]`` (s, rad): the trunk yaw target set at each MPC iteration."""
+    rows = [[record.time, getattr(record, "heading_reference", math.nan)]
+            for record in getattr(result, "iterations", ())]
+    return np.asarray(rows, dtype=float).reshape(-1, 2)
+
+
+def _turning_metrics(footsteps: list, com: np.ndarray, trunk_yaw: np.ndarray) -> dict:
     episodes = in_place_rotation_episodes(com, trunk_yaw)
-    steps = list(footsteps)
-    swings = foot_swings(steps)
-    first_liftoff = min(step.t_end for step in steps[:2])
-    final_landing = max(step.t_start for step in steps[-2:])
+    swings = foot_swings(footsteps)
+    first_liftoff = min(step.t_end for step in footsteps[:2])
+    final_landing = max(step.t_start for step in footsteps[-2:])
     en_route = [episode for episode in episodes
                 if episode[0] >= first_liftoff - 1e-9 and episode[1] <= final_landing + 1e-9]
     return {
-        "steps": max(0, len(footsteps) - 2),
-        "walking_time_s": float(com[-1, 0]),
-        "path_length_m": float(np.sum(np.hypot(*np.diff(com[:, 1:], axis=0).T))),
         "in_place_rotations": len(episodes),
         "in_place_rotations_en_route": len(en_route),
         "peak_foot_yaw_rate_rad_s": float(peak_foot_yaw_rate(footsteps)),
         "mean_foot_yaw_rate_rad_s": float(np.mean([turn / duration for turn, duration in swings]))
         if swings else 0.0,
         "foot_yaw_travel_rad": float(sum(turn for turn, _ in swings)),
+    }
+
+
+def _goal_metrics(footsteps: list, com: np.ndarray, goal) -> dict:
+    if goal is None:
+        return {"final_position_error_m": None, "final_com_error_m": None, "final_yaw_error_rad": None}
+    last_two = footsteps[-2:]
+    middle = np.mean([[step.pose.x, step.pose.y] for step in last_two], axis=0)
+    mean_yaw = math.atan2(
+        sum(math.sin(step.pose.yaw) for step in last_two), sum(math.cos(step.pose.yaw) for step in last_two)
+    )
+    return {
         "final_position_error_m": float(math.dist(middle, (goal.x, goal.y))),
         "final_com_error_m": float(math.dist(com[-1, 1:], (goal.x, goal.y))),
         "final_yaw_error_rad": abs(wrap_angle(mean_yaw - goal.yaw)),
-        "landmark_in_fov_fraction": float(np.mean(np.abs(alpha) <= fov_half_angle + 1e-9)),
-        "min_clearance_m": clearance,
     }
+
+
+def _view_metrics(com: np.ndarray, trunk_yaw: np.ndarray, landmark_xy, fov_half_angle) -> dict:
+    if landmark_xy is None or fov_half_angle is None:
+        return {"landmark_in_fov_fraction": None}
+    landmark = np.broadcast_to(np.asarray(landmark_xy, dtype=float), (len(com), 2))
+    alpha = np.abs(bearing(com[:, 1:3], trunk_yaw[:, 1], landmark))
+    inside = alpha <= np.asarray(fov_half_angle, dtype=float) + 1e-9
+    return {"landmark_in_fov_fraction": float(np.mean(inside))}
