@@ -34,7 +34,7 @@ Orientation QP (paper Sec. III-D), trunk yaw jerks and the two footstep
 yaws, ``u = [Θ⃛_trunk, Θ_F]``::
 
     J = s/2 ( β‖C_θ − θ^ref‖² + γ‖F_θ − θ^ref‖² + α‖Θ⃛‖² )
-    |Ċ_θ| ≤ ω_max,  hip_low ≤ F̄_θ − C_θ ≤ hip_high,  |Θ_j − Θ_{j−1}| ≤ δ,
+    |Ċ_θ| ≤ ω_max,  hip_low ≤ F̄_θ − C_θ ≤ hip_high,  low_j ≤ Θ_j − Θ_{j−1} ≤ high_j,
     ψ_l − φ' ≤ C_θ,l ≤ ψ_l + φ'                    (block "fov": landmark kept in the FOV)
 
 ``F_θ`` is the support-foot yaw per sample, piecewise constant (a support
@@ -46,7 +46,10 @@ landing instants (see :func:`visiwalk.pg.orientation.hip_blend_matrices`) and sh
 the hip window by ``δ/2``, which implies the support-foot window
 ``hip_min ≤ F_θ − C_θ ≤ hip_max``. A window on ``F_θ`` itself is a staircase
 in time: a trunk held against it (feet lagging the heading) turns in one
-jerk per step.
+jerk per step. The footstep yaw bounds ``low_j, high_j`` depend on the side
+(:meth:`~visiwalk.pg.parameters.WalkingParameters.feet_yaw_bounds`): a small
+crossing (toe-in) angle, a larger opening bounded by the hip's speed and range;
+``δ`` is the larger of the two.
 """
 
 from __future__ import annotations
@@ -91,7 +94,8 @@ def orientation_layout(horizon: int) -> BlockLayout:
     return BlockLayout([
         ("state", 3), ("reference", n), ("select", 2 * n), ("fixed_yaw", n), ("hip_fixed", n),
         ("hip_select", 2 * n), ("hip_low", n), ("hip_high", n), ("previous_yaw", 1),
-        ("slot_enable", 2), ("slot_weight", 2), ("slot_nominal", 2), ("fov_low", n), ("fov_high", n),
+        ("feet_low", 2), ("feet_high", 2), ("slot_weight", 2), ("slot_nominal", 2), ("fov_low", n),
+        ("fov_high", n),
     ])
 
 
@@ -299,8 +303,6 @@ def orientation_problem(parameters: WalkingParameters) -> OrientationProblem:
     # Hip window around a continuous blend of the footstep yaws (the generator
     # fills the blend and shrinks the window so that it implies the support-foot one).
     blend = block["hip_fixed"] + ca.mtimes(ca.reshape(block["hip_select"], n, 2), foot)
-    limit = parameters.feet_yaw_max
-    enable = block["slot_enable"]
     rate_max = parameters.trunk_yaw_rate_max
     acceleration_max = parameters.trunk_yaw_acceleration_max
     blocks = (
@@ -308,10 +310,10 @@ def orientation_problem(parameters: WalkingParameters) -> OrientationProblem:
         ConstraintBlock("yaw_acceleration", acceleration, ca.DM.zeros(n) - acceleration_max,
                         ca.DM.zeros(n) + acceleration_max),
         ConstraintBlock("hip", blend - trunk, block["hip_low"], block["hip_high"]),
+        # crossing / opening of each footstep slot relative to the foot before it
+        # (side-dependent bounds, ±INFINITY for an unused slot)
         ConstraintBlock("feet_yaw", ca.vertcat(foot[0] - block["previous_yaw"], foot[1] - foot[0]),
-                        ca.vertcat(_enable(enable[0], -limit, -INFINITY),
-                                   _enable(enable[1], -limit, -INFINITY)),
-                        ca.vertcat(_enable(enable[0], limit, INFINITY), _enable(enable[1], limit, INFINITY))),
+                        block["feet_low"], block["feet_high"]),
         ConstraintBlock("fov", trunk, block["fov_low"], block["fov_high"]),
     )
     return OrientationProblem(SymbolicQP("orientation", u, p, objective, blocks), layout,

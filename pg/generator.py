@@ -328,7 +328,7 @@ class PatternGenerator:
             + select Θ_F`` (``select`` flattened column-wise, as the QP's
             ``select``); ``shrink`` (rad) is what the window loses at each sample.
         """
-        limit = self.parameters.feet_yaw_max
+        limit = self.parameters.feet_yaw_step_max
         timeline = self.timeline
         first_slot = int(layout.slot_step[0])
         closing = timeline.closing_step
@@ -406,7 +406,9 @@ class PatternGenerator:
         np.add(support.hip_low, shrink, out=o["hip_low"])
         np.subtract(support.hip_high, shrink, out=o["hip_high"])
         o["previous_yaw"][0] = previous[2]
-        o["slot_enable"][:] = used
+        for slot, step in enumerate(support.slot_steps):
+            low, high = p.feet_yaw_bounds(self.timeline.side(step)) if used[slot] else (-INFINITY, INFINITY)
+            o["feet_low"][slot], o["feet_high"][slot] = low, high
         o["slot_weight"][:] = ~used
         last_slots = self.last_slots
         o["slot_nominal"][:] = (last_slots.get(support.slot_steps[0], previous)[2],

@@ -56,14 +56,26 @@ class WalkingParameters:
         feet_yaw_weight: Weight of the support-foot yaw tracking (orientation QP).
         yaw_jerk_weight: Weight of the trunk yaw jerk (orientation QP).
         orientation_objective_scale: Factor applied to the orientation objective.
-        feet_yaw_max: Largest yaw of a footstep relative to the previous foot, in rad.
+        feet_crossing_max: Largest *crossing* (toe-in) yaw of a footstep relative to
+            the previous foot, in rad (the 5° "upper crossing angle" of the LAAS
+            generators): a left foot turns at most this much clockwise of the right
+            foot before it, a right foot at most this much counter-clockwise of the
+            left. The map's ``robot.feet_crossing_max``.
         hip_yaw_min: Smallest (foot yaw − trunk yaw) of the left foot, in rad; mirrored
-            (trunk yaw − foot yaw) for the right foot.
-        hip_yaw_max: Largest (foot yaw − trunk yaw) of the left foot, in rad; mirrored.
+            (trunk yaw − foot yaw) for the right foot (``robot.hip_yaw_min``).
+        hip_yaw_max: Largest (foot yaw − trunk yaw) of the left foot, in rad; mirrored
+            (``robot.hip_yaw_max``).
+        hip_yaw_rate_max: Largest hip-yaw speed of the swing, in rad/s
+            (``robot.hip_yaw_rate_max``): opening the feet (toe-out) is bounded by
+            what the hip turns during one swing, ``hip_yaw_rate_max × step_period``,
+            and by the hip range (see :attr:`feet_opening_max`). HRP-2's hip-yaw
+            joint is faster; 0.4 rad/s is the budget of a walking generator that
+            also keeps the landmark in view (0.32 rad per 0.8 s step, a turn of
+            0.41 rad per stride on the spot instead of 0.18 with a symmetric 5°).
         hip_limits_both_legs: Keep the trunk within the hip range of both legs at
             every sample, i.e. the intersection ``[max(min, −max), min(max, −min)]``
-            relative to the support foot (the feet yaws differ by at most
-            ``feet_yaw_max``). With False only the support leg's window applies;
+            relative to the support foot (consecutive footstep yaws differ by at most
+            :attr:`feet_yaw_step_max`). With False only the support leg's window applies;
             it alternates every step by ``max + min`` (15°), and a trunk pinned
             against it (feet lagging a fast heading change) swings at the rate
             limit at every step.
@@ -102,9 +114,10 @@ class WalkingParameters:
     feet_yaw_weight: float = 1.0
     yaw_jerk_weight: float = 1e-5
     orientation_objective_scale: float = 1e3
-    feet_yaw_max: float = 0.09
+    feet_crossing_max: float = 0.09
     hip_yaw_min: float = math.radians(-30.0)
     hip_yaw_max: float = math.radians(45.0)
+    hip_yaw_rate_max: float = 0.4
     hip_limits_both_legs: bool = True
     trunk_yaw_rate_max: float = 0.5
     trunk_yaw_acceleration_max: float = 5.0
@@ -116,8 +129,8 @@ class WalkingParameters:
                     "cop_weight", "stance_cop_weight", "jerk_weight", "yaw_jerk_weight",
                     "trunk_yaw_weight", "feet_yaw_weight",
                     "foot_length", "foot_width", "foot_separation", "objective_scale",
-                    "orientation_objective_scale", "feet_yaw_max", "trunk_yaw_rate_max",
-                    "trunk_yaw_acceleration_max")
+                    "orientation_objective_scale", "feet_crossing_max", "hip_yaw_rate_max",
+                    "trunk_yaw_rate_max", "trunk_yaw_acceleration_max")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"WalkingParameters.{name} must be > 0, got {getattr(self, name)}")
@@ -162,6 +175,32 @@ class WalkingParameters:
     def interpolation_steps(self) -> int:
         """Control periods per sampling period."""
         return round(self.sampling_period / self.control_period)
+
+    @property
+    def feet_opening_max(self) -> float:
+        """Largest opening (toe-out) yaw of a footstep relative to the previous foot, in rad.
+
+        What the hip turns in one swing at :attr:`hip_yaw_rate_max`, and at most
+        the narrower side of the hip range ``min(hip_yaw_max, −hip_yaw_min)`` (the
+        trunk must stay within both legs' windows).
+        """
+        return min(self.hip_yaw_rate_max * self.step_period, self.hip_yaw_max, -self.hip_yaw_min)
+
+    @property
+    def feet_yaw_step_max(self) -> float:
+        """Largest |yaw change| between consecutive footsteps, either way, in rad."""
+        return max(self.feet_opening_max, self.feet_crossing_max)
+
+    def feet_yaw_bounds(self, side: str) -> tuple[float, float]:
+        """Bounds (rad) of a footstep's yaw minus the previous foot's, for a foot of ``side``.
+
+        Toe-in (crossing) is bounded by :attr:`feet_crossing_max`, toe-out by
+        :attr:`feet_opening_max`: ``[−crossing, opening]`` for a left foot,
+        ``[−opening, crossing]`` for a right foot.
+        """
+        if side == "left":
+            return -self.feet_crossing_max, self.feet_opening_max
+        return -self.feet_opening_max, self.feet_crossing_max
 
     @property
     def cop_half_length(self) -> float:

@@ -28,13 +28,16 @@ same way.
 Reference sources (what one MPC iteration asks for, :class:`ReferenceSource`):
 :class:`ConstantReference` (Herdt's ``(v_x, v_y, ω)``), :class:`FieldReference`
 (Eq. 6 from a heading field), :class:`ApproachReference` (the final
-approach) and :class:`StopReference` (closing the stance).
+approach), :class:`GoalTurnReference` (the turn on the spot to the goal yaw)
+and :class:`StopReference` (closing the stance). :func:`turning_guidance`
+slows the field's velocity down to a turn on the spot when the heading error
+is large, so that the robot performs the plan's in-place rotations.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -413,3 +416,46 @@ class ApproachReference:
         k = self.gain
         return VelocityReference(np.array([k, 0.0, 0.0, k]), np.full(self.horizon, k * self.goal_true[0]),
                                  np.full(self.horizon, k * self.goal_true[1]))
+
+
+class GoalTurnReference(ApproachReference):
+    """At the goal: hold the CoM on the goal position and turn on the spot to the goal yaw.
+
+    The velocity is the approach's ``k (goal − c)``, the heading the goal yaw;
+    the generator keeps stepping (in place) while the feet turn.
+
+    Args:
+        goal: Goal pose, estimated frame.
+        gain: ``k`` in 1/s.
+        offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
+        horizon: ``N``.
+    """
+
+    mode = "turn"
+
+    def __init__(self, goal: Pose2D, gain: float, offset, horizon: int):
+        super().__init__(goal.xy, goal.xy, gain, None, offset, horizon, heading=goal.yaw)
+
+
+def speed_factor(heading_error: float, full_speed_error: float, turn_in_place_error: float) -> float:
+    """Share of the walking speed kept for a heading error (rad): turn on the spot when it is large.
+
+    1 up to ``full_speed_error``, 0 from ``turn_in_place_error`` on, linear in
+    between (both in rad, ``0 ≤ full_speed_error < turn_in_place_error``).
+    """
+    error = abs(heading_error)
+    if error <= full_speed_error:
+        return 1.0
+    if error >= turn_in_place_error:
+        return 0.0
+    return (turn_in_place_error - error) / (turn_in_place_error - full_speed_error)
+
+
+def turning_guidance(guidance: FieldGuidance, heading_error: float, full_speed_error: float,
+                     turn_in_place_error: float) -> FieldGuidance:
+    """``guidance`` with its speed scaled by :func:`speed_factor`; mode "rotation" when it stops."""
+    factor = speed_factor(heading_error, full_speed_error, turn_in_place_error)
+    if factor == 1.0:
+        return guidance
+    mode = "rotation" if factor == 0.0 else guidance.mode
+    return replace(guidance, speed=guidance.speed * factor, mode=mode)

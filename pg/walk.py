@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from visiwalk.errors import InputError
-from visiwalk.maps.types import Pose2D, wrap_angle
+from visiwalk.maps.types import Pose2D, bearing, wrap_angle
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.noise import LocalizationNoise, NoiseModel, NoiseProcess
 from visiwalk.pg.parameters import WalkingParameters
@@ -33,8 +33,10 @@ from visiwalk.pg.reference import (
     FieldGuidance,
     FieldLookup,
     FieldReference,
+    GoalTurnReference,
     GuidanceField,
     StopReference,
+    turning_guidance,
 )
 from visiwalk.pg.result import WalkResult
 
@@ -62,6 +64,15 @@ class SimulationSettings:
             it walks (not once the stop is requested); a
             :class:`~visiwalk.pg.noise.LocalizationNoise` is the ``tick`` model; None: none.
         max_duration: Give up (stop where the robot is) after this time, in s.
+        goal_yaw_tolerance: At the goal the robot turns on the spot until its
+            trunk and its last two footsteps are within this yaw (rad) of the goal
+            yaw (estimated frame), then closes the stance with the feet parallel
+            at that yaw.
+        full_speed_error: Heading error (rad, field heading − estimated trunk
+            yaw) up to which the field's speed is followed in full.
+        turn_in_place_error: Heading error (rad) from which the robot stops
+            translating and turns on the spot (linear slow-down in between; see
+            :func:`~visiwalk.pg.reference.speed_factor`).
     """
 
     parameters: WalkingParameters = field(default_factory=WalkingParameters)
@@ -73,6 +84,9 @@ class SimulationSettings:
     approach_radius: float = 0.5
     noise: NoiseModel | LocalizationNoise | None = None
     max_duration: float = 120.0
+    goal_yaw_tolerance: float = 0.05
+    full_speed_error: float = 0.25
+    turn_in_place_error: float = 0.6
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed) and self.speed > 0.0):
@@ -83,6 +97,11 @@ class SimulationSettings:
                 raise InputError(f"{name} must be a finite number >= 0 m, got {value}")
         if not self.max_duration > 0.0:
             raise InputError(f"max_duration must be > 0 s, got {self.max_duration}")
+        if not (math.isfinite(self.goal_yaw_tolerance) and self.goal_yaw_tolerance > 0.0):
+            raise InputError(f"goal_yaw_tolerance must be > 0 rad, got {self.goal_yaw_tolerance}")
+        if not 0.0 <= self.full_speed_error < self.turn_in_place_error:
+            raise InputError("0 <= full_speed_error < turn_in_place_error is required, got "
+                             f"{self.full_speed_error} and {self.turn_in_place_error}")
 
 
 def _first_support(lateral: float, turn: float) -> str:
@@ -173,6 +192,7 @@ class _FieldWalk:
         self.outside = 0
         self.reached = False
         self.approach_heading: float | None = None
+        self.turning = False
         self.hold: StopReference | None = None
 
     def guidance(self, index: int, estimate_xy) -> FieldGuidance:
@@ -198,6 +218,27 @@ class _FieldWalk:
         return self.recorder.result(self.settings.solver, reached=self.reached,
                                     subsegments_completed=self.active + int(self.reached),
                                     samples_outside_field=self.outside, landmarks=self.landmarks)
+
+    def _aligned_with_goal(self) -> bool:
+        """Whether the trunk and the last two footsteps are within the yaw tolerance of the goal yaw."""
+        generator = self.generator
+        goal_yaw = self.goals[-1].yaw - self.offset[2]
+        landed = [step for step in generator.known
+                  if generator.timeline.landing_sample(step) <= generator.iteration]
+        yaws = [generator.known[step][2] for step in sorted(landed)[-2:]] + [float(generator.trunk[0])]
+        return all(abs(wrap_angle(goal_yaw - yaw)) <= self.settings.goal_yaw_tolerance for yaw in yaws)
+
+    def _goal_turn(self) -> GoalTurnReference:
+        """The turn on the spot at the goal (the landmark is released if the goal yaw cannot see it)."""
+        goal = self.goals[-1]
+        if not self.turning:
+            self.turning = True
+            landmark, half_angle = self.landmarks[-1], self.half_angles[-1]
+            visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin
+            if not visible:
+                self.generator.set_landmark(None, None)
+        gain = self.settings.speed / max(self.settings.approach_radius, self.settings.goal_tolerance, 1e-3)
+        return GoalTurnReference(goal, gain, self.offset, self.parameters.horizon)
 
     def _estimate(self, landed: bool) -> np.ndarray:
         """Localisation error (estimated − true) for the coming iteration."""
@@ -251,11 +292,13 @@ class _FieldWalk:
         active = self.active
         distance = math.dist(estimate, goals[active].xy)
         final = active == len(goals) - 1
-        if final and distance <= settings.goal_tolerance:
-            self.reached = True
-            generator.request_stop()
-            return False
-        if final and distance <= settings.approach_radius:
+        if final and (self.turning or distance <= settings.goal_tolerance):
+            if self._aligned_with_goal():
+                self.reached = True
+                generator.request_stop()
+                return False
+            reference = self._goal_turn()
+        elif final and distance <= settings.approach_radius:
             reference = ApproachReference(goals[active].xy, estimate,
                                           settings.speed / settings.approach_radius,
                                           self.landmarks[active], self.offset, self.parameters.horizon,
@@ -264,7 +307,11 @@ class _FieldWalk:
         else:
             if not self.fields[active].contains(float(estimate[0]), float(estimate[1])):
                 self.outside += 1
-            reference = FieldReference(self.guidance(active, estimate), self.offset, self.parameters.horizon)
+            guidance = self.guidance(active, estimate)
+            error = wrap_angle(guidance.heading - (float(generator.trunk[0]) + self.offset[2]))
+            guidance = turning_guidance(guidance, error, settings.full_speed_error,
+                                        settings.turn_in_place_error)
+            reference = FieldReference(guidance, self.offset, self.parameters.horizon)
         self.recorder.add(generator.step(reference, self.offset, time.perf_counter() - prepared), active)
         return True
 
