@@ -41,7 +41,8 @@ class WalkRecorder:
         self.states[-1] = self._state()
 
     def result(self, solver: str, *, reached: bool | None = None, subsegments_completed: int = 0,
-               samples_outside_field: int = 0, landmarks=None) -> WalkResult:
+               samples_outside_field: int = 0, landmarks=None,
+               goal_turn_start_s: float | None = None) -> WalkResult:
         """The walk so far.
 
         Args:
@@ -51,6 +52,7 @@ class WalkRecorder:
             samples_outside_field: Iterations whose estimate lay outside the active field.
             landmarks: One landmark ``(x, y)`` per sub-segment for the largest
                 bearing, or None.
+            goal_turn_start_s: When the final turn to the goal yaw began, s.
         """
         g = self.generator
         p = g.parameters
@@ -78,7 +80,7 @@ class WalkRecorder:
             softened_solves=int(sum(record.orientation.softened + record.position.softened
                                     for record in self.records)),
             iteration_median_s=float(np.median(totals)), iteration_p90_s=float(np.percentile(totals, 90)),
-            max_abs_bearing_rad=max_bearing)
+            max_abs_bearing_rad=max_bearing, goal_turn_start_s=goal_turn_start_s)
         return WalkResult(
             footsteps=_footsteps(g, float(t[-1])), com=com, cop=cop, com_velocity=velocity,
             com_acceleration=acceleration, com_jerk=com_jerk, trunk_yaw=trunk,

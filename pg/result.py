@@ -26,6 +26,9 @@ class WalkStats:
         iteration_p90_s: 90th percentile of the iteration time, in s.
         max_abs_bearing_rad: Largest |bearing| of the active landmark from the
             trunk over the CoM samples, in rad (None without a landmark).
+        goal_turn_start_s: Time the final turn on the spot to the goal yaw
+            began, in s (None if the walk never turned at the goal). From then on
+            the landmark is released when the goal yaw cannot see it.
     """
 
     reached: bool | None
@@ -35,6 +38,7 @@ class WalkStats:
     iteration_median_s: float
     iteration_p90_s: float
     max_abs_bearing_rad: float | None = None
+    goal_turn_start_s: float | None = None
 
     def as_dict(self) -> dict:
         """The facts as a JSON-ready dict (field names as keys)."""

@@ -193,6 +193,7 @@ class _FieldWalk:
         self.reached = False
         self.approach_heading: float | None = None
         self.turning = False
+        self.turn_start: float | None = None
         self.hold: StopReference | None = None
 
     def guidance(self, index: int, estimate_xy) -> FieldGuidance:
@@ -217,7 +218,8 @@ class _FieldWalk:
             self.offset = self._estimate(landed)
         return self.recorder.result(self.settings.solver, reached=self.reached,
                                     subsegments_completed=self.active + int(self.reached),
-                                    samples_outside_field=self.outside, landmarks=self.landmarks)
+                                    samples_outside_field=self.outside, landmarks=self.landmarks,
+                                    goal_turn_start_s=self.turn_start)
 
     def _aligned_with_goal(self) -> bool:
         """Whether the trunk and the last two footsteps are within the yaw tolerance of the goal yaw."""
@@ -233,6 +235,7 @@ class _FieldWalk:
         goal = self.goals[-1]
         if not self.turning:
             self.turning = True
+            self.turn_start = self.generator.time
             landmark, half_angle = self.landmarks[-1], self.half_angles[-1]
             visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin
             if not visible:

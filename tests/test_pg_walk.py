@@ -8,81 +8,24 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from shapely.geometry import MultiPoint, Point, Polygon
+from pg_oracles import (
+    CROSSING_MAX,
+    OPENING_MAX,
+    PARAMETERS,
+    assert_at_rest_in_final_stance,
+    assert_cop_in_support,
+    assert_feet_yaw_within_limit,
+    assert_hip_window_at_contact,
+    assert_reachable,
+    fov_fraction,
+    integrate_jerks,
+)
 
 from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import qp as qp_module
 from visiwalk.pg.noise import LocalizationNoise
-from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.walk import SimulationSettings, simulate, simulate_constant
-
-PARAMETERS = WalkingParameters()
-RIGHT_POLYGON = Polygon([(-0.28, -0.2), (-0.2, -0.3), (0.0, -0.4), (0.2, -0.3), (0.28, -0.2)])
-LEFT_POLYGON = Polygon([(x, -y) for x, y in RIGHT_POLYGON.exterior.coords])
-
-
-def shrunk_sole(step, parameters=PARAMETERS) -> np.ndarray:
-    half_length = parameters.foot_length / 2 - parameters.cop_margin_x
-    half_width = parameters.foot_width / 2 - parameters.cop_margin_y
-    local = np.array([[half_length, half_width], [-half_length, half_width],
-                      [-half_length, -half_width], [half_length, -half_width]])
-    c, s = math.cos(step.pose.yaw), math.sin(step.pose.yaw)
-    return local @ np.array([[c, s], [-s, c]]) + np.array([step.pose.x, step.pose.y])
-
-
-def fov_fraction(result, landmark=(0.0, 0.0), half_angle=0.25 * math.pi) -> float:
-    """Share of CoM samples whose landmark bearing from the trunk is within ±φ."""
-    delta = np.asarray(landmark) - result.com[:, 1:]
-    bearing = np.array([math.remainder(math.atan2(dy, dx) - yaw, 2 * math.pi)
-                        for (dx, dy), yaw in zip(delta, result.trunk_yaw[:, 1], strict=True)])
-    return float(np.mean(np.abs(bearing) <= half_angle + 1e-9))
-
-
-def contact_feet(result, t: float):
-    end = result.com[-1, 0]
-    feet = [step for step in result.footsteps
-            if step.t_start - 1e-9 <= t < step.t_end - 1e-9
-            or (abs(step.t_end - end) < 1e-9 and t >= step.t_start - 1e-9)]
-    return feet
-
-
-def assert_cop_in_support(result, parameters=PARAMETERS, tolerance=1e-6):
-    worst = 0.0
-    for t, x, y in result.cop:
-        feet = contact_feet(result, t)
-        assert 1 <= len(feet) <= 2, f"{len(feet)} feet in contact at t={t}"
-        hull = MultiPoint(np.vstack([shrunk_sole(step, parameters) for step in feet])).convex_hull
-        distance = hull.distance(Point(x, y))
-        worst = max(worst, distance)
-        assert distance <= tolerance, f"CoP ({x:.4f}, {y:.4f}) {distance:.2e} m outside at t={t}"
-    return worst
-
-
-def assert_reachable(result, tolerance=1e-6):
-    steps = sorted(result.footsteps, key=lambda step: step.index)
-    for previous, step in zip(steps[1:], steps[2:], strict=False):
-        assert previous.side != step.side
-        c, s = math.cos(previous.pose.yaw), math.sin(previous.pose.yaw)
-        dx, dy = step.pose.x - previous.pose.x, step.pose.y - previous.pose.y
-        local = Point(c * dx + s * dy, -s * dx + c * dy)
-        polygon = RIGHT_POLYGON if step.side == "right" else LEFT_POLYGON
-        assert polygon.distance(local) <= tolerance, f"footstep {step.index} unreachable: {local}"
-
-
-def integrate_jerks(result, parameters=PARAMETERS):
-    """Independent integration of the applied jerks from the initial state."""
-    period = parameters.sampling_period
-    state = np.zeros((2, 3))
-    state[:, 0] = result.com[0, 1:]
-    rows = [state.copy()]
-    for _, jx, jy in result.com_jerk:
-        for axis, jerk in enumerate((jx, jy)):
-            c, v, a = state[axis]
-            state[axis] = (c + v * period + a * period**2 / 2 + jerk * period**3 / 6,
-                           v + a * period + jerk * period**2 / 2, a + jerk * period)
-        rows.append(state.copy())
-    return np.array(rows)
 
 
 @pytest.fixture(scope="module")
@@ -152,7 +95,7 @@ def test_turning_reference_turns(turning):
     assert yaw[-1] >= 0.7
     step_yaws = np.unwrap([step.pose.yaw for step in turning.footsteps])
     assert np.all(np.diff(step_yaws) >= -1e-9)
-    assert np.all(np.abs(np.diff(step_yaws)) <= PARAMETERS.feet_yaw_max + 1e-6)
+    assert_feet_yaw_within_limit(turning)
     relative = np.array([math.remainder(turning.trunk_yaw[k, 1] - step.pose.yaw, 2 * math.pi)
                          for k, step in [(int(round(s.t_start / 0.1)), s) for s in turning.footsteps]])
     assert np.all(np.abs(relative) <= math.radians(45) + 1e-6)
@@ -256,17 +199,6 @@ def test_noisy_walk_is_reproducible_and_finite(paper_field):
     assert_reachable(first)
 
 
-def assert_at_rest_in_final_stance(result, parameters=PARAMETERS):
-    """The walk ends standing: slow CoM whose capture point lies in the last double support."""
-    assert np.max(np.abs(result.com_velocity[-1, 1:])) < 0.02
-    omega = math.sqrt(parameters.gravity / parameters.com_height)
-    capture = result.com[-1, 1:] + result.com_velocity[-1, 1:] / omega
-    last = [step for step in result.footsteps if abs(step.t_end - result.com[-1, 0]) < 1e-9]
-    assert len(last) == 2
-    hull = MultiPoint(np.vstack([shrunk_sole(step, parameters) for step in last])).convex_hull
-    assert hull.distance(Point(*capture)) <= 1e-6
-
-
 def test_field_walks_end_at_rest(paper_walk, straight):
     assert_at_rest_in_final_stance(paper_walk)
     assert_at_rest_in_final_stance(straight)
@@ -339,14 +271,6 @@ def test_noisy_paper_walks_stay_balanced(paper_field, seed):
     assert_feet_yaw_within_limit(result)
 
 
-def assert_feet_yaw_within_limit(result, parameters=PARAMETERS, tolerance=1e-6):
-    """Every footstep turns at most ``feet_yaw_max`` from the previous foot (a hard limit)."""
-    steps = sorted(result.footsteps, key=lambda step: step.index)
-    for previous, step in zip(steps[1:], steps[2:], strict=False):
-        turn = abs(math.remainder(step.pose.yaw - previous.pose.yaw, 2 * math.pi))
-        assert turn <= parameters.feet_yaw_max + tolerance, f"footstep {step.index} turns {turn:.4f} rad"
-
-
 def test_softening_under_noise_relaxes_only_the_field_of_view(paper_field):
     """With the paper's noise the FOV window can be infeasible; the kinematic limits never give."""
     noise = LocalizationNoise(sigma_xy=0.2, sigma_yaw=math.radians(10.0), seed=2)
@@ -373,43 +297,32 @@ def nonholonomic_paper_walk():
     return simulate([field], Pose2D(0.5, 2.5, -1.7))
 
 
-def test_trunk_turns_smoothly_while_the_feet_lag_the_heading(nonholonomic_paper_walk):
-    """From 13 s to 26 s the heading is far ahead of the feet, which turn at feet_yaw_max a
-    step: the trunk, held at its hip limit, turns at a steady rate, not in one jerk per step
-    (it used to jump to 0.35 rad/s and back to 0 every 0.8 s), and the support-foot hip window
-    and the yaw-rate limit still hold."""
+def test_nonholonomic_paper_walk_turns_on_the_spot_within_the_limits(nonholonomic_paper_walk):
+    """The plan's turns are performed (turning on the spot where the heading error is large), the
+    landmark stays in view, and the trunk-rate, hip-window and feet-yaw limits hold."""
     result = nonholonomic_paper_walk
     assert result.stats.reached and fov_fraction(result) == 1.0
-    times, yaw = result.trunk_yaw[:, 0], np.unwrap(result.trunk_yaw[:, 1])
+    assert "rotation" in {record.mode for record in result.iterations}
+    yaw = np.unwrap(result.trunk_yaw[:, 1])
     rate = np.diff(yaw) / PARAMETERS.sampling_period
-    window = (times[:-1] >= 13.0) & (times[:-1] <= 26.0)
-    turning = rate[window]
-    feet_rate = PARAMETERS.feet_yaw_max / PARAMETERS.step_period
-    assert abs(np.mean(turning) - feet_rate) <= 0.1 * feet_rate  # the feet do lag at their limit
-    assert np.all(turning > 0.0)
-    assert np.max(np.abs(np.diff(turning))) / PARAMETERS.sampling_period <= 0.5  # rad/s²
     # the rate is bounded at the samples; with |acceleration| <= a_max the mean over a
     # sample period exceeds that by at most a_max T / 4
     bulge = PARAMETERS.trunk_yaw_acceleration_max * PARAMETERS.sampling_period / 4.0
     assert np.max(np.abs(rate)) <= PARAMETERS.trunk_yaw_rate_max + bulge
-    low = max(PARAMETERS.hip_yaw_min, -PARAMETERS.hip_yaw_max)
-    high = min(PARAMETERS.hip_yaw_max, -PARAMETERS.hip_yaw_min)
-    for t, trunk in result.trunk_yaw[1:]:
-        for foot in contact_feet(result, t):
-            relative = math.remainder(foot.pose.yaw - trunk, 2 * math.pi)
-            assert low - 1e-6 <= relative <= high + 1e-6, f"hip window left at t={t}: {relative}"
+    assert_hip_window_at_contact(result)
+    assert_feet_yaw_within_limit(result)
 
 
-def test_turn_faster_than_the_feet_turns_the_trunk_at_their_rate():
-    """0.4 rad/s asked, the feet turn 0.09 rad a step: once the trunk reaches its hip limit it
-    follows the feet at their average rate, steadily, and stays inside the hip window."""
-    result = simulate_constant((0.1, 0.0, 0.4), 12.0)
+@pytest.mark.parametrize("forward", [0.1, 0.0])
+def test_turn_faster_than_the_feet_turns_at_their_stride_rate(forward):
+    """0.4 rad/s asked: the feet alternate a full opening and a full crossing, so the trunk turns
+    at (opening + crossing) per stride on average, walking or on the spot, inside the hip window."""
+    result = simulate_constant((forward, 0.0, 0.4), 12.0)
     times, yaw = result.trunk_yaw[:, 0], np.unwrap(result.trunk_yaw[:, 1])
-    rate = np.diff(yaw) / PARAMETERS.sampling_period
-    turning = rate[(times[:-1] >= 6.0) & (times[:-1] <= 11.0)]
-    feet_rate = PARAMETERS.feet_yaw_max / PARAMETERS.step_period
-    assert np.all(np.abs(turning - feet_rate) <= 0.05 * feet_rate)
-    high = min(PARAMETERS.hip_yaw_max, -PARAMETERS.hip_yaw_min)
-    for t, trunk in result.trunk_yaw[1:]:
-        for foot in contact_feet(result, t):
-            assert abs(math.remainder(foot.pose.yaw - trunk, 2 * math.pi)) <= high + 1e-6
+    stride = round(2 * PARAMETERS.step_period / PARAMETERS.sampling_period)
+    begin = int(np.searchsorted(times, 5.0))
+    strides = (yaw[begin + stride:begin + 4 * stride:stride] - yaw[begin:begin + 3 * stride:stride])
+    expected = OPENING_MAX + CROSSING_MAX
+    assert np.all(np.abs(strides - expected) <= 0.05 * expected), strides
+    assert_hip_window_at_contact(result)
+    assert_feet_yaw_within_limit(result)

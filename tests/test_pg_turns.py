@@ -1,0 +1,118 @@
+"""The plan's turns and the goal pose: turning on the spot, crossing-only feet limit, goal yaw.
+
+Oracles are independent of the generator: bearings, final errors and support polygons are
+computed here from the walk's footsteps and trajectories (see ``pg_oracles``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pg_oracles import (
+    CROSSING_MAX,
+    OPENING_MAX,
+    assert_at_rest_in_final_stance,
+    assert_cop_in_support,
+    assert_feet_yaw_within_limit,
+    assert_hip_window_at_contact,
+    assert_reachable,
+)
+
+from visiwalk.maps.types import FOV, Pose2D
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.reference import speed_factor
+from visiwalk.pg.walk import simulate, simulate_constant
+from visiwalk.planner.field import HeadingField
+
+
+def final_errors(result, goal: Pose2D) -> tuple[float, float, float]:
+    """Position error (midpoint of the last two feet), yaw error (their mean yaw), feet yaw gap."""
+    a, b = result.footsteps[-2:]
+    middle = ((a.pose.x + b.pose.x) / 2, (a.pose.y + b.pose.y) / 2)
+    mean_yaw = math.atan2(math.sin(a.pose.yaw) + math.sin(b.pose.yaw),
+                          math.cos(a.pose.yaw) + math.cos(b.pose.yaw))
+    return (math.dist(middle, goal.xy), abs(math.remainder(mean_yaw - goal.yaw, 2 * math.pi)),
+            abs(math.remainder(a.pose.yaw - b.pose.yaw, 2 * math.pi)))
+
+
+@pytest.mark.parametrize("goal_yaw", [0.0, 2.0, -2.8])
+def test_the_walk_stops_at_the_goal_position_and_yaw(goal_yaw):
+    goal = Pose2D(-3.0, 0.0, goal_yaw)
+    field = HeadingField.compute(goal=goal, fov=FOV.symmetric(math.radians(45.0)), landmark=(0.0, 0.0),
+                                 extent=(-4.5, 2.0, -2.0, 4.0), resolution=0.04)
+    result = simulate([field], Pose2D(0.5, 2.5, -1.7))
+    assert result.stats.reached
+    position, yaw, gap = final_errors(result, goal)
+    assert position <= 0.05 and yaw <= 0.1 and gap <= 1e-9  # feet parallel at the goal yaw
+    assert abs(math.remainder(result.trunk_yaw[-1, 1] - goal_yaw, 2 * math.pi)) <= 0.1
+    assert_cop_in_support(result)
+    assert_reachable(result)
+    assert_feet_yaw_within_limit(result)
+    assert_hip_window_at_contact(result)
+    assert_at_rest_in_final_stance(result)
+
+
+def bearings(result, landmark) -> np.ndarray:
+    delta = np.asarray(landmark) - result.com[:, 1:]
+    return np.array([math.remainder(math.atan2(dy, dx) - yaw, 2 * math.pi)
+                     for (dx, dy), yaw in zip(delta, result.trunk_yaw[:, 1], strict=True)])
+
+
+def test_around_the_landmark_the_plan_keeps_it_in_view():
+    """Issue 10's "around.yaml": 65 % in view with the symmetric 5° feet limit; the plan never loses it."""
+    from visiwalk.cli.pipeline import WalkSettings, run_walk
+    from visiwalk.maps.model import Map
+
+    world = Map.from_dict({
+        "schema_version": 1, "bounds": [-5, -4, 5, 4], "robot": {"radius": 0.3},
+        "sensor": {"fov_half_angle_deg": 45},
+        "landmarks": [{"name": "L", "position": [0, 0], "range_min": 0.5, "range_max": 9}],
+        "obstacles": []})
+    goal = Pose2D(-0.5, -2.3, 1.4)
+    outcome = run_walk(world, Pose2D(0.2, 2.7, -1.6), goal, WalkSettings())
+    result = outcome.result
+    alpha = bearings(result, (0.0, 0.0))
+    visible = np.abs(alpha) <= math.radians(45.0) + 1e-9
+    first = int(np.argmax(visible))
+    end = len(visible) if result.stats.goal_turn_start_s is None else \
+        int(np.searchsorted(result.com[:, 0], result.stats.goal_turn_start_s))
+    assert visible[first:end].mean() >= 0.98
+    position, yaw, _ = final_errors(result, goal)
+    assert position <= 0.05 and yaw <= 0.1
+    assert_cop_in_support(result)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(-0.8, 0.8), st.floats(-3.1, 3.1))
+def test_turning_on_the_spot_keeps_balance_and_the_feet_limits(rate, yaw):
+    result = simulate_constant((0.0, 0.0, rate), 4.0, start=Pose2D(0.5, -1.0, yaw))
+    assert_cop_in_support(result)
+    assert_reachable(result)
+    assert_feet_yaw_within_limit(result)
+    assert_hip_window_at_contact(result)
+    assert_at_rest_in_final_stance(result)
+
+
+def test_the_feet_limits_are_the_hrp2_numbers_and_bound_each_direction():
+    parameters = WalkingParameters()
+    assert parameters.feet_crossing_max == CROSSING_MAX
+    assert parameters.feet_opening_max == pytest.approx(OPENING_MAX)
+    assert parameters.feet_yaw_bounds("left") == pytest.approx((-CROSSING_MAX, OPENING_MAX))
+    assert parameters.feet_yaw_bounds("right") == pytest.approx((-OPENING_MAX, CROSSING_MAX))
+    # the hip range caps the opening when the hip could turn faster
+    fast = WalkingParameters(hip_yaw_rate_max=5.0)
+    assert fast.feet_opening_max == pytest.approx(math.radians(30.0))
+
+
+@given(st.floats(-4.0, 4.0), st.floats(-4.0, 4.0), st.floats(0.0, 1.0), st.floats(0.01, 1.5))
+def test_speed_factor_is_one_then_falls_to_zero(first, second, full, width):
+    stop = full + width
+    a, b = sorted((abs(first), abs(second)))
+    assert speed_factor(a, full, stop) >= speed_factor(b, full, stop)  # non-increasing in |error|
+    assert speed_factor(min(a, full), full, stop) == 1.0
+    assert speed_factor(max(b, stop), full, stop) == 0.0
+    assert speed_factor(-first, full, stop) == speed_factor(first, full, stop)
