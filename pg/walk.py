@@ -13,6 +13,7 @@ Both take a :class:`SimulationSettings` and return a
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -41,6 +42,8 @@ from visiwalk.pg.reference import (
 from visiwalk.pg.result import WalkResult
 
 Progress = Callable[[float], None]
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -212,6 +215,8 @@ class _FieldWalk:
             elif not self._walk_iteration():
                 continue  # the stop was just requested at the goal: same estimate, stop iteration
             _report(progress, generator, max_samples)
+            if logger.isEnabledFor(logging.DEBUG):
+                self._log_iteration()
             landed, moved = self._perturb_truth()
             if moved:
                 self.recorder.refresh()
@@ -242,6 +247,21 @@ class _FieldWalk:
                 self.generator.set_landmark(None, None)
         gain = self.settings.speed / max(self.settings.approach_radius, self.settings.goal_tolerance, 1e-3)
         return GoalTurnReference(goal, gain, self.offset, self.parameters.horizon)
+
+    def _log_iteration(self) -> None:
+        """``-vv`` detail of the last MPC iteration: time, mode, CoM, solve times and status."""
+        if not self.recorder.records:
+            return
+        record = self.recorder.records[-1]
+        logger.debug(
+            "MPC %d t=%.2f s %s sub-segment %d CoM (%.3f, %.3f) m, QP orientation %.2f ms %s, "
+            "position %.2f ms %s%s, iteration %.2f ms",
+            record.iteration, record.time, record.mode, self.active, self.generator.com_x[0],
+            self.generator.com_y[0], 1e3 * record.orientation.solve_time, record.orientation.status,
+            1e3 * record.position.solve_time, record.position.status,
+            " (softened)" if record.position.softened or record.orientation.softened else "",
+            1e3 * record.total_time,
+        )
 
     def _estimate(self, landed: bool) -> np.ndarray:
         """Localisation error (estimated − true) for the coming iteration."""
@@ -292,6 +312,8 @@ class _FieldWalk:
                 settings.subgoal_tolerance:
             self.active += 1
             generator.set_landmark(self.landmarks[self.active], self.half_angles[self.active])
+            logger.info("walk: sub-goal %d reached at t = %.2f s, next sub-segment %d", self.active - 1,
+                        generator.iteration * self.parameters.sampling_period, self.active)
         active = self.active
         distance = math.dist(estimate, goals[active].xy)
         final = active == len(goals) - 1
