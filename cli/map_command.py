@@ -1,4 +1,4 @@
-"""``visiwalk map list|validate|show``: the shipped maps; check a map file, summarise it, draw it."""
+"""``visiwalk map list|validate|show|import-grid``: list, check, summarise, draw maps; import a grid."""
 
 from __future__ import annotations
 
@@ -6,19 +6,20 @@ import argparse
 import math
 
 from visiwalk.cli.common import add_map_argument, example_maps, load_map_argument
-from visiwalk.cli.output import save_figure_atomic
 from visiwalk.maps import Map
+from visiwalk.output import figure_bytes, write_file
 
 
 def register(subparsers) -> None:
-    """Add the ``map`` subcommand and its ``list``, ``validate`` and ``show`` actions."""
+    """Add the ``map`` subcommand and its ``list``, ``validate``, ``show`` and ``import-grid`` actions."""
     parser = subparsers.add_parser(
         "map",
         help="list, validate, summarise and draw map files",
         description="Validate, summarise and draw map files.",
         epilog="examples:\n  visiwalk map list\n  visiwalk map validate maps/examples/office.yaml\n"
         "  visiwalk map show --example office\n"
-        "  visiwalk map show maps/examples/office.yaml --plot office.png",
+        "  visiwalk map show maps/examples/office.yaml --plot office.png\n"
+        "  visiwalk map import-grid maps/examples/grids/office.yaml --landmark poster 2 6.5 -o office.yaml",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     actions = parser.add_subparsers(dest="map_action", metavar="ACTION", parser_class=type(parser))
@@ -32,6 +33,9 @@ def register(subparsers) -> None:
     add_map_argument(show)
     show.add_argument("--plot", metavar="FILE", help="write a picture (.png, .svg or .pdf)")
     show.set_defaults(handler=run_show)
+    from visiwalk.cli.grid_command import register_action
+
+    register_action(actions)
 
 
 def run_list(args: argparse.Namespace) -> int:
@@ -107,6 +111,6 @@ def run_show(args: argparse.Namespace) -> int:
     world = load_map_argument(args)
     print(summary(world))
     if args.plot:
-        save_figure_atomic(map_figure(world), args.plot)
+        write_file(args.plot, figure_bytes(map_figure(world), args.plot))
         print(f"wrote {args.plot}")
     return 0

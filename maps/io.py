@@ -16,6 +16,7 @@ Document structure (``schema_version: 1``)::
       - {type: rectangle, rect: [cx, cy, half_x, half_y], yaw_deg: 30}
       - {type: circle, center: [x, y], radius: r}
       - {type: mesh, file: table.stl, height: 0.5, scale: 1, offset: [x, y], yaw: 0}
+      - {type: occupancy_grid, file: grids/office.yaml, unknown: obstacle, tolerance: 0.01}
     queries: [{name: main, start: [x, y, yaw], goal: [x, y, yaw]}]
 """
 
@@ -24,7 +25,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import fields
 from functools import cache
 from importlib import resources
@@ -40,6 +40,7 @@ from visiwalk.errors import MapError
 from visiwalk.maps import geometry
 from visiwalk.maps.model import Landmark, Map, Obstacle, Query, RobotSpec, SensorSpec
 from visiwalk.maps.types import Pose2D
+from visiwalk.output import write_file
 
 SCHEMA_VERSION = 1
 
@@ -61,6 +62,19 @@ def map_schema() -> dict:
 
 #: File suffixes :func:`load_map` reads (lower case).
 MAP_SUFFIXES = (".yaml", ".yml", ".json")
+
+
+def as_map(map_or_path: Map | str | os.PathLike) -> Map:
+    """A :class:`Map` as given, or the map file at a path, read and built.
+
+    Every library function that takes a map accepts either.
+
+    Raises:
+        MapError: As :func:`load_map`.
+    """
+    if isinstance(map_or_path, Map):
+        return map_or_path
+    return load_map(map_or_path).build_geometry()
 
 
 def load_map(path: str | os.PathLike) -> Map:
@@ -279,6 +293,8 @@ def _obstacle(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon
         if not spec["radius"] > 0:
             raise MapError(source, f"{path}.radius", f"must be positive, got {spec['radius']}")
         polygon = geometry.outer_disk(spec["center"], float(spec["radius"]))
+    elif kind == "occupancy_grid":
+        polygon = _occupancy_grid(spec, path, source, base_dir, bounds_polygon)
     else:
         polygon = _mesh(spec, path, source, base_dir)
     if not bounds_polygon.covers(polygon):
@@ -333,6 +349,24 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
         )
     except MeshSliceError as error:
         raise MapError(source, f"{path}.file", str(error)) from None
+
+
+def _occupancy_grid(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon):
+    """Obstacles of a map_server grid (``visiwalk.maps.grid``), clipped to the map bounds."""
+    from visiwalk.maps.grid import grid_obstacles, load_occupancy_grid
+
+    grid_path = base_dir / spec["file"]
+    if not grid_path.is_file():
+        raise MapError(source, f"{path}.file", f"occupancy grid YAML not found: {grid_path}")
+    grid = load_occupancy_grid(grid_path)
+    tolerance = spec.get("tolerance")
+    if tolerance is not None and not tolerance >= 0:
+        raise MapError(source, f"{path}.tolerance", f"must be >= 0 m, got {tolerance}")
+    polygons = grid_obstacles(grid, unknown_is_obstacle=spec.get("unknown", "obstacle") == "obstacle",
+                              tolerance=tolerance)
+    if polygons.is_empty:
+        raise MapError(source, f"{path}.file", "the grid has no obstacle cell")
+    return shapely.intersection(polygons, bounds_polygon)
 
 
 def _landmark(spec: dict, path: str, source: str, obstacle_union) -> Landmark:
@@ -425,7 +459,7 @@ def _obstacle_document(obstacle: Obstacle, world: Map, target_dir) -> dict:
             "points": [list(point) for point in polygon.exterior.coords[:-1]],
             "holes": [[list(point) for point in ring.coords[:-1]] for ring in polygon.interiors],
         }
-    if spec["type"] == "mesh" and target_dir is not None:
+    if spec["type"] in ("mesh", "occupancy_grid") and target_dir is not None:
         source_dir = Path(world.source).parent if world.source != "<memory>" else Path(".")
         absolute = (source_dir / spec["file"]).resolve()
         spec["file"] = os.path.relpath(absolute, Path(target_dir).resolve())
@@ -433,54 +467,15 @@ def _obstacle_document(obstacle: Obstacle, world: Map, target_dir) -> dict:
 
 
 def save_map(world: Map, path: str | os.PathLike) -> None:
-    """Write a map as YAML (``.yaml``/``.yml``) or JSON (``.json``), atomically."""
+    """Write a map as YAML (``.yaml``/``.yml``) or JSON (``.json``), atomically.
+
+    Raises:
+        InputError: The folder is missing or the file cannot be written.
+    """
     path = Path(path)
     document = map_to_document(world, target_dir=path.parent)
     if path.suffix.lower() == ".json":
         text = json.dumps(document, indent=1, allow_nan=False) + "\n"
     else:
         text = yaml.safe_dump(document, sort_keys=False, default_flow_style=None)
-    write_atomic(path, text.encode("utf-8"))
-
-
-def write_temporary(path: str | os.PathLike, data: bytes) -> str:
-    """Write ``data`` to a new temporary file beside ``path``, with the usual file mode.
-
-    Returns:
-        The temporary's name; the caller renames it onto ``path`` (or removes it).
-
-    Raises:
-        OSError: The folder does not exist or is not writable (nothing is left behind).
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.chmod(temporary, 0o666 & ~_umask())
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return temporary
-
-
-def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and an atomic rename.
-
-    Raises:
-        OSError: The folder does not exist or is not writable (nothing is left behind).
-    """
-    temporary = write_temporary(path, data)
-    try:
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    """The process umask (mkstemp creates files 0600; outputs get the usual mode)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    write_file(path, text.encode("utf-8"))
