@@ -64,8 +64,8 @@ def bearings(result, landmark) -> np.ndarray:
 
 def test_around_the_landmark_the_plan_keeps_it_in_view():
     """Issue 10's "around.yaml": 65 % in view with the symmetric 5° feet limit; the plan never loses it."""
-    from visiwalk.cli.pipeline import WalkSettings, run_walk
     from visiwalk.maps.model import Map
+    from visiwalk.pipeline import walk
 
     world = Map.from_dict({
         "schema_version": 1, "bounds": [-5, -4, 5, 4], "robot": {"radius": 0.3},
@@ -73,7 +73,7 @@ def test_around_the_landmark_the_plan_keeps_it_in_view():
         "landmarks": [{"name": "L", "position": [0, 0], "range_min": 0.5, "range_max": 9}],
         "obstacles": []})
     goal = Pose2D(-0.5, -2.3, 1.4)
-    outcome = run_walk(world, Pose2D(0.2, 2.7, -1.6), goal, WalkSettings())
+    outcome = walk(world, Pose2D(0.2, 2.7, -1.6), goal)
     result = outcome.result
     alpha = bearings(result, (0.0, 0.0))
     visible = np.abs(alpha) <= math.radians(45.0) + 1e-9
