@@ -152,7 +152,10 @@ SETTING_OPTIONS = (
 
 #: Generator limits with their own option: (flag, WalkingParameters field, metavar, degrees?, help).
 LIMIT_OPTIONS = (
-    ("--feet-yaw-max", "feet_yaw_max", "DEG", True, "largest yaw of a footstep relative to the other foot"),
+    ("--feet-crossing-max", "feet_crossing_max", "DEG", True,
+     "largest crossing (toe-in) yaw of a footstep relative to the other foot"),
+    ("--hip-yaw-rate-max", "hip_yaw_rate_max", "RAD_S", False,
+     "hip-yaw speed of a swing in rad/s (opening the feet: at most this times the step period)"),
     ("--trunk-yaw-rate-max", "trunk_yaw_rate_max", "RAD_S", False, "largest trunk yaw rate in rad/s"),
 )
 

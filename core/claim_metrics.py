@@ -266,8 +266,7 @@ def feet_statistics(footsteps, swing_cap: float) -> dict:
         footsteps: Footsteps in placement order (dicts with ``side`` and
             ``yaw`` or :class:`visiwalk.maps.types.Footstep`-like objects).
         swing_cap: Largest |yaw change| of one swing allowed by the
-            orientation stage, rad (e.g. ``2 · feet_yaw_max`` with a
-            symmetric limit relative to the other foot).
+            orientation stage, rad (:func:`swing_cap`).
     """
     increments = swing_increments(footsteps)
     swings = np.abs(np.array(increments["left"] + increments["right"], dtype=float))
@@ -289,10 +288,11 @@ def feet_statistics(footsteps, swing_cap: float) -> dict:
 def swing_cap(parameters) -> float:
     """Largest |yaw change| of one swing the orientation stage allows, rad.
 
-    Each footstep's yaw lies within ``feet_yaw_max`` of the other foot, so a
-    foot turns at most ``2 feet_yaw_max`` between two of its placements.
+    Each footstep's yaw relative to the other foot is bounded by the crossing
+    limit one way and the opening limit the other way, so a foot turns at most
+    ``feet_opening_max + feet_crossing_max`` between two of its placements.
     """
-    return 2.0 * float(parameters.feet_yaw_max)
+    return float(parameters.feet_opening_max) + float(parameters.feet_crossing_max)
 
 
 def claim_metrics(com, trunk_yaw, footsteps, *, heading_reference, locus_distance, rate_limit: float,

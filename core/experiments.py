@@ -373,7 +373,8 @@ SENSITIVITY_SETTINGS: dict[str, dict] = {
     "slip at landings 3 cm / 1° + tick": {"noise": ("tick", "slip"), "drift_xy": 0.0, "slip_xy": 0.03,
                                            "slip_yaw": math.radians(1.0)},
     "correlated localisation (ar1, τ 1 s) + drift": {"noise": ("ar1", "drift")},
-    "symmetric feet limit 0.09 rad (0.1)": {"walking": (("feet_yaw_max", 0.09),)},
+    # opening = hip_yaw_rate_max x step period = 0.09 rad, like the crossing limit
+    "symmetric feet limit 0.09 rad (0.1)": {"walking": (("hip_yaw_rate_max", 0.09 / 0.8),)},
 }
 
 #: Metrics shown in the sensitivity table.

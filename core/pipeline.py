@@ -78,7 +78,7 @@ class WalkSettings:
             replaced by the approach reference; 0 disables it.
         fov_half_angle: FOV half-angle, rad; None: the map's sensor.
         walking: Overrides of :class:`visiwalk.pg.parameters.WalkingParameters`
-            fields as ``(name, value)`` pairs (e.g. ``feet_yaw_max``,
+            fields as ``(name, value)`` pairs (e.g. ``feet_crossing_max``,
             ``trunk_yaw_rate_max``).
         resolution: Grid step of the heading fields, m.
         solver: QP solver of the pattern generator (None: the default).

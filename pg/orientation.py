@@ -68,7 +68,7 @@ def fov_bounds(positions_xy: np.ndarray, landmark_xy, half_angle: float, margin:
 
 
 @functools.lru_cache(maxsize=512)
-def hip_blend_matrices(segments: tuple, horizon: int, step_samples: int, feet_yaw_max: float):
+def hip_blend_matrices(segments: tuple, horizon: int, step_samples: int, feet_yaw_step_max: float):
     """Continuous blend ``F̄`` (rad) of the footstep yaws at the predicted samples, as matrices.
 
     In the single support of step ``j`` at phase ``s = i/S`` (``i`` samples
@@ -96,7 +96,7 @@ def hip_blend_matrices(segments: tuple, horizon: int, step_samples: int, feet_ya
             ``y_j``, ``d_p`` and ``d_n``.
         horizon: ``N``.
         step_samples: ``S``.
-        feet_yaw_max: ``δ``, in rad.
+        feet_yaw_step_max: ``δ``, largest |yaw change| between consecutive footsteps, in rad.
 
     Returns:
         ``(coefficients, select, shrink)``: ``F̄ = coefficients q + select Θ_F``
@@ -121,7 +121,7 @@ def hip_blend_matrices(segments: tuple, horizon: int, step_samples: int, feet_ya
         select[begin:end] = (np.asarray(support) + weight_previous[:, None] * np.asarray(previous)
                              + weight_next[:, None] * np.asarray(following))
     select = np.ascontiguousarray(select.T).ravel()
-    shrink = 0.5 * feet_yaw_max * single
+    shrink = 0.5 * feet_yaw_step_max * single
     for array in (coefficients, select, shrink):
         array.flags.writeable = False
     return coefficients, select, shrink

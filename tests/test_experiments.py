@@ -97,16 +97,18 @@ def test_the_recomputation_can_fail(paper_folder, tmp_path):
 
 def test_paper_settings_on_the_command_line_are_recorded(tmp_path):
     assert main(["paper", "-o", str(tmp_path), "--seeds", "1", "--quiet", "--noise", "tick",
-                 "--lateral-width", "0.5", "--feet-yaw-max", "6", "--approach-radius", "0.4",
+                 "--lateral-width", "0.5", "--feet-crossing-max", "6", "--approach-radius", "0.4",
                  "--fov", "40", "--speed", "0.18", "--trunk-yaw-rate-max", "0.6"]) == 0
     document = json.loads((tmp_path / "runs" / f"{LATERAL}-0.json").read_text())
     settings = document["settings"]
     assert settings["noise"] == ["tick"] and settings["lateral_band_width"] == 0.5
-    assert settings["walking"] == {"feet_yaw_max": pytest.approx(math.radians(6)), "trunk_yaw_rate_max": 0.6}
-    assert document["parameters"]["feet_yaw_max"] == pytest.approx(math.radians(6))
+    assert settings["walking"] == {"feet_crossing_max": pytest.approx(math.radians(6)),
+                                   "trunk_yaw_rate_max": 0.6}
+    assert document["parameters"]["feet_crossing_max"] == pytest.approx(math.radians(6))
     assert settings["approach_radius"] == 0.4 and settings["speed"] == 0.18
     assert settings["fov_half_angle"] == pytest.approx(math.radians(40))
-    assert document["claim_settings"]["swing_cap_rad"] == pytest.approx(2 * math.radians(6))
+    # a foot turns at most opening (0.4 rad/s x 0.8 s) + crossing between two placements
+    assert document["claim_settings"]["swing_cap_rad"] == pytest.approx(0.32 + math.radians(6))
 
 
 @pytest.mark.parametrize("arguments, message", [
