@@ -22,9 +22,9 @@ import tracemalloc
 import numpy as np
 from scipy.spatial import cKDTree
 
-from visiwalk.maps.types import Pose2D
+from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner.field import HeadingField
-from visiwalk.planner.synthesis import FOV, rotation_locus
+from visiwalk.planner.partition import rotation_locus
 
 GOAL = Pose2D(-3.0, 0.0, 0.0)
 EXTENT = (-6.0, 3.0, -4.5, 4.5)

@@ -17,7 +17,8 @@ from timing import median_seconds
 
 from visiwalk.maps.types import FOV
 from visiwalk.planner.field import HeadingField
-from visiwalk.planner.synthesis import optimal_path, synthesize
+from visiwalk.planner.optimal_path import optimal_path
+from visiwalk.planner.synthesis import synthesize
 
 GOAL = (-3.0, 0.0, 0.0)
 FIELD_TARGET_S = 1.0

@@ -14,8 +14,8 @@ from visiwalk.errors import InputError
 from visiwalk.maps.io import MAX_MAGNITUDE
 from visiwalk.maps.types import FOV
 from visiwalk.output import figure_bytes, write_files
+from visiwalk.planner.canonical import WORDS
 from visiwalk.planner.field import HeadingField
-from visiwalk.planner.synthesis import WORDS
 
 #: Default grid step, m.
 DEFAULT_RESOLUTION = 0.02

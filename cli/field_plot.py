@@ -13,8 +13,9 @@ import math
 
 import numpy as np
 
+from visiwalk.planner.canonical import WORDS
 from visiwalk.planner.field import HeadingField
-from visiwalk.planner.synthesis import WORDS, rotation_locus, special_points
+from visiwalk.planner.partition import rotation_locus, special_points
 
 #: Display categories: (label, colour). "S" is split by the sign of v*.
 CATEGORIES: tuple[tuple[str, str], ...] = (

@@ -49,7 +49,7 @@ _EXPORTS: dict[str, str] = {
     "WalkSettings": "visiwalk.pipeline",
     "WholeBodyError": "visiwalk.errors",
     "load_map": "visiwalk.maps.io",
-    "optimal_path": "visiwalk.planner.synthesis",
+    "optimal_path": "visiwalk.planner.optimal_path",
     "plan": "visiwalk.planner.global_planner",
     "simulate": "visiwalk.pg.walk",
     "walk": "visiwalk.pipeline",
@@ -102,7 +102,7 @@ if TYPE_CHECKING:  # static checkers and IDEs see the real objects
     from visiwalk.pipeline import Walk, WalkSettings, walk
     from visiwalk.planner.field import HeadingField
     from visiwalk.planner.global_planner import GlobalPlan, plan
-    from visiwalk.planner.synthesis import optimal_path
+    from visiwalk.planner.optimal_path import optimal_path
 
 
 def __getattr__(name: str) -> Any:

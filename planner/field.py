@@ -54,11 +54,8 @@ import numpy as np
 from visiwalk.errors import InputError
 from visiwalk.maps.types import FOV, Pose2D, wrap_angles
 from visiwalk.output import write_file
-from visiwalk.planner.synthesis import (
-    UNDEFINED_REGION,
-    WORDS,
-    synthesize,
-)
+from visiwalk.planner.canonical import UNDEFINED_REGION, WORDS
+from visiwalk.planner.synthesis import synthesize
 
 #: Regions in contact with the locus of in-place rotations (Sec. IV).
 LOCUS_REGIONS: tuple[int, ...] = (WORDS.index("T S"), WORDS.index("T*T"), WORDS.index("T*T S"))
@@ -169,7 +166,7 @@ class HeadingField:
         v: ``v*`` (+1 forward, -1 backward, 0 undefined).
         omega: ``omega*``, rad/m.
         length: Optimal path length to the goal, m.
-        region: Word index in :data:`visiwalk.planner.synthesis.WORDS`
+        region: Word index in :data:`visiwalk.planner.canonical.WORDS`
             (int8; -1 at the landmark and the goal).
         side: Turning direction ``sigma`` of the optimal path (int8).
         locus_distance: Exact distance to the locus of in-place rotations, m
@@ -542,7 +539,7 @@ def _derivative(theta: np.ndarray, label: np.ndarray, step: float, axis: int):
 def _locus_distance(x: np.ndarray, y: np.ndarray, goal: Pose2D, fov: FOV, landmark) -> np.ndarray:
     """Exact distance of points to the locus of in-place rotations, in m (linear time).
 
-    The locus (:func:`visiwalk.planner.synthesis.rotation_locus`) is symmetric
+    The locus (:func:`visiwalk.planner.partition.rotation_locus`) is symmetric
     about the line landmark-goal, so every point is folded onto the side
     ``sigma = +1`` first. There each side is a circle arc (closed form) and,
     for ``phi < pi/2``, a logarithmic spiral, whose one possible interior

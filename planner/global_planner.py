@@ -115,7 +115,7 @@ from visiwalk.planner.footprints import (
     footstep_poses,
     footsteps_along,
 )
-from visiwalk.planner.synthesis import OptimalPath, optimal_path
+from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 
 logger = logging.getLogger(__name__)
 
@@ -415,7 +415,7 @@ def path_is_valid(world, landmark: int, path: OptimalPath) -> bool:
     Args:
         world: The map.
         landmark: Landmark index l.
-        path: A path from :func:`visiwalk.planner.synthesis.optimal_path` for
+        path: A path from :func:`visiwalk.planner.optimal_path.optimal_path` for
             that landmark.
 
     Returns:

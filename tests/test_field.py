@@ -12,8 +12,10 @@ from scipy.spatial import cKDTree
 from visiwalk.cli.main import main
 from visiwalk.errors import InputError
 from visiwalk.maps.types import FOV, wrap_angles
+from visiwalk.planner.canonical import WORDS
 from visiwalk.planner.field import LOCUS_REGIONS, HeadingField
-from visiwalk.planner.synthesis import WORDS, optimal_path, synthesize
+from visiwalk.planner.optimal_path import optimal_path
+from visiwalk.planner.synthesis import synthesize
 
 GOAL = (-3.0, 0.0, 0.4)
 EXTENT = (-6.0, 3.0, -3.5, 3.5)

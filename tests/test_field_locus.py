@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from visiwalk.maps.types import Pose2D
+from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner import field as field_module
 from visiwalk.planner.field import HeadingField, _locus_distance
-from visiwalk.planner.synthesis import FOV, rotation_locus
+from visiwalk.planner.partition import rotation_locus
 
 
 def polyline_distance(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner import global_planner
 from visiwalk.planner.footprints import STEP_YAW_MAX, footsteps_along, step_centres
 from visiwalk.planner.global_planner import plan
-from visiwalk.planner.synthesis import optimal_path
+from visiwalk.planner.optimal_path import optimal_path
 
 SMALL_ROADMAP = 400
 LARGE_ROADMAP = 3000

@@ -12,15 +12,11 @@ from oracle_lattice import lattice_distances
 from shapely.geometry import LineString, Point
 
 from visiwalk.maps.types import FOV, bearing
+from visiwalk.planner.canonical import WORDS
+from visiwalk.planner.optimal_path import OptimalPath, optimal_path
+from visiwalk.planner.partition import rotation_locus, special_points
 from visiwalk.planner.primitives import Line, Rotation, Spiral
-from visiwalk.planner.synthesis import (
-    WORDS,
-    OptimalPath,
-    optimal_path,
-    rotation_locus,
-    special_points,
-    synthesize,
-)
+from visiwalk.planner.synthesis import synthesize
 
 GOAL = (-3.0, 0.0)
 
