@@ -1,7 +1,7 @@
 """Convex collision-free regions around a seed point, as a fixed number of half-planes.
 
 The pattern generator keeps its previewed footsteps and CoM samples in such a
-region (see ``docs/regions.md``). For a seed ``s`` (the support foot, or the
+region (construction below). For a seed ``s`` (the support foot, or the
 CoM) and obstacles ``O`` inflated by a radius ``r`` (the sole's half-diagonal
 for a foot centre: every sole rectangle, whatever its yaw, lies in the disk of
 that radius around its centre; the robot radius for the CoM), the region is
@@ -162,7 +162,7 @@ class RegionBuilder:
         inflation: ``r`` (m, >= 0): regions keep this far from obstacles and
             inside the bounds eroded by it.
         margin: Extra distance (m, >= 0) added to ``inflation`` (e.g. a
-            localisation margin, see ``docs/regions.md``).
+            localisation margin).
         rows: ``K`` (>= 5).
         reach: Half-size of the box around the seed, m.
     """

@@ -1,7 +1,7 @@
 """Motion primitives of a differential-drive robot that keeps a landmark in view.
 
 Three primitives make up every FOV-constrained shortest path (Bhattacharya,
-Murrieta-Cid, Hutchinson 2007; see ``shared/docs/synthesis.md``):
+Murrieta-Cid, Hutchinson 2007; see ``docs/synthesis.md``):
 
 * :class:`Line` -- a straight segment travelled forward (``direction=+1``) or
   backward (``direction=-1``) at constant heading.
