@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -10,6 +11,7 @@ from pathlib import Path
 from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.io import MAX_MAGNITUDE
+from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
 
 
@@ -151,10 +153,14 @@ SETTING_OPTIONS = (
 )
 
 #: Generator limits with their own option: (flag, WalkingParameters field, metavar, degrees?, help).
-LIMIT_OPTIONS = (
+LIMIT_OPTIONS = tuple(option for option in (
     ("--feet-yaw-max", "feet_yaw_max", "DEG", True, "largest yaw of a footstep relative to the other foot"),
+    ("--feet-crossing-max", "feet_crossing_max", "DEG", True,
+     "largest crossing (toe-in) yaw of a footstep relative to the other foot"),
+    ("--hip-yaw-rate-max", "hip_yaw_rate_max", "RAD_S", False,
+     "largest hip yaw speed of a swing in rad/s (bounds the opening of the feet)"),
     ("--trunk-yaw-rate-max", "trunk_yaw_rate_max", "RAD_S", False, "largest trunk yaw rate in rad/s"),
-)
+) if option[1] in {f.name for f in dataclasses.fields(WalkingParameters)})
 
 
 def add_setting_arguments(parser: argparse.ArgumentParser, defaults, noise_default: str) -> None:

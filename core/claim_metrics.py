@@ -289,10 +289,15 @@ def feet_statistics(footsteps, swing_cap: float) -> dict:
 def swing_cap(parameters) -> float:
     """Largest |yaw change| of one swing the orientation stage allows, rad.
 
-    Each footstep's yaw lies within ``feet_yaw_max`` of the other foot, so a
-    foot turns at most ``2 feet_yaw_max`` between two of its placements.
+    A swing's change is the sum of two consecutive footstep-to-previous-foot
+    yaws: one opening the feet and one closing them (or the reverse), so the
+    cap is ``feet_opening_max + feet_crossing_max`` (``2 feet_yaw_max`` with
+    a symmetric limit).
     """
-    return 2.0 * float(parameters.feet_yaw_max)
+    opening = getattr(parameters, "feet_opening_max", None)
+    if opening is None:
+        return 2.0 * float(parameters.feet_yaw_max)
+    return float(opening) + float(parameters.feet_crossing_max)
 
 
 def claim_metrics(com, trunk_yaw, footsteps, *, heading_reference, locus_distance, rate_limit: float,

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
+from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pipeline import Walk, WalkSettings, walk
 from visiwalk.statistics import PairedComparison, judge, paired_comparison, saturated, summarise
 
@@ -363,6 +364,11 @@ def markdown_table(results: PaperResults) -> str:
 # ---------------------------------------------------------------------- sensitivity
 
 
+#: Generator overrides that make the feet-yaw limit symmetric, ±0.09 rad (visiwalk 0.1): opening
+#: the feet bounded like crossing them.
+SYMMETRIC_FEET = ((("hip_yaw_rate_max", 0.09 / 0.8),) if hasattr(WalkingParameters(), "feet_opening_max")
+                  else (("feet_yaw_max", 0.09),))
+
 #: The settings of the sensitivity table: name → changes to :func:`paper_settings`.
 SENSITIVITY_SETTINGS: dict[str, dict] = {
     "default: tick 0.2 m / 10° + drift 1 cm, band 0.8 m": {},
@@ -373,7 +379,7 @@ SENSITIVITY_SETTINGS: dict[str, dict] = {
     "slip at landings 3 cm / 1° + tick": {"noise": ("tick", "slip"), "drift_xy": 0.0, "slip_xy": 0.03,
                                            "slip_yaw": math.radians(1.0)},
     "correlated localisation (ar1, τ 1 s) + drift": {"noise": ("ar1", "drift")},
-    "symmetric feet limit 0.09 rad (0.1)": {"walking": (("feet_yaw_max", 0.09),)},
+    "symmetric feet limit 0.09 rad (0.1)": {"walking": SYMMETRIC_FEET},
 }
 
 #: Metrics shown in the sensitivity table.
