@@ -157,6 +157,7 @@ def recompute(walk: dict) -> dict:
         "mean_heading_error_rad": sum(errors) / len(errors) if errors else 0.0,
         "time_heading_error_high_s": high_time,
         "swings_large": sum(s > SWING_LARGE for s in swings),
+        "fraction_swings_large": sum(s > SWING_LARGE for s in swings) / len(swings) if swings else 0.0,
         "fraction_swings_at_cap": (sum(s >= cap - CAP_TOLERANCE for s in swings) / len(swings)
                                    if swings else 0.0),
         "increment_reversals": reversals,

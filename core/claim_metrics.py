@@ -260,7 +260,7 @@ def swing_increments(footsteps) -> dict[str, list[float]]:
 
 
 def feet_statistics(footsteps, swing_cap: float) -> dict:
-    """Swings above :data:`SWING_LARGE_RAD`, fraction at the cap, increment sign reversals.
+    """Swings above :data:`SWING_LARGE_RAD` (count and fraction), fraction at the cap, increment reversals.
 
     Args:
         footsteps: Footsteps in placement order (dicts with ``side`` and
@@ -278,6 +278,7 @@ def feet_statistics(footsteps, swing_cap: float) -> dict:
     at_cap = float(np.mean(swings >= swing_cap - CAP_TOLERANCE_RAD)) if len(swings) else 0.0
     return {
         "swings_large": int(np.sum(swings > SWING_LARGE_RAD)),
+        "fraction_swings_large": float(np.mean(swings > SWING_LARGE_RAD)) if len(swings) else 0.0,
         "fraction_swings_at_cap": at_cap,
         "increment_reversals": int(reversals),
     }

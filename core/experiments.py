@@ -75,6 +75,7 @@ CLAIM_METRICS = (
     ClaimMetric("stride_rotations", "in-place rotations (stride window)", primary=True),
     ClaimMetric("stride_rotation_yaw_rad", "yaw turned in place", "rad"),
     ClaimMetric("swings_large", "swings turning the foot > 0.1 rad", primary=True),
+    ClaimMetric("fraction_swings_large", "share of the swings turning the foot > 0.1 rad", "fraction"),
     ClaimMetric("time_yaw_rate_high_s", "time with trunk yaw rate > 0.3 rad/s", "s"),
     ClaimMetric("yaw_rate_p95_rad_s", "trunk yaw rate p95", "rad/s", cap="trunk_yaw_rate_max"),
     ClaimMetric("yaw_rate_p99_rad_s", "trunk yaw rate p99", "rad/s", cap="trunk_yaw_rate_max"),
@@ -383,8 +384,8 @@ SENSITIVITY_SETTINGS: dict[str, dict] = {
 }
 
 #: Metrics shown in the sensitivity table.
-SENSITIVITY_METRICS = ("stride_rotations", "swings_large", "time_yaw_rate_high_s", "turn_backs",
-                       "fraction_swings_at_cap")
+SENSITIVITY_METRICS = ("stride_rotations", "swings_large", "fraction_swings_large", "time_yaw_rate_high_s",
+                       "turn_backs", "fraction_swings_at_cap")
 
 
 def sensitivity(seeds: int, settings: dict[str, dict] | None = None, map_or_path=None,

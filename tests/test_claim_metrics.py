@@ -145,6 +145,7 @@ def steps_from(increments_left, increments_right):
 def test_large_swings_both_sides(swing, large):
     stats = cm.feet_statistics(steps_from([swing] * 4, [swing] * 4), swing_cap=0.18)
     assert stats["swings_large"] == large
+    assert stats["fraction_swings_large"] == large / 8
     assert stats["fraction_swings_at_cap"] == 0.0
     assert stats["increment_reversals"] == 0
 
