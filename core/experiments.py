@@ -105,7 +105,7 @@ TABLE_METRICS = (
 
 #: Sentence of the claim (paper Sec. V, Fig. 4-6).
 CLAIM = ("Paper claim, lateral motion (3) removes the in-place rotations and the high foot rotation "
-         "speeds that noise causes in (2)")
+         "speeds that noise causes in (2), tested as (3) lower than (2) on the same seeds")
 
 
 def paper_settings(**changes) -> WalkSettings:
