@@ -74,6 +74,7 @@ CLAIM_METRICS = (
     ClaimMetric("stride_rotations", "in-place rotations (stride window)", primary=True),
     ClaimMetric("stride_rotation_yaw_rad", "yaw turned in place", "rad"),
     ClaimMetric("swings_large", "swings turning the foot > 0.1 rad", primary=True),
+    ClaimMetric("fraction_swings_large", "share of the swings turning the foot > 0.1 rad", "fraction"),
     ClaimMetric("time_yaw_rate_high_s", "time with trunk yaw rate > 0.3 rad/s", "s"),
     ClaimMetric("yaw_rate_p95_rad_s", "trunk yaw rate p95", "rad/s", cap="trunk_yaw_rate_max"),
     ClaimMetric("yaw_rate_p99_rad_s", "trunk yaw rate p99", "rad/s", cap="trunk_yaw_rate_max"),
@@ -103,7 +104,7 @@ TABLE_METRICS = (
 
 #: Sentence of the claim (paper Sec. V, Fig. 4-6).
 CLAIM = ("Paper claim, lateral motion (3) removes the in-place rotations and the high foot rotation "
-         "speeds that noise causes in (2)")
+         "speeds that noise causes in (2), tested as (3) lower than (2) on the same seeds")
 
 
 def paper_settings(**changes) -> WalkSettings:
@@ -363,6 +364,10 @@ def markdown_table(results: PaperResults) -> str:
 # ---------------------------------------------------------------------- sensitivity
 
 
+#: Generator overrides that make the feet-yaw limit symmetric, ±0.09 rad (visiwalk 0.1): opening
+#: the feet bounded like crossing them.
+SYMMETRIC_FEET = (("hip_yaw_rate_max", 0.09 / 0.8),)
+
 #: The settings of the sensitivity table: name → changes to :func:`paper_settings`.
 SENSITIVITY_SETTINGS: dict[str, dict] = {
     "default: tick 0.2 m / 10° + drift 1 cm, band 0.8 m": {},
@@ -373,13 +378,12 @@ SENSITIVITY_SETTINGS: dict[str, dict] = {
     "slip at landings 3 cm / 1° + tick": {"noise": ("tick", "slip"), "drift_xy": 0.0, "slip_xy": 0.03,
                                            "slip_yaw": math.radians(1.0)},
     "correlated localisation (ar1, τ 1 s) + drift": {"noise": ("ar1", "drift")},
-    # opening = hip_yaw_rate_max x step period = 0.09 rad, like the crossing limit
-    "symmetric feet limit 0.09 rad (0.1)": {"walking": (("hip_yaw_rate_max", 0.09 / 0.8),)},
+    "symmetric feet limit 0.09 rad (0.1)": {"walking": SYMMETRIC_FEET},
 }
 
 #: Metrics shown in the sensitivity table.
-SENSITIVITY_METRICS = ("stride_rotations", "swings_large", "time_yaw_rate_high_s", "turn_backs",
-                       "fraction_swings_at_cap")
+SENSITIVITY_METRICS = ("stride_rotations", "swings_large", "fraction_swings_large", "time_yaw_rate_high_s",
+                       "turn_backs", "fraction_swings_at_cap")
 
 
 def sensitivity(seeds: int, settings: dict[str, dict] | None = None, map_or_path=None,
