@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import settings
 
@@ -22,8 +24,32 @@ os.environ.setdefault("VISIWALK_CACHE_DIR",
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "maps" / "examples"
 SHIPPED_MAPS = sorted(EXAMPLES.glob("*.yaml"))
+GARCIA = EXAMPLES / "garcia2013.yaml"
 
 
 @pytest.fixture
 def examples_dir() -> Path:
     return EXAMPLES
+
+
+#: pi and one ulp either side, with both signs (angles at the wrap-around).
+NEAR_PI = [
+    float(value)
+    for sign in (-1.0, 1.0)
+    for value in (np.nextafter(sign * math.pi, -np.inf), sign * math.pi, np.nextafter(sign * math.pi, np.inf))
+]
+
+
+def same_direction(a, b, tolerance=1e-12):
+    """Whether angles ``a`` and ``b`` (rad) point the same way (element-wise)."""
+    return np.logical_and(np.abs(np.sin(a) - np.sin(b)) < tolerance,
+                          np.abs(np.cos(a) - np.cos(b)) < tolerance)
+
+
+def run_cli(capsys, *argv):
+    """Run ``visiwalk ARGV`` in-process: ``(exit code, stdout, stderr)``."""
+    from visiwalk.cli.main import main
+
+    code = main([*map(str, argv)])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err

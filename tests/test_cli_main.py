@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import EXAMPLES
+from conftest import EXAMPLES, GARCIA, run_cli
 
 import visiwalk
 from visiwalk.cli import main as cli_main
@@ -361,4 +361,71 @@ def test_a_signal_during_start_up_is_one_line(tmp_path, delay, signum):
     time.sleep(delay)
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["plan", GARCIA, "--start", 0.5, 2.5, "inf", "--goal", -3, 0, 0], "--start"),
+        (["plan", GARCIA, "--start", 0.5, 2.5, 0, "--goal", -3, "inf", 0], "--goal"),
+        (["walk", GARCIA, "--start", "nan", 2.5, 0, "--goal", -3, 0, 0], "--start"),
+        (["pg", "--vref", 0.2, 0, 0, "--duration", 2, "--start", "nan", 0, 0], "--start"),
+    ],
+    ids=["plan-start-inf", "plan-goal-inf", "walk-start-nan", "pg-start-nan"],
+)
+def test_non_finite_poses_exit_2_with_one_line_and_no_file(argv, option, tmp_path, capsys):
+    output = tmp_path / "out.json"
+    code, _, err = run_cli(capsys, *argv, "-o", output)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and option in err and "finite" in err
+    assert not output.exists()
+
+
+def test_a_closed_stdout_pipe_exits_quietly(tmp_path):
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-c", "from visiwalk.cli.main import run; run()", "pg", "--vref",
+               "0.2", "0", "0", "--duration", "0.5", "-o", str(tmp_path / "pg.json")]
+    child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child.stdout.close()  # like `| head -0`: the reader is gone before the summary line
+    err = child.stderr.read().decode()
+    child.stderr.close()
+    assert child.wait(timeout=120) == 1
+    assert "Traceback" not in err and "BrokenPipe" not in err and "Exception ignored" not in err
+
+
+UNWRITABLE = "/proc/visiwalk-robustness"  # an existing folder nobody may create files in
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["plan", GARCIA, "--query", "paper"], "p.json"),
+        (["pg", "--vref", 0.2, 0, 0, "--duration", 0.5], "pg.json"),
+        (["field", "--goal", -3, 0, 0, "--landmark", 0, 0, "--fov", 30, "--resolution", 0.2], "f.npz"),
+    ],
+    ids=["plan", "pg", "field"],
+)
+def test_an_unwritable_plot_leaves_no_first_file(argv, name, tmp_path, capsys):
+    output = tmp_path / name
+    code, _, err = run_cli(capsys, *argv, "-o", output, "--plot", f"{UNWRITABLE}.png")
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1 and "cannot write" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["plan", GARCIA, "--query", "paper"], "p.json"),
+        (["field", "--goal", -3, 0, 0, "--landmark", 0, 0, "--fov", 30, "--resolution", 0.2], "f.npz"),
+    ],
+    ids=["plan", "field"],
+)
+def test_an_unwritable_output_leaves_no_plot(argv, name, tmp_path, capsys):
+    plot = tmp_path / "figure.svg"
+    code, _, err = run_cli(capsys, *argv, "-o", f"{UNWRITABLE}-{name}", "--plot", plot)
+    assert code == 2, err
     assert list(tmp_path.iterdir()) == []

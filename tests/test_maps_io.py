@@ -10,7 +10,7 @@ import jsonschema
 import numpy as np
 import pytest
 import yaml
-from conftest import SHIPPED_MAPS
+from conftest import GARCIA, SHIPPED_MAPS, run_cli
 
 from visiwalk.cli.main import main
 from visiwalk.errors import MapError
@@ -220,3 +220,48 @@ def test_written_files_get_the_usual_permissions(examples_dir, tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert target.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+RECTANGLE_MAP = """schema_version: 1
+bounds: [-5.0, -5.0, 5.0, 5.0]
+landmarks:
+  - {name: L, position: [0.0, 0.0]}
+obstacles:
+  - {type: rectangle, name: box, rect: [2.0, 2.0, 0.5, 0.5], YAW}
+"""
+
+
+@pytest.mark.parametrize("yaw", ["yaw: .inf", "yaw: -.inf", "yaw_deg: .inf", "yaw: .nan"])
+def test_a_rectangle_with_a_non_finite_yaw_is_a_map_error(yaw, tmp_path, capsys):
+    path = tmp_path / "map.yaml"
+    path.write_text(RECTANGLE_MAP.replace("YAW", yaw))
+    code, _, err = run_cli(capsys, "map", "validate", path)
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1
+    assert "$.obstacles[0].yaw" in err and "Traceback" not in err
+
+
+def test_a_rectangle_with_a_finite_yaw_is_accepted(tmp_path, capsys):
+    path = tmp_path / "map.yaml"
+    path.write_text(RECTANGLE_MAP.replace("YAW", "yaw_deg: 45"))
+    code, _, err = run_cli(capsys, "map", "validate", path)
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("name", ["good.txt", "good", "good.yaml.bak"])
+def test_load_map_refuses_other_suffixes(name, tmp_path, capsys):
+    path = tmp_path / name
+    path.write_text(GARCIA.read_text())
+    code, _, err = run_cli(capsys, "map", "validate", path)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+    assert "unsupported file type" in err and ".yaml, .yml or .json" in err
+
+
+@pytest.mark.parametrize("name", ["good.yaml", "good.YML", "good.yml"])
+def test_load_map_accepts_yaml_suffixes(name, tmp_path):
+    from visiwalk.maps import load_map
+
+    path = tmp_path / name
+    path.write_text(GARCIA.read_text())
+    assert load_map(path).name == "garcia2013"

@@ -7,6 +7,8 @@ import math
 
 import jsonschema
 import numpy as np
+import pytest
+from conftest import NEAR_PI, run_cli, same_direction
 
 from visiwalk.cli.main import main
 from visiwalk.metrics import walk_metrics
@@ -78,3 +80,14 @@ def test_field_walk_json_and_plot(tmp_path):
     figure = walk_figure(result, landmark=field.landmark, fov_half_angle=field.fov.half_angle, title="field")
     write_file(tmp_path / "walk.svg", figure_bytes(figure, tmp_path / "walk.svg"))
     assert (tmp_path / "walk.svg").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("yaw", NEAR_PI)
+def test_pg_at_a_start_yaw_of_pi_writes_a_schema_valid_result(yaw, tmp_path, capsys):
+    output = tmp_path / "pg.json"
+    code, _, err = run_cli(capsys, "pg", "--vref", 0.2, 0, 0, "--duration", 0.5, "--start", 0, 0,
+                       repr(yaw), "-o", output)
+    assert code == 0, err
+    document = json.loads(output.read_text())
+    jsonschema.validate(document, walk_schema())
+    assert same_direction(document["footsteps"][0]["yaw"], yaw, 1e-8)

@@ -9,7 +9,7 @@ import jsonschema
 import numpy as np
 import pytest
 import shapely
-from conftest import EXAMPLES
+from conftest import EXAMPLES, GARCIA, run_cli
 
 from visiwalk.cli.main import main
 from visiwalk.experiments import TABLE_METRICS
@@ -160,3 +160,13 @@ def test_walk_writes_nothing_when_a_figure_cannot_be_written(tmp_path, capsys):
                  "--plot", "/proc/visiwalk-test.png", "--quiet"])
     assert code == 2 and "cannot write" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("width", ["-1", "inf", "nan"])
+def test_a_bad_lateral_width_exits_2_with_one_line(width, tmp_path, capsys):
+    output = tmp_path / "w.json"
+    code, _, err = run_cli(capsys, "walk", GARCIA, "--query", "paper", "--lateral-width", width,
+                       "-o", output)
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1 and "--lateral-width" in err
+    assert not output.exists()

@@ -8,7 +8,7 @@ import math
 import jsonschema
 import numpy as np
 import pytest
-from conftest import EXAMPLES, SHIPPED_MAPS
+from conftest import EXAMPLES, GARCIA, NEAR_PI, SHIPPED_MAPS, run_cli, same_direction
 
 from visiwalk.cli.main import main
 from visiwalk.maps import load_map
@@ -175,3 +175,15 @@ def test_another_process_writes_the_same_plan(tmp_path, capsys):
     for document in documents:
         document["stats"] = {key: value for key, value in document["stats"].items() if "time" not in key}
     assert documents[0] == documents[1]
+
+
+@pytest.mark.parametrize("yaw", NEAR_PI)
+def test_plan_to_a_goal_yaw_of_pi_writes_a_schema_valid_plan(yaw, tmp_path, capsys):
+    output = tmp_path / "plan.json"
+    code, _, err = run_cli(capsys, "plan", GARCIA, "--start", 0.5, 2.5, -1.7, "--goal", -3, 0,
+                       repr(yaw), "-o", output)
+    assert code == 0, err
+    document = json.loads(output.read_text())
+    jsonschema.validate(document, plan_schema())
+    assert same_direction(document["goal"]["yaw"], yaw, 1e-8)
+    assert same_direction(document["path"]["rows"][-1][2], yaw, 1e-6)

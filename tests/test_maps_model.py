@@ -1,0 +1,45 @@
+"""maps.model.Map: landmark keys (names or integers, nothing else)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import EXAMPLES
+
+
+@pytest.fixture(scope="module")
+def two_landmark_map():
+    from visiwalk.maps import load_map
+
+    world = load_map(EXAMPLES / "office.yaml").build_geometry()
+    assert len(world.landmarks) >= 2
+    return world
+
+
+@pytest.mark.parametrize("key", [True, False, np.True_, 1.0, 0.0, 1.5, None, (1,)],
+                         ids=repr)
+def test_landmark_keys_must_be_names_or_integers(two_landmark_map, key):
+    world = two_landmark_map
+    point = world.landmarks[1].position
+    with pytest.raises(TypeError, match="landmark key"):
+        world.landmark_index(key)
+    with pytest.raises(TypeError, match="landmark key"):
+        world.is_free(key, (point[0] + 1.0, point[1]))
+    with pytest.raises(TypeError, match="landmark key"):
+        world.is_free(key, np.array([[point[0] + 1.0, point[1]]]))
+
+
+def test_integer_and_name_keys_still_agree(two_landmark_map):
+    world = two_landmark_map
+    points = np.array([[x, y] for x in np.linspace(world.bounds[0], world.bounds[2], 9)
+                       for y in np.linspace(world.bounds[1], world.bounds[3], 9)])
+    for index, landmark in enumerate(world.landmarks):
+        assert world.landmark_index(np.int64(index)) == index == world.landmark_index(landmark.name)
+        by_name = world.is_free(landmark.name, points)
+        assert np.array_equal(world.is_free(index, points), by_name)
+        assert np.array_equal(world.is_free(np.int64(index), points), by_name)
+        assert [world.is_free(index, (float(x), float(y))) for x, y in points] == by_name.tolist()
+    with pytest.raises(KeyError):
+        world.is_free(len(world.landmarks), (0.0, 0.0))
+    with pytest.raises(KeyError):
+        world.is_free(-1, (0.0, 0.0))
