@@ -30,8 +30,10 @@ def margins_figure(report, title: str = "", count: int = 4):
         if swinging.any():
             axes.fill_between(t, 0, 1, where=swinging, transform=axes.get_xaxis_transform(), color=colour,
                               alpha=0.08, step="mid", label=f"{side} foot swinging")
-    for j in report.binding_joints(count):
-        axes.plot(t, np.degrees(report.margins[:, j]), label=report.joints[j])
+    styles = ("-", "--", "-.", ":")  # joints whose margins coincide (mirrored roll joints) stay visible
+    for number, j in enumerate(report.binding_joints(count)):
+        axes.plot(t, np.degrees(report.margins[:, j]), linestyle=styles[number % len(styles)],
+                  label=report.joints[j])
     axes.axhline(0.0, color="black", linewidth=0.8, label="joint limit")
     bad = np.array([status != "ok" for status in report.status])
     if bad.any():
