@@ -307,3 +307,27 @@ def test_talos_profile_spec_has_talos_hips():
     spec = resolve_robot(RobotSpec(profile="talos", radius=0.4, explicit=("profile", "radius")))
     assert spec.hip_yaw_min == pytest.approx(-0.349065850399) and spec.radius == 0.4
     assert spec.foot_separation == pytest.approx(0.17, abs=1e-3)
+
+
+# ---------------------------------------------------------------- walks planned for a profile
+def walk_document_of(result) -> dict:
+    """The walk-JSON keys check_walk reads, straight from a WalkResult (no writer involved)."""
+    steps = [{"index": s.index, "side": s.side, "x": s.pose.x, "y": s.pose.y, "yaw": s.pose.yaw,
+              "t_start": s.t_start, "t_end": s.t_end} for s in result.footsteps]
+    return {"footsteps": steps, "com": result.com.tolist(), "trunk_yaw": result.trunk_yaw.tolist(),
+            "parameters": {"com_height": result.parameters.com_height}}
+
+
+@pytest.mark.parametrize("name", ["biped", pytest.param("talos", marks=needs_talos)])
+def test_turn_planned_with_the_profile_parameters_is_feasible_on_its_model(name):
+    from visiwalk.pg.parameters import WalkingParameters
+    from visiwalk.pg.walk import SimulationSettings, simulate_constant
+
+    spec = load_profile(name).robot_spec()
+    parameters = WalkingParameters.from_robot(spec)
+    assert parameters.hip_yaw_min == pytest.approx(spec.hip_yaw_min)
+    walk = walk_document_of(simulate_constant((0.1, 0.0, 0.4), 4.0,
+                                                settings=SimulationSettings(parameters=parameters)))
+    report = check_walk(walk, name)
+    assert report.feasible, report.first_infeasible
+    assert max(report.max_residual.values()) <= 1e-6
