@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
+from visiwalk.cli import exit_codes
 from visiwalk.cli.common import (
     add_planning_arguments,
     check_planning_arguments,
@@ -22,8 +24,10 @@ EXAMPLES = """examples:
   visiwalk walk maps/examples/garcia2013.yaml --query paper --noise-xy 0.2 --noise-yaw 10 \\
       --seed 3 -o noisy.json --plot noisy.png --plot-velocities noisy-velocities.png
   visiwalk walk maps/examples/office.yaml --start 3 4.5 -0.4 --goal 10.5 7 -1.66 -o office.json
+  visiwalk walk --example garcia2013 --query paper --robot talos --wholebody -o talos.json
 
-exit codes: 0 walked, 3 no path (the reason on one line), 2 bad input, 4 solver failure."""
+exit codes: 0 walked, 3 no path (the reason on one line), 2 bad input, 4 solver failure,
+5 infeasible for the robot with --wholebody (first time, joint and excess on one line; outputs written)."""
 
 
 def register(subparsers) -> None:
@@ -53,6 +57,13 @@ def register(subparsers) -> None:
     parser.add_argument("--resolution", type=float, default=FIELD_RESOLUTION, metavar="R",
                         help=f"heading-field grid step in m (default {FIELD_RESOLUTION})")
     parser.add_argument("--solver", default=None, help="QP solver (default: the measured fastest)")
+    parser.add_argument("--robot", default=None, metavar="NAME|FILE",
+                        help="robot profile (biped, talos, a profile YAML) replacing the map's "
+                             "robot.profile: its sole, feet separation, CoM height and hip-yaw window "
+                             "drive the MPC")
+    parser.add_argument("--wholebody", action="store_true",
+                        help="check the walk on the robot's whole-body model (see visiwalk check); "
+                             "infeasible: exit 5")
     parser.add_argument("-o", "--output", required=True, metavar="FILE", help="walk file (.json)")
     parser.add_argument("--plot", metavar="FILE", help="top-view figure (.png, .svg or .pdf)")
     parser.add_argument("--plot-velocities", metavar="FILE", help="velocity profiles figure")
@@ -78,6 +89,8 @@ def settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
             speed=args.speed,
             resolution=args.resolution,
             solver=args.solver,
+            robot=args.robot,
+            wholebody=args.wholebody,
         )
     except InputError as error:
         message = str(error)
@@ -117,5 +130,12 @@ def run(args: argparse.Namespace) -> int:
     files += [(path, figure_bytes(figure, path)) for figure, path in figures]
     write_files(files)
     print(f"{world.name}: {walked.summary()}")
+    if walked.wholebody is not None:
+        from visiwalk.cli.check_command import describe
+
+        print(f"whole body: {describe(walked.wholebody)}")
     print(f"wrote {', '.join([args.output] + [path for _, path in figures])}")
+    if walked.wholebody is not None and not walked.wholebody.feasible:
+        sys.stderr.write(f"visiwalk walk: {describe(walked.wholebody).split(';')[0]}\n")
+        return exit_codes.MISSED_PROMISE
     return 0

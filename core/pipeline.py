@@ -16,7 +16,7 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from visiwalk.maps.model import Map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.metrics import walk_metrics
 from visiwalk.pg.noise import LocalizationNoise
+from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.result import WalkResult
 from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
@@ -62,6 +63,13 @@ class WalkSettings:
         resolution: Grid step of the heading fields, m.
         solver: QP solver of the pattern generator (None: the default).
         max_duration: Longest simulated walk, s.
+        robot: Robot profile (``biped``, ``talos``, a profile YAML) replacing the
+            map's ``robot.profile``: its walking values (sole, feet separation, CoM
+            height, hip-yaw window) drive the pattern generator and the whole-body
+            check. None: the map's profile, if any.
+        wholebody: Check the walk on the robot's whole-body model
+            (:func:`visiwalk.wholebody.check_walk`; the map's or ``robot``'s
+            profile, else the built-in biped sized from the walking parameters).
 
     Raises:
         InputError: A value out of its range (the message names the attribute).
@@ -77,6 +85,8 @@ class WalkSettings:
     resolution: float = FIELD_RESOLUTION
     solver: str | None = None
     max_duration: float = 240.0
+    robot: str | None = None
+    wholebody: bool = False
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -111,7 +121,10 @@ class Walk:
         result: The closed-loop walk (footsteps, CoM, CoP, trunk yaw, timings).
         metrics: Walk metrics (:mod:`visiwalk.metrics`).
         active_segment: ``(n,)`` sub-segment active at each CoM sample.
-        stage_times: Wall time of each stage, s (``plan``, ``fields``, ``walk``).
+        stage_times: Wall time of each stage, s (``plan``, ``fields``, ``walk``,
+            ``wholebody`` when checked).
+        wholebody: The whole-body report (:class:`visiwalk.wholebody.WholeBodyReport`)
+            when ``settings.wholebody``, else None.
     """
 
     map: Map = field(repr=False)
@@ -122,6 +135,7 @@ class Walk:
     metrics: dict
     active_segment: np.ndarray = field(repr=False)
     stage_times: dict
+    wholebody: object = field(default=None, repr=False)
 
     @property
     def start(self) -> Pose2D:
@@ -271,7 +285,8 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
         noise = LocalizationNoise(settings.noise_xy, settings.noise_yaw, settings.seed)
     started = time.perf_counter()
     options = {} if settings.solver is None else {"solver": settings.solver}
-    simulation = SimulationSettings(speed=settings.speed, noise=noise, max_duration=settings.max_duration,
+    simulation = SimulationSettings(parameters=walking_parameters(world.robot, settings.robot),
+                                    speed=settings.speed, noise=noise, max_duration=settings.max_duration,
                                     **options)
     result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
     times["walk"] = time.perf_counter() - started
@@ -282,7 +297,42 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)
     metrics = walk_metrics(result, goal=goal, landmark_xy=landmarks[active],
                            fov_half_angle=world.sensor.fov_half_angle, world=world)
-    return Walk(world, settings, global_plan, fields, result, metrics, active, times)
+    walked = Walk(world, settings, global_plan, fields, result, metrics, active, times)
+    if not settings.wholebody:
+        return walked
+    from visiwalk.wholebody import check_walk
+
+    report("wholebody", 0.0)
+    started = time.perf_counter()
+    checked = check_walk(walked.to_json(), settings.robot, world=world)
+    times["wholebody"] = time.perf_counter() - started
+    logger.info("stage wholebody: %d samples on %s, %d infeasible, %.2f s", checked.samples, checked.robot,
+                checked.infeasible_samples, times["wholebody"])
+    return replace(walked, wholebody=checked)
+
+
+def walking_parameters(robot, profile: str | None = None) -> WalkingParameters:
+    """The pattern generator's parameters for a map's robot.
+
+    Args:
+        robot: The map's :class:`~visiwalk.maps.model.RobotSpec`.
+        profile: A robot profile replacing ``robot.profile`` (None: keep it).
+
+    Returns:
+        ``WalkingParameters.from_robot`` of the robot, after filling the values
+        the map does not give from its profile (:func:`visiwalk.wholebody.resolve_robot`;
+        pinocchio is imported only when there is a profile).
+
+    Raises:
+        WholeBodyError: The profile cannot be loaded.
+    """
+    if profile:
+        robot = replace(robot, profile=profile)
+    if getattr(robot, "profile", ""):
+        from visiwalk.wholebody import resolve_robot
+
+        robot = resolve_robot(robot)
+    return WalkingParameters.from_robot(robot)
 
 
 def _pose(value, name: str) -> Pose2D:

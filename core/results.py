@@ -181,6 +181,10 @@ def walk_document(walk) -> dict:
         "com_segment": walk.active_segment.tolist(),
         "stage_times": dict(walk.stage_times),
     }
+    if settings.robot:
+        extra["settings"]["robot"] = settings.robot
+    if walk.wholebody is not None:
+        extra["wholebody"] = walk.wholebody.summary()
     return walk_result_to_json(result, walk.metrics, extra)
 
 

@@ -331,3 +331,16 @@ def test_turn_planned_with_the_profile_parameters_is_feasible_on_its_model(name)
     report = check_walk(walk, name)
     assert report.feasible, report.first_infeasible
     assert max(report.max_residual.values()) <= 1e-6
+
+
+def test_walk_wholebody_writes_the_summary(tmp_path):
+    from visiwalk.results import walk_schema
+
+    path = tmp_path / "walk.json"
+    assert main(["--quiet", "walk", "--example", "garcia2013", "--query", "paper", "--wholebody",
+                 "-o", str(path)]) == 0
+    document = json.loads(path.read_text())
+    jsonschema.validate(document, walk_schema())
+    assert document["wholebody"]["feasible"] is True and document["wholebody"]["robot"] == "biped"
+    assert document["wholebody"]["samples"] == len(document["com"])
+    assert "wholebody" in document["stage_times"]

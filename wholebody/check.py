@@ -108,7 +108,8 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     Args:
         walk: The walk document (dict) or the path of its JSON file.
         robot: A :class:`RobotProfile`, a profile name (``biped``, ``talos``),
-            a profile YAML or URDF path; None: the profile of the walk's map
+            a profile YAML or URDF path; None: the robot the walk was made for
+            (``settings.robot``), else the profile of the walk's map
             (``robot.profile``), else the built-in biped sized from the walk's
             parameters.
         world: The :class:`visiwalk.maps.Map` of the walk (landmarks, sensor);
@@ -127,6 +128,8 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     start = time.perf_counter()
     document, walk_name = load_walk_document(walk)
     world = _resolve_world(world, document, walk_name)
+    if robot is None:
+        robot = (document.get("settings") or {}).get("robot")
     if robot is None and world is not None and getattr(world.robot, "profile", ""):
         robot = world.robot.profile
     profile = _resolve_robot(robot, document)
