@@ -311,17 +311,18 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     return replace(walked, wholebody=checked)
 
 
-def walking_parameters(robot, profile: str | None = None) -> WalkingParameters:
+def walking_parameters(robot, profile: str | None = None, **overrides) -> WalkingParameters:
     """The pattern generator's parameters for a map's robot.
 
     Args:
         robot: The map's :class:`~visiwalk.maps.model.RobotSpec`.
         profile: A robot profile replacing ``robot.profile`` (None: keep it).
+        **overrides: ``WalkingParameters`` fields set last (e.g. ``feet_yaw_max``).
 
     Returns:
         ``WalkingParameters.from_robot`` of the robot, after filling the values
         the map does not give from its profile (:func:`visiwalk.wholebody.resolve_robot`;
-        pinocchio is imported only when there is a profile).
+        pinocchio is imported only when there is a profile), then the overrides.
 
     Raises:
         WholeBodyError: The profile cannot be loaded.
@@ -332,7 +333,7 @@ def walking_parameters(robot, profile: str | None = None) -> WalkingParameters:
         from visiwalk.wholebody import resolve_robot
 
         robot = resolve_robot(robot)
-    return WalkingParameters.from_robot(robot)
+    return WalkingParameters.from_robot(robot, **overrides)
 
 
 def _pose(value, name: str) -> Pose2D:
