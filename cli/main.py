@@ -46,6 +46,8 @@ COMMANDS: dict[str, Command] = {
                   "run the walking pattern generator with a constant velocity reference"),
     "walk": Command("visiwalk.cli.walk_command",
                     "plan and walk to a goal keeping a landmark in view (footsteps, CoM, CoP)"),
+    "campaign": Command("visiwalk.cli.campaign_command",
+                        "run a campaign of walks (maps x queries x noise x seeds x settings) on Dask"),
     "paper": Command("visiwalk.cli.paper_command",
                      "reproduce the three experiments of Garcia et al. 2013, Section V"),
     "check": Command("visiwalk.cli.check_command",
