@@ -9,8 +9,9 @@ from pathlib import Path
 
 import yaml
 
-from visiwalk.cli.output import check_output_path, write_atomic
+from visiwalk.cli.output import check_output_path
 from visiwalk.errors import InputError
+from visiwalk.output import write_file
 
 EXAMPLES = """examples:
   visiwalk map import-grid maps/examples/grids/office.yaml --landmark poster 2 6.5 \\
@@ -87,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         text = maps_io.json.dumps(document, indent=1) + "\n"
     else:
         text = yaml.safe_dump(document, sort_keys=False, default_flow_style=None)
-    write_atomic(output, text.encode())
+    write_file(output, text.encode())
     polygons = world.obstacles[0].polygon
     parts = len(getattr(polygons, "geoms", [polygons]))
     print(f"{os.fspath(output)}: {parts} obstacle polygons, {polygons.area:.2f} m² from {args.grid}")

@@ -6,8 +6,8 @@ import argparse
 import math
 
 from visiwalk.cli.common import add_map_argument, example_maps, load_map_argument
-from visiwalk.cli.output import save_figure_atomic
 from visiwalk.maps import Map
+from visiwalk.output import figure_bytes, write_file
 
 
 def register(subparsers) -> None:
@@ -111,6 +111,6 @@ def run_show(args: argparse.Namespace) -> int:
     world = load_map_argument(args)
     print(summary(world))
     if args.plot:
-        save_figure_atomic(map_figure(world), args.plot)
+        write_file(args.plot, figure_bytes(map_figure(world), args.plot))
         print(f"wrote {args.plot}")
     return 0

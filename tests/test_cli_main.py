@@ -228,7 +228,7 @@ def test_a_failing_command_removes_the_folder_it_created(capsys, tmp_path, monke
     def fail(*args, **kwargs):
         raise SolverError("QP failed for the test")
 
-    monkeypatch.setattr(paper_command, "run_experiments", fail)
+    monkeypatch.setattr(paper_command, "run_paper", fail)
     folder = tmp_path / "new" / "paper"
     code, _, err = run(capsys, "paper", "-o", folder, "--seeds", "1", "--quiet")
     assert code == 4 and "QP failed" in err
