@@ -38,11 +38,12 @@ from visiwalk.errors import InputError, PlanningError, SolverError
 
 logger = logging.getLogger(__name__)
 
-#: Walk settings a campaign may set or sweep (names of ``visiwalk.pipeline.WalkSettings``).
-SETTING_NAMES = ("roadmap_size", "lateral", "lateral_width", "speed", "resolution", "solver",
-                 "max_duration")
-#: Noise models a campaign may use (today's walk: measurement noise per control tick).
-NOISE_MODELS = ("none", "tick")
+#: Walk settings a campaign may set or sweep (names of ``visiwalk.pipeline.WalkSettings``;
+#: ``fov_deg`` is ``fov_half_angle`` in degrees, ``walking.NAME`` a generator parameter).
+SETTING_NAMES = ("roadmap_size", "lateral", "lateral_width", "speed", "approach_radius", "fov_deg",
+                 "resolution", "solver", "max_duration")
+#: Noise kinds (:mod:`visiwalk.pg.noise`); ``none`` is no noise.
+NOISE_KINDS = ("none", "tick", "step", "ar1", "slip", "drift")
 #: Columns that measure time spent, not the walk (left out of result comparisons).
 TIMING_PREFIX = "timing_"
 #: Metrics where a higher value is better (every other metric: lower is better).
@@ -63,8 +64,8 @@ class Task:
         map_path: Resolved map file.
         query: Query name of the map.
         seed: Seed of the roadmap and the noise.
-        noise: ``{"model": ..., "xy_m": ..., "yaw_deg": ...}``.
-        settings: Walk settings of this run (swept and fixed), by name.
+        noise: The noise level as the campaign gives it (kinds and levels, degrees).
+        settings: Walk settings of this run (swept and fixed), by campaign name.
         swept: Names of the settings the campaign sweeps (for the summary).
         key: Hash of everything the run depends on.
     """
@@ -82,10 +83,15 @@ class Task:
     def describe(self) -> dict:
         """The task's inputs as row columns."""
         row = {"task": self.key, "map": self.map_label, "query": self.query, "seed": self.seed,
-               "noise_model": self.noise["model"], "noise_xy_m": self.noise["xy_m"],
-               "noise_yaw_deg": self.noise["yaw_deg"]}
+               "noise": _noise_label(self.noise)}
+        row.update({f"noise_{name}": value for name, value in sorted(self.noise.items())
+                    if name != "model"})
         row.update({f"setting_{name}": value for name, value in sorted(self.settings.items())})
         return row
+
+    def walk_settings(self):
+        """The :class:`visiwalk.pipeline.WalkSettings` of this run."""
+        return walk_settings(self.seed, self.noise, self.settings)
 
 
 @dataclass(frozen=True)
@@ -177,6 +183,8 @@ def expand(document: dict, base: str | os.PathLike = ".", source: str = "<campai
     seeds = document.get("seeds", 1)
     seeds = list(range(seeds)) if isinstance(seeds, int) else [int(seed) for seed in seeds]
     noises = [_noise(level) for level in document.get("noise", [{"model": "none"}])]
+    if len({_noise_label(noise) for noise in noises}) != len(noises):
+        raise InputError(f"{source}: two noise levels are the same")
     fixed = dict(document.get("fixed", {}))
     sweep = {name: list(values) for name, values in document.get("settings", {}).items()}
     overlap = sorted(set(fixed) & set(sweep))
@@ -198,7 +206,7 @@ def expand(document: dict, base: str | os.PathLike = ".", source: str = "<campai
             for noise in noises:
                 for combination in combinations:
                     settings = {**fixed, **combination}
-                    _check_settings(settings, source)
+                    _check_settings(noise, settings, source)
                     for seed in seeds:
                         identity = {"map": digest, "query": query, "seed": seed, "noise": noise,
                                     "settings": settings, "version": __version__}
@@ -216,30 +224,56 @@ def expand(document: dict, base: str | os.PathLike = ".", source: str = "<campai
 
 
 def _noise(level: dict) -> dict:
+    """A noise level of the campaign file, normalised (``model`` a sorted list of kinds)."""
     model = level.get("model", "tick")
-    if model not in NOISE_MODELS:
-        raise InputError(f"noise model {model!r} is not supported (choose from {', '.join(NOISE_MODELS)})")
-    xy, yaw = float(level.get("xy", 0.0)), float(level.get("yaw_deg", 0.0))
-    if model == "none":
-        xy = yaw = 0.0
-    return {"model": model, "xy_m": xy, "yaw_deg": yaw}
+    kinds = [model] if isinstance(model, str) else list(model)
+    kinds = sorted({kind for kind in kinds if kind != "none"})
+    normal = {"model": kinds}
+    for name in ("xy", "yaw_deg", "time_constant", "slip_xy", "slip_yaw_deg", "drift_xy", "drift_yaw_deg"):
+        if name in level:
+            normal[name] = float(level[name])
+    return normal
 
 
 def _noise_label(noise: dict) -> str:
-    if noise["model"] == "none" or (noise["xy_m"] == 0.0 and noise["yaw_deg"] == 0.0):
+    levels = {name: value for name, value in noise.items() if name != "model" and value}
+    if not noise["model"] or not levels:
         return "none"
-    return f"{noise['model']} {noise['xy_m']:g} m / {noise['yaw_deg']:g} deg"
+    return "+".join(noise["model"]) + " " + " ".join(f"{name}={value:g}" for name, value in levels.items())
 
 
-def _check_settings(settings: dict, source: str) -> None:
+def walk_settings(seed: int, noise: dict, settings: dict):
+    """:class:`visiwalk.pipeline.WalkSettings` from a campaign's noise level and settings.
+
+    Raises:
+        InputError: A value out of range (as ``WalkSettings``).
+    """
     from visiwalk.pipeline import WalkSettings
 
+    values = {}
+    walking = []
+    for name, value in settings.items():
+        if name == "fov_deg":
+            values["fov_half_angle"] = math.radians(value)
+        elif name.startswith("walking."):
+            walking.append((name.split(".", 1)[1], float(value)))
+        else:
+            values[name] = value
+    levels = {"noise_xy": noise.get("xy", 0.0), "noise_yaw": math.radians(noise.get("yaw_deg", 0.0)),
+              "noise_time_constant": noise.get("time_constant", 1.0),
+              "slip_xy": noise.get("slip_xy", 0.0), "slip_yaw": math.radians(noise.get("slip_yaw_deg", 0.0)),
+              "drift_xy": noise.get("drift_xy", 0.0),
+              "drift_yaw": math.radians(noise.get("drift_yaw_deg", 0.0))}
+    return WalkSettings(seed=seed, noise=tuple(noise["model"]), walking=tuple(sorted(walking)),
+                        **levels, **values)
+
+
+def _check_settings(noise: dict, settings: dict, source: str) -> None:
     try:
-        WalkSettings(**settings)
-    except (TypeError, ValueError) as error:
-        raise InputError(f"{source}: bad settings {settings}: {error}") from None
-    except InputError as error:
-        raise InputError(f"{source}: bad settings {settings}: {error}") from None
+        walk_settings(0, noise, settings)
+    except (TypeError, ValueError, InputError) as error:
+        raise InputError(f"{source}: bad settings {settings} with noise {_noise_label(noise)}: "
+                         f"{error}") from None
 
 
 # ------------------------------------------------------------------ one walk
@@ -262,14 +296,13 @@ def walk_task(task: Task) -> dict:
     The expected failures of a walk (no path, solver failure, bad input) are
     rows with that status; anything else is a bug and propagates.
     """
-    from visiwalk.pipeline import WalkSettings, walk
+    from visiwalk.pipeline import walk
 
     started = time.perf_counter()
     row = task.describe()
     world = _worker_map(task.map_path)
     query = world.query(task.query)
-    settings = WalkSettings(seed=task.seed, noise_xy=task.noise["xy_m"],
-                            noise_yaw=math.radians(task.noise["yaw_deg"]), **task.settings)
+    settings = task.walk_settings()
     document = None
     try:
         result = walk(world, query.start, query.goal, settings)
@@ -327,19 +360,10 @@ def finished_rows(directory: str | os.PathLike, tasks: Iterable[Task]) -> dict[s
 
 
 def _write_json_atomic(path: Path, document: Any) -> None:
-    from visiwalk.maps.io import write_atomic
+    from visiwalk.output import json_bytes, write_file
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(document, indent=1, allow_nan=False, default=_json_default)
-    write_atomic(path, (text + "\n").encode())
-
-
-def _json_default(value):
-    import numpy as np
-
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+    write_file(path, json_bytes(document))
 
 
 @dataclass
@@ -492,12 +516,12 @@ def write_table(rows: Sequence[dict], path: str | os.PathLike) -> None:
 
 
 def _numeric_metrics(rows: Sequence[dict]) -> list[str]:
-    skip = {"seed", "noise_xy_m", "noise_yaw_deg"}
+    skip = {"seed"}
     names: dict[str, None] = {}
     for row in rows:
         for name, value in row.items():
-            if (name in skip or name.startswith(("setting_", TIMING_PREFIX)) or isinstance(value, str)
-                    or value is None):
+            if (name in skip or name.startswith(("setting_", "noise_", TIMING_PREFIX))
+                    or isinstance(value, str) or value is None):
                 continue
             if isinstance(value, bool | int | float):
                 names[name] = None
@@ -605,10 +629,10 @@ def run_campaign(campaign: Campaign, directory: str | os.PathLike, *, scheduler:
                        walks=campaign.walks, on_result=on_result)
     write_table(report.rows, directory / "runs.parquet")
     summary = summarise_campaign(campaign, report.rows)
-    _write_json_atomic(directory / "summary.json", summary)
-    from visiwalk.maps.io import write_atomic
+    from visiwalk.output import json_bytes, write_files
 
-    write_atomic(directory / "summary.md", summary_markdown(summary).encode())
+    write_files([(directory / "summary.json", json_bytes(summary)),
+                 (directory / "summary.md", summary_markdown(summary).encode())])
     return report
 
 

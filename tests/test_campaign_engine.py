@@ -22,7 +22,7 @@ cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers cannot im
 
 
 def make_tasks(count: int) -> list[Task]:
-    return [Task(index, "m", "m.yaml", "q", index, {"model": "none", "xy_m": 0.0, "yaw_deg": 0.0},
+    return [Task(index, "m", "m.yaml", "q", index, {"model": []},
                  {"lateral": index % 2 == 0}, ("lateral",), f"task{index:03d}") for index in range(count)]
 
 
@@ -142,8 +142,13 @@ def test_expand_every_combination_in_order():
     assert len(campaign.tasks) == 2 * 2 * 2 * 2
     first, last = campaign.tasks[0], campaign.tasks[-1]
     assert (first.seed, first.settings, first.noise["model"]) == (
-        3, {"lateral_width": 0.5, "lateral": False, "speed": 0.2}, "none")
-    assert (last.seed, last.settings["lateral"], last.settings["speed"], last.noise["xy_m"]) == (4, True, 0.3, 0.2)
+        3, {"lateral_width": 0.5, "lateral": False, "speed": 0.2}, [])
+    assert (last.seed, last.settings["lateral"], last.settings["speed"]) == (4, True, 0.3)
+    assert last.noise["xy"] == 0.2
+    settings = last.walk_settings()
+    assert (settings.seed, settings.noise, settings.noise_xy) == (4, ("tick",), 0.2)
+    assert settings.lateral_width == 0.5
+    assert settings.noise_yaw == pytest.approx(0.17453292519943295)
     assert campaign.tasks[1].seed == 4 and campaign.tasks[1].settings == first.settings  # seed fastest
     assert len({task.key for task in campaign.tasks}) == 16
     assert set(campaign.sweeps) == {"lateral", "speed", "noise"}
@@ -156,7 +161,9 @@ def test_expand_every_combination_in_order():
     ("maps: []", "campaign field maps"),
     ("maps: [garcia2013]\nseeds: 0", "campaign field seeds"),
     ("maps: [garcia2013]\nsettings: {colour: [1]}", "campaign field settings"),
-    ("maps: [garcia2013]\nnoise: [{model: slip}]", "campaign field noise/0/model"),
+    ("maps: [garcia2013]\nnoise: [{model: wind}]", "campaign field noise/0/model"),
+    ("maps: [garcia2013]\nfixed: {walking.colour: 1}", "unknown generator parameter 'colour'"),
+    ("maps: [garcia2013]\nnoise: [{xy: 0.1}, {model: tick, xy: 0.1}]", "two noise levels are the same"),
     ("maps: [nowhere]", "no such file and no shipped example"),
     ("maps: [garcia2013]\nqueries: [elsewhere]", "has no query 'elsewhere'"),
     ("maps: [garcia2013]\nsettings: {speed: [2.0]}", "campaign field settings/speed/0"),
