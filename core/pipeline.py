@@ -17,7 +17,7 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -83,6 +83,13 @@ class WalkSettings:
         resolution: Grid step of the heading fields, m.
         solver: QP solver of the pattern generator (None: the default).
         max_duration: Longest simulated walk, s.
+        robot: Robot profile (``biped``, ``talos``, a profile YAML) replacing the
+            map's ``robot.profile``: its walking values (sole, feet separation, CoM
+            height, hip-yaw window) drive the pattern generator and the whole-body
+            check. None: the map's profile, if any.
+        wholebody: Check the walk on the robot's whole-body model
+            (:func:`visiwalk.wholebody.check_walk`; the map's or ``robot``'s
+            profile, else the built-in biped sized from the walking parameters).
 
     Raises:
         InputError: A value out of its range (the message names the attribute).
@@ -107,6 +114,8 @@ class WalkSettings:
     resolution: float = FIELD_RESOLUTION
     solver: str | None = None
     max_duration: float = 240.0
+    robot: str | None = None
+    wholebody: bool = False
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -178,8 +187,14 @@ class WalkSettings:
         """Full width of the lateral band, m (``lateral_width`` or its noise-based default)."""
         return lateral_band_width(self.noise_xy) if self.lateral_width is None else self.lateral_width
 
-    def walking_parameters(self) -> WalkingParameters:
-        """The pattern generator's parameters: the defaults with ``walking`` applied."""
+    def walking_parameters(self, robot=None) -> WalkingParameters:
+        """The pattern generator's parameters with ``walking`` applied.
+
+        Args:
+            robot: The map's :class:`~visiwalk.maps.model.RobotSpec`: its values,
+                filled from its profile or :attr:`robot` (:func:`robot_walking_parameters`),
+                replace the defaults. None: the defaults.
+        """
         names = {f.name for f in dataclasses.fields(WalkingParameters)}
         changes = {}
         for name, value in self.walking:
@@ -187,7 +202,9 @@ class WalkSettings:
                 raise InputError(f"walk setting walking: unknown generator parameter {name!r}")
             changes[name] = value
         try:
-            return WalkingParameters(**changes)
+            if robot is None:
+                return WalkingParameters(**changes)
+            return robot_walking_parameters(robot, self.robot, **changes)
         except (TypeError, ValueError) as error:
             raise InputError(f"walk setting walking: {error}") from None
 
@@ -224,7 +241,10 @@ class Walk:
         result: The closed-loop walk (footsteps, CoM, CoP, trunk yaw, timings).
         metrics: Walk metrics (:mod:`visiwalk.metrics`).
         active_segment: ``(n,)`` sub-segment active at each CoM sample.
-        stage_times: Wall time of each stage, s (``plan``, ``fields``, ``walk``).
+        stage_times: Wall time of each stage, s (``plan``, ``fields``, ``walk``,
+            ``wholebody`` when checked).
+        wholebody: The whole-body report (:class:`visiwalk.wholebody.WholeBodyReport`)
+            when ``settings.wholebody``, else None.
     """
 
     map: Map = field(repr=False)
@@ -235,6 +255,7 @@ class Walk:
     metrics: dict
     active_segment: np.ndarray = field(repr=False)
     stage_times: dict
+    wholebody: object = field(default=None, repr=False)
 
     @property
     def start(self) -> Pose2D:
@@ -386,7 +407,7 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     logger.info("stage fields: %d heading fields, %.2f s", len(fields), times["fields"])
     started = time.perf_counter()
     options = {} if settings.solver is None else {"solver": settings.solver}
-    simulation = SimulationSettings(parameters=settings.walking_parameters(), speed=settings.speed,
+    simulation = SimulationSettings(parameters=settings.walking_parameters(world.robot), speed=settings.speed,
                                     approach_radius=settings.approach_radius, noise=settings.noise_model(),
                                     max_duration=settings.max_duration, **options)
     result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
@@ -399,7 +420,43 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     metrics = walk_metrics(result, goal=goal, landmark_xy=landmarks[active],
                            fov_half_angle=fov_half_angle(world, settings), world=world,
                            locus_distance=locus_distance_rows(result.com, fields, active))
-    return Walk(world, settings, global_plan, fields, result, metrics, active, times)
+    walked = Walk(world, settings, global_plan, fields, result, metrics, active, times)
+    if not settings.wholebody:
+        return walked
+    from visiwalk.wholebody import check_walk
+
+    report("wholebody", 0.0)
+    started = time.perf_counter()
+    checked = check_walk(walked.to_json(), settings.robot, world=world)
+    times["wholebody"] = time.perf_counter() - started
+    logger.info("stage wholebody: %d samples on %s, %d infeasible, %.2f s", checked.samples, checked.robot,
+                checked.infeasible_samples, times["wholebody"])
+    return replace(walked, wholebody=checked)
+
+
+def robot_walking_parameters(robot, profile: str | None = None, **overrides) -> WalkingParameters:
+    """The pattern generator's parameters for a map's robot.
+
+    Args:
+        robot: The map's :class:`~visiwalk.maps.model.RobotSpec`.
+        profile: A robot profile replacing ``robot.profile`` (None: keep it).
+        **overrides: ``WalkingParameters`` fields set last (e.g. ``feet_yaw_max``).
+
+    Returns:
+        ``WalkingParameters.from_robot`` of the robot, after filling the values
+        the map does not give from its profile (:func:`visiwalk.wholebody.resolve_robot`;
+        pinocchio is imported only when there is a profile), then the overrides.
+
+    Raises:
+        WholeBodyError: The profile cannot be loaded.
+    """
+    if profile:
+        robot = replace(robot, profile=profile)
+    if getattr(robot, "profile", ""):
+        from visiwalk.wholebody import resolve_robot
+
+        robot = resolve_robot(robot)
+    return WalkingParameters.from_robot(robot, **overrides)
 
 
 def locus_distance_rows(com: np.ndarray, fields, active: np.ndarray) -> np.ndarray:

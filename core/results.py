@@ -186,6 +186,8 @@ def walk_document(walk) -> dict:
         "com_segment": walk.active_segment.tolist(),
         "stage_times": dict(walk.stage_times),
     }
+    if walk.wholebody is not None:
+        extra["wholebody"] = walk.wholebody.summary()
     return walk_result_to_json(result, walk.metrics, extra)
 
 
