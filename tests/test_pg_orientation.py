@@ -1,4 +1,4 @@
-"""The orientation stage's bounds (pg/orientation.py): hip windows and the FOV window, by hand."""
+"""pg.orientation: hip windows, the FOV window and landmark directions, by hand."""
 
 from __future__ import annotations
 
@@ -10,7 +10,19 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from visiwalk.maps.types import wrap_angles
-from visiwalk.pg.orientation import fov_bounds, hip_bounds, landmark_directions
+from visiwalk.pg.orientation import fov_bounds, hip_bounds
+
+
+def test_landmark_directions_stay_within_pi_of_the_reference():
+    from visiwalk.pg.orientation import landmark_directions
+
+    generator = np.random.default_rng(3)
+    positions = generator.uniform(-3.0, 3.0, size=(200, 2))
+    for reference in (-40.0, -math.pi, 0.0, 2.5, math.pi, 17.0):
+        directions = landmark_directions(positions, (0.5, 0.5), reference)
+        assert np.all(np.abs(directions - reference) <= math.pi)
+        expected = np.arctan2(0.5 - positions[:, 1], 0.5 - positions[:, 0])
+        assert np.abs(wrap_angles(directions - expected)).max() < 1e-12
 
 
 def test_the_right_leg_window_mirrors_the_left_one():
@@ -53,10 +65,3 @@ def test_fov_window_keeps_the_landmark_at_most_phi_minus_margin_off_axis(points,
 def test_a_margin_larger_than_the_fov_closes_the_window():
     low, high = fov_bounds(np.array([[1.0, 0.0]]), (0.0, 0.0), 0.05, 0.1, math.pi)
     assert low == pytest.approx(high)
-
-
-def test_landmark_directions_are_within_pi_of_the_reference():
-    positions = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
-    directions = landmark_directions(positions, (0.0, 0.0), 10.0)
-    assert np.all(np.abs(directions - 10.0) <= math.pi + 1e-12)
-    assert np.allclose(np.cos(directions), [-1.0, 0.0, 1.0], atol=1e-12)

@@ -231,8 +231,9 @@ def test_turning_walk_planned_for_hrp2_fails_on_talos_hip(turning_walk):
     report = check_walk(turning_walk, "talos")
     assert not report.feasible
     assert set(report.worst_excess) <= {"leg_left_1_joint", "leg_right_1_joint"}
-    # the gap between the pattern generator's -30° and Talos's -20°
-    assert max(report.worst_excess.values()) == pytest.approx(math.radians(10.0), abs=1e-3)
+    # at most the gap between the pattern generator's -30° and Talos's -20° (the generator's
+    # continuous hip window is shrunk by half the feet-yaw step, so the trunk rides below -30°)
+    assert 1e-3 < max(report.worst_excess.values()) <= math.radians(10.0) + 1e-3
 
 
 def test_report_follows_its_schema(straight_walk):
@@ -307,3 +308,40 @@ def test_talos_profile_spec_has_talos_hips():
     spec = resolve_robot(RobotSpec(profile="talos", radius=0.4, explicit=("profile", "radius")))
     assert spec.hip_yaw_min == pytest.approx(-0.349065850399) and spec.radius == 0.4
     assert spec.foot_separation == pytest.approx(0.17, abs=1e-3)
+
+
+# ---------------------------------------------------------------- walks planned for a profile
+def walk_document_of(result) -> dict:
+    """The walk-JSON keys check_walk reads, straight from a WalkResult (no writer involved)."""
+    steps = [{"index": s.index, "side": s.side, "x": s.pose.x, "y": s.pose.y, "yaw": s.pose.yaw,
+              "t_start": s.t_start, "t_end": s.t_end} for s in result.footsteps]
+    return {"footsteps": steps, "com": result.com.tolist(), "trunk_yaw": result.trunk_yaw.tolist(),
+            "parameters": {"com_height": result.parameters.com_height}}
+
+
+@pytest.mark.parametrize("name", ["biped", pytest.param("talos", marks=needs_talos)])
+def test_turn_planned_with_the_profile_parameters_is_feasible_on_its_model(name):
+    from visiwalk.pg.parameters import WalkingParameters
+    from visiwalk.pg.walk import SimulationSettings, simulate_constant
+
+    spec = load_profile(name).robot_spec()
+    parameters = WalkingParameters.from_robot(spec)
+    assert parameters.hip_yaw_min == pytest.approx(spec.hip_yaw_min)
+    walk = walk_document_of(simulate_constant((0.1, 0.0, 0.4), 4.0,
+                                                settings=SimulationSettings(parameters=parameters)))
+    report = check_walk(walk, name)
+    assert report.feasible, report.first_infeasible
+    assert max(report.max_residual.values()) <= 1e-6
+
+
+def test_walk_wholebody_writes_the_summary(tmp_path):
+    from visiwalk.results import walk_schema
+
+    path = tmp_path / "walk.json"
+    assert main(["--quiet", "walk", "--example", "garcia2013", "--query", "paper", "--wholebody",
+                 "-o", str(path)]) == 0
+    document = json.loads(path.read_text())
+    jsonschema.validate(document, walk_schema())
+    assert document["wholebody"]["feasible"] is True and document["wholebody"]["robot"] == "biped"
+    assert document["wholebody"]["samples"] == len(document["com"])
+    assert "wholebody" in document["stage_times"]
