@@ -23,8 +23,8 @@ from visiwalk.errors import NoPathError
 from visiwalk.maps import Map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner.global_planner import path_is_valid, plan
+from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 from visiwalk.planner.primitives import Line, Rotation, Spiral
-from visiwalk.planner.synthesis import OptimalPath, optimal_path
 
 PHI = math.radians(45.0)
 
