@@ -326,12 +326,11 @@ def compiled_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SO
     """The position QP's data function and solver (pure; cached per arguments).
 
     ``softened`` puts a slack on every row, penalised by ``softening_weight ×
-    objective_scale``; the softened variant is never compiled to machine
-    code (it only runs after a failure).
+    objective_scale``; it is compiled too (on first use: a failure), so the
+    re-solve costs no more than a regular one.
     """
     weight = parameters.softening_weight * parameters.objective_scale if softened else None
-    return compile_qp(position_problem(parameters).qp, solver, compiled=compiled and not softened,
-                      soften_weight=weight)
+    return compile_qp(position_problem(parameters).qp, solver, compiled=compiled, soften_weight=weight)
 
 
 @functools.lru_cache(maxsize=32)
@@ -348,8 +347,7 @@ def compiled_orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT
     soft_rows = tuple(problem.qp.row_range("fov")) if softened == "fov" else None
     weight = (parameters.softening_weight * parameters.orientation_objective_scale
               if softened else None)
-    return compile_qp(problem.qp, solver, compiled=compiled and not softened, soften_weight=weight,
-                      soft_rows=soft_rows)
+    return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows)
 
 
 def position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,

@@ -23,7 +23,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -83,8 +83,6 @@ class Solution:
         build_time: Time to pack the parameters and evaluate the QP data, in s.
         solve_time: Time of the solver call, in s.
         softened: Whether this is the re-solve with softened constraints.
-        constraint_duals: Multipliers of the linear constraints.
-        bound_duals: Multipliers of the variable bounds.
     """
 
     x: np.ndarray
@@ -94,8 +92,6 @@ class Solution:
     build_time: float
     solve_time: float
     softened: bool = False
-    constraint_duals: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    bound_duals: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass(frozen=True)
@@ -371,34 +367,32 @@ class ParametricQP:
             The solution; ``found`` False on any solver failure (never raises
             for a failed solve; the caller decides how to recover).
         """
-        started = time.perf_counter()
+        clock = time.perf_counter
+        started = clock()
         if parameters is not None:
             self.parameters[:] = parameters
-        status = SUCCESS_STATUS
         try:
             self._data_eval()
-            built = time.perf_counter()
+            built = clock()
             self._solver_eval()
-            found = True
         except RuntimeError as error:
             built = locals().get("built", started)
-            found = False
-            status = _failure_status(self._solver_buffer, error)
+            return self._failed(_failure_status(self._solver_buffer, error), started, built)
+        solved = clock()
+        x_solution, cost = self._solution[0], self._solution[1]
+        if not math.isfinite(x_solution.sum()):  # any inf or nan makes the sum non-finite
+            return self._failed("non-finite solution", started, built)
+        warm_x, warm_bound_duals, warm_duals = self._warm
+        np.copyto(warm_x, x_solution)
+        np.copyto(warm_bound_duals, self._solution[3])
+        np.copyto(warm_duals, self._solution[2])
+        x = x_solution[: self.variable_count].copy() if self.softened else x_solution.copy()
+        return Solution(x, True, SUCCESS_STATUS, float(cost[0]), built - started, solved - built,
+                        self.softened)
+
+    def _failed(self, status: str, started: float, built: float) -> Solution:
+        """The solution of a failed solve (zeros, warm start forgotten)."""
         solved = time.perf_counter()
-        x_solution, cost, lam_a, lam_x = self._solution
-        if found and not np.isfinite(x_solution).all():
-            found, status = False, "non-finite solution"
-        if found:
-            x = x_solution.copy()
-            self._warm[0][:] = x_solution
-            self._warm[1][:] = lam_x
-            self._warm[2][:] = lam_a
-        else:
-            self.reset_warm_start()
-            x = np.zeros(self.size)
-        return Solution(x=x[: self.variable_count] if self.softened else x, found=found,
-                        status=status,
-                        objective=float(cost[0]) if found else math.nan,
-                        build_time=built - started, solve_time=solved - built,
-                        softened=self.softened, constraint_duals=lam_a.copy(),
-                        bound_duals=lam_x.copy())
+        self.reset_warm_start()
+        return Solution(np.zeros(self.variable_count if self.softened else self.size), False, status,
+                        math.nan, built - started, solved - built, self.softened)
