@@ -1,4 +1,4 @@
-"""Whole MPC iteration time per solver, and its ratio to a bare daqp solve of the same position QP.
+"""Whole MPC iteration time per solver, and its ratio to bare daqp solves of the same QPs.
 
 A closed-loop straight walk at 0.2 m/s (the HerdtOnline 0.2 0 0 case), a
 curved Eq. 6 reference (coupled Hessian) and the paper scene's heading field
@@ -6,7 +6,9 @@ curved Eq. 6 reference (coupled Hessian) and the paper scene's heading field
 (references, orientation QP, position QP, build + solve) is timed. In the
 same run, each position QP is exported as dense numpy matrices and solved by
 the daqp Python package directly (the "bare" solve), after the loop so that
-it does not disturb the timed iterations. Accuracy: the largest footstep
+it does not disturb the timed iterations; ``ratio`` is the iteration over the
+bare position solve (issue 10's measure), ``ratio_both`` over the bare
+solves of both QPs of the same iteration (issue 13's). Accuracy: the largest footstep
 deviation from the daqp walk.
 
 Usage: python benchmarks/mpc.py [--iterations N] [--solvers daqp qpoases ...] [--no-compile]
@@ -93,7 +95,7 @@ def run(solver: str, reference_name: str, iterations: int, compiled: bool):
                                      compiled=compiled)
     reference = (ConstantReference(0.2, 0.0, 0.0, parameters) if reference_name == "straight"
                  else CurvedReference(parameters.horizon))
-    totals, saved, statuses = [], [], set()
+    totals, saved, saved_orientation, statuses = [], [], [], set()
     zeros = np.zeros(3)
     for _ in range(iterations):
         if reference_name == "field":
@@ -107,11 +109,15 @@ def run(solver: str, reference_name: str, iterations: int, compiled: bool):
         totals.append(record.total_time)
         statuses.add(record.position.status)
         saved.append(generator.position_qp.parameters.copy())
+        saved_orientation.append(generator.orientation_qp.parameters.copy())
     # Bare solves after the loop, so that they do not disturb the timed iterations.
     qp = generator.position_qp
     bares = [bare_daqp_seconds(qp.matrices(parameters)) for parameters in saved]
+    orientation = generator.orientation_qp
+    bares_orientation = [bare_daqp_seconds(orientation.matrices(values)) for values in saved_orientation]
     footsteps = np.array([generator.known[step][:2] for step in sorted(generator.known)])
-    return np.array(totals[20:]), np.array(bares[20:]), footsteps, statuses
+    return (np.array(totals[20:]), np.array(bares[20:]), np.array(bares_orientation[20:]), footsteps,
+            statuses)
 
 
 def main() -> None:
@@ -127,11 +133,11 @@ def main() -> None:
         reference_steps = None
         print(f"== {reference_name} reference, {args.iterations} iterations (first 20 discarded)")
         print(f"{'solver':<9} {'median_us':>10} {'p90_us':>9} {'bare_daqp_us':>13} {'ratio':>6} "
-              f"{'max_footstep_dev_m':>19}  status")
+              f"{'bare_both_us':>13} {'ratio_both':>10} {'max_footstep_dev_m':>19}  status")
         for solver in args.solvers:
             try:
-                totals, bares, steps, statuses = run(solver, reference_name, args.iterations,
-                                                     not args.no_compile)
+                totals, bares, bares_orientation, steps, statuses = run(
+                    solver, reference_name, args.iterations, not args.no_compile)
             except SolverError as error:
                 print(f"{solver:<9} failed: {error}")
                 continue
@@ -142,7 +148,9 @@ def main() -> None:
             median = float(np.median(totals)) * 1e6
             p90 = float(np.percentile(totals, 90)) * 1e6
             bare_median = float(np.median(bares)) * 1e6
+            both_median = float(np.median(bares + bares_orientation)) * 1e6
             print(f"{solver:<9} {median:10.1f} {p90:9.1f} {bare_median:13.1f} {median / bare_median:6.2f} "
+                  f"{both_median:13.1f} {median / both_median:10.2f} "
                   f"{deviation:19.2e}  {','.join(sorted(statuses))[:40]}")
             if solver == qp_module.DEFAULT_SOLVER and reference_name == "straight":
                 default_median = median

@@ -21,7 +21,7 @@ from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation
 from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, other_side, side_sign
 from visiwalk.pg.lipm import PredictionMatrices, center_of_pressure, transition_matrices
-from visiwalk.pg.orientation import fov_bounds, hip_blend_matrices, hip_bounds
+from visiwalk.pg.orientation import hip_blend_matrices, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import DEFAULT_SOLVER, INFINITY, ParametricQP, Solution
 from visiwalk.pg.reference import ReferenceSource, VelocityReference
@@ -153,6 +153,8 @@ class PatternGenerator:
         self._half_width = np.full(n, parameters.cop_half_width)
         both = hip_bounds(None, parameters.hip_yaw_min, parameters.hip_yaw_max)
         self._hip_both = (np.full(n, both[0]), np.full(n, both[1]))
+        self._fov_points = np.zeros((n, 2))
+        self._fov_angle = np.zeros(n)
         self._position_views = formulation.position_layout(n).views(self.position_qp.parameters)
         self._orientation_views = formulation.orientation_layout(n).views(self.orientation_qp.parameters)
 
@@ -417,13 +419,35 @@ class PatternGenerator:
         o["slot_nominal"][:] = (last_slots.get(support.slot_steps[0], previous)[2],
                                 last_slots.get(support.slot_steps[1], previous)[2])
         if self.landmark is not None:
-            low, high = fov_bounds(self.predicted_xy + estimate_offset[:2], self.landmark,
-                                   self.fov_half_angle, p.fov_margin, trunk_yaw + estimate_offset[2])
-            o["fov_low"][:] = low - estimate_offset[2]
-            o["fov_high"][:] = high - estimate_offset[2]
+            self._fov_window(estimate_offset, trunk_yaw + estimate_offset[2])
         else:
             o["fov_low"][:] = -INFINITY
             o["fov_high"][:] = INFINITY
+
+    def _fov_window(self, estimate_offset, reference_yaw: float) -> None:
+        """The FOV rows' bounds, in place: :func:`visiwalk.pg.orientation.fov_bounds` of the estimate.
+
+        The same operations in the same order as ``fov_bounds`` (bit-identical),
+        into preallocated arrays: the landmark direction from each predicted
+        (estimated) CoM, unwrapped near the estimated trunk yaw, ``± (φ − margin)``,
+        shifted back into the true frame.
+        """
+        o = self._orientation_views
+        points, angle = self._fov_points, self._fov_angle
+        np.add(self.predicted_xy, estimate_offset[:2], out=points)
+        np.subtract(self.landmark, points, out=points)
+        np.arctan2(points[:, 1], points[:, 0], out=angle)
+        angle -= reference_yaw
+        angle += np.pi
+        np.remainder(angle, 2.0 * np.pi, out=angle)
+        angle -= np.pi
+        angle -= 2.0 * np.pi * (angle >= np.pi)  # wrap_angles: [-pi, pi)
+        np.add(reference_yaw, angle, out=angle)
+        width = max(self.fov_half_angle - self.parameters.fov_margin, 0.0)
+        np.subtract(angle, width, out=o["fov_low"])
+        o["fov_low"] -= estimate_offset[2]
+        np.add(angle, width, out=o["fov_high"])
+        o["fov_high"] -= estimate_offset[2]
 
     def _fill_position(self, support: _HorizonSupport, velocity: VelocityReference,
                        slot_yaw: np.ndarray) -> None:
