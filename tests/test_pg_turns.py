@@ -56,12 +56,6 @@ def test_the_walk_stops_at_the_goal_position_and_yaw(goal_yaw):
     assert_at_rest_in_final_stance(result)
 
 
-def bearings(result, landmark) -> np.ndarray:
-    delta = np.asarray(landmark) - result.com[:, 1:]
-    return np.array([math.remainder(math.atan2(dy, dx) - yaw, 2 * math.pi)
-                     for (dx, dy), yaw in zip(delta, result.trunk_yaw[:, 1], strict=True)])
-
-
 def test_around_the_landmark_the_plan_keeps_it_in_view():
     """Issue 10's "around.yaml": 65 % in view with the symmetric 5° feet limit; the plan never loses it."""
     from visiwalk.maps.model import Map
@@ -75,12 +69,7 @@ def test_around_the_landmark_the_plan_keeps_it_in_view():
     goal = Pose2D(-0.5, -2.3, 1.4)
     outcome = walk(world, Pose2D(0.2, 2.7, -1.6), goal)
     result = outcome.result
-    alpha = bearings(result, (0.0, 0.0))
-    visible = np.abs(alpha) <= math.radians(45.0) + 1e-9
-    first = int(np.argmax(visible))
-    end = len(visible) if result.stats.goal_turn_start_s is None else \
-        int(np.searchsorted(result.com[:, 0], result.stats.goal_turn_start_s))
-    assert visible[first:end].mean() >= 0.98
+    assert promised_view_fraction(outcome, math.radians(45.0)) >= 0.98
     position, yaw, _ = final_errors(result, goal)
     assert position <= 0.05 and yaw <= 0.1
     assert_cop_in_support(result)
@@ -116,3 +105,44 @@ def test_speed_factor_is_one_then_falls_to_zero(first, second, full, width):
     assert speed_factor(min(a, full), full, stop) == 1.0
     assert speed_factor(max(b, stop), full, stop) == 0.0
     assert speed_factor(-first, full, stop) == speed_factor(first, full, stop)
+
+
+def promised_view_fraction(outcome, half_angle: float) -> float:
+    """Share of CoM samples with the active landmark in view, where the plan promises it.
+
+    Left out: the turn from the start pose until the landmark is first seen, the same after
+    every change of landmark (the plan's handover), and the final turn to the goal yaw.
+    """
+    result = outcome.result
+    landmarks = np.array([field.landmark for field in outcome.fields])[outcome.active_segment]
+    delta = landmarks - result.com[:, 1:]
+    alpha = np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[:, 1]
+    visible = np.abs((alpha + np.pi) % (2 * np.pi) - np.pi) <= half_angle + 1e-9
+    promised = np.ones(len(visible), dtype=bool)
+    if result.stats.goal_turn_start_s is not None:
+        promised[np.searchsorted(result.com[:, 0], result.stats.goal_turn_start_s):] = False
+    changes = [0] + [k for k in range(1, len(landmarks)) if np.any(landmarks[k] != landmarks[k - 1])]
+    for k in changes:
+        while k < len(visible) and not visible[k]:
+            promised[k] = False
+            k += 1
+    return float(visible[promised].mean())
+
+
+@pytest.mark.parametrize("seed", [12, 19, 29])
+def test_random_maps_keep_the_promised_view_and_the_goal_pose(seed):
+    from random_maps import random_scene
+
+    from visiwalk.maps.model import Map
+    from visiwalk.pipeline import WalkSettings, walk
+
+    scene = random_scene(seed)
+    world = Map.from_dict(scene.document)
+    goal = Pose2D(*scene.goal)
+    outcome = walk(world, Pose2D(*scene.start), goal, WalkSettings(seed=seed))
+    assert outcome.result.stats.reached
+    assert promised_view_fraction(outcome, world.sensor.fov_half_angle) >= 0.98
+    position, yaw, gap = final_errors(outcome.result, goal)
+    assert position <= 0.05 and yaw <= 0.1 and gap <= 1e-9
+    assert_cop_in_support(outcome.result)
+    assert_feet_yaw_within_limit(outcome.result)
