@@ -50,6 +50,8 @@ COMMANDS: dict[str, Command] = {
                      "reproduce the three experiments of Garcia et al. 2013, Section V"),
     "check": Command("visiwalk.cli.check_command",
                      "check a walk on a whole-body humanoid model (IK per sample, joint limits, camera)"),
+    "export": Command("visiwalk.cli.export_command",
+                      "write a walk as a ROS 2 bag (MCAP) or as StepTarget / IHMC footstep lists"),
 }
 
 EPILOG = """exit codes:

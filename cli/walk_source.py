@@ -1,0 +1,155 @@
+"""Reading a walk JSON (``visiwalk walk`` / ``pg`` output) for the downstream tools (export, view).
+
+The document is read by key: ``footsteps``, ``com``, ``cop`` and ``trunk_yaw``
+are required; ``map``, ``segments``, ``com_segment``, ``metrics``,
+``plan_path`` and the rest are optional, and a missing one only removes what
+depends on it. The map named in ``map.source`` is loaded when it can be found
+(as written, then relative to the walk file's folder), unless given.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from visiwalk.errors import InputError
+from visiwalk.maps import Map, load_map
+from visiwalk.maps.types import bearing
+
+LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class WalkData:
+    """The arrays of a walk document (world frame, SI units).
+
+    Attributes:
+        document: The parsed JSON.
+        footsteps: ``{index, side, x, y, yaw, t_start, t_end}`` dicts, by index.
+        com: ``(n, 3)`` rows ``[t, x, y]``.
+        cop: ``(m, 3)`` rows ``[t, x, y]``.
+        trunk_yaw: ``(n, 2)`` rows ``[t, yaw]``, resampled on ``com``'s times.
+        world: The walk's map, or None when it is unknown or not found.
+        landmark: ``(n, 2)`` position of the active landmark per ``com`` row
+            (NaN when unknown).
+        in_view: ``(n,)`` the active landmark's bearing is within the FOV
+            (the definition of the ``landmark_in_fov_fraction`` metric).
+    """
+
+    document: dict
+    footsteps: list[dict]
+    com: np.ndarray
+    cop: np.ndarray
+    trunk_yaw: np.ndarray
+    world: Map | None
+    landmark: np.ndarray
+    in_view: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Time of the last CoM sample, s."""
+        return float(self.com[-1, 0])
+
+
+def read_walk(path: str | os.PathLike, map_path: str | os.PathLike | None = None) -> WalkData:
+    """Read a walk JSON and, if possible, its map.
+
+    Args:
+        path: The walk file.
+        map_path: The map to use instead of the one the walk names.
+
+    Raises:
+        InputError: Unreadable file, not JSON, or a required key missing or
+            malformed (one line naming the file and the key).
+        MapError: ``map_path`` given but bad.
+
+    """
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: walk file not found") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: cannot read ({error})") from None
+    except json.JSONDecodeError as error:
+        raise InputError(f"{path}: not JSON (line {error.lineno}: {error.msg})") from None
+    if not isinstance(document, dict):
+        raise InputError(f"{path}: a walk file is a JSON object with footsteps, com, cop, trunk_yaw")
+    com = _rows(document, "com", 3, path)
+    cop = _rows(document, "cop", 3, path)
+    trunk = _rows(document, "trunk_yaw", 2, path)
+    footsteps = document.get("footsteps")
+    keys = ("index", "side", "x", "y", "yaw", "t_start", "t_end")
+    if not isinstance(footsteps, list) or not all(isinstance(s, dict) and all(k in s for k in keys)
+                                                  for s in footsteps):
+        raise InputError(f"{path}: footsteps must be a list of {{{', '.join(keys)}}}")
+    footsteps = sorted(footsteps, key=lambda step: step["index"])
+    yaw = np.interp(com[:, 0], trunk[:, 0], np.unwrap(trunk[:, 1]))
+    trunk_yaw = np.column_stack([com[:, 0], yaw])
+    world = _walk_map(document, path, map_path)
+    landmark = _active_landmarks(document, world, len(com))
+    fov = world.sensor.fov_half_angle if world is not None else math.radians(45.0)
+    alpha = bearing(com[:, 1:], yaw, np.nan_to_num(landmark))
+    in_view = (np.abs(alpha) <= fov + 1e-9) & np.isfinite(landmark[:, 0])
+    return WalkData(document, footsteps, com, cop, trunk_yaw, world, landmark, in_view)
+
+
+def _rows(document: dict, key: str, width: int, path: Path) -> np.ndarray:
+    try:
+        rows = np.asarray(document[key], dtype=float)
+    except KeyError:
+        raise InputError(f"{path}: {key}: required key missing (is this a visiwalk walk file?)") from None
+    except (TypeError, ValueError):
+        rows = np.empty(0)
+    if rows.ndim != 2 or rows.shape[1] != width or len(rows) == 0 or not np.isfinite(rows).all():
+        raise InputError(f"{path}: {key}: must be a non-empty list of [{', '.join(['t', 'x', 'y'][:width])}"
+                         f"{', yaw' if width == 2 else ''}] rows of finite numbers".replace("x, yaw", "yaw"))
+    return rows
+
+
+def _walk_map(document: dict, path: Path, map_path) -> Map | None:
+    if map_path is not None:
+        return load_map(map_path)
+    source = (document.get("map") or {}).get("source")
+    if not source:
+        return None
+    for candidate in (Path(source), path.parent / source):
+        if candidate.is_file():
+            try:
+                return load_map(candidate)
+            except InputError as error:
+                LOG.warning("%s: cannot load the walk's map: %s", path, error)
+                return None
+    LOG.warning("%s: the walk's map %s was not found (give --map); drawing no map", path, source)
+    return None
+
+
+def _active_landmarks(document: dict, world: Map | None, count: int) -> np.ndarray:
+    landmark = np.full((count, 2), np.nan)
+    segments = document.get("segments") or []
+    if world is None or not segments:
+        return landmark
+    names = {item.name: item.position for item in world.landmarks}
+    positions = np.array([names.get(segment.get("landmark"), (np.nan, np.nan)) for segment in segments],
+                         dtype=float)
+    active = np.asarray(document.get("com_segment") or np.zeros(count, dtype=int), dtype=int)
+    if len(active) != count:
+        return landmark
+    return positions[np.clip(active, 0, len(positions) - 1)]
+
+
+def map_grids(world: Map | None) -> list:
+    """The occupancy grids the map's obstacles come from (``visiwalk.maps.grid.OccupancyGrid``)."""
+    if world is None:
+        return []
+    from visiwalk.maps.grid import load_occupancy_grid
+
+    folder = Path(world.source).parent if world.source != "<memory>" else Path(".")
+    return [load_occupancy_grid(folder / obstacle.spec["file"]) for obstacle in world.obstacles
+            if obstacle.kind == "occupancy_grid"]
