@@ -52,6 +52,8 @@ COMMANDS: dict[str, Command] = {
                      "check a walk on a whole-body humanoid model (IK per sample, joint limits, camera)"),
     "export": Command("visiwalk.cli.export_command",
                       "write a walk as a ROS 2 bag (MCAP) or as StepTarget / IHMC footstep lists"),
+    "view": Command("visiwalk.cli.view_command",
+                    "write a self-contained HTML page that plays a walk over its map"),
 }
 
 EPILOG = """exit codes:
