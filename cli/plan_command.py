@@ -10,7 +10,8 @@ from visiwalk.cli.common import (
     load_map_argument,
     resolve_poses,
 )
-from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
+from visiwalk.cli.output import check_output_path
+from visiwalk.output import figure_bytes, json_bytes, write_files
 from visiwalk.planner.global_planner import build_map_roadmap, plan
 
 EXAMPLES = """examples:
@@ -49,8 +50,6 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, write the JSON (and the figure); exit code 0, or raise."""
-    from visiwalk.cli.plan_json import plan_to_json
-
     check_output_path(args.output, (".json",), "the plan file")
     if args.plot:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the figure")
@@ -59,10 +58,7 @@ def run(args: argparse.Namespace) -> int:
     start, goal = resolve_poses(args, world)
     result = plan(world, start, goal, seed=args.seed, roadmap_size=args.roadmap_size,
                   strict_headings=args.strict_headings, landmark_switch=args.switch)
-    parameters = {"seed": args.seed, "roadmap_size": args.roadmap_size, "switch": args.switch,
-                  "strict_headings": bool(args.strict_headings)}
-    document = plan_to_json(result, world, parameters)
-    files = [(args.output, json_bytes(document))]
+    files = [(args.output, json_bytes(result.to_json()))]
     if args.plot:
         from visiwalk.cli.plan_plot import plan_figure
 
@@ -70,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         if args.plot_roadmap:
             roadmap = result.roadmap or build_map_roadmap(world, args.roadmap_size, seed=args.seed)
         files.append((args.plot, figure_bytes(plan_figure(world, result, roadmap=roadmap), args.plot)))
-    write_all_atomic(files)
+    write_files(files)
     print(
         f"{world.name}: {len(result.subsegments)} sub-segments "
         f"({', '.join(segment.word for segment in result.subsegments[:5])}"
