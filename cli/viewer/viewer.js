@@ -138,6 +138,16 @@
       [length / 2, -width / 2]];
   })();
 
+  function fillAndOutline(g, colour, alpha, width) {  // the current path: translucent fill, opaque edge
+    g.globalAlpha = alpha;
+    g.fillStyle = colour;
+    g.fill();
+    g.globalAlpha = 1;
+    g.lineWidth = width;
+    g.strokeStyle = colour;
+    g.stroke();
+  }
+
   function trace(g, array, last) {
     g.beginPath();
     g.moveTo(array[0], array[1]);
@@ -168,15 +178,8 @@
       g.beginPath();
       for (const [u, v] of soleCorners) g.lineTo(x + c * u - s * v, y + s * u + c * v);
       g.closePath();
-      const colour = side === 0 ? COLOURS.left : COLOURS.right;
       const standing = tStart <= state.t && state.t <= tEnd;
-      g.globalAlpha = standing ? 0.75 : 0.22;
-      g.fillStyle = colour;
-      g.fill();
-      g.globalAlpha = 1;
-      g.lineWidth = pixel;
-      g.strokeStyle = colour;
-      g.stroke();
+      fillAndOutline(g, side === 0 ? COLOURS.left : COLOURS.right, standing ? 0.75 : 0.22, pixel);
     }
     g.lineWidth = 1.6 * pixel;
     g.strokeStyle = COLOURS.com;
@@ -195,13 +198,7 @@
     g.moveTo(state.x, state.y);
     g.arc(state.x, state.y, reach, state.yaw - data.fov, state.yaw + data.fov);
     g.closePath();
-    g.globalAlpha = 0.15;
-    g.fillStyle = colour;
-    g.fill();
-    g.globalAlpha = 1;
-    g.lineWidth = pixel;
-    g.strokeStyle = colour;
-    g.stroke();
+    fillAndOutline(g, colour, 0.15, pixel);
     for (let n = 0; n < data.landmarks.length; n += 1) {
       const item = data.landmarks[n];
       g.beginPath();
