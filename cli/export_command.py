@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from visiwalk.cli.output import check_output_path, json_bytes, write_atomic
+from visiwalk.cli.output import check_output_path
+from visiwalk.output import json_bytes, write_file
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/office_from_grid.yaml --query diagonal -o walk.json
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
         walk = read_walk(args.walk, map_path=args.map)
         document = steps_document(walk.footsteps)
-        write_atomic(args.output, json_bytes(document))
+        write_file(args.output, json_bytes(document))
         print(f"wrote {args.output}: {len(document['step_targets']['steps'])} step targets, "
               f"{len(document['ihmc']['footstep_data_list'])} IHMC footsteps")
         return 0

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from visiwalk.cli.output import check_output_path, write_atomic
+from visiwalk.cli.output import check_output_path
+from visiwalk.output import write_file
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/office.yaml --query diagonal -o walk.json
@@ -38,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     check_output_path(args.output, (".html", ".htm"), "the page")
     walk = read_walk(args.walk, map_path=args.map)
     page = viewer_html(walk).encode()
-    write_atomic(args.output, page)
+    write_file(args.output, page)
     print(f"wrote {args.output} ({len(page) / 1e6:.2f} MB, {walk.duration:.1f} s walk"
           f"{'' if walk.world is not None else ', no map'})")
     return 0
