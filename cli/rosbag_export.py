@@ -15,7 +15,7 @@ topic                      type                               messages
 /visiwalk/soles            visualization_msgs/MarkerArray     one per footstep, when it lands
 /visiwalk/fov              visualization_msgs/MarkerArray     one per CoM sample: FOV cone, and
                                                               the active landmark (green in view)
-/visiwalk/plan/path        nav_msgs/Path                      one, if the walk holds ``plan_path``
+/visiwalk/plan/path        nav_msgs/Path                      one: the planned DDR path (walk)
 /visiwalk/plan/subgoals    nav_msgs/Path                      one, start, sub-goals, goal (walk)
 /visiwalk/map/markers      visualization_msgs/MarkerArray     one, with the map: obstacles,
                                                               landmarks and their names
@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from visiwalk.cli.walk_source import WalkData, map_grids
+from visiwalk.cli.walk_source import WalkData, map_grids, planned_path
 from visiwalk.errors import InputError
 
 FRAME = "map"
@@ -167,9 +167,9 @@ def bag_messages(walk: WalkData, typestore) -> list[tuple[str, str, int, object]
     for index, (t, x, y, yaw) in enumerate(rows):
         add("fov", "visualization_msgs/msg/MarkerArray", t,
             build.markers(_fov_markers(build, walk, index, t, x, y, yaw, fov)))
-    if document.get("plan_path"):
-        path_rows = [(t0, row[0], row[1], row[2] if len(row) > 2 else 0.0) for row in document["plan_path"]]
-        add("plan_path", "nav_msgs/msg/Path", t0, build.path(t0, path_rows))
+    planned = planned_path(walk)
+    if planned is not None:
+        add("plan_path", "nav_msgs/msg/Path", t0, build.path(t0, [(t0, x, y, yaw) for x, y, yaw in planned]))
     if document.get("start") and document.get("goal"):
         poses = [document["start"], *document.get("subgoals", []), document["goal"]]
         add("subgoals", "nav_msgs/msg/Path", t0,

@@ -5,7 +5,8 @@ walk's data as JSON; a Content-Security-Policy forbids every network access.
 The data (:func:`viewer_data`) are the walk's own samples rounded to 0.1 mm
 and 1e-4 rad: CoM, trunk yaw, CoP, footsteps, the per-sample "landmark in
 view" flag (the ``landmark_in_fov_fraction`` definition) and active landmark,
-the map's obstacles and shadows, and the metrics.
+the planned path (:func:`visiwalk.cli.walk_source.planned_path`), the map's
+obstacles and shadows, and the metrics.
 
 The page exposes ``window.visiwalkViewer``: ``state`` (``t``, ``x``, ``y``,
 ``yaw``, ``in_view``, ``landmark``, ``soles``: what is drawn now), ``setTime(t)``,
@@ -24,7 +25,7 @@ from importlib import resources
 
 import numpy as np
 
-from visiwalk.cli.walk_source import WalkData
+from visiwalk.cli.walk_source import WalkData, planned_path
 
 #: Decimal digits kept for lengths (m) and angles (rad).
 DIGITS = 4
@@ -99,6 +100,8 @@ def viewer_data(walk: WalkData) -> dict:
         "metrics": [[label, document.get("metrics", {})[key]] for key, label in METRIC_LABELS.items()
                     if key in (document.get("metrics") or {})],
     }
+    planned = planned_path(walk)
+    data["plan"] = _flat(planned[:, :2]) if planned is not None else []
     points = [walk.com[:, 1:], walk.cop[:, 1:], np.array([[s["x"], s["y"]] for s in steps])]
     if world is not None:
         data["bounds"] = list(world.bounds)

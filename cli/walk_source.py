@@ -144,6 +144,48 @@ def _active_landmarks(document: dict, world: Map | None, count: int) -> np.ndarr
     return positions[np.clip(active, 0, len(positions) - 1)]
 
 
+def planned_path(walk: WalkData, step: float = 0.02) -> np.ndarray | None:
+    """The planned DDR path ``(n, 3)`` rows ``[x, y, heading]`` of a walk, or None.
+
+    A ``plan_path`` member of the walk file is used as it is. Otherwise the
+    path is rebuilt from the walk's ``segments``: each is the optimal
+    FOV-constrained path (``visiwalk.planner.synthesis.optimal_path``) from its
+    start to its goal around its landmark, which is how the global planner
+    made it; this needs the map (landmark positions, FOV). In-place rotations
+    at the sub-goals are not repeated.
+
+    Args:
+        walk: The walk.
+        step: Sampling step along the path, m.
+
+    """
+    rows = walk.document.get("plan_path")
+    if rows:
+        rows = np.asarray(rows, dtype=float)
+        return np.column_stack([rows[:, :2], rows[:, 2] if rows.shape[1] > 2 else np.zeros(len(rows))])
+    segments = walk.document.get("segments") or []
+    if walk.world is None or not segments:
+        return None
+    from visiwalk.maps.types import FOV
+    from visiwalk.planner.synthesis import optimal_path
+
+    names = {item.name: item.position for item in walk.world.landmarks}
+    fov = FOV(walk.world.sensor.fov_half_angle)
+    pieces = []
+    for segment in segments:
+        if segment.get("landmark") not in names:
+            return None
+        start, goal = segment["start"], segment["goal"]
+        try:
+            path = optimal_path((start["x"], start["y"]), (goal["x"], goal["y"]), fov,
+                                names[segment["landmark"]])
+        except ValueError as error:
+            LOG.warning("cannot rebuild the planned path of segment %s: %s", segment, error)
+            return None
+        pieces.append(path.sample(step)[(1 if pieces else 0):])
+    return np.vstack(pieces)
+
+
 def map_grids(world: Map | None) -> list:
     """The occupancy grids the map's obstacles come from (``visiwalk.maps.grid.OccupancyGrid``)."""
     if world is None:

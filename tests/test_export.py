@@ -53,7 +53,8 @@ def test_bag_holds_every_sample_with_its_time(grid_walk, tmp_path, examples_dir)
     yaw = np.array(document["trunk_yaw"])[:, 1]
     expected_counts = {"/visiwalk/com": len(com), "/visiwalk/com_path": 1, "/visiwalk/cop": len(cop),
                        "/visiwalk/footsteps": 1, "/visiwalk/soles": len(steps), "/visiwalk/fov": len(com),
-                       "/visiwalk/plan/subgoals": 1, "/visiwalk/map/markers": 1, "/map": 1}
+                       "/visiwalk/plan/subgoals": 1, "/visiwalk/plan/path": 1, "/visiwalk/map/markers": 1,
+                       "/map": 1}
     assert {topic: len(items) for topic, items in messages.items()} == expected_counts
     ns = np.rint(com[:, 0] * 1e9).astype(np.int64)
     poses = messages["/visiwalk/com"]
@@ -233,3 +234,31 @@ def test_readme_step_target_snippet_runs(examples_dir):
     expected = [(t["pose"]["x"], t["pose"]["y"], t["pose"]["theta"], t["leg"])
                 for t in to_step_targets(steps)["steps"]]
     assert namespace["targets"] == [pytest.approx(row, abs=1e-12) for row in expected]
+
+
+def test_planned_path_is_rebuilt_as_the_planner_made_it(examples_dir, tmp_path):
+    from visiwalk.cli.walk_source import planned_path, read_walk
+    from visiwalk.planner.global_planner import plan
+
+    world = load_map(examples_dir / "office.yaml")
+    query = world.query("diagonal")
+    result = plan(world, query.start, query.goal, seed=0)
+    assert len(result.subsegments) > 1
+    document = synthetic_walk(str(examples_dir / "office.yaml"))
+
+    def pose(p):
+        return {"x": p.x, "y": p.y, "yaw": p.yaw}
+    document["segments"] = [{"landmark": s.landmark, "word": s.word, "length": s.length,
+                             "start": pose(s.start), "goal": pose(s.goal)} for s in result.subsegments]
+    walk = read_walk(write_walk(tmp_path / "walk.json", document))
+    rebuilt = planned_path(walk)
+
+    def positions(rows):
+        xy = np.asarray(rows)[:, :2]
+        keep = np.ones(len(xy), dtype=bool)
+        keep[1:] = np.abs(np.diff(xy, axis=0)).max(axis=1) > 1e-12
+        return xy[keep]
+    np.testing.assert_allclose(positions(rebuilt), positions(result.path), atol=1e-9)
+    document["plan_path"] = [[0.0, 0.0, 0.0], [1.0, 1.0, 0.5]]
+    walk = read_walk(write_walk(tmp_path / "walk.json", document))
+    np.testing.assert_array_equal(planned_path(walk), [[0, 0, 0], [1, 1, 0.5]])

@@ -12,7 +12,7 @@
   const COLOURS = {
     left: "#d62728", right: "#1f4fd6", com: "#111111", cop: "#ff7f0e", obstacle: "#555555",
     shadow: "rgba(120, 90, 160, 0.2)", inView: "#1a9c3a", outOfView: "#d81b1b", bounds: "#000000",
-    landmark: "#b8860b",
+    landmark: "#b8860b", plan: "#17a2b8",
   };
   const times = data.t;
   const copTimes = data.cop_t;
@@ -25,7 +25,7 @@
   const legend = document.getElementById("legend");
   for (const [label, colour, dashed] of [
     ["left sole", COLOURS.left], ["right sole", COLOURS.right], ["CoM", COLOURS.com],
-    ["CoP", COLOURS.cop, true], ["obstacle", COLOURS.obstacle], ["shadow of the active landmark", "rgba(120, 90, 160, 0.4)"],
+    ["CoP", COLOURS.cop, true], ["planned path", COLOURS.plan], ["obstacle", COLOURS.obstacle], ["shadow of the active landmark", "rgba(120, 90, 160, 0.4)"],
     ["landmark in view", COLOURS.inView], ["landmark out of view", COLOURS.outOfView]]) {
     const item = document.createElement("span");
     const swatch = document.createElement("i");
@@ -89,6 +89,16 @@
     const pixel = 1 / scale;
     g.fillStyle = COLOURS.obstacle;
     g.fill(obstaclePath, "evenodd");
+    if (data.plan.length >= 4) {
+      g.lineWidth = 1.2 * pixel;
+      g.strokeStyle = COLOURS.plan;
+      g.globalAlpha = 0.7;
+      g.beginPath();
+      g.moveTo(data.plan[0], data.plan[1]);
+      for (let k = 2; k < data.plan.length; k += 2) g.lineTo(data.plan[k], data.plan[k + 1]);
+      g.stroke();
+      g.globalAlpha = 1;
+    }
     g.lineWidth = 1.5 * pixel;
     g.strokeStyle = COLOURS.bounds;
     g.strokeRect(xmin, ymin, xmax - xmin, ymax - ymin);
