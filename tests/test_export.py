@@ -226,7 +226,12 @@ def test_readme_step_target_snippet_runs(examples_dir):
 
     readme = (Path(examples_dir).parents[1] / "README.md").read_text()
     start = readme.index("<!-- step-target-snippet -->")
-    block = readme[start:].split("```python\n", 1)[1].split("```", 1)[0]
+    lines = []
+    for line in readme[start:].splitlines()[2:]:     # the indented block after the marker
+        if line and not line.startswith("    "):
+            break
+        lines.append(line[4:])
+    block = "\n".join(lines)
     steps = _footsteps([("right", 0, 0, 0.3, 0, 1), ("left", 0.1, 0.2, 0.5, 1, 1),
                         ("right", 0.4, 0.1, -3.1, 1, 1)])
     namespace = {"steps": steps}
