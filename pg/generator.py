@@ -51,6 +51,8 @@ class IterationRecord:
         position: The position QP solve.
         reference_time: Time spent computing references and layouts, in s.
         total_time: Wall time of the whole iteration, in s.
+        heading_reference: Trunk yaw target of the first predicted sample, rad
+            (true frame, unwrapped near the trunk yaw).
     """
 
     iteration: int
@@ -60,6 +62,7 @@ class IterationRecord:
     position: SolveRecord
     reference_time: float
     total_time: float
+    heading_reference: float = math.nan
 
 
 def _record(solution: Solution, previous: Solution | None) -> SolveRecord:
@@ -532,7 +535,8 @@ class PatternGenerator:
         record = IterationRecord(self.iteration, self.time, reference.mode,
                                  _record(*orientation), _record(*position),
                                  reference_time + preparation_time,
-                                 time.perf_counter() - started + preparation_time)
+                                 time.perf_counter() - started + preparation_time,
+                                 float(self._orientation_views["reference"][0]))
         self.iteration += 1
         return record
 
