@@ -149,7 +149,7 @@ def planned_path(walk: WalkData, step: float = 0.02) -> np.ndarray | None:
 
     A ``plan_path`` member of the walk file is used as it is. Otherwise the
     path is rebuilt from the walk's ``segments``: each is the optimal
-    FOV-constrained path (``visiwalk.planner.synthesis.optimal_path``) from its
+    FOV-constrained path (``visiwalk.planner.optimal_path.optimal_path``) from its
     start to its goal around its landmark, which is how the global planner
     made it; this needs the map (landmark positions, FOV). In-place rotations
     at the sub-goals are not repeated.
@@ -167,7 +167,7 @@ def planned_path(walk: WalkData, step: float = 0.02) -> np.ndarray | None:
     if walk.world is None or not segments:
         return None
     from visiwalk.maps.types import FOV
-    from visiwalk.planner.synthesis import optimal_path
+    from visiwalk.planner.optimal_path import optimal_path
 
     names = {item.name: item.position for item in walk.world.landmarks}
     fov = FOV(walk.world.sensor.fov_half_angle)
