@@ -26,8 +26,11 @@ EXAMPLES = """examples:
   visiwalk walk maps/examples/office.yaml --start 3 4.5 -0.4 --goal 10.5 7 -1.66 -o office.json
   visiwalk walk --example garcia2013 --query paper --robot talos --wholebody -o talos.json
 
-exit codes: 0 walked, 3 no path (the reason on one line), 2 bad input, 4 solver failure,
-5 infeasible for the robot with --wholebody (first time, joint and excess on one line; outputs written)."""
+exit codes: 0 reached (independently verified), 3 no path (the reason on one line), 2 bad input,
+4 solver failure, 5 the walk missed its promise: collided (sole on an obstacle, CoM inside the
+robot radius), missed (goal not reached, final position or yaw error beyond the tolerance),
+lost_view (landmark in view less than the plan promised) or infeasible for the robot with
+--wholebody; the reasons on one line, the JSON and figures are written."""
 
 
 def register(subparsers) -> None:
@@ -50,6 +53,9 @@ def register(subparsers) -> None:
     parser.add_argument("--resolution", type=float, default=FIELD_RESOLUTION, metavar="R",
                         help=f"heading-field grid step in m (default {FIELD_RESOLUTION})")
     parser.add_argument("--solver", default=None, help="QP solver (default: the measured fastest)")
+    parser.add_argument("--max-duration", type=float, default=WalkSettings.max_duration, metavar="S",
+                        help=f"give up after S s of walking (default {WalkSettings.max_duration:g}; "
+                             "the walk is then 'missed', exit 5)")
     parser.add_argument("--robot", default=None, metavar="NAME|FILE",
                         help="robot profile (biped, talos, a profile YAML) replacing the map's "
                              "robot.profile: its sole, feet separation, CoM height and hip-yaw window "
@@ -73,7 +79,7 @@ def walk_settings_from_arguments(args: argparse.Namespace) -> WalkSettings:
     check_planning_arguments(args)
     base = WalkSettings(seed=args.seed, roadmap_size=args.roadmap_size, lateral=not args.no_lateral,
                         resolution=args.resolution, solver=args.solver, robot=args.robot,
-                        wholebody=args.wholebody)
+                        wholebody=args.wholebody, max_duration=args.max_duration)
     return settings_from_arguments(args, base)
 
 
@@ -113,5 +119,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {', '.join([args.output] + [path for _, path in figures])}")
     if walked.wholebody is not None and not walked.wholebody.feasible:
         sys.stderr.write(f"visiwalk walk: {describe(walked.wholebody).split(';')[0]}\n")
+    if walked.outcome != "reached":
+        sys.stderr.write(f"visiwalk walk: {walked.outcome}: {'; '.join(walked.outcome_reasons)}\n")
         return exit_codes.MISSED_PROMISE
     return 0

@@ -33,6 +33,7 @@ from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.field_cache import cached_field
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
+from visiwalk.verification import Verification, verify
 
 logger = logging.getLogger(__name__)
 
@@ -245,6 +246,8 @@ class Walk:
             ``wholebody`` when checked).
         wholebody: The whole-body report (:class:`visiwalk.wholebody.WholeBodyReport`)
             when ``settings.wholebody``, else None.
+        verification: The independent check of the walk
+            (:class:`visiwalk.verification.Verification`): ``outcome`` and its reasons.
     """
 
     map: Map = field(repr=False)
@@ -256,6 +259,20 @@ class Walk:
     active_segment: np.ndarray = field(repr=False)
     stage_times: dict
     wholebody: object = field(default=None, repr=False)
+    verification: Verification | None = None
+
+    @property
+    def outcome(self) -> str:
+        """``reached``, ``collided``, ``missed``, ``lost_view`` or ``infeasible``.
+
+        Decided by :func:`visiwalk.verification.verify` from the walk's arrays.
+        """
+        return "reached" if self.verification is None else self.verification.outcome
+
+    @property
+    def outcome_reasons(self) -> tuple[str, ...]:
+        """Why the walk is not ``reached`` (one sentence per failed check)."""
+        return () if self.verification is None else self.verification.reasons
 
     @property
     def start(self) -> Pose2D:
@@ -314,15 +331,24 @@ class Walk:
         return text
 
     def summary(self) -> str:
-        """One line: steps, time, path, final error, time in view, rotations, peak foot yaw rate."""
+        """One line: outcome, steps, time, path, final position and yaw error, clearance, time in view."""
         metrics = self.metrics
+        clearance = metrics["min_clearance_m"]
+        verification = self.verification
+        com_clearance = None if verification is None else verification.com_clearance_m
+        clearance_text = ("no obstacles" if clearance is None else
+                          f"clearance soles {clearance:.3f} m"
+                          + ("" if com_clearance is None else
+                             f", CoM {com_clearance - verification.robot_radius_m:+.3f} m beyond the radius"))
         return (
-            f"{metrics['steps']} steps, {metrics['walking_time_s']:.1f} s, CoM path "
+            f"{self.outcome}: {metrics['steps']} steps, {metrics['walking_time_s']:.1f} s, CoM path "
             f"{metrics['path_length_m']:.2f} m (plan {self.plan.length:.2f} m, "
             f"{len(self.plan.subsegments)} sub-segments), final error "
-            f"{metrics['final_position_error_m']:.3f} m, landmark in FOV "
-            f"{100 * metrics['landmark_in_fov_fraction']:.1f} %, in-place rotations "
-            f"{metrics['in_place_rotations']}, peak foot yaw rate "
+            f"{metrics['final_position_error_m']:.3f} m / {metrics['final_yaw_error_rad']:.3f} rad, "
+            f"{clearance_text}, landmark in FOV "
+            f"{100 * metrics['landmark_in_fov_fraction']:.1f} % of {metrics['walking_time_s']:.1f} s"
+            + ("" if verification is None else f" (plan {100 * verification.plan_view_fraction:.1f} %)")
+            + f", in-place rotations {metrics['in_place_rotations']}, peak foot yaw rate "
             f"{math.degrees(metrics['peak_foot_yaw_rate_rad_s']):.1f} °/s"
         )
 
@@ -421,17 +447,21 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
                            fov_half_angle=fov_half_angle(world, settings), world=world,
                            locus_distance=locus_distance_rows(result.com, fields, active))
     walked = Walk(world, settings, global_plan, fields, result, metrics, active, times)
-    if not settings.wholebody:
-        return walked
-    from visiwalk.wholebody import check_walk
+    checked = None
+    if settings.wholebody:
+        from visiwalk.wholebody import check_walk
 
-    report("wholebody", 0.0)
-    started = time.perf_counter()
-    checked = check_walk(walked.to_json(), settings.robot, world=world)
-    times["wholebody"] = time.perf_counter() - started
-    logger.info("stage wholebody: %d samples on %s, %d infeasible, %.2f s", checked.samples, checked.robot,
-                checked.infeasible_samples, times["wholebody"])
-    return replace(walked, wholebody=checked)
+        report("wholebody", 0.0)
+        started = time.perf_counter()
+        checked = check_walk(walked.to_json(), settings.robot, world=world)
+        times["wholebody"] = time.perf_counter() - started
+        logger.info("stage wholebody: %d samples on %s, %d infeasible, %.2f s", checked.samples,
+                    checked.robot, checked.infeasible_samples, times["wholebody"])
+    verification = verify(world, global_plan, result, metrics, fov_half_angle=fov_half_angle(world, settings),
+                          noise_xy=settings.noise_xy, noise_yaw=settings.noise_yaw, wholebody=checked)
+    logger.info("verification: %s%s", verification.outcome,
+                "".join(f"; {reason}" for reason in verification.reasons))
+    return replace(walked, wholebody=checked, verification=verification)
 
 
 def robot_walking_parameters(robot, profile: str | None = None, **overrides) -> WalkingParameters:

@@ -188,6 +188,11 @@ def walk_document(walk) -> dict:
     }
     if walk.wholebody is not None:
         extra["wholebody"] = walk.wholebody.summary()
+    extra["outcome"] = walk.outcome
+    extra["outcome_reasons"] = list(walk.outcome_reasons)
+    if walk.verification is not None:
+        extra["verification"] = {key: _number(value) if not isinstance(value, list) else value
+                                 for key, value in walk.verification.as_dict().items()}
     return walk_result_to_json(result, walk.metrics, extra)
 
 

@@ -71,9 +71,13 @@ def test_walk_end_to_end(map_name, query, fov_fraction_min, tmp_path, capsys):
     velocities = tmp_path / "velocities.svg"
     code = main(["walk", str(EXAMPLES / f"{map_name}.yaml"), "--query", query, "-o", str(output),
                  "--plot", str(plot), "--plot-velocities", str(velocities)])
-    assert code == 0, capsys.readouterr().err
+    err = capsys.readouterr().err
     world = load_map(EXAMPLES / f"{map_name}.yaml")
-    document = json.loads(output.read_text())
+    document = json.loads(output.read_text())  # written whatever the outcome
+    assert code == (0 if document["outcome"] == "reached" else 5), err
+    assert (document["outcome"] == "reached") == (document["outcome_reasons"] == [])
+    if code == 5:
+        assert err.strip().splitlines()[-1].startswith(f"visiwalk walk: {document['outcome']}: ")
     check_walk(document, world, world.query(query).goal.xy, fov_fraction_min=fov_fraction_min)
     assert plot.read_bytes()[:4] == b"\x89PNG" and b"<svg" in velocities.read_bytes()[:400]
 
@@ -82,7 +86,7 @@ def test_noisy_walk_is_reproducible(tmp_path):
     paths = [tmp_path / "a.json", tmp_path / "b.json"]
     for path in paths:
         assert main(["walk", str(EXAMPLES / "garcia2013.yaml"), "--query", "paper", "--noise-xy", "0.2",
-                     "--noise-yaw", "10", "--seed", "4", "-o", str(path), "--quiet"]) == 0
+                     "--noise-yaw", "10", "--seed", "4", "-o", str(path), "--quiet"]) in (0, 5)
     first, second = (json.loads(path.read_text()) for path in paths)
     assert first["footsteps"] == second["footsteps"]
     assert first["com"] == second["com"]

@@ -50,7 +50,8 @@ def test_plan_accepts_a_map_file_path_or_a_map():
 
 
 def test_walk_save_writes_exactly_the_cli_document(garcia_walk, tmp_path, capsys):
-    assert main(["walk", str(GARCIA), "--query", "paper", "--quiet", "-o", str(tmp_path / "cli.json")]) == 0
+    code = main(["walk", str(GARCIA), "--query", "paper", "--quiet", "-o", str(tmp_path / "cli.json")])
+    assert code == (0 if garcia_walk.outcome == "reached" else 5)
     garcia_walk.save(tmp_path / "library.json")
     cli = json.loads((tmp_path / "cli.json").read_text())
     library = json.loads((tmp_path / "library.json").read_text())

@@ -45,8 +45,10 @@ def walk_arrays(map_path: Path, query: str) -> dict[str, np.ndarray]:
     """Footsteps and CoM of ``visiwalk walk MAP --query QUERY`` (noiseless, defaults)."""
     with tempfile.TemporaryDirectory() as folder:
         output = Path(folder) / "walk.json"
-        subprocess.run([sys.executable, "-m", "visiwalk.cli.main", "walk", str(map_path),
-                        "--query", query, "--quiet", "-o", str(output)], check=True)
+        done = subprocess.run([sys.executable, "-m", "visiwalk.cli.main", "walk", str(map_path),
+                               "--query", query, "--quiet", "-o", str(output)])
+        if done.returncode not in (0, 5):  # 5: the walk ran (and wrote its JSON) but missed a promise
+            raise RuntimeError(f"visiwalk walk {map_path} --query {query} exited {done.returncode}")
         document = json.loads(output.read_text())
     footsteps = np.array([[0.0 if step["side"] == "left" else 1.0, step["x"], step["y"], step["yaw"],
                            step["t_start"], step["t_end"]] for step in document["footsteps"]])
