@@ -23,7 +23,8 @@ topic                      type                               messages
 =========================  =================================  ====================================
 
 Soles are red (left) and blue (right) ``CUBE`` markers of the robot's sole
-size, ``id`` = footstep index, never deleted.
+size, ``id`` = footstep index, never deleted. Topics with one message are
+offered latched (:data:`LATCHED_QOS`).
 """
 
 from __future__ import annotations
@@ -59,6 +60,30 @@ TOPICS = {
     "plan_path": "/visiwalk/plan/path", "subgoals": "/visiwalk/plan/subgoals",
     "map_markers": "/visiwalk/map/markers", "grid": "/map",
 }
+
+
+def _latched_qos():
+    from rosbags.rosbag2.metadata import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    never = QosTime(sec=0, nsec=0)
+    return Qos(history=QosHistory.KEEP_LAST, depth=1, reliability=QosReliability.RELIABLE,
+               durability=QosDurability.TRANSIENT_LOCAL, deadline=never, lifespan=never,
+               liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=never,
+               avoid_ros_namespace_conventions=False)
+
+
+#: Topics published once (map, whole paths) are offered "latched" (transient local, reliable,
+#: depth 1), as map_server offers /map, so RViz's default map subscription matches on replay.
+LATCHED_TOPICS = ("/map", "/visiwalk/map/markers", "/visiwalk/com_path", "/visiwalk/footsteps",
+                  "/visiwalk/plan/path", "/visiwalk/plan/subgoals")
+LATCHED_QOS = _latched_qos()
 
 
 def nanoseconds(t: float) -> int:
@@ -258,12 +283,15 @@ def write_rosbag(walk: WalkData, output: str | os.PathLike) -> Counter:
     try:
         with Writer(bag, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
             connections = {}
+            counts = Counter(topic for topic, _, _, _ in messages)
             for topic, msgtype, _, _ in messages:
                 if topic not in connections:
-                    connections[topic] = writer.add_connection(topic, msgtype, typestore=typestore)
+                    qos = [LATCHED_QOS] if topic in LATCHED_TOPICS else []
+                    connections[topic] = writer.add_connection(topic, msgtype, typestore=typestore,
+                                                               offered_qos_profiles=qos)
             for topic, msgtype, stamp, message in messages:
                 writer.write(connections[topic], stamp, typestore.serialize_cdr(message, msgtype))
         os.replace(bag, output)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    return Counter(topic for topic, _, _, _ in messages)
+    return counts

@@ -119,6 +119,9 @@ def test_bag_reads_with_rosbags_and_refuses_to_overwrite(grid_walk, tmp_path, ca
         counts = {connection.topic: connection.msgcount for connection in reader.connections}
         assert reader.message_count == sum(counts.values())
         assert reader.start_time == 0 and reader.duration == 8 * 10**9 + 1
+        durability = {connection.topic: [qos.durability.name for qos in connection.ext.offered_qos_profiles]
+                      for connection in reader.connections}
+        assert durability["/map"] == ["TRANSIENT_LOCAL"] and durability["/visiwalk/com"] == []
     capsys.readouterr()
     assert main(["export", walk_path, "--format", "rosbag2", "-o", str(bag)]) == 2
     assert "already exists" in capsys.readouterr().err
