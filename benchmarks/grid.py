@@ -75,18 +75,28 @@ def main() -> None:
           f"{shapely.hausdorff_distance(polygons, office.obstacle_geometry):.4f} m "
           f"(cell {RESOLUTION} m)")
     radius = office.robot.radius
+    solved = {"polygons": 0, "grid": 0}
+    worst = 0.0
     for query in office.queries:
         for seed in range(args.seeds):
-            row = []
-            for world in (office, grid_world):
+            row, values = [], []
+            for label, world in (("polygons", office), ("grid", grid_world)):
                 try:
                     result = plan(world, query.start, query.goal, seed=seed)
                 except NoPathError as error:
                     row.append(f"no path ({error.reason})")
                     continue
-                row.append(f"{result.length:6.2f} m, clearance "
-                           f"{clearance(result.path[:, :2], office.obstacle_geometry, radius):+.4f} m")
-            print(f"  {query.name:<9} seed {seed}: polygons {row[0]} | grid {row[1]}")
+                solved[label] += 1
+                value = clearance(result.path[:, :2], office.obstacle_geometry, radius)
+                values.append(value)
+                row.append(f"{result.length:6.2f} m, clearance {value:+.4f} m")
+            delta = (values[1] - values[0]) / RESOLUTION if len(values) == 2 else float("nan")
+            worst = max(worst, abs(delta))
+            print(f"  {query.name:<9} seed {seed}: polygons {row[0]} | grid {row[-1]} | "
+                  f"clearance difference {delta:+.2f} cells")
+    total = len(office.queries) * args.seeds
+    print(f"solved: polygons {solved['polygons']}/{total}, grid {solved['grid']}/{total}; largest clearance "
+          f"difference {worst:.2f} cells (clearance to the original obstacles, grid minus polygons)")
 
 
 if __name__ == "__main__":
