@@ -138,3 +138,17 @@ def test_regions_on_random_maps_for_feet_and_com(seed):
             if raw.distance(Point(point)) > inflation + 0.05 and box(x0, y0, x1, y1).buffer(
                     -inflation - 0.05).contains(Point(point)):
                 assert polygon.contains(Point(point))
+
+
+@pytest.mark.parametrize(("offset", "area"), [(1.0, 1.0), (0.5, 0.5), (0.0, 0.0), (2.0, 1.0)])
+def test_clip_convex_keeps_the_vertices_on_the_cutting_line(offset, area):
+    """The unit square cut by x <= offset: at offset 1 two vertices lie on the line and stay."""
+    from visiwalk.maps.regions import clip_convex
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    clipped = clip_convex(square, np.array([1.0, 0.0]), offset)
+    expected = box(0.0, 0.0, 1.0, 1.0).intersection(box(-1.0, -1.0, offset, 2.0))
+    got = Polygon(clipped) if len(clipped) >= 3 else Polygon()
+    assert math.isclose(got.area, area, abs_tol=1e-12) and math.isclose(expected.area, area, abs_tol=1e-12)
+    if area > 0:
+        assert got.symmetric_difference(expected).area < 1e-12

@@ -225,3 +225,20 @@ def test_dijkstra_matches_an_independent_oracle(office, corridor, seed, start, g
                              strict=True):
         if np.any(a != b):
             assert world.segment_free(int(label), a, b), "a leg outside its landmark's free space"
+
+
+def test_attach_falls_back_to_every_vertex_when_the_nearest_are_hidden():
+    """Sixteen vertices just behind a wall are nearest; only farther ones are reachable."""
+    free = shapely.box(-5.0, -5.0, 5.0, 5.0).difference(shapely.box(0.4, -3.0, 0.6, 3.0))
+    behind = np.column_stack([np.full(16, 0.9), np.linspace(-0.75, 0.75, 16)])
+    visible = np.array([[-3.0, 1.0], [-3.0, -1.0], [-3.5, 0.0], [0.0, -4.0]])
+    vertices = np.vstack([behind, visible])
+    count = len(vertices)
+    roadmap = roadmaps.Roadmap(
+        vertices=vertices, edges=np.zeros((0, 2), dtype=np.int64), edge_lengths=np.zeros(0),
+        edge_landmarks=np.zeros((0, 1), dtype=bool), vertex_landmarks=np.ones((count, 1), dtype=bool),
+        components=np.arange(count), seed=0, build_time=0.0, checked_motions=0, milestones=count)
+    links = roadmaps.attach(roadmap, (0.0, 0.0), [free], [0], nearest=15)
+    assert sorted(links.vertices.tolist()) == [16, 17, 18, 19]
+    assert np.allclose(links.lengths, np.hypot(*vertices[links.vertices].T))
+    assert roadmaps.attach(roadmap, (0.0, 0.0), [free], [], nearest=15).vertices.size == 0

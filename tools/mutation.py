@@ -50,8 +50,9 @@ class Mutant:
         tests: The module's own test files (those that exist are run).
         why: What the bug would do.
         batch: 1 for the first set (the tests were completed against its
-            survivors), 2 for the held-out set written afterwards and run
-            once, blind, with no test change after it.
+            survivors), 2 for a held-out set written afterwards (run blind
+            once: 5/12, then its holes were closed), 3 for a second held-out
+            set, run blind once and reported as it came out.
     """
 
     name: str
@@ -218,6 +219,57 @@ MUTANTS: tuple[Mutant, ...] = (
            "yaw = np.unwrap(trunk_yaw[:, 1])",
            "yaw = trunk_yaw[:, 1]",
            METRICS_TESTS, "a trunk yaw crossing pi looks like a 2 pi turn", 2),
+    # ------------------------------------------ batch 3: held out, reported as run
+    Mutant("maps-wrap-angle-edge", ("maps/types.py",),
+           "return wrapped if wrapped < math.pi else -math.pi",
+           "return wrapped",
+           ("tests/test_maps_types.py",), "wrap_angle may return +pi (outside [-pi, pi))", 3),
+    Mutant("maps-wrap-angles-strict", ("maps/types.py",),
+           "return wrapped - 2.0 * np.pi * (wrapped >= np.pi)",
+           "return wrapped - 2.0 * np.pi * (wrapped > np.pi)",
+           ("tests/test_maps_types.py",), "wrap_angles may return +pi", 3),
+    Mutant("maps-unique-names", ("maps/io.py",),
+           "        seen.add(name)",
+           "        seen.discard(name)",
+           ("tests/test_maps_io.py",), "duplicate landmark or query names accepted", 3),
+    Mutant("maps-clip-on-the-line", ("maps/regions.py",),
+           "        if value <= 0.0:\n            kept.append(current)",
+           "        if value < 0.0:\n            kept.append(current)",
+           ("tests/test_regions.py",), "a vertex exactly on the cutting line is dropped", 3),
+    Mutant("planner-attach-nearest-only", ("planner/roadmap.py",),
+           "for count in (min(nearest, roadmap.size), roadmap.size):",
+           "for count in (min(nearest, roadmap.size),):",
+           ("tests/test_roadmap.py",), "no fallback to every vertex when the nearest ones are hidden", 3),
+    Mutant("planner-foot-offset", ("planner/footprints.py",),
+           "foot_y = y + sign * half * math.cos(yaw)",
+           "foot_y = y + sign * half * math.sin(yaw)",
+           ("tests/test_footprints.py",), "footprints not beside the path when it turns", 3),
+    Mutant("pg-lipm-cop-sign", ("pg/lipm.py",),
+           "Pzu = Ppu - ratio * Pau",
+           "Pzu = Ppu + ratio * Pau",
+           ("tests/test_pg_lipm.py",), "the CoP preview adds the cart-table term", 3),
+    Mutant("pg-constant-reference-rotation", ("pg/reference.py",),
+           "velocity_x * cosine - velocity_y * sine",
+           "velocity_x * cosine + velocity_y * sine",
+           ("tests/test_pg_reference.py", "tests/test_pg_formulation.py", "tests/test_pg_generator.py"),
+           "a lateral reference rotated into the world frame with the wrong sign", 3),
+    Mutant("pg-field-reference-sign", ("pg/reference.py",),
+           "a_y, b_y = -speed * cosine * gradient_x, -speed * cosine * gradient_y",
+           "a_y, b_y = speed * cosine * gradient_x, speed * cosine * gradient_y",
+           ("tests/test_pg_reference.py", "tests/test_pg_formulation.py", "tests/test_pg_generator.py"),
+           "the y velocity's linearisation in the field has the wrong sign", 3),
+    Mutant("core-sample-std", ("core/statistics.py",),
+           '"std": _stats.stdev(defined) if len(defined) > 1 else 0.0,',
+           '"std": _stats.pstdev(defined) if len(defined) > 1 else 0.0,',
+           ("tests/test_statistics.py",), "population instead of sample standard deviation", 3),
+    Mutant("core-saturated-share", ("core/statistics.py",),
+           "return bool(np.mean(at_cap) > share)",
+           "return bool(np.mean(at_cap) >= share)",
+           ("tests/test_statistics.py",), "exactly half the runs at the cap count as saturated", 3),
+    Mutant("metrics-final-landing", METRICS_FILES,
+           "final_landing = max(step.t_start for step in footsteps[-2:])",
+           "final_landing = min(step.t_start for step in footsteps[-2:])",
+           METRICS_TESTS, "turns during the last step not counted en route", 3),
 )
 
 
