@@ -21,6 +21,17 @@ GOAL = (-3.0, 0.0, 0.4)
 EXTENT = (-6.0, 3.0, -3.5, 3.5)
 
 
+def test_nearest_index_rounds_to_the_nearest_node_and_clips_to_the_grid():
+    field = HeadingField.compute(goal=(-3.0, 0.0, 0.0), fov=FOV(math.radians(45.0)), landmark=(0.0, 0.0),
+                                 extent=(-4.0, -2.0, 1.0, 2.0), resolution=0.1)
+    x0, y0 = field.x[0], field.y[0]
+    iy, ix = field.nearest_index(np.array([x0 + 0.04, x0 + 0.06, x0 + 0.26, -10.0, 10.0]),
+                                 np.array([y0 + 0.06, y0 + 0.04, y0 + 0.14, -10.0, 10.0]))
+    assert ix.tolist() == [0, 1, 3, 0, len(field.x) - 1]
+    assert iy.tolist() == [1, 0, 1, 0, len(field.y) - 1]
+    assert field.theta_at(x0 + 0.06, y0 + 0.04) == field.theta[0, 1]
+
+
 @pytest.fixture(scope="module", params=[30.0, 45.0, 60.0], ids=lambda deg: f"phi{deg:g}")
 def field(request) -> HeadingField:
     return HeadingField.compute(goal=GOAL, fov=FOV(math.radians(request.param)),

@@ -16,13 +16,15 @@ import numpy as np
 import pytest
 import yaml
 from conftest import EXAMPLES
+from hypothesis import given
+from hypothesis import strategies as st
 from random_maps import random_scene
 from test_landmark_switch import switch_report
 
 from visiwalk.errors import NoPathError
 from visiwalk.maps import Map
 from visiwalk.maps.types import FOV, Pose2D
-from visiwalk.planner.global_planner import path_is_valid, plan
+from visiwalk.planner.global_planner import heading_offset, path_is_valid, plan
 from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 from visiwalk.planner.primitives import Line, Rotation, Spiral
 
@@ -156,3 +158,10 @@ def test_the_first_split_is_at_the_arc_length_middle_of_the_roadmap_path(box):
     leg = min(leg, len(lengths) - 1)
     middle = points[leg] + (half - walked[leg]) / lengths[leg] * (points[leg + 1] - points[leg])
     assert min(math.dist(subgoal.xy, middle) for subgoal in result.subgoals) < 1e-9
+
+
+@given(st.floats(-50.0, 50.0), st.floats(-50.0, 50.0))
+def test_heading_offset_brings_a_heading_within_pi_of_the_reference(reference, heading):
+    offset = heading_offset(reference, heading)
+    assert abs(heading + offset - reference) <= math.pi + 1e-9
+    assert math.isclose(math.remainder(offset, 2.0 * math.pi), 0.0, abs_tol=1e-9)

@@ -43,3 +43,18 @@ def test_integer_and_name_keys_still_agree(two_landmark_map):
         world.is_free(len(world.landmarks), (0.0, 0.0))
     with pytest.raises(KeyError):
         world.is_free(-1, (0.0, 0.0))
+
+
+def test_clearance_is_the_distance_to_the_obstacles_themselves():
+    from visiwalk.maps import Map
+
+    world = Map.from_dict({"schema_version": 1, "bounds": [-5, -5, 5, 5], "robot": {"radius": 0.3},
+                           "landmarks": [{"name": "L", "position": [-4, -4]}],
+                           "obstacles": [{"type": "rectangle", "rect": [1.0, 0.0, 0.5, 0.5]}]})
+    points = np.array([[-1.0, 0.0], [1.0, 2.0], [3.0, 3.5], [1.0, 0.0]])
+    expected = [1.5, 1.5, np.hypot(1.5, 3.0), 0.0]
+    assert np.allclose(world.clearance(points), expected, atol=1e-12)
+    assert world.clearance(np.array([-1.0, 0.0])) == pytest.approx(1.5)
+    empty = Map.from_dict({"schema_version": 1, "bounds": [-5, -5, 5, 5],
+                           "landmarks": [{"name": "L", "position": [-4, -4]}]})
+    assert np.isinf(empty.clearance(points)).all()

@@ -212,3 +212,14 @@ def test_a_trunk_yaw_wrapped_across_pi_is_no_turn():
     yaw[:, 1] = (yaw[:, 1] + math.pi + jitter + math.pi) % (2 * math.pi) - math.pi
     assert np.count_nonzero(np.abs(np.diff(yaw[:, 1])) > math.pi) >= 6  # the samples do jump
     assert len(in_place_rotation_episodes(com, yaw)) == 1
+
+
+def test_each_swing_is_measured_from_the_previous_placement_of_that_foot():
+    steps = [Step("left", Pose2D(0, 0.1, 0.0), 0.0, 0.8), Step("right", Pose2D(0, -0.1, 0.0), 0.0, 1.6),
+             Step("left", Pose2D(0.1, 0.1, 0.1), 1.6, 2.4), Step("right", Pose2D(0.2, -0.1, 0.1), 2.4, 3.2),
+             Step("left", Pose2D(0.3, 0.1, 0.3), 3.2, 4.0), Step("right", Pose2D(0.3, -0.1, 0.3), 4.0, 4.8)]
+    com, yaw = trajectory([(4.8, 0.06, 0.0)])
+    metrics = walk_metrics(Walked(steps, com, yaw))
+    # left: 0.1 then 0.2 rad; right: 0.1 then 0.2 rad; each swing lasts 0.8 s.
+    assert math.isclose(metrics["foot_yaw_travel_rad"], 0.6, rel_tol=1e-9)
+    assert math.isclose(metrics["peak_foot_yaw_rate_rad_s"], 0.2 / 0.8, rel_tol=1e-9)

@@ -96,3 +96,13 @@ def test_a_shared_solver_state_would_be_detected(monkeypatch):
     monkeypatch.setattr(formulation, "orientation_qp", cached(formulation.orientation_qp))
     with pytest.raises(AssertionError):
         assert_same_walks("qpoases")
+
+
+def test_the_generator_clock_counts_sampling_periods_from_zero():
+    walker = PatternGenerator(PARAMETERS, Pose2D(0.0, 0.0, 0.0), "daqp")
+    assert walker.iteration == 0 and walker.time == 0.0
+    reference = ConstantReference(0.1, 0.0, 0.0, PARAMETERS)
+    for count in range(1, 4):
+        walker.step(reference)
+        assert walker.iteration == count
+        assert walker.time == pytest.approx(count * PARAMETERS.sampling_period, abs=1e-12)

@@ -29,6 +29,18 @@ from visiwalk.pg.walk import simulate, simulate_constant
 from visiwalk.planner.field import HeadingField
 
 
+@pytest.mark.parametrize("rate", [-1.5, 1.5])
+def test_the_trunk_never_turns_faster_than_its_rate_limit_either_way(rate):
+    """A reference three times the limit, clockwise and counter-clockwise."""
+    limit = WalkingParameters().trunk_yaw_rate_max
+    result = simulate_constant((0.0, 0.0, rate), 3.0, start=Pose2D(0.0, 0.0, 0.0))
+    yaw = np.unwrap(result.trunk_yaw[:, 1])
+    rates = np.diff(yaw) / np.diff(result.trunk_yaw[:, 0])
+    # jerk-piecewise yaw between samples may exceed the sampled bound by a hair
+    assert np.max(np.abs(rates)) <= 1.02 * limit
+    assert np.max(np.abs(rates)) >= 0.95 * limit  # and the limit is what holds it back
+
+
 def final_errors(result, goal: Pose2D) -> tuple[float, float, float]:
     """Position error (midpoint of the last two feet), yaw error (their mean yaw), feet yaw gap."""
     a, b = result.footsteps[-2:]

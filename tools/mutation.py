@@ -51,8 +51,9 @@ class Mutant:
         why: What the bug would do.
         batch: 1 for the first set (the tests were completed against its
             survivors), 2 for a held-out set written afterwards (run blind
-            once: 5/12, then its holes were closed), 3 for a second held-out
-            set, run blind once and reported as it came out.
+            once: 5/12, then its holes were closed), 3 and 4 for further
+            held-out sets, each run blind once and reported as it came out
+            (3: 7/12, then closed).
     """
 
     name: str
@@ -270,6 +271,59 @@ MUTANTS: tuple[Mutant, ...] = (
            "final_landing = max(step.t_start for step in footsteps[-2:])",
            "final_landing = min(step.t_start for step in footsteps[-2:])",
            METRICS_TESTS, "turns during the last step not counted en route", 3),
+    # ------------------------------------------ batch 4: held out, reported as run
+    Mutant("planner-field-nearest-floor", ("planner/field.py",),
+           "ix = np.clip(np.rint((np.asarray(x, dtype=float) - self.x[0]) / self.resolution),",
+           "ix = np.clip(np.floor((np.asarray(x, dtype=float) - self.x[0]) / self.resolution),",
+           ("tests/test_field.py",), "the node left of a point instead of the nearest", 4),
+    Mutant("planner-field-grid-count", ("planner/field.py",),
+           "count_x = math.floor((xmax - xmin) / resolution + 1e-9) + 1",
+           "count_x = math.floor((xmax - xmin) / resolution + 1e-9)",
+           ("tests/test_field.py",), "the grid misses its last column", 4),
+    Mutant("planner-heading-offset-sign", ("planner/global_planner.py",),
+           "return 2.0 * math.pi * round((reference - heading) / (2.0 * math.pi))",
+           "return 2.0 * math.pi * round((heading - reference) / (2.0 * math.pi))",
+           ("tests/test_global_planner_validity.py", "tests/test_global_planner.py"),
+           "headings unwrapped away from the reference", 4),
+    Mutant("pg-yaw-rate-bound", ("pg/formulation.py",),
+           'ConstraintBlock("yaw_rate", rate, ca.DM.zeros(n) - rate_max, ca.DM.zeros(n) + rate_max),',
+           'ConstraintBlock("yaw_rate", rate, ca.DM.zeros(n) - 2.0 * rate_max, ca.DM.zeros(n) + rate_max),',
+           ("tests/test_pg_formulation.py", "tests/test_pg_turns.py"),
+           "clockwise trunk turns allowed twice the rate", 4),
+    Mutant("pg-feet-yaw-second-slot", ("pg/formulation.py",),
+           'ca.vertcat(foot[0] - block["previous_yaw"], foot[1] - foot[0])',
+           'ca.vertcat(foot[0] - block["previous_yaw"], foot[1] - block["previous_yaw"])',
+           ("tests/test_pg_formulation.py", "tests/test_pg_turns.py"),
+           "the second previewed foot's yaw limited against the wrong foot", 4),
+    Mutant("pg-noise-yaw-sigma", ("pg/noise.py",),
+           "rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)])",
+           "rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy)])",
+           ("tests/test_pg_noise.py",), "yaw noise drawn with the position's sigma", 4),
+    Mutant("pg-generator-time", ("pg/generator.py",),
+           "return round(self.iteration * self.parameters.sampling_period, 9)",
+           "return round((self.iteration + 1) * self.parameters.sampling_period, 9)",
+           ("tests/test_pg_generator.py",), "the generator's clock one period ahead", 4),
+    Mutant("maps-farthest-corner", ("maps/geometry.py",),
+           "return float(np.max(np.hypot(*(corners - np.asarray(point)).T)))",
+           "return float(np.min(np.hypot(*(corners - np.asarray(point)).T)))",
+           MAPS_TESTS, "shadows only exact up to the nearest map corner", 4),
+    Mutant("maps-clearance-inflated", ("maps/model.py",),
+           "                self.obstacle_geometry, shapely.points(points.reshape(-1, 2))",
+           "                self.inflated_obstacles, shapely.points(points.reshape(-1, 2))",
+           ("tests/test_maps_model.py", "tests/test_maps_geometry.py"),
+           "clearance measured to the inflated obstacles", 4),
+    Mutant("maps-fov-half-turn", ("maps/io.py",),
+           "if not 0.0 < value < math.pi:",
+           "if not 0.0 < value <= math.pi:",
+           ("tests/test_maps_io.py",), "a 180 degree half-angle (a full circle) accepted", 4),
+    Mutant("metrics-path-length-x", METRICS_FILES,
+           '"path_length_m": float(np.sum(np.hypot(*np.diff(com[:, 1:], axis=0).T))),',
+           '"path_length_m": float(np.sum(np.abs(np.diff(com[:, 1], axis=0)))),',
+           METRICS_TESTS, "path length along x only", 4),
+    Mutant("metrics-swing-pairs", METRICS_FILES,
+           "        previous[step.side] = step",
+           "        previous[step.side] = previous.get(step.side, step)",
+           METRICS_TESTS, "every swing compared with the first placement of that foot", 4),
 )
 
 
