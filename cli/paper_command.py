@@ -61,6 +61,12 @@ def register(subparsers) -> None:
     parser.add_argument("--sensitivity", action="store_true",
                         help=f"also run {len(SENSITIVITY_SETTINGS)} other settings and write sensitivity.md")
     add_setting_arguments(parser, paper_settings(), "tick,drift")
+    parser.add_argument("--robot", default=None, metavar="NAME|FILE",
+                        help="robot profile (biped, talos, a profile YAML) whose walking values drive "
+                             "the MPC")
+    parser.add_argument("--wholebody", action="store_true",
+                        help="check every walk on the robot's whole-body model (table rows: infeasible "
+                             "samples, landmark in the camera FOV in 3-D)")
     parser.set_defaults(handler=run)
 
 
@@ -68,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures, tables and every walk."""
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
-    setting = settings_from_arguments(args, paper_settings())
+    setting = settings_from_arguments(args, paper_settings(robot=args.robot, wholebody=args.wholebody))
     output = prepare_output_folder(args.output, force=args.force)
     prepare_output_folder(str(output / "runs"), force=True)
     walks_total = (1 + 2 * args.seeds) * (1 + (len(SENSITIVITY_SETTINGS) if args.sensitivity else 0))

@@ -103,6 +103,27 @@ TABLE_METRICS = (
     ("softened_solves", "softened QP solves", ""),
 )
 
+#: Rows added to the table when the walks are checked on a whole-body model (``--wholebody``).
+WHOLEBODY_METRICS = (
+    ("wholebody_infeasible_samples", "whole-body infeasible samples", ""),
+    ("camera_in_fov_fraction", "landmark in the camera FOV (3-D)", "fraction"),
+)
+
+
+def table_metrics(setting: WalkSettings) -> tuple:
+    """The table's metrics for a setting: :data:`TABLE_METRICS`, and :data:`WHOLEBODY_METRICS` if checked."""
+    return TABLE_METRICS + (WHOLEBODY_METRICS if setting.wholebody else ())
+
+
+def wholebody_metrics(walked: Walk) -> dict:
+    """A walk's whole-body numbers for the table (empty when the walk was not checked)."""
+    report = walked.wholebody
+    if report is None:
+        return {}
+    return {"wholebody_infeasible_samples": report.infeasible_samples,
+            "camera_in_fov_fraction": None if report.camera is None else report.camera.in_view_fraction}
+
+
 #: Sentence of the claim (paper Sec. V, Fig. 4-6).
 CLAIM = ("Paper claim, lateral motion (3) removes the in-place rotations and the high foot rotation "
          "speeds that noise causes in (2), tested as (3) lower than (2) on the same seeds")
@@ -305,8 +326,9 @@ def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: Wa
     world = as_map(paper_map_path() if map_or_path is None else map_or_path)
     setting = paper_settings() if setting is None else setting
     walks = run_experiments(world, seeds, setting, progress, runner)
-    runs = {key: [dict(walked.metrics, seed=seed) for seed, walked in pairs] for key, pairs in walks.items()}
-    names = [key for key, _, _ in TABLE_METRICS] + [metric.key for metric in CLAIM_METRICS]
+    runs = {key: [dict(walked.metrics, seed=seed, **wholebody_metrics(walked)) for seed, walked in pairs]
+            for key, pairs in walks.items()}
+    names = [key for key, _, _ in table_metrics(setting)] + [metric.key for metric in CLAIM_METRICS]
     summaries = {key: {name: summarise([run.get(name) for run in items]) for name in names}
                  for key, items in runs.items()}
     claim = compare(runs, metric_caps(walks[NONHOLONOMIC][0][1]))
@@ -335,8 +357,10 @@ def markdown_table(results: PaperResults) -> str:
     chosen = results.experiments()
     claim = results.claim
     setting = results.setting
+    robot = f", robot {setting.robot}" if setting.robot else ""
+    checked = ", checked on the whole-body model" if setting.wholebody else ""
     lines = [f"Setting: noise {setting.noise_label()}, lateral band {setting.band_width():g} m, "
-             f"{results.seeds} paired seeds.", "",
+             f"{results.seeds} paired seeds{robot}{checked}.", "",
              "| claim metric | (1) no noise | (2) non-holonomic | (3) lateral | (3) better / worse / tie | "
              "Wilcoxon p |", "|---|---|---|---|---|---|"]
     summaries = results.summaries
@@ -356,7 +380,7 @@ def markdown_table(results: PaperResults) -> str:
               "(3) better = lower on the same seed; two-sided Wilcoxon signed-rank test on the pairs.", "",
               claim["sentence"], "",
               "| metric | " + " | ".join(e.title for e in chosen) + " |", "|---|" + "---|" * len(chosen)]
-    for key, name, unit in TABLE_METRICS:
+    for key, name, unit in table_metrics(setting):
         cells = [_cell(summaries[e.key][key], unit, e.noisy) for e in chosen]
         lines.append(f"| {_label(name, unit)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -85,8 +85,8 @@ class WalkSettings:
         max_duration: Longest simulated walk, s.
         robot: Robot profile (``biped``, ``talos``, a profile YAML) replacing the
             map's ``robot.profile``: its walking values (sole, feet separation, CoM
-            height, hip-yaw window) drive the pattern generator and the whole-body
-            check. None: the map's profile, if any.
+            height, hip-yaw window; they replace the map's own) drive the pattern
+            generator and the whole-body check. None: the map's profile, if any.
         wholebody: Check the walk on the robot's whole-body model
             (:func:`visiwalk.wholebody.check_walk`; the map's or ``robot``'s
             profile, else the built-in biped sized from the walking parameters).
@@ -439,7 +439,9 @@ def robot_walking_parameters(robot, profile: str | None = None, **overrides) -> 
 
     Args:
         robot: The map's :class:`~visiwalk.maps.model.RobotSpec`.
-        profile: A robot profile replacing ``robot.profile`` (None: keep it).
+        profile: A robot profile replacing ``robot.profile`` (None: keep it); its
+            values also replace those the map gives explicitly (the map's sole
+            sizes were written for the map's own robot).
         **overrides: ``WalkingParameters`` fields set last (e.g. ``feet_yaw_max``).
 
     Returns:
@@ -450,8 +452,8 @@ def robot_walking_parameters(robot, profile: str | None = None, **overrides) -> 
     Raises:
         WholeBodyError: The profile cannot be loaded.
     """
-    if profile:
-        robot = replace(robot, profile=profile)
+    if profile:  # a profile chosen for this walk replaces every value it supplies, even the map's own
+        robot = replace(robot, profile=profile, explicit=())
     if getattr(robot, "profile", ""):
         from visiwalk.wholebody import resolve_robot
 

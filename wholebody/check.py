@@ -154,14 +154,16 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     camera_track = []
     q_previous = _initial_guess(model, samples.com[0], samples.trunk_yaw[0])
     velocity = np.zeros(model.model.nv)  # configuration change over the last sample (warm-start prediction)
+    restarts = 0
     for k in range(n):
         left, right = samples.left[k], samples.right[k]
         target = StanceTarget(sole_placement(*left[:3], left[3]), sole_placement(*right[:3], right[3]),
                               samples.com[k], float(samples.trunk_yaw[k]))
         tic = time.perf_counter()
         guess = pin.integrate(model.model, q_previous, velocity)
-        solution = solve_stance(model, target, guess, settings.ik)
+        solution, restarted = _solve_sample(model, target, guess, settings)
         solve_times[k] = time.perf_counter() - tic
+        restarts += restarted
         residuals[k] = solution.residuals
         iterations[k] = solution.iterations
         q = solution.q
@@ -171,10 +173,11 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
             status.append("unreachable")
         else:
             status.append("limits" if margins[k].min() < -settings.limit_tolerance else "ok")
-            velocity = pin.difference(model.model, q_previous, q) if k > 0 else velocity
+            moved = k > 0 and not restarted
+            velocity = pin.difference(model.model, q_previous, q) if moved else np.zeros_like(velocity)
             q_previous = q
         if landmarks is not None:
-            placement = model.data.oMf[model.camera]  # the IK's last kinematics are those of q
+            placement = model.data.oMf[model.camera]  # the kinematics of q (see _solve_sample)
             axis = placement.rotation[:, 2]
             camera_track.append((*placement.translation[:2], float(np.arctan2(axis[1], axis[0]))))
             views.append(camera_model.view_of(placement.rotation, placement.translation, landmarks["xyz"][k],
@@ -183,7 +186,39 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
     velocities = _peak_velocities(samples.t[reachable], angles[reachable])
     return _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status,
                    solve_times, views, camera_track, landmarks, model_time, time.perf_counter() - start,
-                   velocities)
+                   velocities, restarts)
+
+
+def _margin(model, q: np.ndarray) -> float:
+    indices = model.joint_indices
+    return float(np.min(np.minimum(q[indices] - model.lower, model.upper - q[indices])))
+
+
+def _solve_sample(model, target: StanceTarget, guess: np.ndarray, settings: CheckSettings):
+    """The IK of one sample, restarted from the reference posture when the warm start fails.
+
+    A warm start can sit on another branch of the IK (a knee bent backwards
+    after the leg passed near its stretched singularity) or fail to converge;
+    the reference posture turned to the trunk yaw and placed under the CoM is
+    then tried too, and the better solution kept (reachable first, then the
+    larger smallest joint margin). ``model.data`` holds the kinematics of the
+    returned configuration.
+
+    Returns:
+        The solution and whether the restart was tried (1) or not (0).
+    """
+    solution = solve_stance(model, target, guess, settings.ik)
+    reachable = solution.residual <= settings.reach_tolerance
+    margin = _margin(model, solution.q)
+    if reachable and margin >= -settings.limit_tolerance:
+        return solution, 0
+    retry = solve_stance(model, target, _initial_guess(model, target.com, target.base_yaw), settings.ik)
+    retry_reachable = retry.residual <= settings.reach_tolerance
+    if retry_reachable and (not reachable or _margin(model, retry.q) > margin):
+        pin.framesForwardKinematics(model.model, model.data, retry.q)
+        return retry, 1
+    pin.framesForwardKinematics(model.model, model.data, solution.q)
+    return solution, 1
 
 
 def _peak_velocities(t: np.ndarray, angles: np.ndarray) -> np.ndarray:
@@ -225,7 +260,7 @@ def _landmarks(world, document: dict, samples, model, settings: CheckSettings) -
 
 
 def _report(profile, model, settings, walk_name, samples, margins, residuals, iterations, status, solve_times,
-            views, camera_track, landmarks, model_time, total_time, velocities) -> WholeBodyReport:
+            views, camera_track, landmarks, model_time, total_time, velocities, restarts) -> WholeBodyReport:
     names = [info.name for info in model.joints]
     status_array = np.array(status)
     bad = status_array != "ok"
@@ -268,6 +303,7 @@ def _report(profile, model, settings, walk_name, samples, margins, residuals, it
         "total_s": float(total_time), "model_s": float(model_time), "ik_s": float(solve_times.sum()),
         "per_sample_median_s": float(np.median(solve_times)), "per_sample_max_s": float(solve_times.max()),
         "iterations_mean": float(iterations.mean()), "iterations_max": int(iterations.max()),
+        "reference_restarts": int(restarts),
     }
     return WholeBodyReport(
         robot=profile.name, model_source=profile.source, urdf=profile.urdf_path, dof=model.dof,
