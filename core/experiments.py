@@ -34,7 +34,6 @@ from pathlib import Path
 
 from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
-from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pipeline import Walk, WalkSettings, walk
 from visiwalk.statistics import PairedComparison, judge, paired_comparison, saturated, summarise
 
@@ -391,8 +390,7 @@ def markdown_table(results: PaperResults) -> str:
 
 #: Generator overrides that make the feet-yaw limit symmetric, ±0.09 rad (visiwalk 0.1): opening
 #: the feet bounded like crossing them.
-SYMMETRIC_FEET = ((("hip_yaw_rate_max", 0.09 / 0.8),) if hasattr(WalkingParameters(), "feet_opening_max")
-                  else (("feet_yaw_max", 0.09),))
+SYMMETRIC_FEET = (("hip_yaw_rate_max", 0.09 / 0.8),)
 
 #: The settings of the sensitivity table: name → changes to :func:`paper_settings`.
 SENSITIVITY_SETTINGS: dict[str, dict] = {
