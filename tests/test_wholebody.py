@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 
@@ -345,3 +346,16 @@ def test_walk_wholebody_writes_the_summary(tmp_path):
     assert document["wholebody"]["feasible"] is True and document["wholebody"]["robot"] == "biped"
     assert document["wholebody"]["samples"] == len(document["com"])
     assert "wholebody" in document["stage_times"]
+
+
+def test_paper_wholebody_adds_its_rows():
+    from visiwalk.experiments import paper_settings, run_paper
+
+    results = run_paper(seeds=1, setting=paper_settings(noise=("tick",), drift_xy=0.0, wholebody=True))
+    for runs in results.runs.values():
+        assert all(run["wholebody_infeasible_samples"] == 0 for run in runs)
+        assert all(0.0 <= run["camera_in_fov_fraction"] <= 1.0 for run in runs)
+    table = results.table()
+    assert "whole-body infeasible samples" in table and "camera FOV (3-D)" in table
+    unchecked = dataclasses.replace(results, setting=dataclasses.replace(results.setting, wholebody=False))
+    assert "whole-body" not in unchecked.table()
