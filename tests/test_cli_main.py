@@ -255,7 +255,7 @@ def test_verbose_logs_each_stage_with_its_time(tmp_path):
          "-o", str(tmp_path / "w.json")],
         capture_output=True, text=True, timeout=300, env=dict(os.environ, COLUMNS="200"),
     )
-    assert result.returncode == 0, result.stderr
+    assert result.returncode in (0, 5), result.stderr  # 5: ran, but missed a promise (verification)
     for stage in ("plan: 1 sub-segments", "stage plan:", "heading field:", "stage fields:", "stage walk:",
                   "walk done in"):
         assert stage in result.stderr, stage
@@ -362,6 +362,15 @@ def test_a_signal_during_start_up_is_one_line(tmp_path, delay, signum):
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_check_accepts_example_for_its_map(capsys, tmp_path):
+    code, _, err = run(capsys, "check", tmp_path / "walk.json", "--example", "nope",
+                       "-o", tmp_path / "r.json")
+    assert code == 2 and "no shipped map 'nope'" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "check", tmp_path / "walk.json", "--example", "office", "--map", "x.yaml",
+                       "-o", tmp_path / "r.json")
+    assert code == 2 and "not both" in err
 
 
 @pytest.mark.parametrize(
