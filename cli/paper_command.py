@@ -61,6 +61,11 @@ def register(subparsers) -> None:
     parser.add_argument("--sensitivity", action="store_true",
                         help=f"also run {len(SENSITIVITY_SETTINGS)} other settings and write sensitivity.md")
     add_setting_arguments(parser, paper_settings(), "tick,drift")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="run the walks on the Dask campaign engine with N local worker processes "
+                             "(default: one by one in this process; the numbers are the same)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run the walks on an existing Dask scheduler (tcp://host:8786)")
     parser.add_argument("--robot", default=None, metavar="NAME|FILE",
                         help="robot profile (biped, talos, a profile YAML) whose walking values drive "
                              "the MPC")
@@ -74,20 +79,22 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures, tables and every walk."""
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise InputError(f"--workers must be in [1, 256], got {args.workers}")
     setting = settings_from_arguments(args, paper_settings(robot=args.robot, wholebody=args.wholebody))
     output = prepare_output_folder(args.output, force=args.force)
     prepare_output_folder(str(output / "runs"), force=True)
     walks_total = (1 + 2 * args.seeds) * (1 + (len(SENSITIVITY_SETTINGS) if args.sensitivity else 0))
     with progress_bar(not args.quiet) as bars:
         task = bars.add_task("paper experiments", total=walks_total)
-        results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task))
+        results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
+                            workers=args.workers, scheduler=args.scheduler)
         rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task)) if args.sensitivity else None)
     table = results.table()
     files = [(output / "metrics.json", json_bytes(results.to_json())),
              (output / "metrics.md", table.encode())]
-    for key, pairs in results.walks.items():
-        files += [(output / "runs" / f"{key}-{seed}.json", json_bytes(walked.to_json()))
-                  for seed, walked in pairs]
+    files += [(output / "runs" / f"{key}-{seed}.json", json_bytes(document))
+              for key, seed, document in results.documents()]
     if rows is not None:
         files.append((output / "sensitivity.md", sensitivity_table(rows).encode()))
     figures = _figures(results)
@@ -103,8 +110,8 @@ def run(args: argparse.Namespace) -> int:
 
 def representative_seed(results: PaperResults, metric: str = "stride_rotations") -> int:
     """The seed whose (2) − (3) difference of ``metric`` is the median one (ties: the lowest seed)."""
-    before = {seed: walked.metrics[metric] for seed, walked in results.walks[NONHOLONOMIC]}
-    after = {seed: walked.metrics[metric] for seed, walked in results.walks[LATERAL]}
+    before = {run["seed"]: run[metric] for run in results.runs[NONHOLONOMIC]}
+    after = {run["seed"]: run[metric] for run in results.runs[LATERAL]}
     seeds = sorted(before)
     difference = np.array([before[seed] - after[seed] for seed in seeds], dtype=float)
     median = float(np.median(difference))
@@ -116,9 +123,8 @@ def _figures(results: PaperResults) -> list:
 
     chosen = {experiment.key: experiment for experiment in results.experiments()}
     seed = representative_seed(results)
-    walks = {key: dict(pairs) for key, pairs in results.walks.items()}
-    noiseless = walks[NOISELESS][0]
-    nonholonomic, lateral = walks[NONHOLONOMIC][seed], walks[LATERAL][seed]
+    noiseless = results.walk(NOISELESS, 0)
+    nonholonomic, lateral = results.walk(NONHOLONOMIC, seed), results.walk(LATERAL, seed)
     note = f"\nseed {seed} (median paired difference of in-place rotations)"
     velocity_title = ("Fig. 5: CoM velocity in the robot (trunk) frame and trunk yaw rate, noise "
                       + results.setting.noise_label())

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
+from visiwalk.errors import InputError
 from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
 from visiwalk.pipeline import Walk, WalkSettings, walk
@@ -213,6 +214,71 @@ def run_experiments(world: Map, seeds: int, setting: WalkSettings | None = None,
     return result
 
 
+def paper_task(task) -> dict:
+    """One walk of the paper on the campaign engine (:func:`visiwalk.campaign.run_tasks`).
+
+    ``task.settings`` holds the experiment key and the walk settings (as
+    ``dataclasses.asdict``); returns the row ``{"task", "experiment", "seed",
+    "metrics", "walk"}`` (``walk``: the walk JSON document).
+    """
+    world = _ENGINE_MAPS.get(task.map_path)
+    if world is None:
+        world = _ENGINE_MAPS[task.map_path] = as_map(task.map_path)
+    poses = world.query(task.query)
+    walked = walk(world, poses.start, poses.goal, WalkSettings(**task.settings["walk"]))
+    return {"task": task.key, "experiment": task.settings["experiment"], "seed": task.seed,
+            "metrics": dict(walked.metrics, **wholebody_metrics(walked)), "walk": walked.to_json()}
+
+
+#: Maps loaded by the engine's workers, by path (each worker builds the scene once).
+_ENGINE_MAPS: dict[str, Map] = {}
+
+
+def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | None = None, *,
+                              workers: int | None = None, scheduler: str | None = None,
+                              progress: Callable[[], None] | None = None) -> dict[str, list]:
+    """:func:`run_experiments` on the Dask campaign engine: per key, the (seed, :func:`paper_task` row) pairs.
+
+    Args:
+        world: The scene; it must have been read from a file (the workers load it).
+        seeds: Seeds of experiments 2 and 3.
+        setting: The noise setting (default :func:`paper_settings`).
+        workers: Worker processes of the local cluster (default: the CPUs).
+        scheduler: Address of an existing Dask scheduler instead.
+        progress: Called after each walk.
+
+    Raises:
+        InputError: The scene is not a file.
+    """
+    import dataclasses
+    import hashlib
+    import json
+    import tempfile
+
+    from visiwalk import __version__
+    from visiwalk.campaign import Task, run_tasks
+
+    if not Path(world.source).is_file():
+        raise InputError(f"the campaign engine needs a map file, not {world.source}")
+    jobs = [(experiment, seed) for experiment in experiments(setting)
+            for seed in range(seeds if experiment.noisy else 1)]
+    tasks = []
+    for index, (experiment, seed) in enumerate(jobs):
+        settings = dataclasses.asdict(replace(experiment.settings, seed=seed))
+        text = json.dumps([experiment.key, seed, settings, world.source, __version__], sort_keys=True,
+                          default=str)
+        tasks.append(Task(index, world.name, str(world.source), "paper", seed, {"model": []},
+                          {"experiment": experiment.key, "walk": settings},
+                          key=hashlib.sha256(text.encode()).hexdigest()[:16]))
+    with tempfile.TemporaryDirectory(prefix="visiwalk-paper-") as folder:
+        report = run_tasks(tasks, folder, function=paper_task, scheduler=scheduler, workers=workers,
+                           on_result=(lambda row, done, total: progress()) if progress else None)
+    result: dict[str, list[tuple[int, dict]]] = {}
+    for (experiment, seed), row in zip(jobs, report.rows, strict=True):
+        result.setdefault(experiment.key, []).append((seed, row))
+    return result
+
+
 def metric_caps(walked: Walk) -> dict[str, float]:
     """The limits a claim metric may sit at, for one walk's generator parameters."""
     from visiwalk.claim_metrics import swing_cap
@@ -220,6 +286,13 @@ def metric_caps(walked: Walk) -> dict[str, float]:
     parameters = walked.result.parameters
     return {"trunk_yaw_rate_max": parameters.trunk_yaw_rate_max,
             "swing_rate_cap": swing_cap(parameters) / parameters.step_period}
+
+
+def document_caps(document: dict) -> dict[str, float]:
+    """:func:`metric_caps` from a walk JSON document (``claim_settings`` and ``parameters``)."""
+    limits = document["claim_settings"]
+    return {"trunk_yaw_rate_max": limits["trunk_yaw_rate_max"],
+            "swing_rate_cap": limits["swing_cap_rad"] / document["parameters"]["step_period"]}
 
 
 def compare(runs: dict[str, list[dict]], caps: dict[str, float]) -> dict:
@@ -278,10 +351,33 @@ class PaperResults:
     runs: dict = field(repr=False)
     summaries: dict = field(repr=False)
     claim: dict
+    engine_documents: dict = field(default_factory=dict, repr=False)
 
     def experiments(self) -> tuple[Experiment, ...]:
         """The experiments run."""
         return experiments(self.setting)
+
+    def documents(self):
+        """Every run's walk JSON document: ``(experiment key, seed, document)`` triples, in order."""
+        if self.engine_documents:
+            for key, pairs in self.engine_documents.items():
+                for seed, document in pairs:
+                    yield key, seed, document
+            return
+        for key, pairs in self.walks.items():
+            for seed, walked in pairs:
+                yield key, seed, walked.to_json()
+
+    def walk(self, key: str, seed: int) -> Walk:
+        """The walk of one experiment and seed (recomputed, identical, when it ran on the engine)."""
+        pairs = self.walks.setdefault(key, [])
+        for known, walked in pairs:
+            if known == seed:
+                return walked
+        experiment = next(e for e in self.experiments() if e.key == key)
+        walked = run_one(self.map, experiment, seed)
+        pairs.append((seed, walked))
+        return walked
 
     def to_json(self) -> dict:
         """The ``metrics.json`` document of ``visiwalk paper``."""
@@ -308,7 +404,8 @@ class PaperResults:
 
 
 def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: WalkSettings | None = None,
-              progress: Callable[[], None] | None = None, runner=None) -> PaperResults:
+              progress: Callable[[], None] | None = None, runner=None, *, workers: int | None = None,
+              scheduler: str | None = None) -> PaperResults:
     """Run the three experiments and check the paper's claim.
 
     Args:
@@ -318,20 +415,33 @@ def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: Wa
         setting: The noise setting (default :func:`paper_settings`).
         progress: Called after each walk (``1 + 2 * seeds`` walks).
         runner: See :func:`run_experiments`.
+        workers: Run the walks on the Dask campaign engine with this many local
+            worker processes (:func:`run_experiments_on_engine`); None with no
+            ``scheduler``: one by one in this process.
+        scheduler: Run them on an existing Dask scheduler instead.
 
     Returns:
         The :class:`PaperResults`.
     """
     world = as_map(paper_map_path() if map_or_path is None else map_or_path)
     setting = paper_settings() if setting is None else setting
-    walks = run_experiments(world, seeds, setting, progress, runner)
-    runs = {key: [dict(walked.metrics, seed=seed, **wholebody_metrics(walked)) for seed, walked in pairs]
-            for key, pairs in walks.items()}
     names = [key for key, _, _ in table_metrics(setting)] + [metric.key for metric in CLAIM_METRICS]
+    if workers is None and scheduler is None:
+        walks = run_experiments(world, seeds, setting, progress, runner)
+        runs = {key: [dict(walked.metrics, seed=seed, **wholebody_metrics(walked)) for seed, walked in pairs]
+                for key, pairs in walks.items()}
+        caps, documents = metric_caps(walks[NONHOLONOMIC][0][1]), {}
+    else:
+        rows = run_experiments_on_engine(world, seeds, setting, workers=workers, scheduler=scheduler,
+                                         progress=progress)
+        walks = {}
+        runs = {key: [dict(row["metrics"], seed=seed) for seed, row in pairs] for key, pairs in rows.items()}
+        documents = {key: [(seed, row["walk"]) for seed, row in pairs] for key, pairs in rows.items()}
+        caps = document_caps(documents[NONHOLONOMIC][0][1])
     summaries = {key: {name: summarise([run.get(name) for run in items]) for name in names}
                  for key, items in runs.items()}
-    claim = compare(runs, metric_caps(walks[NONHOLONOMIC][0][1]))
-    return PaperResults(world, seeds, setting, walks, runs, summaries, claim)
+    claim = compare(runs, caps)
+    return PaperResults(world, seeds, setting, walks, runs, summaries, claim, documents)
 
 
 # ---------------------------------------------------------------------- tables

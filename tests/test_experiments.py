@@ -120,3 +120,22 @@ def test_paper_settings_on_the_command_line_are_recorded(tmp_path):
 def test_bad_settings_are_one_line_errors(arguments, message, tmp_path, capsys):
     assert main(["paper", "-o", str(tmp_path / "out"), "--seeds", "1", "--quiet", *arguments]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_campaign_engine_gives_the_same_runs_and_documents():
+    from visiwalk.experiments import run_paper
+
+    def comparable(run):
+        return {key: value for key, value in run.items() if not key.startswith("iteration_")}
+
+    local = run_paper(seeds=1)
+    engine = run_paper(seeds=1, workers=2)
+    assert {key: [comparable(run) for run in runs] for key, runs in engine.runs.items()} == \
+           {key: [comparable(run) for run in runs] for key, runs in local.runs.items()}
+    assert engine.claim["verdict"] == local.claim["verdict"]
+    documents = {(key, seed): document for key, seed, document in engine.documents()}
+    for key, seed, document in local.documents():
+        assert documents[(key, seed)]["footsteps"] == document["footsteps"]
+        assert documents[(key, seed)]["com"] == document["com"]
+    # a walk the engine ran is recomputed identically for the figures
+    assert engine.walk(LATERAL, 0).to_json()["com"] == documents[(LATERAL, 0)]["com"]
