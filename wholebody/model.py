@@ -110,17 +110,17 @@ class RobotModel:
         """Degrees of freedom of the reduced model (6 for the base + the leg joints)."""
         return int(self.model.nv)
 
-    @property
+    @functools.cached_property
     def lower(self) -> np.ndarray:
         """Lower limits of :attr:`joints`, rad."""
         return np.array([info.lower for info in self.joints])
 
-    @property
+    @functools.cached_property
     def upper(self) -> np.ndarray:
         """Upper limits of :attr:`joints`, rad."""
         return np.array([info.upper for info in self.joints])
 
-    @property
+    @functools.cached_property
     def joint_indices(self) -> np.ndarray:
         """Configuration indices of :attr:`joints`."""
         return np.array([info.index_q for info in self.joints], dtype=int)

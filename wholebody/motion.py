@@ -41,14 +41,14 @@ DEFAULT_COM_HEIGHT = 0.814
 
 
 def blend(tau):
-    """Quintic blend ``10 tau^3 - 15 tau^4 + 6 tau^5`` (0 at 0, 1 at 1, flat ends)."""
-    tau = np.clip(tau, 0.0, 1.0)
+    """Quintic blend ``10 tau^3 - 15 tau^4 + 6 tau^5`` (0 at 0, 1 at 1, flat ends); tau clipped to [0, 1]."""
+    tau = np.minimum(np.maximum(tau, 0.0), 1.0)
     return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
 
 
 def lift(tau, height: float = LIFT_HEIGHT):
-    """Swing-foot height ``16 h tau^2 (1 - tau)^2`` in m (``height`` at ``tau = 0.5``)."""
-    tau = np.clip(tau, 0.0, 1.0)
+    """Swing-foot height ``16 h tau^2 (1 - tau)^2`` in m (``height`` at ``tau = 0.5``, tau clipped)."""
+    tau = np.minimum(np.maximum(tau, 0.0), 1.0)
     return 16.0 * height * tau**2 * (1.0 - tau) ** 2
 
 
