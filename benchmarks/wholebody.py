@@ -11,6 +11,8 @@ iterations, whole check time, and the largest task residual of the feasible samp
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import tempfile
 from pathlib import Path
@@ -25,8 +27,9 @@ def pg_walk(vx: float, wz: float, duration: float) -> dict:
     """A constant-reference MPC walk through ``visiwalk pg`` (HRP-2 parameters)."""
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "walk.json"
-        visiwalk(["--quiet", "pg", "--vref", str(vx), "0", str(wz), "--duration", str(duration),
-                  "-o", str(path)])
+        with contextlib.redirect_stdout(io.StringIO()):  # the command's summary line
+            visiwalk(["--quiet", "pg", "--vref", str(vx), "0", str(wz), "--duration", str(duration),
+                      "-o", str(path)])
         return json.loads(path.read_text())
 
 

@@ -117,8 +117,6 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"whole body: {describe(walked.wholebody)}")
     print(f"wrote {', '.join([args.output] + [path for _, path in figures])}")
-    if walked.wholebody is not None and not walked.wholebody.feasible:
-        sys.stderr.write(f"visiwalk walk: {describe(walked.wholebody).split(';')[0]}\n")
     if walked.outcome != "reached":
         sys.stderr.write(f"visiwalk walk: {walked.outcome}: {'; '.join(walked.outcome_reasons)}\n")
         return exit_codes.MISSED_PROMISE

@@ -162,7 +162,8 @@ def verify(world, global_plan, result, metrics: dict, *, fov_half_angle: float, 
                                     f"the plan promised {100 * promised:.1f} %")
     if wholebody is not None and not wholebody.feasible:
         reasons["infeasible"].append(f"{wholebody.infeasible_samples} whole-body sample(s) infeasible "
-                                     f"for {wholebody.robot}")
+                                     f"for {wholebody.robot}, first at "
+                                     f"{wholebody.first_infeasible.describe()}")
     failed = [outcome for outcome in OUTCOMES[:-1] if reasons[outcome]]
     return Verification(
         outcome=failed[0] if failed else "reached",

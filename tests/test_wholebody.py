@@ -359,3 +359,24 @@ def test_paper_wholebody_adds_its_rows():
     assert "whole-body infeasible samples" in table and "camera FOV (3-D)" in table
     unchecked = dataclasses.replace(results, setting=dataclasses.replace(results.setting, wholebody=False))
     assert "whole-body" not in unchecked.table()
+
+
+def test_walk_infeasible_for_its_robot_exits_5_with_the_first_sample(tmp_path, capsys):
+    builtin = biped_profile()
+    (tmp_path / "tall.urdf").write_text(builtin.urdf_text)
+    (tmp_path / "tall.yaml").write_text(json.dumps({
+        "name": "tall", "urdf": "tall.urdf", "reference_posture": dict(builtin.reference_posture),
+        "frames": {"base": builtin.base_frame, "left_sole": builtin.left_sole_frame,
+                   "right_sole": builtin.right_sole_frame, "camera": builtin.camera_frame},
+        "walking": {"com_height": 1.3}}))  # the MPC walks 1.3 m high on legs built for 0.814 m
+    path = tmp_path / "walk.json"
+    capsys.readouterr()
+    code = main(["--quiet", "walk", "--example", "garcia2013", "--query", "paper",
+                 "--robot", str(tmp_path / "tall.yaml"), "--wholebody", "-o", str(path)])
+    assert code == 5
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "infeasible" in error[0]
+    assert "out of reach" in error[0] and "t = 0 s" in error[0]
+    document = json.loads(path.read_text())
+    assert document["outcome"] == "infeasible" and document["wholebody"]["feasible"] is False
+    assert document["parameters"]["com_height"] == 1.3
