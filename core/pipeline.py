@@ -33,6 +33,7 @@ from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.field_cache import cached_field
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
+from visiwalk.recovery import RecoveryMonitor
 from visiwalk.verification import Verification, verify
 
 logger = logging.getLogger(__name__)
@@ -88,6 +89,9 @@ class WalkSettings:
             map's ``robot.profile``: its walking values (sole, feet separation, CoM
             height, hip-yaw window) drive the pattern generator and the whole-body
             check. None: the map's profile, if any.
+        recovery: Replan from the current estimate when the walk drifts off its plan
+            (:mod:`visiwalk.recovery`: free space left, no progress, landmark out of
+            view too long); every replanning is listed in :attr:`Walk.replans`.
         wholebody: Check the walk on the robot's whole-body model
             (:func:`visiwalk.wholebody.check_walk`; the map's or ``robot``'s
             profile, else the built-in biped sized from the walking parameters).
@@ -117,6 +121,7 @@ class WalkSettings:
     max_duration: float = 240.0
     robot: str | None = None
     wholebody: bool = False
+    recovery: bool = True
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -246,6 +251,8 @@ class Walk:
             ``wholebody`` when checked).
         wholebody: The whole-body report (:class:`visiwalk.wholebody.WholeBodyReport`)
             when ``settings.wholebody``, else None.
+        replans: The replannings of the walk (:class:`visiwalk.recovery.Replan`), in order;
+            ``fields`` holds the first plan's fields, then each new plan's.
         verification: The independent check of the walk
             (:class:`visiwalk.verification.Verification`): ``outcome`` and its reasons.
     """
@@ -260,6 +267,7 @@ class Walk:
     stage_times: dict
     wholebody: object = field(default=None, repr=False)
     verification: Verification | None = None
+    replans: tuple = ()
 
     @property
     def outcome(self) -> str:
@@ -273,6 +281,12 @@ class Walk:
     def outcome_reasons(self) -> tuple[str, ...]:
         """Why the walk is not ``reached`` (one sentence per failed check)."""
         return () if self.verification is None else self.verification.reasons
+
+    def subsegments(self) -> tuple:
+        """The sub-segments walked, in the order of :attr:`fields`: the first plan's, then each replan's."""
+        return tuple(self.plan.subsegments) + tuple(
+            segment for replanned in self.replans if replanned.plan is not None
+            for segment in replanned.plan.subsegments)
 
     @property
     def start(self) -> Pose2D:
@@ -433,10 +447,23 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     logger.info("stage fields: %d heading fields, %.2f s", len(fields), times["fields"])
     started = time.perf_counter()
     options = {} if settings.solver is None else {"solver": settings.solver}
-    simulation = SimulationSettings(parameters=settings.walking_parameters(world.robot), speed=settings.speed,
+    parameters = settings.walking_parameters(world.robot)
+    monitor = None
+    if settings.recovery:
+        def replan(estimate: Pose2D):
+            fresh = plan(world, estimate, goal, seed=settings.seed, roadmap_size=settings.roadmap_size)
+            return fresh, heading_fields(world, fresh, settings)
+
+        monitor = RecoveryMonitor(world, goal, global_plan, replan,
+                                  fov_half_angle=fov_half_angle(world, settings), speed=settings.speed,
+                                  yaw_rate=parameters.trunk_yaw_rate_max,
+                                  approach_radius=settings.approach_radius)
+    simulation = SimulationSettings(parameters=parameters, speed=settings.speed,
                                     approach_radius=settings.approach_radius, noise=settings.noise_model(),
-                                    max_duration=settings.max_duration, **options)
+                                    max_duration=settings.max_duration, monitor=monitor, **options)
     result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
+    replans = () if monitor is None else tuple(monitor.replans)
+    fields = fields + tuple(field for replanned in replans for field in replanned.fields)
     times["walk"] = time.perf_counter() - started
     logger.info("stage walk: %d MPC iterations, %d footsteps, %.2f s", len(result.com) - 1,
                 len(result.footsteps), times["walk"])
@@ -446,7 +473,7 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     metrics = walk_metrics(result, goal=goal, landmark_xy=landmarks[active],
                            fov_half_angle=fov_half_angle(world, settings), world=world,
                            locus_distance=locus_distance_rows(result.com, fields, active))
-    walked = Walk(world, settings, global_plan, fields, result, metrics, active, times)
+    walked = Walk(world, settings, global_plan, fields, result, metrics, active, times, replans=replans)
     checked = None
     if settings.wholebody:
         from visiwalk.wholebody import check_walk

@@ -180,8 +180,9 @@ def walk_document(walk) -> dict:
         "segments": [
             {"landmark": segment.landmark, "word": segment.word, "length": segment.length,
              "start": pose_document(segment.start), "goal": pose_document(segment.goal)}
-            for segment in walk.plan.subsegments
+            for segment in walk.subsegments()
         ],
+        "replans": [replanned.as_dict() for replanned in walk.replans],
         "velocities": np.round(velocities, _DIGITS).tolist(),
         "com_segment": walk.active_segment.tolist(),
         "stage_times": dict(walk.stage_times),

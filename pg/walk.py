@@ -76,6 +76,13 @@ class SimulationSettings:
         turn_in_place_error: Heading error (rad) from which the robot stops
             translating and turns on the spot (linear slow-down in between; see
             :func:`~visiwalk.pg.reference.speed_factor`).
+        monitor: Reactive recovery hook (field walks), called before every
+            walking iteration with ``(t, estimated pose, active sub-segment index
+            in the current chain)``; it returns None to go on, or a fresh chain of
+            heading fields (the first one containing the estimate) that replaces
+            the remaining ones from this sample on. Recorded sub-segment indices
+            count every chain's fields in order (the first chain's, then the
+            second's, ...). Not called during the final turn at the goal.
     """
 
     parameters: WalkingParameters = field(default_factory=WalkingParameters)
@@ -90,6 +97,7 @@ class SimulationSettings:
     goal_yaw_tolerance: float = 0.05
     full_speed_error: float = 0.25
     turn_in_place_error: float = 0.6
+    monitor: Callable[[float, Pose2D, int], Sequence[GuidanceField] | None] | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed) and self.speed > 0.0):
@@ -192,6 +200,8 @@ class _FieldWalk:
                                           compiled=settings.compiled)
         self.recorder = WalkRecorder(self.generator)
         self.active = 0
+        self.segment_offset = 0  # fields of the earlier chains (reactive recovery)
+        self.all_landmarks = list(self.landmarks)
         self.outside = 0
         self.reached = False
         self.approach_heading: float | None = None
@@ -223,7 +233,7 @@ class _FieldWalk:
             self.offset = self._estimate(landed)
         return self.recorder.result(self.settings.solver, reached=self.reached,
                                     subsegments_completed=self.active + int(self.reached),
-                                    samples_outside_field=self.outside, landmarks=self.landmarks,
+                                    samples_outside_field=self.outside, landmarks=self.all_landmarks,
                                     goal_turn_start_s=self.turn_start)
 
     def _aligned_with_goal(self) -> bool:
@@ -299,7 +309,7 @@ class _FieldWalk:
         stance = generator.final_stance()
         if stance is not None:
             self.hold.settle_inside(stance)
-        self.recorder.add(generator.step(self.hold, self.offset), self.active)
+        self.recorder.add(generator.step(self.hold, self.offset), self.segment_offset + self.active)
 
     def _walk_iteration(self) -> bool:
         """One iteration on the active field; False (nothing run) when the goal is reached."""
@@ -307,6 +317,11 @@ class _FieldWalk:
         settings = self.settings
         prepared = time.perf_counter()
         estimate = generator.com_xy + self.offset[:2]
+        if settings.monitor is not None and not self.turning:
+            pose = Pose2D(float(estimate[0]), float(estimate[1]), float(generator.trunk[0]) + self.offset[2])
+            fresh = settings.monitor(generator.time, pose, self.active)
+            if fresh:
+                self._follow(list(fresh))
         goals = self.goals
         while self.active < len(goals) - 1 and math.dist(estimate, goals[self.active].xy) <= \
                 settings.subgoal_tolerance:
@@ -337,8 +352,23 @@ class _FieldWalk:
             guidance = turning_guidance(guidance, error, settings.full_speed_error,
                                         settings.turn_in_place_error)
             reference = FieldReference(guidance, self.offset, self.parameters.horizon)
-        self.recorder.add(generator.step(reference, self.offset, time.perf_counter() - prepared), active)
+        self.recorder.add(generator.step(reference, self.offset, time.perf_counter() - prepared),
+                          self.segment_offset + active)
         return True
+
+    def _follow(self, fields: list[GuidanceField]) -> None:
+        """Replace the remaining chain of fields by a fresh one (the monitor replanned)."""
+        self.segment_offset += len(self.fields)
+        self.fields = fields
+        self.goals = [item.goal for item in fields]
+        self.landmarks = [(float(item.landmark[0]), float(item.landmark[1])) for item in fields]
+        self.half_angles = [float(item.fov.half_angle) for item in fields]
+        self.lookups = [FieldLookup(item) for item in fields]
+        self.all_landmarks += self.landmarks
+        self.active = 0
+        self.approach_heading = None
+        self.generator.set_landmark(self.landmarks[0], self.half_angles[0])
+        logger.info("walk: replanned at t = %.2f s, %d new sub-segment(s)", self.generator.time, len(fields))
 
 
 def simulate(fields: Sequence[GuidanceField], start: Pose2D, settings: SimulationSettings | None = None, *,

@@ -1,0 +1,174 @@
+"""visiwalk.recovery: the triggers of a replanning, and a walk that replans."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import jsonschema
+import numpy as np
+import pytest
+from conftest import EXAMPLES
+
+from visiwalk.errors import NoPathError
+from visiwalk.maps.io import map_from_document
+from visiwalk.maps.types import Pose2D
+from visiwalk.pipeline import WalkSettings, walk
+from visiwalk.planner.global_planner import plan
+from visiwalk.recovery import (
+    COOLDOWN_S,
+    MAX_REPLANS,
+    NO_PROGRESS_S,
+    OUTSIDE_S,
+    VIEW_GRACE_S,
+    RecoveryMonitor,
+    blind_allowance,
+    longest_rotation,
+)
+from visiwalk.results import walk_schema
+
+ROOM = {
+    "schema_version": 1,
+    "bounds": [0, 0, 10, 6],
+    "robot": {"radius": 0.3},
+    "sensor": {"fov_half_angle_deg": 45},
+    "landmarks": [{"name": "L", "position": [5, 5.5], "range_min": 0.5, "range_max": 9}],
+    "obstacles": [{"type": "rectangle", "rect": [5, 1.0, 0.5, 0.5]}],
+}
+START, GOAL = Pose2D(2.0, 3.0, 0.7), Pose2D(8.0, 3.0, 2.4)
+T = 0.1
+
+
+@pytest.fixture(scope="module")
+def room():
+    return map_from_document(json.loads(json.dumps(ROOM))).build_geometry()
+
+
+@pytest.fixture(scope="module")
+def room_plan(room):
+    return plan(room, START, GOAL)
+
+
+@dataclass
+class FakeReplanner:
+    """Records the estimates it is asked to plan from; answers with a marker chain (or fails)."""
+
+    answer: object = None  # the plan it returns
+    fail: bool = False
+
+    def __post_init__(self):
+        self.calls: list[Pose2D] = []
+
+    def __call__(self, estimate):
+        self.calls.append(estimate)
+        if self.fail:
+            raise NoPathError("start invalid", "on an obstacle")
+        return self.answer, ["new field"]
+
+
+def monitor(room, room_plan, replanner, yaw_rate=0.3):
+    return RecoveryMonitor(room, GOAL, room_plan, replanner, fov_half_angle=math.radians(45), speed=0.2,
+                           yaw_rate=yaw_rate, approach_radius=0.5)
+
+
+def facing(x, y):
+    """A pose at (x, y) whose heading points at the landmark."""
+    return Pose2D(x, y, math.atan2(5.5 - y, 5.0 - x))
+
+
+def test_plan_allowances(room, room_plan):
+    assert longest_rotation(room_plan) >= 0.0
+    # both end yaws face the landmark: the plan is never blind
+    assert blind_allowance(room, room_plan, math.radians(45), 0.2, 0.3) == 0.0
+    blind = plan(room, Pose2D(2.0, 3.0, -2.0), GOAL)  # starts facing away, turns in place out of view
+    assert blind_allowance(room, blind, math.radians(45), 0.2, 0.3) > 1.0
+
+
+def test_walking_towards_the_goal_in_view_never_replans(room, room_plan):
+    replanner = FakeReplanner(room_plan)
+    hook = monitor(room, room_plan, replanner)
+    for k, x in enumerate(np.linspace(2.0, 7.4, 120)):
+        assert hook(k * T, facing(x, 3.0), len(room_plan.subsegments) - 1) is None
+    assert hook.replans == [] and replanner.calls == []
+
+
+def test_leaving_the_free_space_replans_after_the_delay(room, room_plan):
+    replanner = FakeReplanner(room_plan)
+    hook = monitor(room, room_plan, replanner)
+    inside_inflation = facing(5.0, 1.7)  # 0.2 m above the obstacle: the robot disk overlaps it
+    assert not room.is_free(room_plan.subsegments[0].landmark, inside_inflation.xy)
+    answers = [hook(k * T, inside_inflation, 0) for k in range(round(OUTSIDE_S / T) + 1)]
+    assert answers[:-1] == [None] * (len(answers) - 1) and answers[-1] == ["new field"]
+    assert [replan.reason for replan in hook.replans] == ["left free space"]
+    assert replanner.calls == [inside_inflation] and hook.replans[0].t == pytest.approx(OUTSIDE_S)
+
+
+def test_standing_still_replans_for_no_progress(room, room_plan):
+    replanner = FakeReplanner(room_plan)
+    hook = monitor(room, room_plan, replanner, yaw_rate=1e9)  # no rotation allowance
+    still = facing(3.0, 3.0)
+    answers = [hook(k * T, still, 0) for k in range(round((NO_PROGRESS_S + 1.0) / T))]
+    first = next(k for k, answer in enumerate(answers) if answer is not None)
+    assert first * T == pytest.approx(NO_PROGRESS_S, abs=1.5 * T)
+    assert hook.replans[0].reason == "no progress"
+
+
+def test_a_hidden_landmark_replans_after_the_plans_blind_time(room, room_plan):
+    replanner = FakeReplanner(room_plan)
+    hook = monitor(room, room_plan, replanner)
+    answers = []
+    for k in range(round((VIEW_GRACE_S + 1.0) / T)):
+        x = 3.0 + 0.02 * k  # progressing, in free space, but looking away from the landmark
+        answers.append(hook(k * T, Pose2D(x, 3.0, -math.pi / 2), 0))
+    first = next(k for k, answer in enumerate(answers) if answer is not None)
+    assert first * T > VIEW_GRACE_S - 1e-9 and first * T <= VIEW_GRACE_S + T + 1e-9
+    assert hook.replans[0].reason == "landmark out of view"
+
+
+def test_a_failed_replan_is_recorded_and_the_walk_goes_on_after_a_cooldown(room, room_plan):
+    replanner = FakeReplanner(fail=True)
+    hook = monitor(room, room_plan, replanner)
+    inside_inflation = facing(5.0, 1.7)
+    steps = round((OUTSIDE_S + COOLDOWN_S + OUTSIDE_S) / T) + 2
+    assert all(hook(k * T, inside_inflation, 0) is None for k in range(steps))
+    assert len(hook.replans) == 2 and all(replan.plan is None for replan in hook.replans)
+    assert "start invalid" in hook.replans[0].error
+    assert hook.replans[1].t - hook.replans[0].t >= COOLDOWN_S
+    document = hook.replans[0].as_dict()
+    assert set(document) == {"t", "pose", "reason", "error"}
+
+
+def test_replans_are_bounded(room, room_plan):
+    hook = monitor(room, room_plan, FakeReplanner(fail=True))
+    for k in range(2000):
+        hook(k * T, facing(5.0, 1.7), 0)
+    assert len(hook.replans) == MAX_REPLANS
+
+
+@pytest.fixture(scope="module")
+def office_across():
+    from visiwalk.maps import load_map
+
+    world = load_map(EXAMPLES / "office.yaml").build_geometry()
+    query = world.query("across")
+    return world, walk(world, query.start, query.goal), walk(world, query.start, query.goal,
+                                                             WalkSettings(recovery=False))
+
+
+def test_a_walk_that_loses_the_landmark_replans_and_records_it(office_across):
+    world, recovered, plain = office_across
+    assert plain.replans == () and recovered.replans, "office 'across' loses the landmark at its blind switch"
+    document = recovered.to_json()
+    jsonschema.validate(document, walk_schema())
+    first = len(recovered.plan.subsegments)
+    assert len(document["segments"]) == len(recovered.fields) > first
+    replan = recovered.replans[0]
+    assert document["replans"][0]["reason"] == replan.reason and replan.plan is not None
+    # from the replanning on, the walk follows the new plan's fields
+    segment = np.array(document["com_segment"])
+    times = np.array(document["com"])[:, 0]
+    assert np.all(segment[times > replan.t + 0.2] >= first)
+    assert np.all(segment[times < replan.t - 0.2] < first)
+    # the new plan starts at the estimated pose of the trigger
+    assert recovered.replans[0].plan.start.xy == pytest.approx(replan.pose.xy)
