@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import pytest
 from conftest import EXAMPLES, ROOT
 
@@ -123,3 +125,29 @@ def test_the_readme_python_session_runs_as_written(tmp_path, capsys):
     assert document["metrics"]["reached"] is True
     assert (tmp_path / "walk.png").stat().st_size > 10_000
     assert "steps" in capsys.readouterr().out
+
+
+def test_the_maps_robot_drives_the_walk_and_the_json_shows_it(tmp_path):
+    """#10 item 5: the issue's robot block walks differently from HRP-2 and the JSON records it."""
+    document = json.loads(json.dumps({
+        "schema_version": 1, "bounds": [-5, -4, 5, 4],
+        "robot": {"radius": 0.3, "foot_length": 0.26, "foot_width": 0.10, "foot_separation": 0.24,
+                  "step_period": 1.0, "com_height": 0.7},
+        "sensor": {"fov_half_angle_deg": 45},
+        "landmarks": [{"name": "L", "position": [0, 0], "range_min": 0.5, "range_max": 9}],
+    }))
+    from visiwalk.maps.io import map_from_document
+
+    world = map_from_document(document).build_geometry()
+    walked = visiwalk.walk(world, (2.0, 2.0, -2.4), (-2.0, 2.0, -1.0))
+    written = walked.to_json()
+    parameters = written["parameters"]
+    for name, value in document["robot"].items():
+        if name != "radius":
+            assert parameters[name] == value, name
+    # footsteps land every step_period = 1.0 s (10 samples), not HRP-2's 0.8 s
+    landings = sorted({step["t_start"] for step in written["footsteps"][2:]})
+    assert np.allclose(np.diff(landings)[:3], 1.0)
+    # the double-support stance at the start is the map's feet separation apart
+    first, second = written["footsteps"][:2]
+    assert math.dist((first["x"], first["y"]), (second["x"], second["y"])) == pytest.approx(0.24)
