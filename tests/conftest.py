@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -57,3 +58,31 @@ def run_cli(capsys, *argv):
     code = main([*map(str, argv)])
     captured = capsys.readouterr()
     return code, captured.out, captured.err
+
+
+#: An open room, one landmark, one square obstacle near the bottom wall (verification, recovery).
+ROOM = {
+    "schema_version": 1,
+    "bounds": [0, 0, 10, 6],
+    "robot": {"radius": 0.3},
+    "sensor": {"fov_half_angle_deg": 45},
+    "landmarks": [{"name": "L", "position": [5, 5.5], "range_min": 0.5, "range_max": 9}],
+    "obstacles": [{"type": "rectangle", "rect": [5, 1.0, 0.5, 0.5]}],
+}
+
+
+@pytest.fixture(scope="module")
+def room():
+    """:data:`ROOM` as a built map."""
+    from visiwalk.maps.io import map_from_document
+
+    return map_from_document(json.loads(json.dumps(ROOM))).build_geometry()
+
+
+@pytest.fixture(scope="module")
+def room_plan(room):
+    """A plan across :data:`ROOM` whose end yaws face the landmark (in view throughout)."""
+    from visiwalk.maps.types import Pose2D
+    from visiwalk.planner.global_planner import plan
+
+    return plan(room, Pose2D(2.0, 3.0, 0.7), Pose2D(8.0, 3.0, 2.4))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -12,7 +11,6 @@ import pytest
 from conftest import EXAMPLES
 
 from visiwalk.errors import NoPathError
-from visiwalk.maps.io import map_from_document
 from visiwalk.maps.types import Pose2D
 from visiwalk.pipeline import WalkSettings, walk
 from visiwalk.planner.global_planner import plan
@@ -28,26 +26,8 @@ from visiwalk.recovery import (
 )
 from visiwalk.results import walk_schema
 
-ROOM = {
-    "schema_version": 1,
-    "bounds": [0, 0, 10, 6],
-    "robot": {"radius": 0.3},
-    "sensor": {"fov_half_angle_deg": 45},
-    "landmarks": [{"name": "L", "position": [5, 5.5], "range_min": 0.5, "range_max": 9}],
-    "obstacles": [{"type": "rectangle", "rect": [5, 1.0, 0.5, 0.5]}],
-}
 START, GOAL = Pose2D(2.0, 3.0, 0.7), Pose2D(8.0, 3.0, 2.4)
 T = 0.1
-
-
-@pytest.fixture(scope="module")
-def room():
-    return map_from_document(json.loads(json.dumps(ROOM))).build_geometry()
-
-
-@pytest.fixture(scope="module")
-def room_plan(room):
-    return plan(room, START, GOAL)
 
 
 @dataclass

@@ -14,10 +14,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from visiwalk.cli.main import main
-from visiwalk.maps.io import map_from_document
 from visiwalk.maps.types import Footstep, Pose2D
 from visiwalk.pipeline import WalkSettings, walk
-from visiwalk.planner.global_planner import plan
 from visiwalk.verification import (
     GOAL_POSITION_TOLERANCE_M,
     GOAL_YAW_TOLERANCE_RAD,
@@ -26,27 +24,6 @@ from visiwalk.verification import (
     verify,
     yaw_tolerance,
 )
-
-#: An open room, one landmark, one square obstacle in the middle.
-ROOM = {
-    "schema_version": 1,
-    "bounds": [0, 0, 10, 6],
-    "robot": {"radius": 0.3},
-    "sensor": {"fov_half_angle_deg": 45},
-    "landmarks": [{"name": "L", "position": [5, 5.5], "range_min": 0.5, "range_max": 9}],
-    "obstacles": [{"type": "rectangle", "rect": [5, 1.0, 0.5, 0.5]}],
-}
-
-
-@pytest.fixture(scope="module")
-def room():
-    return map_from_document(json.loads(json.dumps(ROOM))).build_geometry()
-
-
-@pytest.fixture(scope="module")
-def room_plan(room):
-    # both end yaws face the landmark (5, 5.5): the plan keeps it in view throughout
-    return plan(room, Pose2D(2.0, 3.0, 0.7), Pose2D(8.0, 3.0, 2.4))
 
 
 @dataclass(frozen=True)
