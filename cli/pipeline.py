@@ -9,6 +9,7 @@ Each stage consumes the previous stage's value; nothing here does I/O.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -22,6 +23,7 @@ from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.types import FOV
 from visiwalk.pg.noise import LocalizationNoise
+from visiwalk.pg.obstacles import DEFAULT_MARGIN_SIGMAS, ObstacleAvoidance
 from visiwalk.pg.result import WalkResult
 from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
@@ -59,6 +61,11 @@ class WalkSettings:
         resolution: Grid step of the heading fields, m.
         solver: QP solver of the pattern generator.
         max_duration: Longest simulated walk, s.
+        avoid_obstacles: Keep footsteps and CoM in convex free regions
+            (:mod:`visiwalk.pg.obstacles`).
+        obstacle_margin_sigmas: Under localisation noise, the regions keep
+            this many ``noise_xy`` farther from the obstacles (k of the k σ
+            margin, see ``docs/regions.md``).
     """
 
     seed: int = 0
@@ -71,6 +78,8 @@ class WalkSettings:
     resolution: float = FIELD_RESOLUTION
     solver: str | None = None
     max_duration: float = 240.0
+    avoid_obstacles: bool = True
+    obstacle_margin_sigmas: float = DEFAULT_MARGIN_SIGMAS
 
     def __post_init__(self) -> None:
         for name in ("noise_xy", "noise_yaw"):
@@ -176,6 +185,10 @@ def run_walk(world: Map, start: Pose2D, goal: Pose2D, settings: WalkSettings = W
     options = {} if settings.solver is None else {"solver": settings.solver}
     simulation = SimulationSettings(speed=settings.speed, noise=noise, max_duration=settings.max_duration,
                                     **options)
+    if settings.avoid_obstacles:
+        margin = settings.obstacle_margin_sigmas * settings.noise_xy
+        simulation = dataclasses.replace(simulation, obstacles=ObstacleAvoidance.for_map(
+            world, simulation.parameters, margin=margin))
     result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
     times["walk"] = time.perf_counter() - started
     landmarks = np.array([field.landmark for field in fields])

@@ -58,6 +58,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from visiwalk.pg import obstacles
 from visiwalk.pg.feet import reachability_halfplanes
 from visiwalk.pg.lipm import PredictionMatrices
 from visiwalk.pg.parameters import WalkingParameters
@@ -73,8 +74,12 @@ from visiwalk.pg.qp import (
 )
 
 
-def position_layout(horizon: int) -> BlockLayout:
-    """Parameters of the position QP (see :func:`position_problem`)."""
+def position_layout(horizon: int, regions: bool = False) -> BlockLayout:
+    """Parameters of the position QP (see :func:`position_problem`).
+
+    ``regions`` appends the blocks of the obstacle-region rows
+    (:func:`visiwalk.pg.obstacles.region_blocks`).
+    """
     n = horizon
     return BlockLayout([
         ("com_x", 3), ("com_y", 3), ("linearization", 4), ("reference_x", n), ("reference_y", n),
@@ -82,7 +87,7 @@ def position_layout(horizon: int) -> BlockLayout:
         ("half_length", n), ("half_width", n), ("previous_xy", 2), ("kin_cos", 2),
         ("kin_sin", 2), ("kin_mirror", 2), ("kin_enable", 2), ("slot_weight", 2),
         ("slot_nominal_x", 2), ("slot_nominal_y", 2), ("cop_weight", n),
-    ])
+    ] + (obstacles.region_blocks(n) if regions else []))
 
 
 def orientation_layout(horizon: int) -> BlockLayout:
@@ -235,11 +240,15 @@ def _prediction(parameters: WalkingParameters) -> PredictionMatrices:
 
 
 @functools.lru_cache(maxsize=16)
-def position_problem(parameters: WalkingParameters) -> PositionProblem:
-    """The symbolic position QP (pure SX expressions, cached per parameters)."""
+def position_problem(parameters: WalkingParameters, regions: bool = False) -> PositionProblem:
+    """The symbolic position QP (pure SX expressions, cached per parameters).
+
+    ``regions`` adds the block "regions" of :func:`visiwalk.pg.obstacles.region_rows`
+    (footsteps and CoM in convex free regions).
+    """
     n = parameters.horizon
     prediction = _prediction(parameters)
-    layout = position_layout(n)
+    layout = position_layout(n, regions)
     p, block = layout.symbols()
     jerk_x, foot_x = ca.SX.sym("jerk_x", n), ca.SX.sym("foot_x", 2)
     jerk_y, foot_y = ca.SX.sym("jerk_y", n), ca.SX.sym("foot_y", 2)
@@ -271,7 +280,8 @@ def position_problem(parameters: WalkingParameters) -> PositionProblem:
         + regularisation)
     terms = PositionTerms(block, foot_x, foot_y, position_x, position_y, velocity_x, velocity_y,
                           offset_x, offset_y, select)
-    blocks = tuple(builder(terms, parameters) for builder in POSITION_ROW_BUILDERS)
+    builders = POSITION_ROW_BUILDERS + ((obstacles.region_rows,) if regions else ())
+    blocks = tuple(builder(terms, parameters) for builder in builders)
     return PositionProblem(SymbolicQP("position", u, p, objective, blocks), layout,
                            position_variables(n))
 
@@ -320,7 +330,8 @@ def orientation_problem(parameters: WalkingParameters) -> OrientationProblem:
 
 @functools.lru_cache(maxsize=32)
 def compiled_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
-                         compiled: bool = True, softened: bool = False) -> CompiledQP:
+                         compiled: bool = True, softened: bool = False,
+                         regions: bool = False) -> CompiledQP:
     """The position QP's data function and solver (pure; cached per arguments).
 
     ``softened`` puts a slack on every row, penalised by ``softening_weight ×
@@ -328,8 +339,8 @@ def compiled_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SO
     code (it only runs after a failure).
     """
     weight = parameters.softening_weight * parameters.objective_scale if softened else None
-    return compile_qp(position_problem(parameters).qp, solver, compiled=compiled and not softened,
-                      soften_weight=weight)
+    return compile_qp(position_problem(parameters, regions).qp, solver,
+                      compiled=compiled and not softened, soften_weight=weight)
 
 
 @functools.lru_cache(maxsize=32)
@@ -351,9 +362,9 @@ def compiled_orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT
 
 
 def position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
-                softened: bool = False) -> ParametricQP:
+                softened: bool = False, regions: bool = False) -> ParametricQP:
     """A new (stateful) position QP over the cached compiled functions."""
-    return ParametricQP(compiled_position_qp(parameters, solver, compiled, softened))
+    return ParametricQP(compiled_position_qp(parameters, solver, compiled, softened, regions))
 
 
 def orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,

@@ -21,6 +21,7 @@ from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation
 from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, other_side, side_sign
 from visiwalk.pg.lipm import PredictionMatrices, center_of_pressure, transition_matrices
+from visiwalk.pg.obstacles import ObstacleAvoidance, closing_offset
 from visiwalk.pg.orientation import fov_bounds, hip_blend_matrices, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import DEFAULT_SOLVER, INFINITY, ParametricQP, Solution
@@ -110,11 +111,14 @@ class PatternGenerator:
         landmark: Landmark to keep in the field of view (m), or None.
         fov_half_angle: FOV half-angle φ (rad) for ``landmark``.
         compiled: Compile the QP data functions (C code generation, cached on disk).
+        obstacles: Obstacles to keep the footsteps and the CoM away from
+            (:mod:`visiwalk.pg.obstacles`); None: the position QP has no region rows.
     """
 
     def __init__(self, parameters: WalkingParameters, start: Pose2D,
                  solver: str = DEFAULT_SOLVER, first_support: str = "left",
-                 landmark=None, fov_half_angle: float | None = None, compiled: bool = True):
+                 landmark=None, fov_half_angle: float | None = None, compiled: bool = True,
+                 obstacles: ObstacleAvoidance | None = None):
         if first_support not in ("left", "right"):
             raise ValueError(f"first_support must be 'left' or 'right', got {first_support!r}")
         self.parameters = parameters
@@ -123,7 +127,9 @@ class PatternGenerator:
         n = parameters.horizon
         self.horizon = n
         # One stateful QP per generator (buffers, warm start) over shared compiled functions.
-        self.position_qp = formulation.position_qp(parameters, solver, compiled)
+        self.regions = None if obstacles is None else obstacles.start()
+        self.position_qp = formulation.position_qp(parameters, solver, compiled,
+                                                   regions=self.regions is not None)
         self.orientation_qp = formulation.orientation_qp(parameters, solver, compiled)
         self._softened: dict[tuple[str, object], ParametricQP] = {}
         self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
@@ -150,7 +156,8 @@ class PatternGenerator:
         self._half_width = np.full(n, parameters.cop_half_width)
         both = hip_bounds(None, parameters.hip_yaw_min, parameters.hip_yaw_max)
         self._hip_both = (np.full(n, both[0]), np.full(n, both[1]))
-        self._position_views = formulation.position_layout(n).views(self.position_qp.parameters)
+        self._position_views = formulation.position_layout(n, self.regions is not None).views(
+            self.position_qp.parameters)
         self._orientation_views = formulation.orientation_layout(n).views(self.orientation_qp.parameters)
 
     # ------------------------------------------------------------------ state
@@ -473,6 +480,19 @@ class PatternGenerator:
             v["slot_nominal_y"][slot] = guess[1]
             anchor = last_slots.get(step_index, previous)
 
+    def _fill_regions(self, support: _HorizonSupport, slot_yaw: np.ndarray, estimate_offset) -> None:
+        """Write the obstacle-region rows (:mod:`visiwalk.pg.obstacles`), regions from the estimate."""
+        offset = np.asarray(estimate_offset, dtype=float)[:2]
+        first_slot = support.slot_steps[0]
+        self.regions.update(first_slot, np.asarray(support.previous[:2]) + offset, self.com_xy + offset)
+        closing = self.timeline.closing_step
+        offsets = [None, None]
+        for slot, step_index in enumerate(support.slot_steps):
+            if closing is not None and closing == step_index + 1:
+                offsets[slot] = closing_offset(self.parameters, float(slot_yaw[slot]),
+                                               self.timeline.side(closing))
+        self.regions.fill(self._position_views, offset, support.layout.slot_used, offsets)
+
     def _apply(self, support: _HorizonSupport, position: np.ndarray, yaw_jerk: float,
                slot_yaw: np.ndarray) -> None:
         """Keep the footstep slots, predict the CoM, integrate the first jerks over ``T``."""
@@ -526,6 +546,8 @@ class PatternGenerator:
         trunk_prediction = self.prediction.Pps @ self.trunk + self.prediction.Ppu @ yaw_jerk
         reference_started = time.perf_counter()
         self._fill_position(support, reference.velocity(trunk_prediction), slot_yaw)
+        if self.regions is not None:
+            self._fill_regions(support, slot_yaw, estimate_offset)
         reference_time += time.perf_counter() - reference_started
         position = self._solve("position", (True,))
         self._apply(support, position[0].x, float(yaw_jerk[0]), slot_yaw)
@@ -540,8 +562,12 @@ class PatternGenerator:
         """This generator's softened variant ``stage`` of the ``label`` QP (built on first use)."""
         key = (label, stage)
         if key not in self._softened:
-            build = formulation.position_qp if label == "position" else formulation.orientation_qp
-            self._softened[key] = build(self.parameters, self.solver, self.compiled, stage)
+            if label == "position":
+                self._softened[key] = formulation.position_qp(
+                    self.parameters, self.solver, self.compiled, stage, regions=self.regions is not None)
+            else:
+                self._softened[key] = formulation.orientation_qp(self.parameters, self.solver,
+                                                                 self.compiled, stage)
         return self._softened[key]
 
     def _solve(self, label: str, stages: tuple):

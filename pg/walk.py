@@ -24,6 +24,7 @@ from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D, wrap_angle
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.noise import LocalizationNoise, NoiseModel, NoiseProcess
+from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import DEFAULT_SOLVER
 from visiwalk.pg.recorder import WalkRecorder
@@ -62,6 +63,9 @@ class SimulationSettings:
             it walks (not once the stop is requested); a
             :class:`~visiwalk.pg.noise.LocalizationNoise` is the ``tick`` model; None: none.
         max_duration: Give up (stop where the robot is) after this time, in s.
+        obstacles: Obstacles the footsteps and the CoM keep away from
+            (:class:`~visiwalk.pg.obstacles.ObstacleAvoidance`, e.g. ``for_map``);
+            None: the MPC knows no obstacle.
     """
 
     parameters: WalkingParameters = field(default_factory=WalkingParameters)
@@ -73,6 +77,7 @@ class SimulationSettings:
     approach_radius: float = 0.5
     noise: NoiseModel | LocalizationNoise | None = None
     max_duration: float = 120.0
+    obstacles: ObstacleAvoidance | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed) and self.speed > 0.0):
@@ -167,7 +172,7 @@ class _FieldWalk:
         self.generator = PatternGenerator(self.parameters, start, settings.solver,
                                           _first_support(lateral, heading_error),
                                           landmark=self.landmarks[0], fov_half_angle=self.half_angles[0],
-                                          compiled=settings.compiled)
+                                          compiled=settings.compiled, obstacles=settings.obstacles)
         self.recorder = WalkRecorder(self.generator)
         self.active = 0
         self.outside = 0
