@@ -57,6 +57,7 @@ def random_scene(
     min_distance: float = 3.0,
     margin: float = 0.15,
     reach: tuple[float, float] = (5.0, 9.0),
+    across: int = 0,
 ) -> Scene | None:
     """Draw one scene, or None if no valid start/goal was found in 200 draws.
 
@@ -68,6 +69,10 @@ def random_scene(
         min_distance: Smallest start-goal distance, m.
         margin: Extra clearance of start and goal beyond the robot radius, m.
         reach: Range of ``range_max - range_min`` of the landmarks, m.
+        across: Extra obstacles drawn last, centred within 1 m of the
+            start-goal segment (kept ``radius + margin`` away from start and
+            goal), so that the walk must pass near them. Scenes with
+            ``across=0`` do not depend on this option's draws.
     """
     rng = np.random.default_rng(seed)
     width, height = rng.uniform(*size, size=2)
@@ -136,6 +141,25 @@ def random_scene(
         "obstacles": obstacle_specs,
     }
     yaws = rng.uniform(-math.pi, math.pi, size=2)
+    placed = 0
+    for _ in range(50 * across):
+        if placed == across:
+            break
+        along = rng.uniform(0.2, 0.8)
+        center = start + along * (goal - start) + rng.uniform(-1.0, 1.0, size=2)
+        spec = {
+            "type": "rectangle",
+            "rect": [float(center[0]), float(center[1]), float(rng.uniform(0.15, 0.6)),
+                     float(rng.uniform(0.1, 0.4))],
+            "yaw_deg": float(rng.uniform(-180.0, 180.0)),
+        }
+        shape = rectangle_polygon(spec)
+        if (shape.distance(Point(start)) < clearance or shape.distance(Point(goal)) < clearance
+                or any(shape.distance(Point(s["position"])) < 0.3 for s in landmark_specs)
+                or not box(*bounds).contains(shape)):
+            continue
+        obstacle_specs.append(spec)
+        placed += 1
     return Scene(
         seed=seed,
         document=document,
