@@ -70,8 +70,9 @@ def summarise(rows: list[dict], skipped: int) -> None:
     clearance = min((row["clearance"] for row in rows), default=math.inf)
     negative = sum(row["clearance"] < 0.0 for row in rows)
     softened = [row["softened_position"] for row in rows]
+    reached = sum(row["reached"] for row in rows)
     print(f"walks {len(rows)} (skipped, no plan: {skipped}); walks with a sole on an obstacle {walks_hit}"
-          f" ({hits} soles); walks with CoM clearance < 0: {negative}; reached {sum(r['reached'] for r in rows)}")
+          f" ({hits} soles); walks with CoM clearance < 0: {negative}; reached {reached}")
     if rows:
         print(f"softened position solves per walk: median {np.median(softened):.0f}, max {max(softened)};"
               f" median iteration {np.median([r['iteration_median_s'] for r in rows]) * 1e6:.0f} us;"

@@ -330,17 +330,22 @@ def orientation_problem(parameters: WalkingParameters) -> OrientationProblem:
 
 @functools.lru_cache(maxsize=32)
 def compiled_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
-                         compiled: bool = True, softened: bool = False,
+                         compiled: bool = True, softened: bool | str = False,
                          regions: bool = False) -> CompiledQP:
     """The position QP's data function and solver (pure; cached per arguments).
 
-    ``softened`` puts a slack on every row, penalised by ``softening_weight ×
-    objective_scale``; the softened variant is never compiled to machine
-    code (it only runs after a failure).
+    ``softened`` puts a slack on every row (``"regions"``: on the obstacle-region
+    rows only), penalised by ``softening_weight × objective_scale``; the
+    softened variant is never compiled to machine code (it only runs after a
+    failure).
     """
+    problem = position_problem(parameters, regions)
+    # softened="regions": a slack on the obstacle-region rows only (the rows a
+    # noisy estimate can make infeasible; the CoP and reachability rows stay hard)
+    soft_rows = tuple(problem.qp.row_range("regions")) if softened == "regions" else None
     weight = parameters.softening_weight * parameters.objective_scale if softened else None
-    return compile_qp(position_problem(parameters, regions).qp, solver,
-                      compiled=compiled and not softened, soften_weight=weight)
+    return compile_qp(problem.qp, solver, compiled=compiled and not softened, soften_weight=weight,
+                      soft_rows=soft_rows)
 
 
 @functools.lru_cache(maxsize=32)
@@ -362,7 +367,7 @@ def compiled_orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT
 
 
 def position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
-                softened: bool = False, regions: bool = False) -> ParametricQP:
+                softened: bool | str = False, regions: bool = False) -> ParametricQP:
     """A new (stateful) position QP over the cached compiled functions."""
     return ParametricQP(compiled_position_qp(parameters, solver, compiled, softened, regions))
 

@@ -549,7 +549,7 @@ class PatternGenerator:
         if self.regions is not None:
             self._fill_regions(support, slot_yaw, estimate_offset)
         reference_time += time.perf_counter() - reference_started
-        position = self._solve("position", (True,))
+        position = self._solve("position", ("regions", True) if self.regions is not None else (True,))
         self._apply(support, position[0].x, float(yaw_jerk[0]), slot_yaw)
         record = IterationRecord(self.iteration, self.time, reference.mode,
                                  _record(*orientation), _record(*position),
