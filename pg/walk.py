@@ -113,7 +113,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         velocity: ``(v_x, v_y, ω)`` in m/s, m/s, rad/s, in the trunk frame.
         duration: Walking time in s before the stop request.
         start: Initial pose (CoM between the feet), default the origin facing x.
-        settings: Parameters, solver and compilation (the field-walk settings are unused).
+        settings: Parameters, solver, compilation and obstacles (the field-walk settings are unused).
         stop: After ``duration``, close the stance and stand in double support.
         progress: Called with the fraction done after each iteration.
 
@@ -131,7 +131,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         raise InputError(f"duration must be > 0 s, got {duration}")
     vx, vy, wz = (float(v) for v in velocity)
     generator = PatternGenerator(parameters, start, settings.solver, _first_support(vy, wz),
-                                 compiled=settings.compiled)
+                                 compiled=settings.compiled, obstacles=settings.obstacles)
     reference = ConstantReference(vx, vy, wz, parameters)
     recorder = WalkRecorder(generator)
     samples = round(duration / parameters.sampling_period)
