@@ -128,8 +128,8 @@ class PatternGenerator:
         self.horizon = n
         # One stateful QP per generator (buffers, warm start) over shared compiled functions.
         self.regions = None if obstacles is None else obstacles.start()
-        self.position_qp = formulation.position_qp(parameters, solver, compiled,
-                                                   regions=self.regions is not None)
+        regions = {} if self.regions is None else {"regions": True}  # no keyword without regions
+        self.position_qp = formulation.position_qp(parameters, solver, compiled, **regions)
         self.orientation_qp = formulation.orientation_qp(parameters, solver, compiled)
         self._softened: dict[tuple[str, object], ParametricQP] = {}
         self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
@@ -562,12 +562,12 @@ class PatternGenerator:
         """This generator's softened variant ``stage`` of the ``label`` QP (built on first use)."""
         key = (label, stage)
         if key not in self._softened:
-            if label == "position":
+            if label == "position" and self.regions is not None:
                 self._softened[key] = formulation.position_qp(
-                    self.parameters, self.solver, self.compiled, stage, regions=self.regions is not None)
+                    self.parameters, self.solver, self.compiled, stage, regions=True)
             else:
-                self._softened[key] = formulation.orientation_qp(self.parameters, self.solver,
-                                                                 self.compiled, stage)
+                build = formulation.position_qp if label == "position" else formulation.orientation_qp
+                self._softened[key] = build(self.parameters, self.solver, self.compiled, stage)
         return self._softened[key]
 
     def _solve(self, label: str, stages: tuple):
