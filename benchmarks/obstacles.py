@@ -30,10 +30,10 @@ sys.path.insert(0, str(ROOT / "tests"))
 from random_maps import random_scene  # noqa: E402
 from walk_checks import check_walk  # noqa: E402
 
-from visiwalk.cli.pipeline import WalkSettings, run_walk  # noqa: E402
 from visiwalk.errors import PlanningError  # noqa: E402
 from visiwalk.maps import Map, Pose2D, load_map  # noqa: E402
 from visiwalk.maps.io import parse_document  # noqa: E402
+from visiwalk.pipeline import WalkSettings, walk  # noqa: E402
 
 #: Obstacles placed near the start-goal segment of every random scene.
 ACROSS = 3
@@ -43,7 +43,7 @@ NOISE_XY, NOISE_YAW = 0.2, math.radians(10.0)
 
 
 def walk_document(outcome) -> dict:
-    """The parts of a walk JSON the checks read, from a :class:`WalkOutcome`."""
+    """The parts of a walk JSON the checks read, from a :class:`visiwalk.pipeline.Walk`."""
     steps = [{"index": step.index, "x": step.pose.x, "y": step.pose.y, "yaw": step.pose.yaw}
              for step in outcome.result.footsteps]
     return {"footsteps": steps, "com": np.asarray(outcome.result.com).tolist()}
@@ -51,7 +51,7 @@ def walk_document(outcome) -> dict:
 
 def run_one(world: Map, document: dict, start: Pose2D, goal: Pose2D, settings: WalkSettings) -> dict:
     started = time.perf_counter()
-    outcome = run_walk(world, start, goal, settings)
+    outcome = walk(world, start, goal, settings)
     report = check_walk(walk_document(outcome), document)
     records = outcome.result.iterations
     return {

@@ -7,8 +7,9 @@ import math
 from pathlib import Path
 
 from visiwalk.cli import exit_codes
-from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
+from visiwalk.cli.output import check_output_path
 from visiwalk.errors import InputError
+from visiwalk.output import figure_bytes, json_bytes, write_files
 
 EXAMPLES = """examples:
   visiwalk walk maps/examples/garcia2013.yaml --query paper -o walk.json
@@ -35,9 +36,9 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("walk", metavar="WALK.json", help="walk file written by visiwalk walk or pg")
-    parser.add_argument("--robot", default="biped", metavar="NAME|FILE",
-                        help="biped (built-in, default), talos, a profile YAML, or a URDF with a YAML "
-                             "beside it")
+    parser.add_argument("--robot", default=None, metavar="NAME|FILE",
+                        help="biped (built-in), talos, a profile YAML, or a URDF with a YAML beside it "
+                             "(default: the profile of the walk's map, else the biped)")
     parser.add_argument("--map", metavar="FILE", help="the walk's map (default: the map the walk names)")
     parser.add_argument("--sample-period", type=float, default=None, metavar="S",
                         help="check samples about S seconds apart (default: every CoM row)")
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
                                  "(the walk names none; use --map)")
             figure = camera_figure(report, document, title=name)
             files.append((args.plot_camera, figure_bytes(figure, args.plot_camera)))
-    write_all_atomic(files)
+    write_files(files)
     line = describe(report)
     print(line)
     print(f"wrote {', '.join(path for path, _ in files)}")

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import argparse
 
-from visiwalk.cli.common import add_planning_arguments, check_planning_arguments, resolve_poses
-from visiwalk.cli.output import check_output_path, figure_bytes, json_bytes, write_all_atomic
-from visiwalk.maps import load_map
+from visiwalk.cli.common import (
+    add_planning_arguments,
+    check_planning_arguments,
+    load_map_argument,
+    resolve_poses,
+)
+from visiwalk.cli.output import check_output_path
+from visiwalk.output import figure_bytes, json_bytes, write_files
 from visiwalk.planner.global_planner import build_map_roadmap, plan
 
 EXAMPLES = """examples:
-  visiwalk plan maps/examples/garcia2013.yaml --query paper -o plan.json --plot plan.png
+  visiwalk plan --example garcia2013 --query paper -o plan.json --plot plan.png
   visiwalk plan maps/examples/office.yaml --start 1.5 4 0 --goal 11 4 0 -o office.json
   visiwalk plan maps/examples/office.yaml --query diagonal --seed 3 --roadmap-size 3000 \\
       -o diagonal.json --plot diagonal.svg --plot-roadmap
@@ -45,20 +50,15 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, write the JSON (and the figure); exit code 0, or raise."""
-    from visiwalk.cli.plan_json import plan_to_json
-
     check_output_path(args.output, (".json",), "the plan file")
     if args.plot:
         check_output_path(args.plot, (".png", ".svg", ".pdf"), "the figure")
     check_planning_arguments(args)
-    world = load_map(args.map).build_geometry()
+    world = load_map_argument(args)
     start, goal = resolve_poses(args, world)
     result = plan(world, start, goal, seed=args.seed, roadmap_size=args.roadmap_size,
                   strict_headings=args.strict_headings, landmark_switch=args.switch)
-    parameters = {"seed": args.seed, "roadmap_size": args.roadmap_size, "switch": args.switch,
-                  "strict_headings": bool(args.strict_headings)}
-    document = plan_to_json(result, world, parameters)
-    files = [(args.output, json_bytes(document))]
+    files = [(args.output, json_bytes(result.to_json()))]
     if args.plot:
         from visiwalk.cli.plan_plot import plan_figure
 
@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         if args.plot_roadmap:
             roadmap = result.roadmap or build_map_roadmap(world, args.roadmap_size, seed=args.seed)
         files.append((args.plot, figure_bytes(plan_figure(world, result, roadmap=roadmap), args.plot)))
-    write_all_atomic(files)
+    write_files(files)
     print(
         f"{world.name}: {len(result.subsegments)} sub-segments "
         f"({', '.join(segment.word for segment in result.subsegments[:5])}"

@@ -16,6 +16,7 @@ Document structure (``schema_version: 1``)::
       - {type: rectangle, rect: [cx, cy, half_x, half_y], yaw_deg: 30}
       - {type: circle, center: [x, y], radius: r}
       - {type: mesh, file: table.stl, height: 0.5, scale: 1, offset: [x, y], yaw: 0}
+      - {type: occupancy_grid, file: grids/office.yaml, unknown: obstacle, tolerance: 0.01}
     queries: [{name: main, start: [x, y, yaw], goal: [x, y, yaw]}]
 """
 
@@ -24,7 +25,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import fields
 from functools import cache
 from importlib import resources
@@ -40,11 +40,17 @@ from visiwalk.errors import MapError
 from visiwalk.maps import geometry
 from visiwalk.maps.model import Landmark, Map, Obstacle, Query, RobotSpec, SensorSpec
 from visiwalk.maps.types import Pose2D
+from visiwalk.output import write_file
 
 SCHEMA_VERSION = 1
 
 #: Grid (m) that mesh cross-section vertices are snapped to before polygonising.
 MESH_SNAP = 1e-6
+
+#: Largest magnitude of a number in a map file (coordinates, extents, sizes;
+#: m, or degrees, or a scale): beyond it the geometry overflows or loses every
+#: centimetre of precision, so such a number is a mistake, not a map.
+MAX_MAGNITUDE = 1e5
 
 
 @cache
@@ -56,6 +62,19 @@ def map_schema() -> dict:
 
 #: File suffixes :func:`load_map` reads (lower case).
 MAP_SUFFIXES = (".yaml", ".yml", ".json")
+
+
+def as_map(map_or_path: Map | str | os.PathLike) -> Map:
+    """A :class:`Map` as given, or the map file at a path, read and built.
+
+    Every library function that takes a map accepts either.
+
+    Raises:
+        MapError: As :func:`load_map`.
+    """
+    if isinstance(map_or_path, Map):
+        return map_or_path
+    return load_map(map_or_path).build_geometry()
 
 
 def load_map(path: str | os.PathLike) -> Map:
@@ -143,12 +162,21 @@ def _json_path(parts) -> str:
 
 
 def _reject_non_finite(node, path: str, source: str) -> None:
-    """Every number of the document is finite, but a landmark's ``range_max`` (``.inf``: unlimited)."""
+    """Every number is finite and at most :data:`MAX_MAGNITUDE` in magnitude.
+
+    A landmark's ``range_max`` is the exception: any value above its
+    ``range_min``, ``.inf`` meaning unlimited.
+    """
+    if isinstance(node, bool):
+        return
+    range_max = path.startswith("$.landmarks[") and path.endswith("].range_max")
     if isinstance(node, float) and not math.isfinite(node):
         if math.isnan(node):
             raise MapError(source, path, "NaN is not a number this file may hold")
-        if not (path.startswith("$.landmarks[") and path.endswith("].range_max") and node > 0):
+        if not (range_max and node > 0):
             raise MapError(source, path, f"must be a finite number, got {node}")
+    elif isinstance(node, int | float) and abs(node) > MAX_MAGNITUDE and not range_max:
+        raise MapError(source, path, f"{node:g} is beyond the largest supported magnitude {MAX_MAGNITUDE:g}")
     if isinstance(node, dict):
         for key, value in node.items():
             _reject_non_finite(value, f"{path}.{key}", source)
@@ -175,6 +203,8 @@ def map_from_document(document: dict, source: str = "<memory>", base_dir=None) -
     bounds = tuple(float(value) for value in document["bounds"])
     if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
         raise MapError(source, "$.bounds", "need xmin < xmax and ymin < ymax")
+    if max(bounds[2] - bounds[0], bounds[3] - bounds[1]) > MAX_MAGNITUDE:
+        raise MapError(source, "$.bounds", f"the map extent must be at most {MAX_MAGNITUDE:g} m")
     robot = _robot(document.get("robot", {}), source)
     sensor = _sensor(document.get("sensor", {}), source)
     bounds_polygon = geometry.bounds_box(bounds)
@@ -214,10 +244,22 @@ def _require_unique(names, path: str, what: str, source: str) -> None:
 
 
 def _robot(spec: dict, source: str) -> RobotSpec:
+    values = {}
     for key, value in spec.items():
-        if not value > 0:
+        if key == "profile":
+            if not isinstance(value, str) or not value:
+                raise MapError(source, "$.robot.profile", f"must be a profile name or file, got {value!r}")
+            values[key] = value
+        elif key in ("hip_yaw_min", "hip_yaw_max"):
+            if not (-math.pi < value < math.pi) or (value >= 0) == (key == "hip_yaw_min"):
+                allowed = "(-pi, 0)" if key == "hip_yaw_min" else "(0, pi)"
+                raise MapError(source, f"$.robot.{key}", f"must lie in {allowed} rad, got {value}")
+            values[key] = float(value)
+        elif not value > 0:
             raise MapError(source, f"$.robot.{key}", f"must be a positive finite number, got {value}")
-    return RobotSpec(**{key: float(value) for key, value in spec.items()})
+        else:
+            values[key] = float(value)
+    return RobotSpec(**values, explicit=tuple(sorted(values)))
 
 
 def _sensor(spec: dict, source: str) -> SensorSpec:
@@ -231,7 +273,14 @@ def _sensor(spec: dict, source: str) -> SensorSpec:
         allowed = "(0, pi) rad"
     if not 0.0 < value < math.pi:
         raise MapError(source, f"$.sensor.{key}", f"FOV half-angle must be in {allowed}, got {spec[key]}")
-    return SensorSpec(fov_half_angle=value)
+    vertical = None
+    for key, scale in (("fov_vertical_half_angle_deg", math.pi / 180.0), ("fov_vertical_half_angle", 1.0)):
+        if key in spec:
+            vertical = float(spec[key]) * scale
+            if not 0.0 < vertical < math.pi / 2:
+                raise MapError(source, f"$.sensor.{key}", f"vertical half-FOV must be in (0, 90) degrees, "
+                               f"got {spec[key]}")
+    return SensorSpec(fov_half_angle=value, fov_vertical_half_angle=vertical)
 
 
 def _obstacle(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon) -> Obstacle:
@@ -244,6 +293,8 @@ def _obstacle(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon
         if not spec["radius"] > 0:
             raise MapError(source, f"{path}.radius", f"must be positive, got {spec['radius']}")
         polygon = geometry.outer_disk(spec["center"], float(spec["radius"]))
+    elif kind == "occupancy_grid":
+        polygon = _occupancy_grid(spec, path, source, base_dir, bounds_polygon)
     else:
         polygon = _mesh(spec, path, source, base_dir)
     if not bounds_polygon.covers(polygon):
@@ -300,6 +351,24 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
         raise MapError(source, f"{path}.file", str(error)) from None
 
 
+def _occupancy_grid(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon):
+    """Obstacles of a map_server grid (``visiwalk.maps.grid``), clipped to the map bounds."""
+    from visiwalk.maps.grid import grid_obstacles, load_occupancy_grid
+
+    grid_path = base_dir / spec["file"]
+    if not grid_path.is_file():
+        raise MapError(source, f"{path}.file", f"occupancy grid YAML not found: {grid_path}")
+    grid = load_occupancy_grid(grid_path)
+    tolerance = spec.get("tolerance")
+    if tolerance is not None and not tolerance >= 0:
+        raise MapError(source, f"{path}.tolerance", f"must be >= 0 m, got {tolerance}")
+    polygons = grid_obstacles(grid, unknown_is_obstacle=spec.get("unknown", "obstacle") == "obstacle",
+                              tolerance=tolerance)
+    if polygons.is_empty:
+        raise MapError(source, f"{path}.file", "the grid has no obstacle cell")
+    return shapely.intersection(polygons, bounds_polygon)
+
+
 def _landmark(spec: dict, path: str, source: str, obstacle_union) -> Landmark:
     position = tuple(float(value) for value in spec["position"])
     range_min = float(spec.get("range_min", 0.0))
@@ -310,7 +379,10 @@ def _landmark(spec: dict, path: str, source: str, obstacle_union) -> Landmark:
         raise MapError(source, f"{path}.range_max", f"must exceed range_min ({range_min}), got {range_max}")
     if obstacle_union is not None and obstacle_union.distance(shapely.Point(position)) < 1e-9:
         raise MapError(source, f"{path}.position", f"landmark {spec['name']!r} is inside an obstacle")
-    return Landmark(spec["name"], position, range_min, range_max)
+    height = spec.get("height")
+    if height is not None and not float(height) >= 0:
+        raise MapError(source, f"{path}.height", f"must be >= 0 m, got {height}")
+    return Landmark(spec["name"], position, range_min, range_max, None if height is None else float(height))
 
 
 def _query(spec: dict, path: str, source: str, bounds_polygon) -> Query:
@@ -337,14 +409,16 @@ def map_to_document(world: Map, target_dir=None) -> dict:
     robot = {
         item.name: getattr(world.robot, item.name)
         for item in fields(RobotSpec)
-        if getattr(world.robot, item.name) != getattr(robot_defaults, item.name)
+        if item.name != "explicit" and getattr(world.robot, item.name) != getattr(robot_defaults, item.name)
     }
     document = {
         "schema_version": SCHEMA_VERSION,
         "name": world.name,
         "bounds": list(world.bounds),
         "robot": robot,
-        "sensor": {"fov_half_angle": world.sensor.fov_half_angle},
+        "sensor": {"fov_half_angle": world.sensor.fov_half_angle,
+                   **({} if world.sensor.fov_vertical_half_angle is None
+                      else {"fov_vertical_half_angle": world.sensor.fov_vertical_half_angle})},
         "landmarks": [_landmark_document(landmark) for landmark in world.landmarks],
         "obstacles": [_obstacle_document(obstacle, world, target_dir) for obstacle in world.obstacles],
         "queries": [
@@ -360,6 +434,8 @@ def _landmark_document(landmark: Landmark) -> dict:
     entry = {"name": landmark.name, "position": list(landmark.position), "range_min": landmark.range_min}
     if math.isfinite(landmark.range_max):
         entry["range_max"] = landmark.range_max
+    if landmark.height is not None:
+        entry["height"] = landmark.height
     return entry
 
 
@@ -383,7 +459,7 @@ def _obstacle_document(obstacle: Obstacle, world: Map, target_dir) -> dict:
             "points": [list(point) for point in polygon.exterior.coords[:-1]],
             "holes": [[list(point) for point in ring.coords[:-1]] for ring in polygon.interiors],
         }
-    if spec["type"] == "mesh" and target_dir is not None:
+    if spec["type"] in ("mesh", "occupancy_grid") and target_dir is not None:
         source_dir = Path(world.source).parent if world.source != "<memory>" else Path(".")
         absolute = (source_dir / spec["file"]).resolve()
         spec["file"] = os.path.relpath(absolute, Path(target_dir).resolve())
@@ -391,54 +467,15 @@ def _obstacle_document(obstacle: Obstacle, world: Map, target_dir) -> dict:
 
 
 def save_map(world: Map, path: str | os.PathLike) -> None:
-    """Write a map as YAML (``.yaml``/``.yml``) or JSON (``.json``), atomically."""
+    """Write a map as YAML (``.yaml``/``.yml``) or JSON (``.json``), atomically.
+
+    Raises:
+        InputError: The folder is missing or the file cannot be written.
+    """
     path = Path(path)
     document = map_to_document(world, target_dir=path.parent)
     if path.suffix.lower() == ".json":
         text = json.dumps(document, indent=1, allow_nan=False) + "\n"
     else:
         text = yaml.safe_dump(document, sort_keys=False, default_flow_style=None)
-    write_atomic(path, text.encode("utf-8"))
-
-
-def write_temporary(path: str | os.PathLike, data: bytes) -> str:
-    """Write ``data`` to a new temporary file beside ``path``, with the usual file mode.
-
-    Returns:
-        The temporary's name; the caller renames it onto ``path`` (or removes it).
-
-    Raises:
-        OSError: The folder does not exist or is not writable (nothing is left behind).
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.chmod(temporary, 0o666 & ~_umask())
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return temporary
-
-
-def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and an atomic rename.
-
-    Raises:
-        OSError: The folder does not exist or is not writable (nothing is left behind).
-    """
-    temporary = write_temporary(path, data)
-    try:
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    """The process umask (mkstemp creates files 0600; outputs get the usual mode)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    write_file(path, text.encode("utf-8"))

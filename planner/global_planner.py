@@ -95,14 +95,18 @@ which bend around that band, on pieces short enough to fit in ``F_l``.
 
 from __future__ import annotations
 
+import logging
 import math
+import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
 
-from visiwalk.errors import NoPathError
+from visiwalk.errors import InputError, NoPathError
+from visiwalk.maps.io import as_map
+from visiwalk.maps.model import Map
 from visiwalk.maps.types import FOV, Footstep, Pose2D, bearing, wrap_angle, wrap_angles
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.footprints import (
@@ -113,8 +117,12 @@ from visiwalk.planner.footprints import (
 )
 from visiwalk.planner.synthesis import OptimalPath, optimal_path
 
+logger = logging.getLogger(__name__)
+
 #: Default number of roadmap milestones.
 DEFAULT_ROADMAP_SIZE = 2000
+#: Largest roadmap the pipeline and the command line accept.
+ROADMAP_SIZE_MAX = 200_000
 
 #: Deepest recursion level before giving up (pieces shrink by 2 per level).
 MAX_DEPTH = 30
@@ -224,6 +232,9 @@ class GlobalPlan:
         stats: Timing and effort.
         roadmap: The roadmap used (None if the direct path was accepted).
         roadmap_path: The labelled roadmap polyline (None if unused).
+        map: The map it was planned on (recorded in the JSON document).
+        parameters: The planner options: ``seed``, ``roadmap_size``,
+            ``switch`` and ``strict_headings``.
     """
 
     start: Pose2D
@@ -236,11 +247,43 @@ class GlobalPlan:
     stats: PlanStats
     roadmap: roadmaps.Roadmap | None = None
     roadmap_path: roadmaps.LabelledPath | None = None
+    map: Map | None = field(default=None, repr=False)
+    parameters: dict = field(default_factory=dict)
 
     @property
     def subgoals(self) -> tuple[Pose2D, ...]:
         """The poses q_s of every sub-segment but the last (the intermediate goals)."""
         return tuple(segment.goal for segment in self.subsegments[:-1])
+
+    def to_json(self) -> dict:
+        """The JSON document ``visiwalk plan`` writes (:func:`visiwalk.results.plan_document`)."""
+        from visiwalk.results import plan_document
+
+        return plan_document(self)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write :meth:`to_json` to a ``.json`` file atomically (:mod:`visiwalk.output`)."""
+        from visiwalk.output import json_bytes, write_file
+
+        write_file(path, json_bytes(self.to_json()))
+
+    def plot(self, path: str | os.PathLike, *, roadmap: bool = False) -> None:
+        """Write the top-view figure of ``visiwalk plan --plot`` (``.png``, ``.svg`` or ``.pdf``).
+
+        Args:
+            path: The figure file; the format follows the suffix.
+            roadmap: Draw the roadmap too (built with the plan's seed and size if
+                the plan did not need one).
+        """
+        from visiwalk.cli.plan_plot import plan_figure
+        from visiwalk.output import figure_bytes, write_file
+
+        drawn = None
+        if roadmap:
+            drawn = self.roadmap or build_map_roadmap(self.map, self.parameters.get("roadmap_size",
+                                                                                    DEFAULT_ROADMAP_SIZE),
+                                                      seed=self.parameters.get("seed", 0))
+        write_file(path, figure_bytes(plan_figure(self.map, self, roadmap=drawn), path))
 
 
 def plan(
@@ -258,7 +301,7 @@ def plan(
     """Plan a visibility-constrained path and its footprints.
 
     Args:
-        world: The :class:`visiwalk.maps.Map`.
+        world: The :class:`visiwalk.maps.Map`, or the path of a map file.
         start: Start pose (world frame).
         goal: Goal pose (world frame).
         seed: Roadmap seed (same seed, same plan).
@@ -278,11 +321,15 @@ def plan(
         The plan.
 
     Raises:
-        NoPathError: ``"start invalid"``, ``"goal invalid"``, ``"no roadmap
-            connection"``, ``"recursion limit"`` or ``"footstep collision"``,
-            with the numbers in ``detail``.
+        InputError: The robot disk does not fit at the start or the goal
+            (outside the map bounds, on an obstacle, across the border).
+        NoPathError: ``"start invalid"``, ``"goal invalid"`` (in no
+            landmark's free space, or, with ``strict_headings``, no landmark
+            in view), ``"no roadmap connection"``, ``"recursion limit"`` or
+            ``"footstep collision"``, with the numbers in ``detail``.
     """
     started = time.perf_counter()
+    world = as_map(world)
     start = _as_pose(start)
     goal = _as_pose(goal)
     if landmark_switch not in ("rotate", "fov"):
@@ -329,6 +376,13 @@ def plan(
         goal_heading_sees_landmark=solver.sees(last_landmark, goal),
         blind_switches=blind_switches,
     )
+    logger.info(
+        "plan: %d sub-segments (%s), %.3f m, %d footsteps, roadmap %d milestones in %.2f s, depth %d, "
+        "%d optimal paths, %.2f s",
+        len(subsegments), ", ".join(segment.word for segment in subsegments),
+        sum(segment.length for segment in subsegments), len(footprints), stats.roadmap_size,
+        stats.roadmap_time, stats.recursion_depth, stats.optimal_paths, stats.planning_time,
+    )
     return GlobalPlan(
         start=start,
         goal=goal,
@@ -340,6 +394,9 @@ def plan(
         stats=stats,
         roadmap=built,
         roadmap_path=solver.roadmap_path,
+        map=world,
+        parameters={"seed": int(seed), "roadmap_size": int(roadmap_size), "switch": landmark_switch,
+                    "strict_headings": bool(strict_headings)},
     )
 
 
@@ -469,7 +526,10 @@ class _Recursion:
     def allowed_at_endpoint(self, pose: Pose2D, role: str, strict: bool) -> list[int]:
         free = self.free_landmarks(pose.xy)
         if not free:
-            raise NoPathError(f"{role} invalid", self._explain_not_free(pose, role))
+            problem = self._pose_problem(pose, role)
+            if problem is not None:
+                raise InputError(f"bad {role} pose: {problem}")
+            raise NoPathError(f"{role} invalid", self._explain_not_free(pose))
         if not strict:
             return free
         seen = [index for index in free if self.sees(index, pose)]
@@ -485,11 +545,12 @@ class _Recursion:
             )
         return seen
 
-    def _explain_not_free(self, pose: Pose2D, role: str) -> str:
+    def _pose_problem(self, pose: Pose2D, role: str) -> str | None:
+        """Why the robot disk cannot stand at ``pose`` (outside the bounds, on an obstacle), or None."""
         world = self.world
         xmin, ymin, xmax, ymax = world.bounds
         if not (xmin <= pose.x <= xmax and ymin <= pose.y <= ymax):
-            return f"{role} ({pose.x:.3f}, {pose.y:.3f}) is outside the map bounds {world.bounds}"
+            return f"{role} ({pose.x:.6g}, {pose.y:.6g}) is outside the map bounds {world.bounds}"
         clearance = float(world.clearance(pose.xy))
         if clearance < world.robot.radius:
             return (
@@ -502,6 +563,11 @@ class _Recursion:
                 f"{role} ({pose.x:.3f}, {pose.y:.3f}) is {edge:.3f} m from the map border,"
                 f" closer than the robot radius {world.robot.radius} m"
             )
+        return None
+
+    def _explain_not_free(self, pose: Pose2D) -> str:
+        """Why a pose where the robot fits is in no landmark's free space."""
+        world = self.world
         reasons = []
         for index, landmark in enumerate(world.landmarks):
             distance = _distance(pose.xy, landmark.position)

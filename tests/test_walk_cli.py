@@ -12,9 +12,9 @@ import shapely
 from conftest import EXAMPLES
 
 from visiwalk.cli.main import main
-from visiwalk.cli.paper_command import TABLE_METRICS
-from visiwalk.cli.walk_json import walk_schema
+from visiwalk.experiments import TABLE_METRICS
 from visiwalk.maps import load_map
+from visiwalk.results import walk_schema
 
 WALK_METRICS = {key for key, _, _ in TABLE_METRICS} | {"final_com_error_m", "reached"}
 
@@ -105,7 +105,8 @@ def write_map(tmp_path, **changes):
 @pytest.mark.parametrize(
     ("arguments", "expected_code", "message"),
     [
-        (["--start", "5", "3", "0", "--goal", "8", "1", "0"], 3, "start invalid"),
+        (["--start", "5", "3", "0", "--goal", "8", "1", "0"], 2, "bad start pose"),
+        (["--start", "2", "3", "0", "--goal", "12", "3", "0"], 2, "outside the map bounds"),
         (["--start", "2", "3", "0", "--goal", "7", "3", "3.1"], 3, "goal invalid"),
         (["--start", "2", "3", "0"], 2, "--goal"),
         (["--query", "nope"], 2, "no query named"),
