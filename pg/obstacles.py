@@ -109,12 +109,15 @@ class ObstacleAvoidance:
 
         Args:
             world: The map.
-            parameters: Walking parameters (their sole size).
+            parameters: Walking parameters (their sole size; the map's sole if larger).
             margin: Localisation margin, m (see the module docstring).
             radius: Robot radius for the CoM, m (default the map's ``robot.radius``).
             reach: Half-size of the box around each seed, m.
         """
-        half_diagonal = math.hypot(parameters.foot_length, parameters.foot_width) / 2.0
+        # the larger of the generator's and the map's soles (they agree once the
+        # walk takes its robot from the map)
+        half_diagonal = max(math.hypot(parameters.foot_length, parameters.foot_width),
+                            math.hypot(world.robot.foot_length, world.robot.foot_width)) / 2.0
         radius = world.robot.radius if radius is None else float(radius)
         feet = RegionBuilder.for_map(world, half_diagonal, margin=margin, rows=FOOT_ROWS, reach=reach)
         com = RegionBuilder.for_map(world, radius, margin=margin + COM_SAMPLE_MARGIN, rows=COM_ROWS,
