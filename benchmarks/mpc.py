@@ -9,7 +9,12 @@ the daqp Python package directly (the "bare" solve), after the loop so that
 it does not disturb the timed iterations. Accuracy: the largest footstep
 deviation from the daqp walk.
 
-Usage: python benchmarks/mpc.py [--iterations N] [--solvers daqp qpoases ...] [--no-compile]
+With ``--obstacles`` the generator keeps its footsteps and CoM in convex
+free regions (``pg/obstacles.py``) of a scene with two walls along the
+straight walk (y = ±0.75 m) and a post beside the curved one: the position QP
+then has the region rows (and the bare daqp solve solves that larger QP).
+
+Usage: python benchmarks/mpc.py [--iterations N] [--solvers daqp qpoases ...] [--no-compile] [--obstacles]
 Last line: ``mpc_iteration_median_us <value>`` for the default solver (straight walk).
 """
 
@@ -80,17 +85,32 @@ def paper_field():
     return _FIELD
 
 
-def run(solver: str, reference_name: str, iterations: int, compiled: bool):
+def benchmark_obstacles(parameters: WalkingParameters):
+    """Walls along the straight walk and a post beside the curved one, as region builders."""
+    from shapely.geometry import Point, box
+
+    from visiwalk.maps.regions import RegionBuilder
+    from visiwalk.pg.obstacles import COM_ROWS, FOOT_ROWS, ObstacleAvoidance
+
+    shapes = [box(-2.0, 0.75, 12.0, 1.0), box(-2.0, -1.0, 12.0, -0.75), Point(2.0, -0.5).buffer(0.2)]
+    bounds = (-6.0, -6.0, 14.0, 6.0)
+    half_diagonal = math.hypot(parameters.foot_length, parameters.foot_width) / 2.0
+    return ObstacleAvoidance(RegionBuilder(shapes, bounds, half_diagonal, rows=FOOT_ROWS),
+                             RegionBuilder(shapes, bounds, 0.3, rows=COM_ROWS))
+
+
+def run(solver: str, reference_name: str, iterations: int, compiled: bool, obstacles: bool = False):
     parameters = WalkingParameters()
+    extra = {"obstacles": benchmark_obstacles(parameters)} if obstacles else {}
     if reference_name == "field":
         field = paper_field()
         lookup = FieldLookup(field)
         generator = PatternGenerator(parameters, Pose2D(0.5, 2.5, -1.7), solver, "right",
                                      landmark=field.landmark,
-                                     fov_half_angle=field.fov.half_angle, compiled=compiled)
+                                     fov_half_angle=field.fov.half_angle, compiled=compiled, **extra)
     else:
         generator = PatternGenerator(parameters, Pose2D(0.0, 0.0, 0.0), solver, "left",
-                                     compiled=compiled)
+                                     compiled=compiled, **extra)
     reference = (ConstantReference(0.2, 0.0, 0.0, parameters) if reference_name == "straight"
                  else CurvedReference(parameters.horizon))
     totals, saved, statuses = [], [], set()
@@ -121,6 +141,8 @@ def main() -> None:
                         default=["daqp", "qpoases", "proxqp", "highs", "osqp", "qrqp"])
     parser.add_argument("--no-compile", action="store_true",
                         help="evaluate the QP data with CasADi's virtual machine instead of compiled C")
+    parser.add_argument("--obstacles", action="store_true",
+                        help="footsteps and CoM in convex free regions (pg/obstacles.py) of a walled scene")
     args = parser.parse_args()
     default_median = None
     for reference_name in ("straight", "curved", "field"):
@@ -131,7 +153,7 @@ def main() -> None:
         for solver in args.solvers:
             try:
                 totals, bares, steps, statuses = run(solver, reference_name, args.iterations,
-                                                     not args.no_compile)
+                                                     not args.no_compile, args.obstacles)
             except SolverError as error:
                 print(f"{solver:<9} failed: {error}")
                 continue

@@ -69,7 +69,7 @@ DEFAULT_REACH = 1.5
 #: Strict separation between a region and the obstacles, m.
 SEPARATION = 1e-6
 
-#: How far inside the free set a seed in collision is moved, m.
+#: How far inside the free set a seed in (or within this of a) collision is moved, m.
 SEED_PUSH = 1e-3
 
 #: The padding row ``0 · p <= 1``.
@@ -209,20 +209,38 @@ class RegionBuilder:
     def free_seed(self, xy) -> np.ndarray:
         """``xy`` if it is free, else the nearest point of the free set eroded by :data:`SEED_PUSH`.
 
-        The free set is the eroded bounds minus the inflated obstacles; when it
-        is empty, ``xy`` (clipped to the bounds) is returned.
+        "Free" means at least :data:`SEED_PUSH` from the inflated obstacles, so
+        that the rows' :data:`SEPARATION` leaves the seed strictly inside.
+
+        The free set is the eroded bounds minus the inflated obstacles. When
+        GEOS fails on degenerate input, the first free point on rings of
+        growing radius (1 mm to 3 m) around ``xy`` is taken; when there is
+        none, ``xy`` (clipped to the bounds) is returned and the region
+        built from it is not free (the only case).
         """
         point = np.array([float(xy[0]), float(xy[1])])
         xmin, ymin, xmax, ymax = self.bounds
         if xmin <= xmax and ymin <= ymax:
             point = np.clip(point, [xmin, ymin], [xmax, ymax])
-        if self.inflated.is_empty or not self.inflated.intersects(shapely.Point(point)):
+        if self.inflated.is_empty or not shapely.dwithin(self.inflated, shapely.Point(point), SEED_PUSH):
             return point
         core = self._free_core
-        if core.is_empty:
-            return point
-        line = shapely.shortest_line(shapely.Point(point), core)
-        return np.asarray(shapely.get_coordinates(line)[1])
+        if not core.is_empty:
+            with np.errstate(invalid="ignore"):
+                line = shapely.shortest_line(shapely.Point(point), core)
+            candidate = np.asarray(shapely.get_coordinates(line)[1])
+            if np.all(np.isfinite(candidate)) and not self.inflated.intersects(shapely.Point(candidate)):
+                return candidate  # at SEED_PUSH from the obstacles up to rounding
+        # GEOS can fail on nearly degenerate input (coordinates like 1e-133): search rings
+        angles = np.linspace(0.0, 2.0 * math.pi, 32, endpoint=False)
+        for radius in (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0):
+            ring = point + radius * np.column_stack([np.cos(angles), np.sin(angles)])
+            inside = ((ring[:, 0] >= xmin) & (ring[:, 0] <= xmax) & (ring[:, 1] >= ymin)
+                      & (ring[:, 1] <= ymax))
+            free = inside & ~shapely.dwithin(self.inflated, shapely.points(ring), SEED_PUSH)
+            if free.any():
+                return ring[int(np.flatnonzero(free)[0])]
+        return point
 
     @functools.cached_property
     def _free_core(self):
