@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from visiwalk.errors import InputError
-from visiwalk.maps.types import Pose2D, wrap_angle
+from visiwalk.maps.types import Pose2D, bearing, wrap_angle
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.noise import LocalizationNoise, NoiseModel, NoiseProcess
 from visiwalk.pg.obstacles import ObstacleAvoidance
@@ -35,8 +35,10 @@ from visiwalk.pg.reference import (
     FieldGuidance,
     FieldLookup,
     FieldReference,
+    GoalTurnReference,
     GuidanceField,
     StopReference,
+    turning_guidance,
 )
 from visiwalk.pg.result import WalkResult
 
@@ -69,6 +71,15 @@ class SimulationSettings:
         obstacles: Obstacles the footsteps and the CoM keep away from
             (:class:`~visiwalk.pg.obstacles.ObstacleAvoidance`, e.g. ``for_map``);
             None: the MPC knows no obstacle.
+        goal_yaw_tolerance: At the goal the robot turns on the spot until its
+            trunk and its last two footsteps are within this yaw (rad) of the goal
+            yaw (estimated frame), then closes the stance with the feet parallel
+            at that yaw.
+        full_speed_error: Heading error (rad, field heading − estimated trunk
+            yaw) up to which the field's speed is followed in full.
+        turn_in_place_error: Heading error (rad) from which the robot stops
+            translating and turns on the spot (linear slow-down in between; see
+            :func:`~visiwalk.pg.reference.speed_factor`).
     """
 
     parameters: WalkingParameters = field(default_factory=WalkingParameters)
@@ -81,6 +92,9 @@ class SimulationSettings:
     noise: NoiseModel | LocalizationNoise | None = None
     max_duration: float = 120.0
     obstacles: ObstacleAvoidance | None = None
+    goal_yaw_tolerance: float = 0.05
+    full_speed_error: float = 0.25
+    turn_in_place_error: float = 0.6
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed) and self.speed > 0.0):
@@ -91,6 +105,11 @@ class SimulationSettings:
                 raise InputError(f"{name} must be a finite number >= 0 m, got {value}")
         if not self.max_duration > 0.0:
             raise InputError(f"max_duration must be > 0 s, got {self.max_duration}")
+        if not (math.isfinite(self.goal_yaw_tolerance) and self.goal_yaw_tolerance > 0.0):
+            raise InputError(f"goal_yaw_tolerance must be > 0 rad, got {self.goal_yaw_tolerance}")
+        if not 0.0 <= self.full_speed_error < self.turn_in_place_error:
+            raise InputError("0 <= full_speed_error < turn_in_place_error is required, got "
+                             f"{self.full_speed_error} and {self.turn_in_place_error}")
 
 
 def _first_support(lateral: float, turn: float) -> str:
@@ -181,6 +200,8 @@ class _FieldWalk:
         self.outside = 0
         self.reached = False
         self.approach_heading: float | None = None
+        self.turning = False
+        self.turn_start: float | None = None
         self.hold: StopReference | None = None
 
     def guidance(self, index: int, estimate_xy) -> FieldGuidance:
@@ -207,7 +228,30 @@ class _FieldWalk:
             self.offset = self._estimate(landed)
         return self.recorder.result(self.settings.solver, reached=self.reached,
                                     subsegments_completed=self.active + int(self.reached),
-                                    samples_outside_field=self.outside, landmarks=self.landmarks)
+                                    samples_outside_field=self.outside, landmarks=self.landmarks,
+                                    goal_turn_start_s=self.turn_start)
+
+    def _aligned_with_goal(self) -> bool:
+        """Whether the trunk and the last two footsteps are within the yaw tolerance of the goal yaw."""
+        generator = self.generator
+        goal_yaw = self.goals[-1].yaw - self.offset[2]
+        landed = [step for step in generator.known
+                  if generator.timeline.landing_sample(step) <= generator.iteration]
+        yaws = [generator.known[step][2] for step in sorted(landed)[-2:]] + [float(generator.trunk[0])]
+        return all(abs(wrap_angle(goal_yaw - yaw)) <= self.settings.goal_yaw_tolerance for yaw in yaws)
+
+    def _goal_turn(self) -> GoalTurnReference:
+        """The turn on the spot at the goal (the landmark is released if the goal yaw cannot see it)."""
+        goal = self.goals[-1]
+        if not self.turning:
+            self.turning = True
+            self.turn_start = self.generator.time
+            landmark, half_angle = self.landmarks[-1], self.half_angles[-1]
+            visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin
+            if not visible:
+                self.generator.set_landmark(None, None)
+        gain = self.settings.speed / max(self.settings.approach_radius, self.settings.goal_tolerance, 1e-3)
+        return GoalTurnReference(goal, gain, self.offset, self.parameters.horizon)
 
     def _log_iteration(self) -> None:
         """``-vv`` detail of the last MPC iteration: time, mode, CoM, solve times and status."""
@@ -278,11 +322,13 @@ class _FieldWalk:
         active = self.active
         distance = math.dist(estimate, goals[active].xy)
         final = active == len(goals) - 1
-        if final and distance <= settings.goal_tolerance:
-            self.reached = True
-            generator.request_stop()
-            return False
-        if final and distance <= settings.approach_radius:
+        if final and (self.turning or distance <= settings.goal_tolerance):
+            if self._aligned_with_goal():
+                self.reached = True
+                generator.request_stop()
+                return False
+            reference = self._goal_turn()
+        elif final and distance <= settings.approach_radius:
             reference = ApproachReference(goals[active].xy, estimate,
                                           settings.speed / settings.approach_radius,
                                           self.landmarks[active], self.offset, self.parameters.horizon,
@@ -291,7 +337,11 @@ class _FieldWalk:
         else:
             if not self.fields[active].contains(float(estimate[0]), float(estimate[1])):
                 self.outside += 1
-            reference = FieldReference(self.guidance(active, estimate), self.offset, self.parameters.horizon)
+            guidance = self.guidance(active, estimate)
+            error = wrap_angle(guidance.heading - (float(generator.trunk[0]) + self.offset[2]))
+            guidance = turning_guidance(guidance, error, settings.full_speed_error,
+                                        settings.turn_in_place_error)
+            reference = FieldReference(guidance, self.offset, self.parameters.horizon)
         self.recorder.add(generator.step(reference, self.offset, time.perf_counter() - prepared), active)
         return True
 
