@@ -337,17 +337,16 @@ def compiled_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SO
     """The position QP's data function and solver (pure; cached per arguments).
 
     ``softened`` puts a slack on every row (``"regions"``: on the obstacle-region
-    rows only), penalised by ``softening_weight × objective_scale``; the
-    softened variant is never compiled to machine code (it only runs after a
-    failure).
+    rows only), penalised by ``softening_weight × objective_scale``; it is
+    compiled too (on first use: a failure), so the re-solve costs no more
+    than a regular one.
     """
     problem = position_problem(parameters, regions)
     # softened="regions": a slack on the obstacle-region rows only (the rows a
     # noisy estimate can make infeasible; the CoP and reachability rows stay hard)
     soft_rows = tuple(problem.qp.row_range("regions")) if softened == "regions" else None
     weight = parameters.softening_weight * parameters.objective_scale if softened else None
-    return compile_qp(problem.qp, solver, compiled=compiled and not softened, soften_weight=weight,
-                      soft_rows=soft_rows)
+    return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows)
 
 
 @functools.lru_cache(maxsize=32)
@@ -364,8 +363,7 @@ def compiled_orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT
     soft_rows = tuple(problem.qp.row_range("fov")) if softened == "fov" else None
     weight = (parameters.softening_weight * parameters.orientation_objective_scale
               if softened else None)
-    return compile_qp(problem.qp, solver, compiled=compiled and not softened, soften_weight=weight,
-                      soft_rows=soft_rows)
+    return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows)
 
 
 def position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
