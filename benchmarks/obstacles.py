@@ -49,12 +49,17 @@ def walk_document(outcome) -> dict:
     return {"footsteps": steps, "com": np.asarray(outcome.result.com).tolist()}
 
 
-def run_one(world: Map, document: dict, start: Pose2D, goal: Pose2D, settings: WalkSettings) -> dict:
+def run_one(world: Map, document: dict, start: Pose2D, goal: Pose2D, settings: WalkSettings,
+            label: str, rows: list[dict]) -> bool:
+    """Walk, check, print and append one row; False (nothing appended) when there is no plan."""
     started = time.perf_counter()
-    outcome = walk(world, start, goal, settings)
+    try:
+        outcome = walk(world, start, goal, settings)
+    except PlanningError:
+        return False
     report = check_walk(walk_document(outcome), document)
     records = outcome.result.iterations
-    return {
+    row = {
         "sole_hits": len(report.sole_hits),
         "clearance": report.com_clearance_m,
         "softened_position": sum(record.position.softened for record in records),
@@ -62,6 +67,9 @@ def run_one(world: Map, document: dict, start: Pose2D, goal: Pose2D, settings: W
         "iteration_median_s": float(np.median([record.total_time for record in records])),
         "seconds": time.perf_counter() - started,
     }
+    print(f"{label}: {row}", flush=True)
+    rows.append(row)
+    return True
 
 
 def summarise(rows: list[dict], skipped: int) -> None:
@@ -92,13 +100,9 @@ def random_walks(count: int, noise: bool, avoid: bool) -> None:
         settings = WalkSettings(seed=index, noise_xy=NOISE_XY if noise else 0.0,
                                 noise_yaw=NOISE_YAW if noise else 0.0, avoid_obstacles=avoid,
                                 roadmap_size=800)
-        try:
-            row = run_one(world, scene.document, Pose2D(*scene.start), Pose2D(*scene.goal), settings)
-        except PlanningError:
+        if not run_one(world, scene.document, Pose2D(*scene.start), Pose2D(*scene.goal), settings,
+                       f"scene {scene.seed}", rows):
             skipped += 1
-            continue
-        print(f"scene {scene.seed}: {row}", flush=True)
-        rows.append(row)
     summarise(rows, skipped)
 
 
@@ -113,13 +117,9 @@ def shipped_walks(seeds: int, avoid: bool) -> None:
             for seed in range(seeds):
                 settings = WalkSettings(seed=seed, noise_xy=NOISE_XY, noise_yaw=NOISE_YAW,
                                         avoid_obstacles=avoid)
-                try:
-                    row = run_one(world, document, query.start, query.goal, settings)
-                except PlanningError:
+                if not run_one(world, document, query.start, query.goal, settings,
+                               f"{path.stem}/{query.name} seed {seed}", rows):
                     skipped += 1
-                    continue
-                print(f"{path.stem}/{query.name} seed {seed}: {row}", flush=True)
-                rows.append(row)
     summarise(rows, skipped)
 
 
