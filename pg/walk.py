@@ -197,6 +197,8 @@ class _FieldWalk:
         self.approach_heading: float | None = None
         self.turning = False
         self.turn_start: float | None = None
+        self.turn_target: tuple[float, float, float] | None = None
+        self.turn_offsets: list[np.ndarray] = []
         self.hold: StopReference | None = None
 
     def guidance(self, index: int, estimate_xy) -> FieldGuidance:
@@ -227,9 +229,15 @@ class _FieldWalk:
                                     goal_turn_start_s=self.turn_start)
 
     def _aligned_with_goal(self) -> bool:
-        """Whether the trunk and the last two footsteps are within the yaw tolerance of the goal yaw."""
+        """Whether the trunk and the last two footsteps are within the yaw tolerance of the goal yaw.
+
+        Before the turn the goal yaw is the estimate's; during the turn, the
+        target averaged over the turn (true frame, see :meth:`_goal_turn`), so
+        that one noisy estimate cannot make the test pass.
+        """
         generator = self.generator
-        goal_yaw = self.goals[-1].yaw - self.offset[2]
+        held = self.turn_target
+        goal_yaw = held[2] if held is not None else self.goals[-1].yaw - self.offset[2]
         landed = [step for step in generator.known
                   if generator.timeline.landing_sample(step) <= generator.iteration]
         yaws = [generator.known[step][2] for step in sorted(landed)[-2:]] + [float(generator.trunk[0])]
@@ -245,8 +253,15 @@ class _FieldWalk:
             visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin
             if not visible:
                 self.generator.set_landmark(None, None)
+            self.turn_offsets = []
+        # Standing at the goal, the robot averages its localisation: the goal in
+        # the true frame is the goal minus the mean estimate error of the turn so far.
+        self.turn_offsets.append(self.offset)
+        mean = np.mean(self.turn_offsets, axis=0)
+        self.turn_target = (goal.x - mean[0], goal.y - mean[1], goal.yaw - mean[2])
         gain = self.settings.speed / max(self.settings.approach_radius, self.settings.goal_tolerance, 1e-3)
-        return GoalTurnReference(goal, gain, self.offset, self.parameters.horizon)
+        x, y, yaw = self.turn_target
+        return GoalTurnReference(Pose2D(x, y, yaw), gain, np.zeros(3), self.parameters.horizon)
 
     def _log_iteration(self) -> None:
         """``-vv`` detail of the last MPC iteration: time, mode, CoM, solve times and status."""
@@ -289,12 +304,17 @@ class _FieldWalk:
         generator = self.generator
         if self.hold is None:
             goal = self.goals[-1]
-            target = np.asarray(goal.xy) - self.offset[:2] if self.reached else None
+            if self.turn_target is not None:  # true frame, averaged over the goal turn
+                goal_x, goal_y, goal_yaw = self.turn_target
+            else:
+                goal_x, goal_y, goal_yaw = (goal.x - self.offset[0], goal.y - self.offset[1],
+                                            goal.yaw - self.offset[2])
+            target = np.array([goal_x, goal_y]) if self.reached else None
             # At the goal the trunk turns to the goal yaw as far as the hip and
             # FOV limits allow (the feet stay parallel in the final stance).
             yaw = generator.support_yaw()
             if self.reached:
-                yaw += wrap_angle(goal.yaw - self.offset[2] - yaw)
+                yaw += wrap_angle(goal_yaw - yaw)
             self.hold = StopReference(yaw, self.parameters, target)
         stance = generator.final_stance()
         if stance is not None:
