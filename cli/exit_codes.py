@@ -7,8 +7,8 @@
 | 2 | bad input: a map file, a value, a pose, a usage error (``InputError``, ``MapError``) |
 | 3 | no path (``PlanningError``, ``NoPathError``) |
 | 4 | a QP failed even with softened constraints (``SolverError``) |
-| 5 | the walk ran but missed its promise (not reached, collided, lost the view, |
-|   | infeasible for the robot); its outputs are still written |
+| 5 | the walk ran but its independent check (:mod:`visiwalk.verification`) failed: |
+|   | collided, missed, lost_view or infeasible for the robot; its outputs are still written |
 | 130 | interrupted (SIGINT, Ctrl-C) |
 | 143 | terminated (SIGTERM) |
 

@@ -87,6 +87,25 @@ class WalkResult:
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"internal error: non-finite values in WalkResult.{name}")
 
+    def to_json(self) -> dict:
+        """The JSON document ``visiwalk pg`` writes (:func:`visiwalk.results.walk_result_to_json`)."""
+        from visiwalk.results import walk_result_to_json
+
+        return walk_result_to_json(self)
+
+    def save(self, path) -> None:
+        """Write :meth:`to_json` to a ``.json`` file atomically (:mod:`visiwalk.output`)."""
+        from visiwalk.output import json_bytes, write_file
+
+        write_file(path, json_bytes(self.to_json()))
+
+    def plot(self, path, *, title: str | None = None) -> None:
+        """Write the figure of ``visiwalk pg --plot`` (top view and velocities; png, svg or pdf)."""
+        from visiwalk.cli.pg_plot import walk_figure
+        from visiwalk.output import figure_bytes, write_file
+
+        write_file(path, figure_bytes(walk_figure(self, title=title), path))
+
     @property
     def sample_subsegment(self) -> np.ndarray:
         """(n,) sub-segment active at each CoM sample (the last sample keeps the last one)."""

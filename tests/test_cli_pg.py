@@ -91,3 +91,14 @@ def test_pg_at_a_start_yaw_of_pi_writes_a_schema_valid_result(yaw, tmp_path, cap
     document = json.loads(output.read_text())
     jsonschema.validate(document, walk_schema())
     assert same_direction(document["footsteps"][0]["yaw"], yaw, 1e-8)
+
+
+def test_a_walk_result_saves_the_pg_document_and_its_figure(tmp_path):
+    result = simulate_constant((0.1, 0.0, 0.1), 1.6)
+    result.save(tmp_path / "pg.json")
+    result.plot(tmp_path / "pg.png", title="constant")
+    document = json.loads((tmp_path / "pg.json").read_text())
+    jsonschema.validate(document, walk_schema())
+    assert document == json.loads(json.dumps(result.to_json()))
+    assert len(document["footsteps"]) == len(result.footsteps)
+    assert (tmp_path / "pg.png").read_bytes()[:4] == b"\x89PNG"
