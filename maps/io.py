@@ -94,6 +94,10 @@ def load_map(path: str | os.PathLike) -> Map:
     """
     path = Path(path)
     source = str(path)
+    if path.suffix.lower() in (".pgm", ".png"):
+        raise MapError(source, "$", "an occupancy-grid image, not a map: refer to its map_server YAML "
+                       "from a map's obstacles as {type: occupancy_grid, file: GRID.yaml} "
+                       "(docs/occupancy-grids.md)")
     if path.suffix.lower() not in MAP_SUFFIXES:
         raise MapError(source, "$", f"unsupported file type {path.suffix or '(none)'!r}, "
                        "use .yaml, .yml or .json")
@@ -198,6 +202,9 @@ def map_from_document(document: dict, source: str = "<memory>", base_dir=None) -
         MapError: As for :func:`load_map`.
 
     """
+    if "schema_version" not in document and {"image", "resolution", "origin"} <= set(document):
+        raise MapError(source, "$", "a ROS map_server grid, not a visiwalk map: refer to it from a map's "
+                       "obstacles as {type: occupancy_grid, file: ...} (docs/occupancy-grids.md)")
     validate_document(document, source)
     base_dir = Path(base_dir) if base_dir is not None else Path(".")
     bounds = tuple(float(value) for value in document["bounds"])

@@ -249,3 +249,12 @@ def test_shipped_grid_example_is_reproducible_and_conservative(examples_dir, tmp
     grid = load_occupancy_grid(examples_dir / "grids" / "office.yaml")
     growth = grid.resolution * math.sqrt(2) + 2 * 0.5 * grid.resolution   # rasterising + simplifying
     assert shapely.difference(imported, shapely.buffer(original, growth + 1e-9, quad_segs=64)).area < 1e-12
+
+
+def test_a_grid_given_where_a_map_is_expected_says_what_to_do(examples_dir, capsys):
+    for path in (examples_dir / "grids" / "office.yaml", examples_dir / "grids" / "office.pgm"):
+        with pytest.raises(MapError, match="occupancy_grid"):
+            load_map(path)
+        assert main(["map", "show", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert "occupancy_grid" in err and len(err.strip().splitlines()) == 1
