@@ -100,6 +100,10 @@ def viewer_data(walk: WalkData) -> dict:
         "metrics": [[label, document.get("metrics", {})[key]] for key, label in METRIC_LABELS.items()
                     if key in (document.get("metrics") or {})],
     }
+    if isinstance(document.get("outcome"), str):
+        reasons = document.get("outcome_reasons") or []
+        data["metrics"].insert(0, ["outcome", document["outcome"] + (f" ({'; '.join(map(str, reasons))})"
+                                                                     if reasons else "")])
     planned = planned_path(walk)
     data["plan"] = _flat(planned[:, :2]) if planned is not None else []
     points = [walk.com[:, 1:], walk.cop[:, 1:], np.array([[s["x"], s["y"]] for s in steps])]

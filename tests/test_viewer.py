@@ -158,6 +158,17 @@ def test_screenshot_shows_the_walk_and_play_advances_time(walk_page, page_of, tm
     assert log["errors"] == []
 
 
+def test_metrics_and_outcome_are_listed(tmp_path, page_of, examples_dir):
+    document = synthetic_walk(str(examples_dir / "office_from_grid.yaml"))
+    document["outcome"], document["outcome_reasons"] = "lost_view", ["landmark out of view 40 % of the time"]
+    walk_path = write_walk(tmp_path / "walk.json", document)
+    assert main(["view", walk_path, "-o", str(tmp_path / "walk.html")]) == 0
+    page, _ = page_of(tmp_path / "walk.html")
+    rows = page.locator("#metrics tr").all_inner_texts()
+    assert rows[0].split("\t") == ["outcome", "lost_view (landmark out of view 40 % of the time)"]
+    assert ["steps", str(len(document["footsteps"]))] in [row.split("\t") for row in rows]
+
+
 def test_walk_without_map(tmp_path, page_of):
     document = synthetic_walk("nowhere.yaml")
     for key in ("map", "segments", "com_segment", "metrics"):
