@@ -53,6 +53,9 @@ OCCUPIED, FREE, UNKNOWN = 100, 0, -1
 #: Tolerances below this many cells keep the exact cell boundary (GEOS misbehaves near 0).
 MIN_TOLERANCE_CELLS = 1e-6
 
+#: Extra growth beyond the tolerance, in cells, so that rounding in the overlays never uncovers a cell.
+MARGIN_CELLS = 1e-3
+
 #: Default thresholds (the nav2_map_server defaults).
 DEFAULT_OCCUPIED_THRESH = 0.65
 DEFAULT_FREE_THRESH = 0.25
@@ -362,8 +365,9 @@ def grid_obstacles(grid: OccupancyGrid, unknown_is_obstacle: bool = True, tolera
 
     Returns:
         A valid shapely (multi)polygon covering every obstacle cell, each
-        point of which is within ``2 eps`` (plus ``1e-6`` cell) of an obstacle
-        cell; empty when no cell is an obstacle.
+        point of which is within ``2 eps`` (plus :data:`MARGIN_CELLS`, a
+        thousandth of a cell, at most four times) of an obstacle cell; empty
+        when no cell is an obstacle.
 
     Raises:
         MapError: A negative tolerance.
@@ -383,9 +387,16 @@ def grid_obstacles(grid: OccupancyGrid, unknown_is_obstacle: bool = True, tolera
         # Rotating can make parts touching at a corner overlap by a rounding error.
         return exact if exact.is_valid else shapely.make_valid(exact, method="structure")
     parts = [_simplify_part(part, eps) for part in getattr(exact, "geoms", [exact])]
-    grown = shapely.union_all(shapely.buffer(parts, eps + MIN_TOLERANCE_CELLS * r, join_style="mitre",
-                                             mitre_limit=1.0))
-    if not grown.covers(exact):  # never seen; keeps the guarantee unconditional
+    margin = MARGIN_CELLS * r
+    grown = shapely.union_all(shapely.buffer(parts, eps + margin, join_style="mitre", mitre_limit=1.0))
+    # The union may move vertices by a rounding error; check every cell corner (the vertices of the
+    # exact union) with a point predicate, which no overlay can blur, and grow by the margin if needed.
+    corners = shapely.points(shapely.get_coordinates(exact))
+    for _ in range(3):
+        if shapely.covers(grown, corners).all():
+            break
+        grown = shapely.buffer(grown, margin, join_style="mitre", mitre_limit=1.0)
+    else:
         grown = shapely.union(grown, exact)
     return grown
 

@@ -146,7 +146,7 @@ def test_polygons_cover_every_obstacle_cell_and_grow_at_most_twice_the_tolerance
         assert shapely.covers(obstacles, centres).all()
     exact = grid_obstacles(grid, unknown_is_obstacle=not unknown_free, tolerance=0.0)
     assert math.isclose(exact.area, mask.sum() * resolution**2, rel_tol=1e-9)
-    bound = shapely.buffer(exact, (2 * tolerance_cells + 1e-6) * resolution + 1e-9, quad_segs=64)
+    bound = shapely.buffer(exact, (2 * tolerance_cells + 4e-3) * resolution + 1e-9, quad_segs=64)
     assert shapely.difference(obstacles, bound).area < 1e-12
 
 
