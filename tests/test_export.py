@@ -270,3 +270,24 @@ def test_planned_path_is_rebuilt_as_the_planner_made_it(examples_dir, tmp_path):
     document["plan_path"] = [[0.0, 0.0, 0.0], [1.0, 1.0, 0.5]]
     walk = read_walk(write_walk(tmp_path / "walk.json", document))
     np.testing.assert_array_equal(planned_path(walk), [[0, 0, 0], [1, 1, 0.5]])
+
+
+def test_a_real_walk_round_trips_through_the_bag(examples_dir, tmp_path):
+    walk_path = tmp_path / "walk.json"
+    assert main(["--quiet", "walk", str(examples_dir / "office_from_grid.yaml"), "--query", "across",
+                 "-o", str(walk_path)]) in (0, 5)
+    document = json.loads(walk_path.read_text())
+    assert main(["export", str(walk_path), "--format", "rosbag2", "-o", str(tmp_path / "bag")]) == 0
+    messages = _read_mcap(tmp_path / "bag")
+    com, cop = np.array(document["com"]), np.array(document["cop"])
+    for topic, rows in (("/visiwalk/com", com), ("/visiwalk/cop", cop), ("/visiwalk/fov", com)):
+        assert [item[0] for item in messages[topic]] == np.rint(rows[:, 0] * 1e9).astype(np.int64).tolist()
+    assert len(messages["/visiwalk/soles"]) == len(document["footsteps"])
+    assert len(messages["/map"]) == 1 and len(messages["/visiwalk/plan/path"]) == 1
+    (_, _, path), = messages["/visiwalk/plan/path"]
+    start, goal = document["segments"][0]["start"], document["segments"][-1]["goal"]
+    first, last = path.poses[0].pose.position, path.poses[-1].pose.position
+    assert (first.x, first.y) == pytest.approx((start["x"], start["y"]), abs=1e-9)
+    assert (last.x, last.y) == pytest.approx((goal["x"], goal["y"]), abs=1e-9)
+    assert main(["view", str(walk_path), "-o", str(tmp_path / "walk.html")]) == 0
+    assert (tmp_path / "walk.html").stat().st_size < 2_000_000

@@ -258,3 +258,20 @@ def test_a_grid_given_where_a_map_is_expected_says_what_to_do(examples_dir, caps
         assert main(["map", "show", str(path)]) == 2
         err = capsys.readouterr().err
         assert "occupancy_grid" in err and len(err.strip().splitlines()) == 1
+
+
+def test_import_of_a_rotated_png_grid(tmp_path):
+    pixels = np.full((10, 20), 254)
+    pixels[2:4, 5:9] = 0
+    grid_path = write_grid(tmp_path, pixels, "png", origin=[1.0, 2.0, 0.5])
+    output = tmp_path / "map.json"
+    assert main(["map", "import-grid", grid_path, "--landmark", "tag", "1.5", "2.6", "-o", str(output)]) == 0
+    world = load_map(output)
+    c, s = math.cos(0.5), math.sin(0.5)
+    corners = np.array([[1 + c * u - s * v, 2 + s * u + c * v] for u, v in ((0, 0), (2, 0), (2, 1), (0, 1))])
+    np.testing.assert_allclose(world.bounds, [*corners.min(axis=0), *corners.max(axis=0)], atol=1e-9)
+    # Occupied cell (row 6 from the bottom, column 6): centre in the world, inside the obstacles.
+    centre = (1 + c * 0.65 - s * 0.65, 2 + s * 0.65 + c * 0.65)
+    assert world.obstacle_geometry.covers(shapely.Point(centre))
+    # 0.4 x 0.2 m of cells, grown by the default half-cell tolerance on every side: at most 0.5 x 0.3 m.
+    assert 0.08 < world.obstacle_geometry.area <= 0.5 * 0.3 + 1e-6
