@@ -114,8 +114,8 @@ def camera_figure(report, document: dict, title: str = "", cones: int = 12):
     horizontal = np.degrees([view.horizontal for view in report.views])
     vertical = np.degrees([view.vertical for view in report.views])
     off_axis = np.degrees([view.off_axis for view in report.views])
-    angles.plot(t, horizontal, color="tab:purple", label="horizontal angle (right +)")
-    angles.plot(t, vertical, color="tab:brown", label="vertical angle (down +)")
+    angles.plot(t, horizontal, color="tab:purple", label="horizontal angle, azimuth (right +)")
+    angles.plot(t, vertical, color="tab:brown", label="vertical angle, elevation (down +)")
     angles.plot(t, off_axis, color="0.4", linestyle=":", label="angle to the optical axis")
     for limit, colour, name in ((camera.horizontal_half_angle, "tab:purple", "horizontal"),
                                 (camera.vertical_half_angle, "tab:brown", "vertical")):

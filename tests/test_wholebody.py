@@ -174,7 +174,9 @@ def test_camera_angles_against_a_direct_construction(horizontal, vertical):
     landmark = np.array([distance, -distance * math.tan(horizontal), -distance * math.tan(vertical)])
     view = view_of(rotation, np.zeros(3), landmark, math.radians(45), math.radians(30))
     assert view.horizontal == pytest.approx(horizontal, abs=1e-9)
-    assert view.vertical == pytest.approx(vertical, abs=1e-9)
+    # elevation below the camera's x-z plane: atan(d_y / |(d_x, d_z)|)
+    elevation = math.atan2(math.tan(vertical), math.hypot(math.tan(horizontal), 1.0))
+    assert view.vertical == pytest.approx(elevation, abs=1e-9)
     expected = abs(horizontal) <= math.radians(45) and abs(vertical) <= math.radians(30)
     if abs(abs(horizontal) - math.radians(45)) > 1e-9 and abs(abs(vertical) - math.radians(30)) > 1e-9:
         assert view.in_view == expected

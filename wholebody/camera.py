@@ -4,8 +4,9 @@ The camera frame follows the optical convention: z along the optical axis,
 x to the right of the image, y down. With ``d = R_c^T (p_L - p_c)`` the
 landmark in the camera frame (``docs/wholebody.md``):
 
-- horizontal angle ``atan2(d_x, d_z)`` (positive to the right), vertical angle
-  ``atan2(d_y, d_z)`` (positive down), angle to the optical axis
+- horizontal angle (azimuth) ``atan2(d_x, d_z)`` (positive to the right), vertical
+  angle (elevation) ``atan2(d_y, sqrt(d_x^2 + d_z^2))`` (positive down; it stays in
+  [-90°, 90°] when the landmark is behind the camera), angle to the optical axis
   ``acos(d_z / |d|)``;
 - in view when ``d_z > 0``, ``|d_x / d_z| <= tan(h)`` and ``|d_y / d_z| <= tan(v)``
   for the horizontal and vertical half-angles ``h``, ``v`` (a pinhole camera).
@@ -36,8 +37,8 @@ class CameraView:
     """Where the landmark is in the image at one sample (angles in rad).
 
     Attributes:
-        horizontal: Angle right of the optical axis in the image plane's x direction.
-        vertical: Angle below the optical axis.
+        horizontal: Azimuth of the landmark, right of the optical axis.
+        vertical: Elevation of the landmark below the camera's x-z plane.
         off_axis: Angle between the optical axis and the line of sight.
         in_view: Inside the horizontal and vertical FOV, in front of the camera.
 
@@ -65,7 +66,7 @@ def view_of(camera_rotation: np.ndarray, camera_position: np.ndarray, landmark: 
     norm = float(np.linalg.norm(d))
     off_axis = math.acos(max(-1.0, min(1.0, d[2] / norm))) if norm > 0 else 0.0
     horizontal = math.atan2(d[0], d[2])
-    vertical = math.atan2(d[1], d[2])
+    vertical = math.atan2(d[1], math.hypot(d[0], d[2]))
     in_view = bool(d[2] > 0 and abs(d[0]) <= math.tan(horizontal_half_angle) * d[2]
                    and abs(d[1]) <= math.tan(vertical_half_angle) * d[2])
     return CameraView(horizontal, vertical, off_axis, in_view)
