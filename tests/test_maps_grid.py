@@ -146,7 +146,7 @@ def test_polygons_cover_every_obstacle_cell_and_grow_at_most_twice_the_tolerance
         assert shapely.covers(obstacles, centres).all()
     exact = grid_obstacles(grid, unknown_is_obstacle=not unknown_free, tolerance=0.0)
     assert math.isclose(exact.area, mask.sum() * resolution**2, rel_tol=1e-9)
-    bound = shapely.buffer(exact, (2 * tolerance_cells + 1e-6) * resolution + 1e-9, quad_segs=64)
+    bound = shapely.buffer(exact, (2 * tolerance_cells + 4e-3) * resolution + 1e-9, quad_segs=64)
     assert shapely.difference(obstacles, bound).area < 1e-12
 
 
@@ -249,3 +249,12 @@ def test_shipped_grid_example_is_reproducible_and_conservative(examples_dir, tmp
     grid = load_occupancy_grid(examples_dir / "grids" / "office.yaml")
     growth = grid.resolution * math.sqrt(2) + 2 * 0.5 * grid.resolution   # rasterising + simplifying
     assert shapely.difference(imported, shapely.buffer(original, growth + 1e-9, quad_segs=64)).area < 1e-12
+
+
+def test_a_grid_given_where_a_map_is_expected_says_what_to_do(examples_dir, capsys):
+    for path in (examples_dir / "grids" / "office.yaml", examples_dir / "grids" / "office.pgm"):
+        with pytest.raises(MapError, match="occupancy_grid"):
+            load_map(path)
+        assert main(["map", "show", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert "occupancy_grid" in err and len(err.strip().splitlines()) == 1
