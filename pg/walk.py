@@ -25,6 +25,7 @@ from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D, bearing, wrap_angle
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.noise import LocalizationNoise, NoiseModel, NoiseProcess
+from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import DEFAULT_SOLVER
 from visiwalk.pg.recorder import WalkRecorder
@@ -67,6 +68,9 @@ class SimulationSettings:
             it walks (not once the stop is requested); a
             :class:`~visiwalk.pg.noise.LocalizationNoise` is the ``tick`` model; None: none.
         max_duration: Give up (stop where the robot is) after this time, in s.
+        obstacles: Obstacles the footsteps and the CoM keep away from
+            (:class:`~visiwalk.pg.obstacles.ObstacleAvoidance`, e.g. ``for_map``);
+            None: the MPC knows no obstacle.
         goal_yaw_tolerance: At the goal the robot turns on the spot until its
             trunk and its last two footsteps are within this yaw (rad) of the goal
             yaw (estimated frame), then closes the stance with the feet parallel
@@ -94,6 +98,7 @@ class SimulationSettings:
     approach_radius: float = 0.5
     noise: NoiseModel | LocalizationNoise | None = None
     max_duration: float = 120.0
+    obstacles: ObstacleAvoidance | None = None
     goal_yaw_tolerance: float = 0.05
     full_speed_error: float = 0.25
     turn_in_place_error: float = 0.6
@@ -138,7 +143,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         velocity: ``(v_x, v_y, ω)`` in m/s, m/s, rad/s, in the trunk frame.
         duration: Walking time in s before the stop request.
         start: Initial pose (CoM between the feet), default the origin facing x.
-        settings: Parameters, solver and compilation (the field-walk settings are unused).
+        settings: Parameters, solver, compilation and obstacles (the field-walk settings are unused).
         stop: After ``duration``, close the stance and stand in double support.
         progress: Called with the fraction done after each iteration.
 
@@ -156,7 +161,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         raise InputError(f"duration must be > 0 s, got {duration}")
     vx, vy, wz = (float(v) for v in velocity)
     generator = PatternGenerator(parameters, start, settings.solver, _first_support(vy, wz),
-                                 compiled=settings.compiled)
+                                 compiled=settings.compiled, obstacles=settings.obstacles)
     reference = ConstantReference(vx, vy, wz, parameters)
     recorder = WalkRecorder(generator)
     samples = round(duration / parameters.sampling_period)
@@ -197,7 +202,7 @@ class _FieldWalk:
         self.generator = PatternGenerator(self.parameters, start, settings.solver,
                                           _first_support(lateral, heading_error),
                                           landmark=self.landmarks[0], fov_half_angle=self.half_angles[0],
-                                          compiled=settings.compiled)
+                                          compiled=settings.compiled, obstacles=settings.obstacles)
         self.recorder = WalkRecorder(self.generator)
         self.active = 0
         self.segment_offset = 0  # fields of the earlier chains (reactive recovery)
@@ -207,6 +212,8 @@ class _FieldWalk:
         self.approach_heading: float | None = None
         self.turning = False
         self.turn_start: float | None = None
+        self.turn_target: tuple[float, float, float] | None = None
+        self.turn_offsets: list[np.ndarray] = []
         self.hold: StopReference | None = None
 
     def guidance(self, index: int, estimate_xy) -> FieldGuidance:
@@ -237,9 +244,15 @@ class _FieldWalk:
                                     goal_turn_start_s=self.turn_start)
 
     def _aligned_with_goal(self) -> bool:
-        """Whether the trunk and the last two footsteps are within the yaw tolerance of the goal yaw."""
+        """Whether the trunk and the last two footsteps are within the yaw tolerance of the goal yaw.
+
+        Before the turn the goal yaw is the estimate's; during the turn, the
+        target averaged over the turn (true frame, see :meth:`_goal_turn`), so
+        that one noisy estimate cannot make the test pass.
+        """
         generator = self.generator
-        goal_yaw = self.goals[-1].yaw - self.offset[2]
+        held = self.turn_target
+        goal_yaw = held[2] if held is not None else self.goals[-1].yaw - self.offset[2]
         landed = [step for step in generator.known
                   if generator.timeline.landing_sample(step) <= generator.iteration]
         yaws = [generator.known[step][2] for step in sorted(landed)[-2:]] + [float(generator.trunk[0])]
@@ -255,8 +268,15 @@ class _FieldWalk:
             visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin
             if not visible:
                 self.generator.set_landmark(None, None)
+            self.turn_offsets = []
+        # Standing at the goal, the robot averages its localisation: the goal in
+        # the true frame is the goal minus the mean estimate error of the turn so far.
+        self.turn_offsets.append(self.offset)
+        mean = np.mean(self.turn_offsets, axis=0)
+        self.turn_target = (goal.x - mean[0], goal.y - mean[1], goal.yaw - mean[2])
         gain = self.settings.speed / max(self.settings.approach_radius, self.settings.goal_tolerance, 1e-3)
-        return GoalTurnReference(goal, gain, self.offset, self.parameters.horizon)
+        x, y, yaw = self.turn_target
+        return GoalTurnReference(Pose2D(x, y, yaw), gain, np.zeros(3), self.parameters.horizon)
 
     def _log_iteration(self) -> None:
         """``-vv`` detail of the last MPC iteration: time, mode, CoM, solve times and status."""
@@ -299,12 +319,17 @@ class _FieldWalk:
         generator = self.generator
         if self.hold is None:
             goal = self.goals[-1]
-            target = np.asarray(goal.xy) - self.offset[:2] if self.reached else None
+            if self.turn_target is not None:  # true frame, averaged over the goal turn
+                goal_x, goal_y, goal_yaw = self.turn_target
+            else:
+                goal_x, goal_y, goal_yaw = (goal.x - self.offset[0], goal.y - self.offset[1],
+                                            goal.yaw - self.offset[2])
+            target = np.array([goal_x, goal_y]) if self.reached else None
             # At the goal the trunk turns to the goal yaw as far as the hip and
             # FOV limits allow (the feet stay parallel in the final stance).
             yaw = generator.support_yaw()
             if self.reached:
-                yaw += wrap_angle(goal.yaw - self.offset[2] - yaw)
+                yaw += wrap_angle(goal_yaw - yaw)
             self.hold = StopReference(yaw, self.parameters, target)
         stance = generator.final_stance()
         if stance is not None:

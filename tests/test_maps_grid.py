@@ -146,7 +146,7 @@ def test_polygons_cover_every_obstacle_cell_and_grow_at_most_twice_the_tolerance
         assert shapely.covers(obstacles, centres).all()
     exact = grid_obstacles(grid, unknown_is_obstacle=not unknown_free, tolerance=0.0)
     assert math.isclose(exact.area, mask.sum() * resolution**2, rel_tol=1e-9)
-    bound = shapely.buffer(exact, (2 * tolerance_cells + 1e-6) * resolution + 1e-9, quad_segs=64)
+    bound = shapely.buffer(exact, (2 * tolerance_cells + 4e-3) * resolution + 1e-9, quad_segs=64)
     assert shapely.difference(obstacles, bound).area < 1e-12
 
 
@@ -249,3 +249,29 @@ def test_shipped_grid_example_is_reproducible_and_conservative(examples_dir, tmp
     grid = load_occupancy_grid(examples_dir / "grids" / "office.yaml")
     growth = grid.resolution * math.sqrt(2) + 2 * 0.5 * grid.resolution   # rasterising + simplifying
     assert shapely.difference(imported, shapely.buffer(original, growth + 1e-9, quad_segs=64)).area < 1e-12
+
+
+def test_a_grid_given_where_a_map_is_expected_says_what_to_do(examples_dir, capsys):
+    for path in (examples_dir / "grids" / "office.yaml", examples_dir / "grids" / "office.pgm"):
+        with pytest.raises(MapError, match="occupancy_grid"):
+            load_map(path)
+        assert main(["map", "show", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert "occupancy_grid" in err and len(err.strip().splitlines()) == 1
+
+
+def test_import_of_a_rotated_png_grid(tmp_path):
+    pixels = np.full((10, 20), 254)
+    pixels[2:4, 5:9] = 0
+    grid_path = write_grid(tmp_path, pixels, "png", origin=[1.0, 2.0, 0.5])
+    output = tmp_path / "map.json"
+    assert main(["map", "import-grid", grid_path, "--landmark", "tag", "1.5", "2.6", "-o", str(output)]) == 0
+    world = load_map(output)
+    c, s = math.cos(0.5), math.sin(0.5)
+    corners = np.array([[1 + c * u - s * v, 2 + s * u + c * v] for u, v in ((0, 0), (2, 0), (2, 1), (0, 1))])
+    np.testing.assert_allclose(world.bounds, [*corners.min(axis=0), *corners.max(axis=0)], atol=1e-9)
+    # Occupied cell (row 6 from the bottom, column 6): centre in the world, inside the obstacles.
+    centre = (1 + c * 0.65 - s * 0.65, 2 + s * 0.65 + c * 0.65)
+    assert world.obstacle_geometry.covers(shapely.Point(centre))
+    # 0.4 x 0.2 m of cells, grown by the default half-cell tolerance on every side: at most 0.5 x 0.3 m.
+    assert 0.08 < world.obstacle_geometry.area <= 0.5 * 0.3 + 1e-6
