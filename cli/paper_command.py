@@ -15,9 +15,11 @@ the locus). ``--sensitivity`` also runs the settings of
 from __future__ import annotations
 
 import argparse
+import logging
 
 import numpy as np
 
+from visiwalk.campaign import cluster_runner, default_workers
 from visiwalk.cli.common import add_setting_arguments, settings_from_arguments
 from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.progress import progress_bar
@@ -28,11 +30,13 @@ from visiwalk.experiments import (
     NONHOLONOMIC,
     SENSITIVITY_SETTINGS,
     PaperResults,
+    paper_map_path,
     paper_settings,
     run_paper,
     sensitivity,
     sensitivity_table,
 )
+from visiwalk.maps.io import as_map
 from visiwalk.output import figure_bytes, json_bytes, write_files
 
 
@@ -60,6 +64,11 @@ def register(subparsers) -> None:
                         help="noise seeds for experiments 2 and 3 (default 20)")
     parser.add_argument("--sensitivity", action="store_true",
                         help=f"also run {len(SENSITIVITY_SETTINGS)} other settings and write sensitivity.md")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="walk on a local Dask cluster of N worker processes (default: one per CPU; "
+                             "1: in this process)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="walk on a running Dask cluster (see visiwalk campaign --help)")
     add_setting_arguments(parser, paper_settings(), "tick,drift")
     parser.set_defaults(handler=run)
 
@@ -72,9 +81,22 @@ def run(args: argparse.Namespace) -> int:
     output = prepare_output_folder(args.output, force=args.force)
     prepare_output_folder(str(output / "runs"), force=True)
     walks_total = (1 + 2 * args.seeds) * (1 + (len(SENSITIVITY_SETTINGS) if args.sensitivity else 0))
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise InputError("give --workers (local cluster) or --scheduler (existing cluster), not both")
+    world = as_map(paper_map_path())
     with progress_bar(not args.quiet) as bars:
         task = bars.add_task("paper experiments", total=walks_total)
-        results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task))
+        runner = None
+        if args.scheduler or (args.workers or default_workers()) > 1:
+            runner = cluster_runner(world, paper_map_path(), scheduler=args.scheduler, workers=args.workers,
+                                    progress=lambda: bars.advance(task))
+            for name in ("distributed", "dask"):  # the cluster's own INFO lines only with -vv
+                if (getattr(args, "verbose", 0) or 0) < 2:
+                    logging.getLogger(name).setLevel(logging.WARNING)
+        results = run_paper(world, seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
+                            runner=runner)
         rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task)) if args.sensitivity else None)
     table = results.table()
     files = [(output / "metrics.json", json_bytes(results.to_json())),

@@ -429,21 +429,14 @@ def run_tasks(tasks: Sequence[Task], directory: str | os.PathLike, *,
     used = 0
     failures: list[BaseException] = []
     if todo:
-        from dask.distributed import as_completed
-
-        with _client(scheduler, workers, len(todo)) as client:
-            used = len(client.scheduler_info()["workers"])
-            futures = [client.submit(function, task, key=f"visiwalk-{task.key}", pure=False)
-                       for task in todo]
-            for future in as_completed(futures):
-                try:
-                    row = future.result()
-                except Exception as error:  # a bug in one task: keep the others
-                    logger.error("campaign task %s failed: %s", future.key, error)
+        with Cluster(scheduler, workers, len(todo)) as cluster:
+            used = cluster.worker_count
+            keys = [f"visiwalk-{task.key}" for task in todo]
+            for index, row, error in cluster.as_completed(function, todo, keys):
+                if error is not None:  # a bug in one task: keep the others
+                    logger.error("campaign task %s failed: %s", todo[index].key, error)
                     failures.append(error)
                     continue
-                finally:
-                    future.release()
                 document = row.pop("_walk", None)
                 if walks and document is not None:
                     _write_json_atomic(directory / "walks" / f"{row['task']}.json", document)
@@ -458,37 +451,132 @@ def run_tasks(tasks: Sequence[Task], directory: str | os.PathLike, *,
     return RunReport(rows, len(todo), total - len(todo), used, time.perf_counter() - started)
 
 
-class _client:  # noqa: N801 (a context manager used like a function)
-    """A Dask client on an existing scheduler, or on a LocalCluster closed at exit."""
+class Cluster:
+    """A Dask client on an existing scheduler, or on a ``LocalCluster`` closed at exit.
 
-    def __init__(self, scheduler: str | None, workers: int | None, tasks: int) -> None:
-        self.scheduler, self.workers, self.tasks = scheduler, workers, tasks
+    Args:
+        scheduler: Address of a running scheduler (``tcp://host:8786``); None
+            starts a ``LocalCluster`` of worker processes, one thread each.
+        workers: Worker processes of the ``LocalCluster`` (default
+            :func:`default_workers`, at most ``jobs``).
+        jobs: Number of jobs to come (bounds the default worker count).
+
+    Raises:
+        InputError: The scheduler cannot be reached.
+    """
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 jobs: int | None = None) -> None:
+        self.scheduler, self.workers, self.jobs = scheduler, workers, jobs
         self.cluster = None
         self.client = None
 
-    def __enter__(self):
+    def __enter__(self) -> Cluster:
         from dask.distributed import Client, LocalCluster
 
         if self.scheduler:
             try:
                 self.client = Client(self.scheduler, timeout=30)
             except (OSError, TimeoutError) as error:
-                raise InputError(f"--scheduler {self.scheduler}: cannot connect ({error})") from None
-            return self.client
-        count = self.workers if self.workers is not None else min(default_workers(), self.tasks)
+                raise InputError(f"scheduler {self.scheduler}: cannot connect ({error})") from None
+            return self
+        count = self.workers if self.workers is not None else default_workers()
+        if self.jobs is not None:
+            count = min(count, self.jobs)
         # One thread per worker process, and no BLAS thread pools inside them.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         os.environ.setdefault("OMP_NUM_THREADS", "1")
         self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
                                     dashboard_address=None, silence_logs=logging.ERROR)
         self.client = Client(self.cluster)
-        return self.client
+        return self
 
     def __exit__(self, *exc) -> None:
         if self.client is not None:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+    @property
+    def worker_count(self) -> int:
+        """Workers connected now."""
+        return len(self.client.scheduler_info()["workers"])
+
+    def as_completed(self, function: Callable, items: Sequence, keys: Sequence[str] | None = None):
+        """Submit ``function(item)`` for every item; yield ``(index, result, error)`` as each finishes.
+
+        ``error`` is the exception the job raised (then ``result`` is None).
+        ``function`` must be importable by the workers (a module-level function).
+        """
+        from dask.distributed import as_completed
+
+        futures = {}
+        for index, item in enumerate(items):
+            key = keys[index] if keys is not None else None
+            futures[self.client.submit(function, item, key=key, pure=False)] = index
+        for future in as_completed(list(futures)):
+            index = futures.pop(future)
+            try:
+                result, error = future.result(), None
+            except Exception as raised:
+                result, error = None, raised
+            finally:
+                future.release()
+            yield index, result, error
+
+
+# ------------------------------------------------------------------ Section V on the cluster
+def _paper_walk(job: tuple) -> Any:
+    """Worker side of :func:`cluster_runner`: one walk, without its map and fields (re-attached later)."""
+    from dataclasses import replace
+
+    from visiwalk.pipeline import walk
+
+    map_path, query_name, settings = job
+    world = _worker_map(map_path)
+    query = world.query(query_name)
+    walked = walk(world, query.start, query.goal, settings)
+    return replace(walked, map=None, fields=())
+
+
+def cluster_runner(world, map_path: str | os.PathLike, *, query: str = "paper", scheduler: str | None = None,
+                   workers: int | None = None, progress: Callable[[], None] | None = None):
+    """A ``runner`` for :func:`visiwalk.experiments.run_experiments`: the walks on a Dask cluster.
+
+    The workers return each walk without its map and heading fields; they are
+    re-attached here (``world`` and the field cache, which the workers filled),
+    so the walks equal the ones run in this process.
+
+    Args:
+        world: The scene, as loaded here.
+        map_path: Its file (the workers load it once each).
+        query: Query of the scene the walks run.
+        scheduler: Address of a running scheduler; None: a ``LocalCluster``.
+        workers: Worker processes of the ``LocalCluster`` (default: one per CPU).
+        progress: Called after each walk.
+
+    Returns:
+        ``runner(jobs)``: ``jobs`` a list of ``(experiment, seed)``; returns
+        their walks in order.
+    """
+    from dataclasses import replace
+
+    from visiwalk.pipeline import heading_fields
+
+    def runner(jobs: list) -> list:
+        items = [(str(map_path), query, replace(experiment.settings, seed=seed)) for experiment, seed in jobs]
+        walks: list = [None] * len(items)
+        with Cluster(scheduler, workers, len(items)) as cluster:
+            for index, walked, error in cluster.as_completed(_paper_walk, items):
+                if error is not None:
+                    raise error
+                walks[index] = replace(walked, map=world,
+                                       fields=heading_fields(world, walked.plan, walked.settings))
+                if progress is not None:
+                    progress()
+        return walks
+
+    return runner
 
 
 # ------------------------------------------------------------------ outputs
@@ -636,6 +724,7 @@ def run_campaign(campaign: Campaign, directory: str | os.PathLike, *, scheduler:
     return report
 
 
-__all__ = ["Campaign", "RunReport", "Task", "campaign_schema", "default_workers", "expand",
-           "finished_rows", "load_campaign", "result_columns", "run_campaign", "run_tasks",
-           "summarise_campaign", "summary_markdown", "walk_task", "write_table"]
+__all__ = ["Campaign", "Cluster", "RunReport", "Task", "campaign_schema", "cluster_runner",
+           "default_workers", "expand", "finished_rows", "load_campaign", "result_columns",
+           "run_campaign", "run_tasks", "summarise_campaign", "summary_markdown", "walk_task",
+           "write_table"]

@@ -118,3 +118,27 @@ def test_paper_settings_on_the_command_line_are_recorded(tmp_path):
 def test_bad_settings_are_one_line_errors(arguments, message, tmp_path, capsys):
     assert main(["paper", "-o", str(tmp_path / "out"), "--seeds", "1", "--quiet", *arguments]) == 2
     assert message in capsys.readouterr().err
+
+
+TIMING_KEYS = {"iteration_median_s", "iteration_p90_s", "stage_times", "timings"}
+
+
+def without_timings(node):
+    """A walk document without the wall-clock measurements (they differ run to run)."""
+    if isinstance(node, dict):
+        return {key: without_timings(value) for key, value in node.items() if key not in TIMING_KEYS}
+    if isinstance(node, list):
+        return [without_timings(value) for value in node]
+    return node
+
+
+def test_paper_on_a_two_worker_cluster_equals_the_serial_run(tmp_path):
+    for workers in ("1", "2"):
+        arguments = ["paper", "-o", str(tmp_path / workers), "--seeds", "2", "--quiet", "--workers", workers]
+        assert main(arguments) == 0
+    serial = sorted(path.name for path in (tmp_path / "1" / "runs").iterdir())
+    assert serial == sorted(path.name for path in (tmp_path / "2" / "runs").iterdir()) and len(serial) == 5
+    for name in serial:
+        one, two = (json.loads((tmp_path / workers / "runs" / name).read_text()) for workers in ("1", "2"))
+        assert without_timings(one) == without_timings(two), name
+    assert (tmp_path / "1" / "metrics.md").read_text() == (tmp_path / "2" / "metrics.md").read_text()
