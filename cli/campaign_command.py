@@ -43,9 +43,19 @@ def register(subparsers) -> None:
     parser.set_defaults(handler=run)
 
 
+def quiet_cluster_logs(args: argparse.Namespace) -> None:
+    """Dask's own INFO lines only with ``-vv`` (set after its import, which configures them)."""
+    import logging
+
+    import distributed  # noqa: F401 (its import sets the levels of its loggers)
+
+    if (getattr(args, "verbose", 0) or 0) < 2:
+        for name in ("distributed", "dask"):
+            logging.getLogger(name).setLevel(logging.WARNING)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the campaign; exit code 0, or raise."""
-    import logging
     from pathlib import Path
 
     from visiwalk.campaign import load_campaign, run_campaign
@@ -61,9 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if not output.parent.is_dir():
         raise InputError(f"-o {output}: folder {output.parent} does not exist")
     campaign = load_campaign(args.spec)
-    if (getattr(args, "verbose", 0) or 0) < 2:  # the cluster's own INFO lines only with -vv
-        for name in ("distributed", "dask"):
-            logging.getLogger(name).setLevel(logging.WARNING)
+    quiet_cluster_logs(args)
     with progress_bar(not args.quiet) as progress:
         bar = progress.add_task(f"campaign {campaign.name}", total=len(campaign.tasks))
 

@@ -15,11 +15,11 @@ the locus). ``--sensitivity`` also runs the settings of
 from __future__ import annotations
 
 import argparse
-import logging
 
 import numpy as np
 
 from visiwalk.campaign import cluster_runner, default_workers
+from visiwalk.cli.campaign_command import quiet_cluster_logs
 from visiwalk.cli.common import add_setting_arguments, settings_from_arguments
 from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.progress import progress_bar
@@ -92,9 +92,7 @@ def run(args: argparse.Namespace) -> int:
         if args.scheduler or (args.workers or default_workers()) > 1:
             runner = cluster_runner(world, paper_map_path(), scheduler=args.scheduler, workers=args.workers,
                                     progress=lambda: bars.advance(task))
-            for name in ("distributed", "dask"):  # the cluster's own INFO lines only with -vv
-                if (getattr(args, "verbose", 0) or 0) < 2:
-                    logging.getLogger(name).setLevel(logging.WARNING)
+            quiet_cluster_logs(args)
         results = run_paper(world, seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
                             runner=runner)
         rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task)) if args.sensitivity else None)
