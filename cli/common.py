@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -11,7 +10,6 @@ from pathlib import Path
 from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.io import MAX_MAGNITUDE
-from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
 
 
@@ -46,6 +44,19 @@ def example_maps() -> dict[str, tuple[Path, str]]:
     return found
 
 
+def example_path(name: str) -> str:
+    """The file of the shipped example map ``name``.
+
+    Raises:
+        InputError: No shipped map has that name (the message lists them).
+    """
+    examples = example_maps()
+    if name not in examples:
+        raise InputError(f"--example: no shipped map {name!r} (choose from {', '.join(examples)}; "
+                         "see visiwalk map list)")
+    return str(examples[name][0])
+
+
 def resolve_map_argument(args: argparse.Namespace) -> str:
     """The map file named by ``MAP`` or ``--example NAME``; also stored back in ``args.map``.
 
@@ -55,11 +66,7 @@ def resolve_map_argument(args: argparse.Namespace) -> str:
     if args.example is not None:
         if args.map is not None:
             raise InputError("give either MAP or --example NAME, not both")
-        examples = example_maps()
-        if args.example not in examples:
-            raise InputError(f"--example: no shipped map {args.example!r} (choose from "
-                             f"{', '.join(examples)}; see visiwalk map list)")
-        args.map = str(examples[args.example][0])
+        args.map = example_path(args.example)
     elif args.map is None:
         raise InputError("give a map file MAP or --example NAME (see visiwalk map list)")
     return args.map
@@ -153,14 +160,13 @@ SETTING_OPTIONS = (
 )
 
 #: Generator limits with their own option: (flag, WalkingParameters field, metavar, degrees?, help).
-LIMIT_OPTIONS = tuple(option for option in (
-    ("--feet-yaw-max", "feet_yaw_max", "DEG", True, "largest yaw of a footstep relative to the other foot"),
+LIMIT_OPTIONS = (
     ("--feet-crossing-max", "feet_crossing_max", "DEG", True,
      "largest crossing (toe-in) yaw of a footstep relative to the other foot"),
     ("--hip-yaw-rate-max", "hip_yaw_rate_max", "RAD_S", False,
-     "largest hip yaw speed of a swing in rad/s (bounds the opening of the feet)"),
+     "hip-yaw speed of a swing in rad/s (opening the feet: at most this times the step period)"),
     ("--trunk-yaw-rate-max", "trunk_yaw_rate_max", "RAD_S", False, "largest trunk yaw rate in rad/s"),
-) if option[1] in {f.name for f in dataclasses.fields(WalkingParameters)})
+)
 
 
 def add_setting_arguments(parser: argparse.ArgumentParser, defaults, noise_default: str) -> None:
