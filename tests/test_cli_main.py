@@ -330,9 +330,13 @@ def test_a_signal_while_casadi_compiles_leaves_no_scratch_files(tmp_path, signum
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_during_paper_removes_the_folder_it_created(tmp_path, signum):
-    process = start(["-v", "paper", "-o", "new/paper", "--seeds", "1", "--quiet"], tmp_path)
-    wait_for(process, "stage fields")
+@pytest.mark.parametrize(("workers", "marker"), [("1", "stage fields"), ("2", "heading field")],
+                         ids=["in-process", "cluster"])
+def test_a_signal_during_paper_removes_the_folder_it_created(tmp_path, signum, workers, marker):
+    # With a cluster the stages run in the workers; the command logs the fields it re-attaches.
+    process = start(["-v", "paper", "-o", "new/paper", "--seeds", "1", "--quiet", "--workers", workers],
+                    tmp_path)
+    wait_for(process, marker)
     assert (tmp_path / "new" / "paper").is_dir()
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)
