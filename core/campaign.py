@@ -527,16 +527,25 @@ class Cluster:
 
 # ------------------------------------------------------------------ Section V on the cluster
 def _paper_walk(job: tuple) -> Any:
-    """Worker side of :func:`cluster_runner`: one walk, without its map and fields (re-attached later)."""
+    """Worker side of :func:`cluster_runner`: one walk, its map and fields left out.
+
+    Returns ``(walk, requests)``: ``requests`` are the fields' cache requests
+    (:func:`visiwalk.planner.field_cache.request_of`), or None when a field did
+    not come from the cache (then the walk keeps its fields).
+    """
     from dataclasses import replace
 
     from visiwalk.pipeline import walk
+    from visiwalk.planner.field_cache import request_of
 
     map_path, query_name, settings = job
     world = _worker_map(map_path)
     query = world.query(query_name)
     walked = walk(world, query.start, query.goal, settings)
-    return replace(walked, map=None, fields=())
+    requests = tuple(request_of(field) for field in walked.fields)
+    if any(request is None for request in requests):
+        return replace(walked, map=None), None
+    return replace(walked, map=None, fields=()), requests
 
 
 def cluster_runner(world, map_path: str | os.PathLike, *, query: str = "paper", scheduler: str | None = None,
@@ -544,8 +553,9 @@ def cluster_runner(world, map_path: str | os.PathLike, *, query: str = "paper", 
     """A ``runner`` for :func:`visiwalk.experiments.run_experiments`: the walks on a Dask cluster.
 
     The workers return each walk without its map and heading fields; they are
-    re-attached here (``world`` and the field cache, which the workers filled),
-    so the walks equal the ones run in this process.
+    re-attached here (``world``, and the fields of the same cache requests from
+    the field cache the workers filled), so the walks equal the ones run in
+    this process.
 
     Args:
         world: The scene, as loaded here.
@@ -561,17 +571,19 @@ def cluster_runner(world, map_path: str | os.PathLike, *, query: str = "paper", 
     """
     from dataclasses import replace
 
-    from visiwalk.pipeline import heading_fields
+    from visiwalk.planner.field_cache import default_cache
 
     def runner(jobs: list) -> list:
         items = [(str(map_path), query, replace(experiment.settings, seed=seed)) for experiment, seed in jobs]
         walks: list = [None] * len(items)
         with Cluster(scheduler, workers, len(items)) as cluster:
-            for index, walked, error in cluster.as_completed(_paper_walk, items):
+            for index, result, error in cluster.as_completed(_paper_walk, items):
                 if error is not None:
                     raise error
-                walks[index] = replace(walked, map=world,
-                                       fields=heading_fields(world, walked.plan, walked.settings))
+                walked, requests = result
+                fields = walked.fields if requests is None else tuple(
+                    default_cache().get(request) for request in requests)
+                walks[index] = replace(walked, map=world, fields=fields)
                 if progress is not None:
                     progress()
         return walks

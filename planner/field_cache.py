@@ -27,6 +27,7 @@ import logging
 import os
 import tempfile
 import threading
+import weakref
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
@@ -172,6 +173,7 @@ class FieldCache:
                 self._memory.move_to_end(key)
                 self.stats.memory_hits += 1
                 _log_hit(field, "memory")
+                _note_request(field, request)
                 return field
         field = self._read(request, key) if self.disk else None
         if field is not None:
@@ -183,6 +185,7 @@ class FieldCache:
                 self._write(key, field)
         with self._lock:
             self._remember(key, field)
+        _note_request(field, request)
         return field
 
     def clear_memory(self) -> None:
@@ -233,6 +236,31 @@ class FieldCache:
                 raise
         except OSError as error:  # a read-only or full disk must not fail the walk
             logger.warning("cannot write the field cache in %s (%s)", directory, error)
+
+
+_requests: dict[int, tuple[weakref.ref, FieldRequest]] = {}
+_requests_lock = threading.Lock()
+
+
+def _note_request(field: HeadingField, request: FieldRequest) -> None:
+    key = id(field)
+
+    def forget(_reference) -> None:
+        _requests.pop(key, None)
+
+    with _requests_lock:
+        _requests[key] = (weakref.ref(field, forget), request)
+
+
+def request_of(field: HeadingField) -> FieldRequest | None:
+    """The request a field was obtained for through a :class:`FieldCache` in this process, or None.
+
+    Lets a worker send a field's request instead of its arrays: the receiver gets the
+    equal field from its own cache (or the shared disk cache).
+    """
+    with _requests_lock:
+        entry = _requests.get(id(field))
+    return entry[1] if entry is not None and entry[0]() is field else None
 
 
 def _log_hit(field: HeadingField, where: str) -> None:
@@ -286,4 +314,4 @@ def cached_field(goal, fov: FOV, landmark=(0.0, 0.0), extent=(-5.0, 5.0, -5.0, 5
 
 
 __all__ = ["CacheStats", "FieldCache", "FieldRequest", "cached_field", "code_version",
-           "default_cache", "default_directory"]
+           "default_cache", "default_directory", "request_of"]

@@ -144,3 +144,15 @@ def test_two_processes_share_one_folder(tmp_path):
     cache = FieldCache(tmp_path)
     assert_same_field(cache.get(REQUEST), field)
     assert cache.stats.disk_hits == 1
+
+
+def test_request_of_names_the_request_a_field_came_from(tmp_path):
+    from visiwalk.planner.field_cache import request_of
+
+    cache = FieldCache(tmp_path)
+    field = cache.get(REQUEST)
+    assert request_of(field) == REQUEST
+    assert request_of(cache.get(REQUEST)) == REQUEST  # memory hit
+    assert request_of(REQUEST.compute()) is None  # computed outside a cache
+    other = FieldCache(tmp_path)
+    assert_same_field(other.get(request_of(field)), field)
