@@ -525,72 +525,6 @@ class Cluster:
             yield index, result, error
 
 
-# ------------------------------------------------------------------ Section V on the cluster
-def _paper_walk(job: tuple) -> Any:
-    """Worker side of :func:`cluster_runner`: one walk, its map and fields left out.
-
-    Returns ``(walk, requests)``: ``requests`` are the fields' cache requests
-    (:func:`visiwalk.planner.field_cache.request_of`), or None when a field did
-    not come from the cache (then the walk keeps its fields).
-    """
-    from dataclasses import replace
-
-    from visiwalk.pipeline import walk
-    from visiwalk.planner.field_cache import request_of
-
-    map_path, query_name, settings = job
-    world = _worker_map(map_path)
-    query = world.query(query_name)
-    walked = walk(world, query.start, query.goal, settings)
-    requests = tuple(request_of(field) for field in walked.fields)
-    if any(request is None for request in requests):
-        return replace(walked, map=None), None
-    return replace(walked, map=None, fields=()), requests
-
-
-def cluster_runner(world, map_path: str | os.PathLike, *, query: str = "paper", scheduler: str | None = None,
-                   workers: int | None = None, progress: Callable[[], None] | None = None):
-    """A ``runner`` for :func:`visiwalk.experiments.run_experiments`: the walks on a Dask cluster.
-
-    The workers return each walk without its map and heading fields; they are
-    re-attached here (``world``, and the fields of the same cache requests from
-    the field cache the workers filled), so the walks equal the ones run in
-    this process.
-
-    Args:
-        world: The scene, as loaded here.
-        map_path: Its file (the workers load it once each).
-        query: Query of the scene the walks run.
-        scheduler: Address of a running scheduler; None: a ``LocalCluster``.
-        workers: Worker processes of the ``LocalCluster`` (default: one per CPU).
-        progress: Called after each walk.
-
-    Returns:
-        ``runner(jobs)``: ``jobs`` a list of ``(experiment, seed)``; returns
-        their walks in order.
-    """
-    from dataclasses import replace
-
-    from visiwalk.planner.field_cache import default_cache
-
-    def runner(jobs: list) -> list:
-        items = [(str(map_path), query, replace(experiment.settings, seed=seed)) for experiment, seed in jobs]
-        walks: list = [None] * len(items)
-        with Cluster(scheduler, workers, len(items)) as cluster:
-            for index, result, error in cluster.as_completed(_paper_walk, items):
-                if error is not None:
-                    raise error
-                walked, requests = result
-                fields = walked.fields if requests is None else tuple(
-                    default_cache().get(request) for request in requests)
-                walks[index] = replace(walked, map=world, fields=fields)
-                if progress is not None:
-                    progress()
-        return walks
-
-    return runner
-
-
 # ------------------------------------------------------------------ outputs
 def result_columns(row: dict) -> dict:
     """A row without its timing columns: what must not depend on the cluster."""
@@ -736,7 +670,7 @@ def run_campaign(campaign: Campaign, directory: str | os.PathLike, *, scheduler:
     return report
 
 
-__all__ = ["Campaign", "Cluster", "RunReport", "Task", "campaign_schema", "cluster_runner",
+__all__ = ["Campaign", "Cluster", "RunReport", "Task", "campaign_schema",
            "default_workers", "expand", "finished_rows", "load_campaign", "result_columns",
            "run_campaign", "run_tasks", "summarise_campaign", "summary_markdown", "walk_task",
            "write_table"]

@@ -27,6 +27,7 @@ from visiwalk.maps.model import Map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.metrics import walk_metrics
 from visiwalk.pg.noise import NoiseModel, noise_model
+from visiwalk.pg.obstacles import DEFAULT_MARGIN_SIGMAS, ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.result import WalkResult
 from visiwalk.pg.walk import SimulationSettings, simulate
@@ -85,6 +86,11 @@ class WalkSettings:
         resolution: Grid step of the heading fields, m.
         solver: QP solver of the pattern generator (None: the default).
         max_duration: Longest simulated walk, s.
+        avoid_obstacles: Keep footsteps and CoM in convex free regions
+            (:mod:`visiwalk.pg.obstacles`).
+        obstacle_margin_sigmas: Under localisation noise, the regions keep
+            this many ``noise_xy`` farther from the obstacles (k of the k σ
+            margin, see ``docs/regions.md``).
         robot: Robot profile (``biped``, ``talos``, a profile YAML) replacing the
             map's ``robot.profile``: its walking values (sole, feet separation, CoM
             height, hip-yaw window; they replace the map's own) drive the pattern
@@ -119,11 +125,16 @@ class WalkSettings:
     resolution: float = FIELD_RESOLUTION
     solver: str | None = None
     max_duration: float = 240.0
+    avoid_obstacles: bool = True
+    obstacle_margin_sigmas: float = DEFAULT_MARGIN_SIGMAS
     robot: str | None = None
     wholebody: bool = False
     recovery: bool = True
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.obstacle_margin_sigmas) and self.obstacle_margin_sigmas >= 0.0):
+            raise InputError(f"walk setting obstacle_margin_sigmas must be a finite number >= 0, "
+                             f"got {self.obstacle_margin_sigmas}")
         if self.seed < 0:
             raise InputError(f"walk setting seed must be >= 0, got {self.seed}")
         for name, unit in (("noise_xy", "m"), ("noise_yaw", "rad"), ("slip_xy", "m"), ("slip_yaw", "rad"),
@@ -461,6 +472,10 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     simulation = SimulationSettings(parameters=parameters, speed=settings.speed,
                                     approach_radius=settings.approach_radius, noise=settings.noise_model(),
                                     max_duration=settings.max_duration, monitor=monitor, **options)
+    if settings.avoid_obstacles:
+        margin = settings.obstacle_margin_sigmas * settings.noise_xy
+        simulation = dataclasses.replace(simulation, obstacles=ObstacleAvoidance.for_map(
+            world, simulation.parameters, margin=margin))
     result = simulate(fields, start, simulation, progress=lambda fraction: report("walk", fraction))
     replans = () if monitor is None else tuple(monitor.replans)
     fields = fields + tuple(field for replanned in replans for field in replanned.fields)

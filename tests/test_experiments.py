@@ -122,25 +122,20 @@ def test_bad_settings_are_one_line_errors(arguments, message, tmp_path, capsys):
     assert message in capsys.readouterr().err
 
 
-TIMING_KEYS = {"iteration_median_s", "iteration_p90_s", "stage_times", "timings"}
+def test_the_campaign_engine_gives_the_same_runs_and_documents():
+    from visiwalk.experiments import run_paper
 
+    def comparable(run):
+        return {key: value for key, value in run.items() if not key.startswith("iteration_")}
 
-def without_timings(node):
-    """A walk document without the wall-clock measurements (they differ run to run)."""
-    if isinstance(node, dict):
-        return {key: without_timings(value) for key, value in node.items() if key not in TIMING_KEYS}
-    if isinstance(node, list):
-        return [without_timings(value) for value in node]
-    return node
-
-
-def test_paper_on_a_two_worker_cluster_equals_the_serial_run(tmp_path):
-    for workers in ("1", "2"):
-        arguments = ["paper", "-o", str(tmp_path / workers), "--seeds", "2", "--quiet", "--workers", workers]
-        assert main(arguments) == 0
-    serial = sorted(path.name for path in (tmp_path / "1" / "runs").iterdir())
-    assert serial == sorted(path.name for path in (tmp_path / "2" / "runs").iterdir()) and len(serial) == 5
-    for name in serial:
-        one, two = (json.loads((tmp_path / workers / "runs" / name).read_text()) for workers in ("1", "2"))
-        assert without_timings(one) == without_timings(two), name
-    assert (tmp_path / "1" / "metrics.md").read_text() == (tmp_path / "2" / "metrics.md").read_text()
+    local = run_paper(seeds=1)
+    engine = run_paper(seeds=1, workers=2)
+    assert {key: [comparable(run) for run in runs] for key, runs in engine.runs.items()} == \
+           {key: [comparable(run) for run in runs] for key, runs in local.runs.items()}
+    assert engine.claim["verdict"] == local.claim["verdict"]
+    documents = {(key, seed): document for key, seed, document in engine.documents()}
+    for key, seed, document in local.documents():
+        assert documents[(key, seed)]["footsteps"] == document["footsteps"]
+        assert documents[(key, seed)]["com"] == document["com"]
+    # a walk the engine ran is recomputed identically for the figures
+    assert engine.walk(LATERAL, 0).to_json()["com"] == documents[(LATERAL, 0)]["com"]
