@@ -78,9 +78,9 @@ def main() -> None:
                 shutil.rmtree(out, ignore_errors=True)
                 samples[workers].append(timed(["campaign", str(spec), "-o", str(out), "--quiet",
                                                "--workers", workers], env))
-            for name, workers in (("paper", "2"), ("paper-1", "1")):
+            for name, extra in (("paper", ["--workers", "2"]), ("paper-1", [])):
                 samples[name].append(timed(["paper", "-o", str(scratch / name), "--force", "--quiet",
-                                            "--seeds", "20", "--workers", workers], env))
+                                            "--seeds", "20", *extra], env))
         median = {name: statistics.median(values) for name, values in samples.items()}
         same = results(scratch / "campaign-1") == results(scratch / "campaign-2")
         runs = len(results(scratch / "campaign-1"))
@@ -94,7 +94,7 @@ def main() -> None:
               f"speed-up {median['1'] / median['2']:.2f} (target >= 1.8); identical results: {same}")
         print(f"  paper --seeds 20, 2 workers                 {median['paper']:7.2f} s   "
               f"{median['paper'] / median['walk']:.1f} x one walk (target <= 5)")
-        print(f"  paper --seeds 20, 1 worker (in process)     {median['paper-1']:7.2f} s   "
+        print(f"  paper --seeds 20, in process (no cluster)   {median['paper-1']:7.2f} s   "
               f"{median['paper-1'] / median['walk']:.1f} x one walk")
         print(json.dumps({"medians_s": median, "fresh_walk_s": fresh, "identical": same}))
     finally:

@@ -10,7 +10,7 @@ EPILOG = """examples:
   visiwalk campaign docs/campaign-example.yaml -o campaign
   visiwalk campaign spec.yaml -o campaign --workers 2
   # on an existing cluster (one scheduler, any number of workers, same visiwalk install;
-  # the workers write nothing, rows come back to this command):
+  # rows come back to this command, the workers write only their own caches):
   dask scheduler --port 8786 &
   dask worker tcp://127.0.0.1:8786 --nworkers 2 --nthreads 1 &
   visiwalk campaign spec.yaml -o campaign --scheduler tcp://127.0.0.1:8786

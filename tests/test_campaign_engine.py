@@ -187,3 +187,13 @@ def test_maps_are_found_relative_to_the_campaign_file(tmp_path):
     # Same content as the shipped example: same task keys.
     assert [task.key for task in campaign.tasks] == [
         task.key for task in expand({"maps": ["garcia2013"], "seeds": 2}).tasks]
+
+
+def test_run_tasks_on_an_existing_scheduler(tmp_path):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        report = run_tasks(make_tasks(3), tmp_path, function=square, scheduler=cluster.scheduler_address)
+        assert (report.computed, report.workers) == (3, 1)
+        assert cluster.scheduler_address.startswith("tcp://")
+    assert [row["value"] for row in report.rows] == [0, 1, 4]
