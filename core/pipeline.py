@@ -499,7 +499,7 @@ def robot_walking_parameters(robot, profile: str | None = None, **overrides) -> 
         profile: A robot profile replacing ``robot.profile`` (None: keep it); its
             values also replace those the map gives explicitly (the map's sole
             sizes were written for the map's own robot).
-        **overrides: ``WalkingParameters`` fields set last (e.g. ``feet_yaw_max``).
+        **overrides: ``WalkingParameters`` fields set last (e.g. ``feet_crossing_max``).
 
     Returns:
         ``WalkingParameters.from_robot`` of the robot, after filling the values

@@ -1,6 +1,6 @@
 """Limits and references of the orientation stage (paper Sec. III-D), pure numpy.
 
-The orientation QP itself is formulated in :mod:`visiwalk.pg.mpc`; this
+The orientation QP itself is formulated in :mod:`visiwalk.pg.formulation`; this
 module computes its per-sample bounds:
 
 - hip yaw: for a left support foot ``hip_min ≤ θ_foot − θ_trunk ≤ hip_max``,
