@@ -25,6 +25,7 @@ from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D, bearing, wrap_angle
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.noise import LocalizationNoise, NoiseModel, NoiseProcess
+from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import DEFAULT_SOLVER
 from visiwalk.pg.recorder import WalkRecorder
@@ -67,6 +68,9 @@ class SimulationSettings:
             it walks (not once the stop is requested); a
             :class:`~visiwalk.pg.noise.LocalizationNoise` is the ``tick`` model; None: none.
         max_duration: Give up (stop where the robot is) after this time, in s.
+        obstacles: Obstacles the footsteps and the CoM keep away from
+            (:class:`~visiwalk.pg.obstacles.ObstacleAvoidance`, e.g. ``for_map``);
+            None: the MPC knows no obstacle.
         goal_yaw_tolerance: At the goal the robot turns on the spot until its
             trunk and its last two footsteps are within this yaw (rad) of the goal
             yaw (estimated frame), then closes the stance with the feet parallel
@@ -94,6 +98,7 @@ class SimulationSettings:
     approach_radius: float = 0.5
     noise: NoiseModel | LocalizationNoise | None = None
     max_duration: float = 120.0
+    obstacles: ObstacleAvoidance | None = None
     goal_yaw_tolerance: float = 0.05
     full_speed_error: float = 0.25
     turn_in_place_error: float = 0.6
@@ -138,7 +143,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         velocity: ``(v_x, v_y, ω)`` in m/s, m/s, rad/s, in the trunk frame.
         duration: Walking time in s before the stop request.
         start: Initial pose (CoM between the feet), default the origin facing x.
-        settings: Parameters, solver and compilation (the field-walk settings are unused).
+        settings: Parameters, solver, compilation and obstacles (the field-walk settings are unused).
         stop: After ``duration``, close the stance and stand in double support.
         progress: Called with the fraction done after each iteration.
 
@@ -156,7 +161,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         raise InputError(f"duration must be > 0 s, got {duration}")
     vx, vy, wz = (float(v) for v in velocity)
     generator = PatternGenerator(parameters, start, settings.solver, _first_support(vy, wz),
-                                 compiled=settings.compiled)
+                                 compiled=settings.compiled, obstacles=settings.obstacles)
     reference = ConstantReference(vx, vy, wz, parameters)
     recorder = WalkRecorder(generator)
     samples = round(duration / parameters.sampling_period)
@@ -197,7 +202,7 @@ class _FieldWalk:
         self.generator = PatternGenerator(self.parameters, start, settings.solver,
                                           _first_support(lateral, heading_error),
                                           landmark=self.landmarks[0], fov_half_angle=self.half_angles[0],
-                                          compiled=settings.compiled)
+                                          compiled=settings.compiled, obstacles=settings.obstacles)
         self.recorder = WalkRecorder(self.generator)
         self.active = 0
         self.segment_offset = 0  # fields of the earlier chains (reactive recovery)
