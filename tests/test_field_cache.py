@@ -144,3 +144,4 @@ def test_two_processes_share_one_folder(tmp_path):
     cache = FieldCache(tmp_path)
     assert_same_field(cache.get(REQUEST), field)
     assert cache.stats.disk_hits == 1
+
