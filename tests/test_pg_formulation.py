@@ -18,6 +18,26 @@ from visiwalk.pg.reference import VelocityReference, linearized_heading, lineari
 PARAMETERS = WalkingParameters()
 
 
+def test_orientation_feet_yaw_rows_are_each_slot_against_the_foot_before_it():
+    """Evaluated rows of the "feet_yaw" block: slot 0 − previous foot, slot 1 − slot 0."""
+    import casadi as ca
+
+    from visiwalk.pg.formulation import orientation_problem
+
+    problem = orientation_problem(WalkingParameters())
+    block = next(item for item in problem.qp.blocks if item.name == "feet_yaw")
+    rows = ca.Function("rows", [problem.qp.variables, problem.qp.parameters], [block.rows])
+    u = np.zeros(problem.variables.size)
+    u[problem.variables.slices["foot_yaw"]] = [0.3, 0.7]
+    p = np.zeros(problem.parameters.size)
+    p[problem.parameters.slices["previous_yaw"]] = 0.1
+    assert np.allclose(np.asarray(rows(u, p)).ravel(), [0.3 - 0.1, 0.7 - 0.3])
+    rate = next(item for item in problem.qp.blocks if item.name == "yaw_rate")
+    bounds = ca.Function("bounds", [problem.qp.parameters], [rate.lower, rate.upper])
+    lower, upper = (np.asarray(value).ravel() for value in bounds(p))
+    assert np.allclose(-lower, upper) and np.allclose(upper, WalkingParameters().trunk_yaw_rate_max)
+
+
 class CurvedReference:
     """An Eq. 6 reference with a non-zero heading gradient (couples x and y)."""
 
