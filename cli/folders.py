@@ -75,14 +75,16 @@ def remove_created_folders() -> list[Path]:
     """Remove every output folder this process created (and what is in it).
 
     Returns:
-        The folders removed.
+        The outermost folders removed, in the order they were created.
     """
     removed = []
     while _created:
         folder = _created.pop()
         shutil.rmtree(folder, ignore_errors=True)
         removed.append(folder)
-    return removed
+    # Report the outermost ones only (a folder created inside another went with it).
+    return [folder for folder in reversed(removed)
+            if not any(other != folder and other in folder.parents for other in removed)]
 
 
 def keep_created_folders() -> None:

@@ -438,3 +438,53 @@ def test_an_unwritable_output_leaves_no_plot(argv, name, tmp_path, capsys):
     code, _, err = run_cli(capsys, *argv, "-o", f"{UNWRITABLE}-{name}", "--plot", plot)
     assert code == 2, err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not hasattr(os, "forkpty"), reason="needs a pseudo-terminal")
+def test_ctrl_c_typed_in_a_terminal(tmp_path):
+    """As a user would: the command runs on a terminal (progress bar shown) and ^C is typed.
+
+    The terminal driver sends SIGINT to the whole foreground process group (a C
+    compiler child included); the command must still end with one line, exit
+    130, the cursor shown again, and leave nothing behind.
+    """
+    import select
+
+    pid, master = os.forkpty()
+    if pid == 0:  # child: the command, on the pseudo-terminal
+        os.chdir(tmp_path)
+        os.environ["VISIWALK_CACHE_DIR"] = str(tmp_path / "cache")
+        os.execv(str(SCRIPT), [str(SCRIPT), "paper", "-o", "out", "--seeds", "1"])
+    output = b""
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and b"paper experiments" not in output:
+        ready, _, _ = select.select([master], [], [], 0.5)
+        if ready:
+            try:
+                output += os.read(master, 4096)
+            except OSError:
+                break
+    assert b"paper experiments" in output, output[-400:]  # the progress bar is on screen
+    os.write(master, b"\x03")
+    while True:
+        ready, _, _ = select.select([master], [], [], 30.0)
+        if not ready:
+            break
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        output += chunk
+    _, status = os.waitpid(pid, 0)
+    os.close(master)
+    text = output.decode(errors="replace")
+    assert os.waitstatus_to_exitcode(status) == 130, text[-400:]
+    assert "visiwalk: interrupted (Ctrl-C)" in text and "Traceback" not in text
+    assert text.rstrip().endswith("visiwalk: interrupted (Ctrl-C); removed out")
+    assert "\x1b[?25h" in text.split("paper experiments")[-1]  # cursor shown again
+    assert sorted(path.name for path in tmp_path.iterdir()) in ([], ["cache"])
+    leftovers = [path for path in (tmp_path / "cache").glob("*") if path.suffix != ".so"] \
+        if (tmp_path / "cache").exists() else []
+    assert leftovers == []
