@@ -13,7 +13,7 @@ print no "leaked instances" report.
 
 Code that runs Python callbacks from C++ (OMPL's roadmap growth) must not see
 an exception raised inside a callback: it would cross C++ frames and abort the
-process. :func:`visiwalk.planner.roadmap.deferred_signals` holds the signal
+process. :func:`visiwalk.signals.deferred_signals` holds the signal
 back around those calls and re-raises it when they return.
 """
 

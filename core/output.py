@@ -6,8 +6,10 @@ is written are they renamed onto their destinations, each rename atomic. If a
 folder is missing or a temporary cannot be written, every temporary is removed
 and no destination is touched. (A rename failing after others succeeded,
 which the temporaries already written in the same folders make very unlikely,
-leaves the earlier destinations replaced.) Files get the usual mode
-(``0o666`` minus the umask), not ``mkstemp``'s ``0o600``.
+leaves the earlier destinations replaced.) SIGINT and SIGTERM are held
+back while the renames run (:func:`visiwalk.signals.deferred_signals`), so
+Ctrl-C cannot land between two of them; it is delivered after the last one. Files get the usual
+mode (``0o666`` minus the umask), not ``mkstemp``'s ``0o600``.
 
 Maps (:func:`visiwalk.maps.io.save_map`), heading fields
 (:meth:`visiwalk.planner.field.HeadingField.save`), walk and plan results and
@@ -25,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from visiwalk.errors import InputError
+from visiwalk.signals import deferred_signals
 
 #: Figure formats, by lower-case suffix without the dot.
 FIGURE_FORMATS = ("png", "svg", "pdf")
@@ -57,10 +60,11 @@ def write_files(files: Iterable[tuple[str | os.PathLike, bytes]]) -> None:
     try:
         for current, data in files:
             temporaries.append((_write_temporary(current, data), current))
-        while temporaries:
-            temporary, current = temporaries[0]
-            os.replace(temporary, current)
-            temporaries.pop(0)
+        with deferred_signals():
+            while temporaries:
+                temporary, current = temporaries[0]
+                os.replace(temporary, current)
+                temporaries.pop(0)
     except OSError as error:
         raise InputError(f"{current}: cannot write ({error.strerror or error})") from None
     finally:

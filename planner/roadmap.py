@@ -40,20 +40,18 @@ callbacks abort the process; no Python termination condition in ``solve``;
 
 Signals: a ``KeyboardInterrupt`` raised inside one of the Python callbacks
 OMPL calls would cross C++ frames and abort the process, so the roadmap
-growth runs inside :func:`deferred_signals`: SIGINT and SIGTERM are recorded,
-the termination condition then stops the growth at once, and the signal is
-re-raised (to the previous handler) when OMPL has returned.
+growth runs inside :func:`visiwalk.signals.deferred_signals`: SIGINT and
+SIGTERM are recorded, the termination condition then stops the growth at
+once, and the signal is re-raised (to the previous handler) when OMPL has
+returned.
 """
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import logging
-import signal
-import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +59,8 @@ import shapely
 from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
+
+from visiwalk.signals import deferred_signals
 
 logger = logging.getLogger(__name__)
 
@@ -317,45 +317,6 @@ def build_roadmap(
         checked_motions=int(len(candidates)),
         milestones=int(milestone_count),
     )
-
-
-@contextlib.contextmanager
-def deferred_signals(
-    signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM),
-) -> Iterator[Callable[[], bool]]:
-    """Hold SIGINT/SIGTERM back while C++ calls Python callbacks; deliver them afterwards.
-
-    Inside the block a signal only sets a flag (the yielded function returns
-    True from then on, for termination conditions); on leaving it, the
-    previous handlers are restored and each held signal is raised again, so
-    it reaches them (``KeyboardInterrupt``, the CLI's handler, or the default
-    action) at a point where Python code may raise. Outside the main thread
-    (where Python cannot set handlers) it does nothing.
-
-    Yields:
-        A function telling whether a signal arrived.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield lambda: False
-        return
-    held: list[int] = []
-
-    def hold(signum, frame) -> None:
-        held.append(signum)
-
-    previous = {}
-    try:
-        for signum in signals:
-            current = signal.getsignal(signum)
-            if current is not None:  # None: a handler set outside Python, left alone
-                previous[signum] = current
-                signal.signal(signum, hold)
-        yield lambda: bool(held)
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-        for signum in dict.fromkeys(held):
-            signal.raise_signal(signum)
 
 
 def attach(

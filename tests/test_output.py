@@ -48,3 +48,29 @@ def test_figure_bytes_follows_the_suffix():
     assert b"<svg" in figure_bytes(figure, "x.svg")
     with pytest.raises(InputError):
         figure_bytes(figure, "x.jpg")
+
+
+def test_ctrl_c_during_the_renames_still_writes_all_files(tmp_path, monkeypatch):
+    """SIGINT sent to the process while the first file is renamed: every file is in place
+    when the KeyboardInterrupt arrives (right after the last rename), no temporary is left."""
+    import os
+    import signal
+
+    from visiwalk import output
+
+    real_replace = os.replace
+    calls = []
+
+    def replace_and_interrupt(source, destination):
+        if not calls:
+            os.kill(os.getpid(), signal.SIGINT)
+        calls.append(destination)
+        real_replace(source, destination)
+
+    monkeypatch.setattr(output.os, "replace", replace_and_interrupt)
+    files = [(tmp_path / f"{name}.json", name.encode()) for name in ("a", "b", "c")]
+    with pytest.raises(KeyboardInterrupt):
+        output.write_files(files)
+    assert len(calls) == 3
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["a.json", "b.json", "c.json"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
