@@ -416,7 +416,8 @@ def map_to_document(world: Map, target_dir=None) -> dict:
     robot = {
         item.name: getattr(world.robot, item.name)
         for item in fields(RobotSpec)
-        if item.name != "explicit" and getattr(world.robot, item.name) != getattr(robot_defaults, item.name)
+        if item.name != "explicit" and (item.name in world.robot.explicit
+                                        or getattr(world.robot, item.name) != getattr(robot_defaults, item.name))
     }
     document = {
         "schema_version": SCHEMA_VERSION,

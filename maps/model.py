@@ -67,6 +67,10 @@ class RobotSpec:
         com_height: Constant centre-of-mass height of the cart-table model, in m.
         hip_yaw_min: Smallest (left foot yaw − trunk yaw), in rad; mirrored for the right foot.
         hip_yaw_max: Largest (left foot yaw − trunk yaw), in rad; mirrored for the right foot.
+        hip_yaw_rate_max: Largest hip-yaw speed during a swing, in rad/s: opening the
+            feet (toe-out) is bounded by this times ``step_period``.
+        feet_crossing_max: Largest crossing (toe-in) yaw of a footstep relative to the
+            other foot, in rad.
         profile: Name (or file) of a whole-body robot profile (``talos``, ``biped``, a
             YAML); ``visiwalk.wholebody.resolve_robot`` fills the values the map does not
             give from it. Empty: none.
@@ -83,6 +87,8 @@ class RobotSpec:
     com_height: float = 0.814
     hip_yaw_min: float = math.radians(-30.0)
     hip_yaw_max: float = math.radians(45.0)
+    hip_yaw_rate_max: float = 0.4
+    feet_crossing_max: float = 0.09
     profile: str = ""
     explicit: tuple[str, ...] = field(default=(), compare=False, hash=False)
 

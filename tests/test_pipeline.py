@@ -151,3 +151,39 @@ def test_the_maps_robot_drives_the_walk_and_the_json_shows_it(tmp_path):
     # the double-support stance at the start is the map's feet separation apart
     first, second = written["footsteps"][:2]
     assert math.dist((first["x"], first["y"]), (second["x"], second["y"])) == pytest.approx(0.24)
+
+
+def test_the_maps_hip_yaw_rate_and_crossing_limit_reach_the_mpc_and_the_json(tmp_path):
+    """#10 item 5: ``hip_yaw_rate_max`` / ``feet_crossing_max`` of the robot block are what the MPC used."""
+    from visiwalk.maps.io import load_map, map_from_document, save_map
+
+    crossing, rate = 0.05, 0.25
+    document = {
+        "schema_version": 1, "bounds": [-5, -4, 5, 4],
+        "robot": {"radius": 0.3, "hip_yaw_rate_max": rate, "feet_crossing_max": crossing},
+        "sensor": {"fov_half_angle_deg": 45},
+        "landmarks": [{"name": "L", "position": [0, 0], "range_min": 0.5, "range_max": 9}],
+    }
+    save_map(map_from_document(document), tmp_path / "m.yaml")
+    world = load_map(tmp_path / "m.yaml")  # the values survive a save/load round trip
+    assert (world.robot.hip_yaw_rate_max, world.robot.feet_crossing_max) == (rate, crossing)
+    walked = visiwalk.walk(world, (2.0, 2.0, -2.4), (-2.0, 2.0, -1.0))
+    assert (walked.result.parameters.hip_yaw_rate_max, walked.result.parameters.feet_crossing_max) == (
+        rate, crossing)
+    written = walked.to_json()
+    assert written["parameters"]["hip_yaw_rate_max"] == rate
+    assert written["parameters"]["feet_crossing_max"] == crossing
+    # independent oracle on the footsteps: no toe-in beyond the map's crossing limit, no opening beyond
+    # what the hip turns in one swing (yaw of each footstep minus the previous one, sign by side)
+    steps = written["footsteps"]
+    for previous, step in zip(steps, steps[1:], strict=False):
+        change = math.remainder(step["yaw"] - previous["yaw"], math.tau)
+        opening = change if step["side"] == "left" else -change
+        assert -crossing - 1e-6 <= opening <= rate * written["parameters"]["step_period"] + 1e-6
+    # the CLI's override wins over the map and is what the JSON shows
+    output = tmp_path / "w.json"
+    main(["walk", str(tmp_path / "m.yaml"), "--start", "2", "2", "-2.4", "--goal", "-2", "2", "-1",
+          "--feet-crossing-max", "3", "--hip-yaw-rate-max", "0.3", "-o", str(output)])
+    parameters = json.loads(output.read_text())["parameters"]
+    assert parameters["feet_crossing_max"] == pytest.approx(math.radians(3))
+    assert parameters["hip_yaw_rate_max"] == 0.3
