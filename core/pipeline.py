@@ -372,7 +372,9 @@ class Walk:
             f"{metrics['final_position_error_m']:.3f} m / {metrics['final_yaw_error_rad']:.3f} rad, "
             f"{clearance_text}, landmark in FOV "
             f"{100 * metrics['landmark_in_fov_fraction']:.1f} % of {metrics['walking_time_s']:.1f} s"
-            + ("" if verification is None else f" (plan {100 * verification.plan_view_fraction:.1f} %)")
+            + ("" if verification is None else
+               f" ({100 * verification.landmark_in_fov_promised_fraction:.1f} % where the plan keeps it in "
+               f"view, {100 * verification.view_promised_fraction:.0f} % of the walk)")
             + f", in-place rotations {metrics['in_place_rotations']}, peak foot yaw rate "
             f"{math.degrees(metrics['peak_foot_yaw_rate_rad_s']):.1f} °/s"
         )
@@ -500,10 +502,12 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
         logger.info("stage wholebody: %d samples on %s, %d infeasible, %.2f s", checked.samples,
                     checked.robot, checked.infeasible_samples, times["wholebody"])
     verification = verify(world, global_plan, result, metrics, fov_half_angle=fov_half_angle(world, settings),
-                          noise_xy=settings.noise_xy, noise_yaw=settings.noise_yaw, wholebody=checked)
+                          noise_xy=settings.noise_xy, noise_yaw=settings.noise_yaw, wholebody=checked,
+                          replans=replans)
+    metrics = {**metrics, "landmark_in_fov_promised_fraction": verification.landmark_in_fov_promised_fraction}
     logger.info("verification: %s%s", verification.outcome,
                 "".join(f"; {reason}" for reason in verification.reasons))
-    return replace(walked, wholebody=checked, verification=verification)
+    return replace(walked, metrics=metrics, wholebody=checked, verification=verification)
 
 
 def robot_walking_parameters(robot, profile: str | None = None, **overrides) -> WalkingParameters:

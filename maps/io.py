@@ -412,12 +412,12 @@ def map_to_document(world: Map, target_dir=None) -> dict:
             rewritten relative to it so the written file loads again.
 
     """
-    robot_defaults = RobotSpec()
+    robot_defaults, given = RobotSpec(), world.robot.explicit
     robot = {
         item.name: getattr(world.robot, item.name)
         for item in fields(RobotSpec)
-        if item.name != "explicit" and (item.name in world.robot.explicit
-                                        or getattr(world.robot, item.name) != getattr(robot_defaults, item.name))
+        if item.name != "explicit"
+        and (item.name in given or getattr(world.robot, item.name) != getattr(robot_defaults, item.name))
     }
     document = {
         "schema_version": SCHEMA_VERSION,
