@@ -177,7 +177,7 @@ def view_promise(world, plans, result, fov_half_angle: float) -> tuple[np.ndarra
     owners = [(plan, index) for plan in plans for index in range(len(plan.subsegments))]
     com = np.asarray(result.com, dtype=float)
     yaw = np.asarray(result.trunk_yaw, dtype=float)[:, 1]
-    active = np.asarray(result.sample_subsegment(), dtype=int)
+    active = np.asarray(result.sample_subsegment, dtype=int)
     active = np.clip(active, 0, len(owners) - 1)
     landmarks = np.array([world.landmark(plan.subsegments[index].landmark).position
                           for plan, index in owners])

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -19,25 +20,55 @@ from visiwalk.pipeline import WalkSettings, walk
 from visiwalk.verification import (
     GOAL_POSITION_TOLERANCE_M,
     GOAL_YAW_TOLERANCE_RAD,
+    VIEW_NOISE_SCALE,
     VIEW_TOLERANCE,
     position_tolerance,
     verify,
+    view_promise,
+    view_tolerance,
     yaw_tolerance,
 )
+
+#: The landmark of ``room`` (tests/conftest.py).
+ROOM_LANDMARK = (5.0, 5.5)
 
 
 @dataclass(frozen=True)
 class Stats:
     reached: bool = True
+    goal_turn_start_s: float | None = None
 
 
 @dataclass(frozen=True)
 class Walked:
-    """The parts of a WalkResult the verification reads."""
+    """The parts of a WalkResult the verification reads.
+
+    ``trunk_yaw`` defaults to facing :data:`ROOM_LANDMARK` from every CoM sample;
+    ``subsegment`` (per iteration) to 0.
+    """
 
     footsteps: tuple
     com: np.ndarray
     stats: Stats = field(default_factory=Stats)
+    trunk_yaw: np.ndarray | None = None
+    subsegment: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.trunk_yaw is None:
+            facing = np.arctan2(ROOM_LANDMARK[1] - self.com[:, 2], ROOM_LANDMARK[0] - self.com[:, 1])
+            object.__setattr__(self, "trunk_yaw", np.column_stack([self.com[:, 0], facing]))
+        if self.subsegment is None:
+            object.__setattr__(self, "subsegment", np.zeros(len(self.com) - 1, dtype=int))
+
+    @property
+    def sample_subsegment(self) -> np.ndarray:
+        return np.append(self.subsegment, self.subsegment[-1]).astype(int)
+
+    def turned_away(self, samples, angle: float = math.radians(60)) -> Walked:
+        """The same walk with the trunk turned by ``angle`` at the given sample indices."""
+        yaw = self.trunk_yaw.copy()
+        yaw[samples, 1] += angle
+        return replace(self, trunk_yaw=yaw)
 
 
 def stance(x: float, y: float, yaw: float, separation: float = 0.2) -> tuple:
@@ -92,8 +123,8 @@ def test_goal_errors_and_not_reaching_are_a_miss_and_every_reason_is_listed(room
     com = line_of_com((2.0, 3.0), (8.0, 3.0))
     assert check(room, room_plan, Walked(stance(8, 3, 0), com), metrics(0.2)).outcome == "missed"
     assert check(room, room_plan, Walked(stance(8, 3, 0), com), metrics(0.0, 0.3)).outcome == "missed"
-    stopped = check(room, room_plan, Walked(stance(8, 3, 0), com, Stats(reached=False)),
-                    metrics(0.2, 0.3, 0.5, com_error=1.0))
+    blind = Walked(stance(8, 3, 0), com, Stats(reached=False)).turned_away(range(5, 30))
+    stopped = check(room, room_plan, blind, metrics(0.2, 0.3, 0.5, com_error=1.0))
     assert stopped.outcome == "missed" and len(stopped.reasons) == 4  # not reached, position, yaw, view
     assert "lost_view" not in stopped.outcome
     assert any("view" in reason for reason in stopped.reasons)
@@ -110,12 +141,91 @@ def test_tolerances_grow_with_the_noise(room, room_plan):
     assert noisy.position_tolerance_m == pytest.approx(0.5)
 
 
-def test_view_below_the_plans_promise_is_lost_view(room, room_plan):
-    com = line_of_com((2.0, 3.0), (8.0, 3.0))
-    promise = check(room, room_plan, Walked(stance(8, 3, 0), com), metrics()).plan_view_fraction
-    just = check(room, room_plan, Walked(stance(8, 3, 0), com), metrics(in_view=promise - VIEW_TOLERANCE / 2))
-    lost = check(room, room_plan, Walked(stance(8, 3, 0), com), metrics(in_view=promise - 2 * VIEW_TOLERANCE))
+def test_view_kept_below_98_percent_where_promised_is_lost_view(room, room_plan):
+    """Both sides of the threshold: 3 of 200 promised samples out of view pass, 5 do not."""
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))
+    clean = check(room, room_plan, walked, metrics())
+    assert clean.outcome == "reached" and clean.landmark_in_fov_promised_fraction == 1.0
+    assert clean.view_promised_fraction == 1.0  # room_plan keeps the landmark in view throughout
+    just = check(room, room_plan, walked.turned_away([50, 51, 52]), metrics())
+    lost = check(room, room_plan, walked.turned_away([50, 51, 52, 53, 54]), metrics())
+    assert just.landmark_in_fov_promised_fraction == pytest.approx(197 / 200)
+    assert lost.landmark_in_fov_promised_fraction == pytest.approx(195 / 200)
     assert just.outcome == "reached" and lost.outcome == "lost_view"
+    assert "97.5 %" in lost.reasons[0]
+    # the trunk turned by less than the margin left to the FOV edge stays in view (bearing 0 -> 40° < 45°)
+    inside = walked.turned_away(range(100), math.radians(40))
+    assert check(room, room_plan, inside, metrics()).outcome == "reached"
+
+
+def test_the_start_alignment_before_the_landmark_is_first_seen_is_not_promised(room, room_plan):
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))
+    aligning = walked.turned_away(range(30), math.radians(120))  # 15 % of the walk turning towards L
+    verdict = check(room, room_plan, aligning, metrics(in_view=0.85))
+    assert verdict.outcome == "reached"
+    assert verdict.view_promised_fraction == pytest.approx(170 / 200)
+    # once seen, losing it again counts: the same 30 samples out of view after sample 0 saw L
+    verdict = check(room, room_plan, walked.turned_away(range(1, 31), math.radians(120)), metrics())
+    assert verdict.outcome == "lost_view" and verdict.view_promised_fraction == pytest.approx(1.0)
+
+
+def handover_case(turn_at: float):
+    """Two sub-segments: walk east facing A, turn on the spot at (5, 0) to face B (north), walk north.
+
+    The plan's turn from yaw 0 to π/2 is blind for B while yaw < π/4 (FOV 45°). The walk turns at
+    ``(5, turn_at)`` with 20 samples (the first 10 blind), after 50 samples east and before 50 north.
+    """
+    world = SimpleNamespace(landmark=lambda name: SimpleNamespace(position={"A": (20.0, 0.0),
+                                                                            "B": (5.0, 20.0)}[name]))
+    east = np.column_stack([np.linspace(0, 5, 51), np.zeros(51), np.zeros(51)])
+    turn = np.column_stack([np.full(19, 5.0), np.zeros(19), np.linspace(0, math.pi / 2, 19)])
+    north = np.column_stack([np.full(51, 5.0), np.linspace(0, 5, 51), np.full(51, math.pi / 2)])
+    plan = SimpleNamespace(subsegments=(SimpleNamespace(landmark="A"), SimpleNamespace(landmark="B")),
+                           path=np.vstack([east, turn, north]),
+                           path_segment=np.array([0] * 51 + [1] * 70), goal=Pose2D(5.0, 5.0, math.pi / 2))
+    xy = np.vstack([np.column_stack([np.linspace(0, 5, 50), np.zeros(50)]),
+                    np.tile([5.0, turn_at], (20, 1)),
+                    np.column_stack([np.full(50, 5.0), np.linspace(turn_at + 0.1, 5, 50)])])
+    yaw = np.concatenate([np.zeros(50), np.linspace(0, math.pi / 2, 20), np.full(50, math.pi / 2)])
+    t = 0.1 * np.arange(len(xy))
+    walked = SimpleNamespace(com=np.column_stack([t, xy]), trunk_yaw=np.column_stack([t, yaw]),
+                             sample_subsegment=np.array([0] * 50 + [1] * 70), stats=Stats())
+    return world, plan, walked
+
+
+def test_the_plans_blind_handover_is_not_promised_but_a_late_turn_is_lost():
+    fov = math.radians(45)
+    world, plan, walked = handover_case(turn_at=0.0)
+    promised, in_view = view_promise(world, [plan], walked, fov)
+    oracle_blind = np.abs(np.pi / 2 - walked.trunk_yaw[:, 1]) > fov  # B is straight north of (5, y)
+    assert oracle_blind[50:70].sum() >= 10 and not oracle_blind[70:].any()
+    assert not promised[50:70].any()  # turning where the plan turns blind: not promised
+    assert promised[:50].all() and promised[70:].all()
+    assert in_view[promised].all()
+    # the same turn 0.5 m past the plan's turning point: the plan walks in view there, the walk is blind
+    world, plan, walked = handover_case(turn_at=0.5)
+    promised, in_view = view_promise(world, [plan], walked, fov)
+    assert promised[50:70].all()
+    assert (~in_view[promised]).sum() == oracle_blind[50:70].sum()
+
+
+def test_the_goal_turn_is_promised_only_when_the_goal_yaw_sees_the_landmark(room, room_plan):
+    """room_plan's goal yaw 2.4 faces L; with the final 20 samples blind the walk loses view."""
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200),
+                    stats=Stats(goal_turn_start_s=0.1 * 180))
+    blind_end = walked.turned_away(range(180, 200), math.radians(120))
+    assert check(room, room_plan, blind_end, metrics()).outcome == "lost_view"
+    looking_away = replace(room_plan, goal=Pose2D(8.0, 3.0, -math.pi / 2))  # L is behind that goal yaw
+    verdict = check(room, looking_away, blind_end, metrics())
+    assert verdict.outcome == "reached" and verdict.view_promised_fraction == pytest.approx(180 / 200)
+
+
+def test_the_view_tolerance_grows_with_the_yaw_noise_relative_to_the_fov():
+    assert view_tolerance(0.0, math.radians(45)) == VIEW_TOLERANCE
+    assert view_tolerance(math.radians(10), math.radians(45)) == pytest.approx(
+        VIEW_TOLERANCE + VIEW_NOISE_SCALE * 10 / 45)
+    sigma = math.radians(10)
+    assert view_tolerance(sigma, math.radians(30)) > view_tolerance(sigma, math.radians(45))
 
 
 def oracle_sole_hits(world, poses) -> int:
