@@ -3,13 +3,17 @@
 Loads the shipped scene of Garcia et al. 2013 (landmark (0, 0), start
 (0.5, 2.5), goal (-3, 0)), plans, builds the heading field and walks with
 the MPC (lateral motion near the rotation locus), then writes ``map.png``,
-``walk.json``, ``walk.png`` and ``walk-velocities.png``.
+``walk.json``, ``walk.png`` and ``walk-velocities.png``. Like ``visiwalk
+walk``, a walk whose independent check (:mod:`visiwalk.verification`) is not
+``reached`` still writes every output, prints the reasons and exits 5.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
+from visiwalk.cli import exit_codes
 from visiwalk.cli.folders import add_force_argument, prepare_output_folder
 from visiwalk.cli.map_command import map_figure, summary
 from visiwalk.cli.progress import progress_bar
@@ -25,7 +29,10 @@ def register(subparsers) -> None:
         "demo",
         help="walk the paper scene (Garcia et al. 2013) end to end and write its outputs",
         description="Plan and walk the shipped paper scene; write the map, the walk JSON and figures.",
-        epilog="example:\n  visiwalk demo -o visiwalk-demo",
+        epilog="example:\n  visiwalk demo -o visiwalk-demo\n\n"
+               "exit codes: 0 reached (independently verified), 5 the walk missed its promise "
+               "(collided, missed, lost_view; see visiwalk walk --help): the reasons on one line, "
+               "the outputs are written.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("-o", "--output", default="visiwalk-demo", metavar="DIR",
@@ -56,4 +63,7 @@ def run(args: argparse.Namespace) -> int:
     write_files(files)
     print(f"walk: {walked.summary()}")
     print(f"wrote {output}/map.png, walk.json, walk.png, walk-velocities.png")
+    if walked.outcome != "reached":
+        sys.stderr.write(f"visiwalk demo: {walked.outcome}: {'; '.join(walked.outcome_reasons)}\n")
+        return exit_codes.MISSED_PROMISE
     return 0

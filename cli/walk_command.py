@@ -29,7 +29,8 @@ EXAMPLES = """examples:
 exit codes: 0 reached (independently verified), 3 no path (the reason on one line), 2 bad input,
 4 solver failure, 5 the walk missed its promise: collided (sole on an obstacle, CoM inside the
 robot radius), missed (goal not reached, final position or yaw error beyond the tolerance),
-lost_view (landmark in view less than the plan promised) or infeasible for the robot with
+lost_view (landmark in view < 98 % of the time where the plan keeps it in view; the start
+alignment, the plan's blind turns and a blind goal yaw excluded) or infeasible for the robot with
 --wholebody; the reasons on one line, the JSON and figures are written."""
 
 

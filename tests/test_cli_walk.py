@@ -150,6 +150,29 @@ def test_demo_writes_its_outputs(tmp_path, capsys):
     jsonschema.validate(json.loads((tmp_path / "demo" / "walk.json").read_text()), walk_schema())
 
 
+def test_demo_reports_a_walk_that_misses_its_promise_and_exits_5(tmp_path, capsys, monkeypatch):
+    """#10 item 6 for the demo: a walk cut short after 5 s is 'missed', its outputs are still written."""
+    import dataclasses
+
+    from visiwalk.cli import demo_command
+
+    real_walk = demo_command.walk
+
+    def short_walk(world, start, goal, settings, **options):
+        return real_walk(world, start, goal, dataclasses.replace(settings, max_duration=5.0), **options)
+
+    monkeypatch.setattr(demo_command, "walk", short_walk)
+    code = main(["demo", "-o", str(tmp_path / "demo"), "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == 5, err
+    document = json.loads((tmp_path / "demo" / "walk.json").read_text())
+    assert document["outcome"] == "missed" and document["metrics"]["reached"] is False
+    assert err.strip().splitlines()[-1].startswith("visiwalk demo: missed: the walk stopped")
+    assert "walk: missed:" in out
+    assert sorted(path.name for path in (tmp_path / "demo").iterdir()) == [
+        "map.png", "walk-velocities.png", "walk.json", "walk.png"]
+
+
 @pytest.mark.parametrize("command", ["paper", "demo"])
 def test_unwritable_output_folder_fails_before_any_work(command, tmp_path, capsys):
     blocker = tmp_path / "file"

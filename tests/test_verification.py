@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 
@@ -15,6 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from visiwalk.cli.main import main
+from visiwalk.maps import load_map
 from visiwalk.maps.types import Footstep, Pose2D
 from visiwalk.pipeline import WalkSettings, walk
 from visiwalk.verification import (
@@ -263,6 +265,22 @@ def test_a_real_walk_records_its_verdict(tmp_path):
     assert document["verification"]["plan_view_fraction"] == pytest.approx(1.0)
     assert walked.summary().startswith(f"{walked.outcome}: ")
     assert " rad, " in walked.summary() and "landmark in FOV" in walked.summary()
+    # the summary line: position and yaw error, clearance, time in view (whole walk and where promised)
+    line = walked.summary()
+    assert re.search(r"final error \d+\.\d{3} m / \d+\.\d{3} rad, clearance soles \d+\.\d{3} m", line), line
+    assert re.search(r"landmark in FOV \d+\.\d % of [\d.]+ s \(\d+\.\d % where the plan keeps it", line), line
+    # the real walk keeps its promise (target: >= 98 % where the plan keeps the landmark in view)
+    verdict = document["verification"]
+    assert verdict["landmark_in_fov_promised_fraction"] >= 0.98
+    kept = verdict["landmark_in_fov_promised_fraction"]
+    assert document["metrics"]["landmark_in_fov_promised_fraction"] == kept
+    # an independent recount from the JSON's rows (facing the kitchen's landmark, FOV of the map)
+    world = load_map(EXAMPLES / "kitchen.yaml")
+    com, yaw = np.array(document["com"]), np.array(document["trunk_yaw"])
+    landmark = np.array(world.landmarks[0].position)
+    direction = np.degrees(np.arctan2(landmark[1] - com[:, 2], landmark[0] - com[:, 1]) - yaw[:, 1])
+    inside = np.abs((direction + 180.0) % 360.0 - 180.0) <= math.degrees(world.sensor.fov_half_angle) + 1e-7
+    assert document["metrics"]["landmark_in_fov_fraction"] == pytest.approx(inside.mean())
 
 
 def test_a_missed_walk_still_writes_its_outputs_and_exits_5(tmp_path, capsys):
