@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from oracle_lattice import lattice_distances
 from shapely.geometry import LineString, Point
 
-from visiwalk.maps.types import FOV, bearing
-from visiwalk.planner.canonical import WORDS
+from visiwalk.maps.types import FOV, Pose2D, bearing
+from visiwalk.planner.canonical import WORDS, as_point, constants, solve_canonical
 from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 from visiwalk.planner.partition import rotation_locus, special_points
 from visiwalk.planner.primitives import Line, Rotation, Spiral
@@ -359,3 +359,61 @@ def test_nearly_coincident_start_and_goal(distance, phi):
     rows = path.sample(0.01)
     assert tuple(rows[0, :2]) == (0.0, 1.0) and tuple(rows[-1, :2]) == (distance, 1.0)
     assert path.length <= distance * 10
+
+
+# ---------------------------------------------------------------------------
+# planner/canonical.py: the canonical solver's own numbers.
+# ---------------------------------------------------------------------------
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(0.2, 8.0), st.floats(0.2, 8.0), st.floats(0.0, 1.0),
+       st.floats(math.radians(5.0), math.radians(85.0)))
+def test_canonical_length_is_the_length_of_the_path_it_describes(a, b, fraction, phi):
+    """solve_canonical's length equals the built (and sampled) path's; never below the chord."""
+    k = constants(phi)
+    assert k.tau == pytest.approx(-2.0 * math.tan(phi) * math.log(math.sin(phi)), rel=1e-12)
+    assert k.psi_max == pytest.approx(2.0 * phi + 2.0 * k.tau, rel=1e-12)
+    delta = fraction * k.psi_max * (1.0 - 1e-6)
+    best = solve_canonical(k, a, b, delta)
+    start, goal = (a * math.cos(delta), -a * math.sin(delta)), (b, 0.0)
+    chord = math.hypot(start[0] - goal[0], start[1] - goal[1])
+    if best is None:
+        return
+    length = best[0]
+    assert length >= chord * (1.0 - 1e-9) - 1e-12
+    path = optimal_path(start, goal, FOV(phi), (0.0, 0.0))
+    if path.word == "S":
+        assert path.length <= length * (1.0 + 1e-9) + 1e-12
+    else:
+        assert path.length == pytest.approx(length, rel=1e-8, abs=1e-10)
+        sampled = path.sample(max(path.length, 1e-3) / 2000.0)
+        steps = np.hypot(*np.diff(sampled[:, :2], axis=0).T).sum()
+        assert steps == pytest.approx(length, rel=1e-3, abs=1e-9)
+
+
+def test_canonical_spiral_cusp_word_has_the_closed_form_length():
+    """T*T from two radii: length (a + b - 2 c) / cos(phi), c = sqrt(ab) exp(-delta cot(phi) / 2)."""
+    for degrees in (20.0, 40.0, 60.0, 80.0):
+        phi = math.radians(degrees)
+        k = constants(phi)
+        a, b = 2.0, 2.5
+        delta = 0.3 * k.psi_max
+        best = solve_canonical(k, a, b, delta)
+        cusp = math.sqrt(a * b) * math.exp(-0.5 * delta / math.tan(phi))
+        if cusp <= min(a, b) and max(a, b) * math.sin(phi) ** 2 <= cusp:
+            # Independent: arc length of a log spiral rho(s) at bearing phi is |d rho| / cos(phi).
+            assert best[0] <= (a + b - 2.0 * cusp) / math.cos(phi) * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("value", [(1.0,), (1.0, 2.0, 3.0, 4.0), (math.nan, 0.0), (0.0, math.inf),
+                                   (1.0, 2.0, math.nan)])
+def test_as_point_rejects_bad_lengths_and_any_non_finite_number(value):
+    with pytest.raises(ValueError, match="start"):
+        as_point(value, "start")
+
+
+def test_as_point_keeps_the_order_of_x_and_y():
+    assert as_point((1.0, 2.0), "p") == (1.0, 2.0)
+    assert as_point((1.0, 2.0, 3.0), "p") == (1.0, 2.0)
+    assert as_point(Pose2D(4.0, 5.0, 6.0), "p") == (4.0, 5.0)
