@@ -57,7 +57,10 @@ def run_one(world: Map, document: dict, start: Pose2D, goal: Pose2D, settings: W
         outcome = walk(world, start, goal, settings)
     except PlanningError:
         return False
-    report = check_walk(walk_document(outcome), document)
+    meshes = any(spec["type"] == "mesh" for spec in document.get("obstacles", []))
+    # a mesh's cross-section is taken from the loaded map (the oracle rebuilds primitives only)
+    polygons = [obstacle.polygon for obstacle in world.obstacles] if meshes else None
+    report = check_walk(walk_document(outcome), document, polygons)
     records = outcome.result.iterations
     row = {
         "sole_hits": len(report.sole_hits),

@@ -58,13 +58,18 @@ class CollisionReport:
     com_clearance_m: float
 
 
-def check_walk(walk: dict, document: dict) -> CollisionReport:
-    """Collisions of a walk JSON (``visiwalk walk`` output) with the map document's obstacles."""
+def check_walk(walk: dict, document: dict, obstacles: list | None = None) -> CollisionReport:
+    """Collisions of a walk JSON (``visiwalk walk`` output) with the map document's obstacles.
+
+    ``obstacles`` replaces the document's obstacles (shapely polygons), for
+    entries this oracle cannot rebuild (meshes: pass the loaded map's slices).
+    """
     robot = document.get("robot", {})
     length = float(robot.get("foot_length", DEFAULT_FOOT[0]))
     width = float(robot.get("foot_width", DEFAULT_FOOT[1]))
     radius = float(robot.get("radius", 0.3))
-    obstacles = [obstacle_polygon(spec) for spec in document.get("obstacles", [])]
+    if obstacles is None:
+        obstacles = [obstacle_polygon(spec) for spec in document.get("obstacles", [])]
     if not obstacles:
         return CollisionReport((), 0.0, math.inf)
     union = shapely.union_all(obstacles)
