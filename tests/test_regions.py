@@ -138,3 +138,14 @@ def test_regions_on_random_maps_for_feet_and_com(seed):
             if raw.distance(Point(point)) > inflation + 0.05 and box(x0, y0, x1, y1).buffer(
                     -inflation - 0.05).contains(Point(point)):
                 assert polygon.contains(Point(point))
+
+
+def test_region_polygon_and_translation_match_the_oracle():
+    obstacles = [box(1.0, -0.5, 1.5, 0.5), Point(-1.0, 1.0).buffer(0.3)]
+    builder = RegionBuilder(obstacles, BOUNDS, 0.2, rows=8)
+    region = builder.region((0.0, 0.0))
+    oracle = halfplane_polygon(region.normals, region.offsets)
+    assert region.polygon().symmetric_difference(oracle).area < 1e-9
+    moved = region.translated((0.3, -0.2))
+    assert moved.polygon().symmetric_difference(affinity.translate(oracle, 0.3, -0.2)).area < 1e-9
+    assert moved.contains(np.array([0.3, -0.2])) and not moved.contains(np.array([5.0, 5.0]))
