@@ -10,7 +10,7 @@ position-QP solves, walks that reached the goal, median MPC iteration time.
 
 Usage:
     python benchmarks/obstacles.py random [--walks 40] [--noise] [--no-avoid]
-    python benchmarks/obstacles.py shipped [--seeds 20] [--no-avoid]
+    python benchmarks/obstacles.py shipped [--seeds 20] [--no-avoid] [--maps office ...]
 Last line: ``sole_hits <n> walks <n> min_com_clearance_m <value>``.
 """
 
@@ -38,6 +38,9 @@ from visiwalk.pipeline import WalkSettings, walk  # noqa: E402
 #: Obstacles placed near the start-goal segment of every random scene.
 ACROSS = 3
 
+#: Obstacle types the oracle rebuilds itself.
+PRIMITIVES = ("rectangle", "polygon", "circle")
+
 #: The paper's localisation noise.
 NOISE_XY, NOISE_YAW = 0.2, math.radians(10.0)
 
@@ -57,9 +60,9 @@ def run_one(world: Map, document: dict, start: Pose2D, goal: Pose2D, settings: W
         outcome = walk(world, start, goal, settings)
     except PlanningError:
         return False
-    meshes = any(spec["type"] == "mesh" for spec in document.get("obstacles", []))
-    # a mesh's cross-section is taken from the loaded map (the oracle rebuilds primitives only)
-    polygons = [obstacle.polygon for obstacle in world.obstacles] if meshes else None
+    derived = any(spec["type"] not in PRIMITIVES for spec in document.get("obstacles", []))
+    # a mesh slice or a grid's polygons come from the loaded map (the oracle rebuilds primitives only)
+    polygons = [obstacle.polygon for obstacle in world.obstacles] if derived else None
     report = check_walk(walk_document(outcome), document, polygons)
     records = outcome.result.iterations
     row = {
@@ -109,9 +112,11 @@ def random_walks(count: int, noise: bool, avoid: bool) -> None:
     summarise(rows, skipped)
 
 
-def shipped_walks(seeds: int, avoid: bool) -> None:
+def shipped_walks(seeds: int, avoid: bool, maps: list[str] | None = None) -> None:
     rows, skipped = [], 0
     for path in sorted((ROOT / "maps" / "examples").glob("*.yaml")):
+        if maps and path.stem not in maps:
+            continue
         world = load_map(path)
         document = parse_document(path.read_text(), str(path))
         for query in world.queries:
@@ -133,11 +138,12 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--noise", action="store_true")
     parser.add_argument("--no-avoid", action="store_true")
+    parser.add_argument("--maps", nargs="+", help="shipped maps to walk (file stems; default all)")
     arguments = parser.parse_args()
     if arguments.kind == "random":
         random_walks(arguments.walks, arguments.noise, not arguments.no_avoid)
     else:
-        shipped_walks(arguments.seeds, not arguments.no_avoid)
+        shipped_walks(arguments.seeds, not arguments.no_avoid, arguments.maps)
 
 
 if __name__ == "__main__":

@@ -62,7 +62,8 @@ def check_walk(walk: dict, document: dict, obstacles: list | None = None) -> Col
     """Collisions of a walk JSON (``visiwalk walk`` output) with the map document's obstacles.
 
     ``obstacles`` replaces the document's obstacles (shapely polygons), for
-    entries this oracle cannot rebuild (meshes: pass the loaded map's slices).
+    entries this oracle cannot rebuild (meshes, occupancy grids: pass the
+    loaded map's polygons).
     """
     robot = document.get("robot", {})
     length = float(robot.get("foot_length", DEFAULT_FOOT[0]))
