@@ -261,9 +261,11 @@ class RegionBuilder:
         normals: list[np.ndarray] = []
         offsets: list[float] = []
         budget = self.rows - 4
-        while len(vertices) >= 3 and not self.inflated.is_empty:
+        # only the obstacles inside the box matter: clip once (fast), intersect the small rest
+        local = self.inflated if self.inflated.is_empty else shapely.clip_by_rect(self.inflated, *box)
+        while len(vertices) >= 3 and not local.is_empty:
             polygon = Polygon(vertices)
-            remaining = self.inflated.intersection(polygon)
+            remaining = local.intersection(polygon)
             if remaining.is_empty or remaining.area == 0.0:
                 break
             line = shapely.shortest_line(shapely.Point(s), remaining)
