@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -45,10 +46,19 @@ def command() -> list[str]:
     return [sys.executable, "-m", "visiwalk.cli.main"]
 
 
-def timed(arguments: list[str], env: dict) -> float:
+CPU: dict[str, list[float]] = {}
+
+
+def timed(arguments: list[str], env: dict, name: str | None = None) -> float:
+    """Wall time of one command, s; its CPU time (children included) is kept in CPU[name]."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command() + arguments, check=True, env=env, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if name is not None:
+        CPU.setdefault(name, []).append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    return wall
 
 
 def results(folder: Path) -> list[dict]:
@@ -61,6 +71,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20,
                         help="seeds per setting of the campaign (default 20)")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--no-paper", action="store_true", help="skip the two paper runs")
     options = parser.parse_args()
     scratch = Path(tempfile.mkdtemp(prefix="visiwalk-bench-"))
     env = dict(os.environ, VISIWALK_CACHE_DIR=str(scratch / "cache"))
@@ -72,16 +83,17 @@ def main() -> None:
         fresh = timed(walk, env)  # fresh cache: CasADi compile + fields
         samples: dict[str, list[float]] = {"walk": [], "paper": [], "paper-1": [], "1": [], "2": []}
         for _ in range(options.repeat):
-            samples["walk"].append(timed(walk, env))
+            samples["walk"].append(timed(walk, env, "walk"))
             for workers in ("1", "2"):
                 out = scratch / f"campaign-{workers}"
                 shutil.rmtree(out, ignore_errors=True)
                 samples[workers].append(timed(["campaign", str(spec), "-o", str(out), "--quiet",
-                                               "--workers", workers], env))
-            for name, extra in (("paper", ["--workers", "2"]), ("paper-1", [])):
+                                               "--workers", workers], env, workers))
+            for name, extra in () if options.no_paper else (("paper", ["--workers", "2"]), ("paper-1", [])):
                 samples[name].append(timed(["paper", "-o", str(scratch / name), "--force", "--quiet",
                                             "--seeds", "20", *extra], env))
-        median = {name: statistics.median(values) for name, values in samples.items()}
+        median = {name: statistics.median(values) for name, values in samples.items() if values}
+        cpu = {name: statistics.median(values) for name, values in CPU.items()}
         same = results(scratch / "campaign-1") == results(scratch / "campaign-2")
         runs = len(results(scratch / "campaign-1"))
         print(f"visiwalk campaign / paper benchmark (medians of {options.repeat}; "
@@ -92,11 +104,14 @@ def main() -> None:
         print(f"  campaign, {runs} walks, 1 worker             {median['1']:7.2f} s")
         print(f"  campaign, {runs} walks, 2 workers            {median['2']:7.2f} s   "
               f"speed-up {median['1'] / median['2']:.2f} (target >= 1.8); identical results: {same}")
-        print(f"  paper --seeds 20, 2 workers                 {median['paper']:7.2f} s   "
-              f"{median['paper'] / median['walk']:.1f} x one walk (target <= 5)")
-        print(f"  paper --seeds 20, in process (no cluster)   {median['paper-1']:7.2f} s   "
-              f"{median['paper-1'] / median['walk']:.1f} x one walk")
-        print(json.dumps({"medians_s": median, "fresh_walk_s": fresh, "identical": same}))
+        print(f"  CPU time (all processes): walk {cpu['walk']:.2f} s, campaign 1 worker {cpu['1']:.2f} s, "
+              f"2 workers {cpu['2']:.2f} s")
+        if not options.no_paper:
+            print(f"  paper --seeds 20, 2 workers                 {median['paper']:7.2f} s   "
+                  f"{median['paper'] / median['walk']:.1f} x one walk (target <= 5)")
+            print(f"  paper --seeds 20, in process (no cluster)   {median['paper-1']:7.2f} s   "
+                  f"{median['paper-1'] / median['walk']:.1f} x one walk")
+        print(json.dumps({"medians_s": median, "cpu_s": cpu, "fresh_walk_s": fresh, "identical": same}))
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
