@@ -299,3 +299,49 @@ def test_a_missed_walk_still_writes_its_outputs_and_exits_5(tmp_path, capsys):
 def test_settings_tolerances_use_the_walks_noise():
     settings_ = WalkSettings(noise_xy=0.2, noise_yaw=math.radians(10))
     assert position_tolerance(settings_.noise_xy) == pytest.approx(GOAL_POSITION_TOLERANCE_M + 0.4)
+
+
+def shipped_queries() -> list[tuple[str, str]]:
+    """``(map file name, query)`` of every reachable shipped query (read with yaml, not the map loader)."""
+    import yaml
+
+    found = []
+    for path in sorted(EXAMPLES.glob("*.yaml")):
+        for query in yaml.safe_load(path.read_text()).get("queries", []) or []:
+            if query.get("reachable", True):
+                found.append((path.name, query["name"]))
+    return found
+
+
+@pytest.mark.parametrize(("name", "query"), shipped_queries(),
+                         ids=[f"{name[:-5]}-{query}" for name, query in shipped_queries()])
+def test_every_shipped_query_keeps_the_plans_promises_without_noise(name, query):
+    """#10 targets on the shipped maps: reached, >= 98 % in view where promised, goal pose in tolerance."""
+    world = load_map(EXAMPLES / name)
+    chosen = world.query(query)
+    walked = walk(world, chosen.start, chosen.goal)
+    assert walked.outcome == "reached", walked.outcome_reasons
+    verdict = walked.verification
+    assert verdict.landmark_in_fov_promised_fraction >= 0.98
+    # the promise excludes only the plan's blind parts: at least half of every shipped walk is promised
+    assert verdict.view_promised_fraction >= 0.5
+    assert verdict.final_position_error_m <= 0.05 and verdict.final_yaw_error_rad <= 0.1
+
+
+@pytest.mark.parametrize("seed", [3001, 3004, 3007])
+def test_random_maps_keep_the_view_promise_without_noise(seed):
+    """Seeded random scenes (tests/random_maps.py): the verification's promised share >= 98 %."""
+    from random_maps import random_scene
+
+    from visiwalk.errors import PlanningError
+    from visiwalk.maps.model import Map
+
+    scene = random_scene(seed)
+    world = Map.from_dict(scene.document)
+    try:
+        walked = walk(world, Pose2D(*scene.start), Pose2D(*scene.goal), WalkSettings(seed=seed))
+    except PlanningError:
+        pytest.skip(f"no plan for scene {seed}")
+    verdict = walked.verification
+    assert verdict.landmark_in_fov_promised_fraction >= 0.98, walked.summary()
+    assert verdict.outcome in ("reached", "collided"), verdict.reasons  # collisions are obs's (#10 item 1)
