@@ -313,6 +313,27 @@ def test_talos_profile_spec_has_talos_hips():
     assert spec.foot_separation == pytest.approx(0.17, abs=1e-3)
 
 
+@needs_talos
+def test_talos_hip_yaw_speed_reaches_the_walking_parameters_unless_the_map_gives_one():
+    """#10 item 5: the profile's hip_yaw_rate_max (the URDF's velocity limit) drives the MPC."""
+    import xml.etree.ElementTree as ElementTree
+
+    from visiwalk.maps.model import RobotSpec
+    from visiwalk.pg.parameters import WalkingParameters
+    from visiwalk.wholebody import resolve_robot
+
+    profile = load_profile("talos")
+    joints = {joint.get("name"): joint for joint in ElementTree.fromstring(profile.urdf_text).iter("joint")
+              if joint.get("type")}  # not the transmissions' <joint> references
+    velocity = float(joints["leg_left_1_joint"].find("limit").get("velocity"))  # Talos's left hip yaw
+    spec = resolve_robot(RobotSpec(profile="talos", explicit=("profile",)))
+    assert spec.hip_yaw_rate_max == pytest.approx(velocity)
+    assert WalkingParameters.from_robot(spec).hip_yaw_rate_max == pytest.approx(velocity)
+    given = resolve_robot(RobotSpec(profile="talos", hip_yaw_rate_max=0.3,
+                                    explicit=("profile", "hip_yaw_rate_max")))
+    assert WalkingParameters.from_robot(given).hip_yaw_rate_max == 0.3
+
+
 # ---------------------------------------------------------------- walks planned for a profile
 def walk_document_of(result) -> dict:
     """The walk-JSON keys check_walk reads, straight from a WalkResult (no writer involved)."""
