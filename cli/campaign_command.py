@@ -10,7 +10,7 @@ EPILOG = """examples:
   visiwalk campaign docs/campaign-example.yaml -o campaign
   visiwalk campaign spec.yaml -o campaign --workers 2
   # on an existing cluster (one scheduler, any number of workers, same visiwalk install;
-  # the workers write nothing, rows come back to this command):
+  # rows come back to this command, the workers write only their own caches):
   dask scheduler --port 8786 &
   dask worker tcp://127.0.0.1:8786 --nworkers 2 --nthreads 1 &
   visiwalk campaign spec.yaml -o campaign --scheduler tcp://127.0.0.1:8786
@@ -43,9 +43,19 @@ def register(subparsers) -> None:
     parser.set_defaults(handler=run)
 
 
+def quiet_cluster_logs(args: argparse.Namespace) -> None:
+    """Dask's own INFO lines only with ``-vv`` (set after its import, which configures them)."""
+    import logging
+
+    import distributed  # noqa: F401 (its import sets the levels of its loggers)
+
+    if (getattr(args, "verbose", 0) or 0) < 2:
+        for name in ("distributed", "dask"):
+            logging.getLogger(name).setLevel(logging.WARNING)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the campaign; exit code 0, or raise."""
-    import logging
     from pathlib import Path
 
     from visiwalk.campaign import load_campaign, run_campaign
@@ -61,9 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if not output.parent.is_dir():
         raise InputError(f"-o {output}: folder {output.parent} does not exist")
     campaign = load_campaign(args.spec)
-    if (getattr(args, "verbose", 0) or 0) < 2:  # the cluster's own INFO lines only with -vv
-        for name in ("distributed", "dask"):
-            logging.getLogger(name).setLevel(logging.WARNING)
+    quiet_cluster_logs(args)
     with progress_bar(not args.quiet) as progress:
         bar = progress.add_task(f"campaign {campaign.name}", total=len(campaign.tasks))
 

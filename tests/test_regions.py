@@ -149,3 +149,17 @@ def test_region_polygon_and_translation_match_the_oracle():
     moved = region.translated((0.3, -0.2))
     assert moved.polygon().symmetric_difference(affinity.translate(oracle, 0.3, -0.2)).area < 1e-9
     assert moved.contains(np.array([0.3, -0.2])) and not moved.contains(np.array([5.0, 5.0]))
+
+
+@pytest.mark.parametrize(("offset", "area"), [(1.0, 1.0), (0.5, 0.5), (0.0, 0.0), (2.0, 1.0)])
+def test_clip_convex_keeps_the_vertices_on_the_cutting_line(offset, area):
+    """The unit square cut by x <= offset: at offset 1 two vertices lie on the line and stay."""
+    from visiwalk.maps.regions import clip_convex
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    clipped = clip_convex(square, np.array([1.0, 0.0]), offset)
+    expected = box(0.0, 0.0, 1.0, 1.0).intersection(box(-1.0, -1.0, offset, 2.0))
+    got = Polygon(clipped) if len(clipped) >= 3 else Polygon()
+    assert math.isclose(got.area, area, abs_tol=1e-12) and math.isclose(expected.area, area, abs_tol=1e-12)
+    if area > 0:
+        assert got.symmetric_difference(expected).area < 1e-12
