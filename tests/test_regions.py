@@ -163,3 +163,90 @@ def test_clip_convex_keeps_the_vertices_on_the_cutting_line(offset, area):
     assert math.isclose(got.area, area, abs_tol=1e-12) and math.isclose(expected.area, area, abs_tol=1e-12)
     if area > 0:
         assert got.symmetric_difference(expected).area < 1e-12
+
+
+# ---------------------------------------------------------------------------
+# Each public method on its own, against shapely (issue 15).
+# ---------------------------------------------------------------------------
+
+
+def test_contains_counts_the_boundary_and_honours_the_tolerance():
+    builder = RegionBuilder([], BOUNDS, 0.0, rows=5, reach=1.0)
+    region = builder.region((0.0, 0.0))  # the box [-1, 1]^2
+    assert region.contains(np.array([1.0, 0.0]))  # on a row: inside
+    assert region.contains(np.array([0.0, 0.0]))
+    assert not region.contains(np.array([1.05, 0.0]))
+    assert region.contains(np.array([1.05, 0.0]), tolerance=0.1)
+    assert not region.contains(np.array([1.2, 0.0]), tolerance=0.1)
+    assert region.contains(np.zeros((3, 4, 2))).shape == (3, 4)
+
+
+def test_translated_moves_the_seed_with_the_rows():
+    builder = RegionBuilder([box(1.0, -0.5, 1.5, 0.5)], BOUNDS, 0.1, rows=6)
+    region = builder.region((0.0, 0.0))
+    moved = region.translated((0.5, -0.25))
+    np.testing.assert_allclose(moved.seed, region.seed + np.array([0.5, -0.25]))
+    assert moved.contains(moved.seed) and moved.used == region.used
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"inflation": 0.1, "rows": 4}, "5 rows"), ({"inflation": -0.1}, ">= 0"),
+    ({"inflation": 0.1, "margin": -0.05}, ">= 0"), ({"inflation": 0.1, "reach": 0.0}, ">= 0"),
+])
+def test_builder_rejects_bad_arguments(kwargs, message):
+    inflation = kwargs.pop("inflation")
+    with pytest.raises(ValueError, match=message):
+        RegionBuilder([], BOUNDS, inflation, **kwargs)
+
+
+def test_margin_adds_to_the_inflation():
+    wall = box(1.0, -3.0, 1.2, 3.0)
+    builder = RegionBuilder([wall], BOUNDS, 0.2, margin=0.15, rows=6, reach=3.0)
+    assert builder.radius == pytest.approx(0.35)
+    polygon = builder.region((0.0, 0.0)).polygon()
+    assert polygon.distance(wall) >= 0.35 - 1e-9
+    assert polygon.bounds[2] == pytest.approx(0.65, abs=0.01)
+    assert polygon.bounds[0] == pytest.approx(-3.0, abs=1e-9)  # the reach box
+    assert polygon.bounds[1] == pytest.approx(-2.65, abs=1e-9)  # the bounds eroded by 0.35
+
+
+@settings(max_examples=60, deadline=None)
+@given(obstacles_strategy, st.floats(-3.9, 3.9), st.floats(-2.9, 2.9), st.floats(0.0, 0.4))
+def test_clearance_is_the_signed_distance_to_obstacles_and_eroded_border(specs, x, y, inflation):
+    obstacles = [obstacle(*spec) for spec in specs]
+    builder = RegionBuilder(obstacles, BOUNDS, inflation)
+    xmin, ymin, xmax, ymax = BOUNDS
+    border = min(x - xmin, xmax - x, y - ymin, ymax - y) - inflation
+    raw = shapely.union_all(obstacles) if obstacles else Polygon()
+    value = builder.clearance((x, y))
+    if raw.is_empty:
+        assert value == pytest.approx(border, abs=1e-12)
+        return
+    # The inflated set is a conservative buffer of the raw obstacles: compare with a slack.
+    slack = 0.02 * inflation + 1e-9
+    distance = raw.distance(Point(x, y)) - inflation
+    if distance > slack:  # outside the inflated obstacles
+        assert min(border, distance - slack) - 1e-9 <= value <= min(border, distance + slack) + 1e-9
+    elif distance < -slack:  # inside: negative
+        assert value < 0.0
+
+
+def test_clearance_signs_and_border_on_hand_cases():
+    builder = RegionBuilder([box(1.0, -0.5, 2.0, 0.5)], BOUNDS, 0.0)
+    assert builder.clearance((1.5, 0.0)) == pytest.approx(-0.5)  # inside: minus the depth
+    assert builder.clearance((0.0, 0.0)) == pytest.approx(1.0)
+    assert builder.clearance((0.0, 2.8)) == pytest.approx(0.2)  # the top border is nearer
+    assert builder.clearance((0.0, -2.7)) == pytest.approx(0.3)
+    assert builder.clearance((-3.9, 0.0)) == pytest.approx(0.1)
+
+
+def test_free_seed_leaves_free_points_alone_and_pushes_near_ones_out():
+    wall = box(1.0, -3.0, 1.2, 3.0)
+    builder = RegionBuilder([wall], BOUNDS, 0.0)
+    np.testing.assert_array_equal(builder.free_seed((0.0, 0.5)), [0.0, 0.5])
+    for start in ((1.0 - 2e-4, 0.0), (1.1, 0.0), (0.9995, 0.3)):
+        seed = builder.free_seed(start)
+        assert wall.distance(Point(*seed)) >= 1e-3 * (1 - 1e-6)
+        assert math.hypot(seed[0] - start[0], seed[1] - start[1]) < 0.2
+    # outside the bounds: clipped into them
+    np.testing.assert_allclose(builder.free_seed((-9.0, 0.0)), [-4.0, 0.0])
