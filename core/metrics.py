@@ -31,6 +31,10 @@ Definitions:
 * ``final_yaw_error_rad``: |wrap(mean yaw of the last two footsteps − goal yaw)|.
 * ``landmark_in_fov_fraction``: fraction of CoM samples at which the bearing
   of the landmark from the trunk heading is within the FOV half-angle.
+  ``visiwalk.pipeline.walk`` adds ``landmark_in_fov_promised_fraction``, the
+  same restricted to the samples where the plan promises view (the start
+  alignment, the plan's blind turns and a blind goal yaw left out), from
+  :func:`visiwalk.verification.view_promise`.
 * ``min_clearance_m``: smallest distance between a sole rectangle and an
   obstacle (``None`` on a map without obstacles).
 * ``reached``, ``subsegments_completed``, ``samples_outside_field``,
