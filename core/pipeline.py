@@ -34,7 +34,7 @@ from visiwalk.pg.walk import SimulationSettings, simulate
 from visiwalk.planner.field import HeadingField
 from visiwalk.planner.field_cache import cached_field
 from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX, GlobalPlan, plan
-from visiwalk.recovery import RecoveryMonitor
+from visiwalk.recovery import RecoveryMonitor, turning_rate
 from visiwalk.verification import Verification, verify
 
 logger = logging.getLogger(__name__)
@@ -469,7 +469,7 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
 
         monitor = RecoveryMonitor(world, goal, global_plan, replan,
                                   fov_half_angle=fov_half_angle(world, settings), speed=settings.speed,
-                                  yaw_rate=parameters.trunk_yaw_rate_max,
+                                  yaw_rate=turning_rate(parameters),
                                   approach_radius=settings.approach_radius)
     simulation = SimulationSettings(parameters=parameters, speed=settings.speed,
                                     approach_radius=settings.approach_radius, noise=settings.noise_model(),

@@ -92,6 +92,22 @@ def longest_rotation(global_plan) -> float:
     return longest
 
 
+def turning_rate(parameters) -> float:
+    """Sustained rate (rad/s) at which the robot turns on the spot, the rate the recovery's timers assume.
+
+    The trunk may turn at ``trunk_yaw_rate_max``, but on the spot the feet lead:
+    per stride (two steps) the yaw advances by at most ``feet_opening_max +
+    feet_crossing_max`` (one foot opens, the other follows up to the crossing
+    limit; ``docs/mpc.md``), i.e. ``(opening + crossing) / (2 step_period)``
+    (0.26 rad/s with the HRP-2 defaults), the smaller of the two.
+
+    Args:
+        parameters: The walk's :class:`~visiwalk.pg.parameters.WalkingParameters`.
+    """
+    stride = (parameters.feet_opening_max + parameters.feet_crossing_max) / (2.0 * parameters.step_period)
+    return min(parameters.trunk_yaw_rate_max, stride)
+
+
 def blind_allowance(world, global_plan, fov_half_angle: float, speed: float, yaw_rate: float) -> float:
     """Longest stretch of the plan without the landmark in view, as a walking time (s).
 

@@ -23,6 +23,7 @@ from visiwalk.recovery import (
     RecoveryMonitor,
     blind_allowance,
     longest_rotation,
+    turning_rate,
 )
 from visiwalk.results import walk_schema
 
@@ -127,18 +128,40 @@ def test_replans_are_bounded(room, room_plan):
 
 
 @pytest.fixture(scope="module")
-def office_across():
+def grid_across():
+    """office_from_grid 'across': its CoM leaves the grid map's free space, so it replans noiselessly."""
     from visiwalk.maps import load_map
 
-    world = load_map(EXAMPLES / "office.yaml").build_geometry()
+    world = load_map(EXAMPLES / "office_from_grid.yaml").build_geometry()
     query = world.query("across")
     return world, walk(world, query.start, query.goal), walk(world, query.start, query.goal,
                                                              WalkSettings(recovery=False))
 
 
-def test_a_walk_that_loses_the_landmark_replans_and_records_it(office_across):
-    world, recovered, plain = office_across
-    assert plain.replans == () and recovered.replans, "office 'across' loses the landmark at its blind switch"
+def test_turning_rate_is_what_the_feet_allow_on_the_spot():
+    from visiwalk.pg.parameters import WalkingParameters
+
+    # HRP-2 defaults: opening min(0.4 rad/s x 0.8 s, 45°, 30°) = 0.32 rad, crossing 0.09 rad; stride 1.6 s
+    assert turning_rate(WalkingParameters()) == pytest.approx((0.32 + 0.09) / 1.6)
+    fast_feet = WalkingParameters(hip_yaw_rate_max=5.0, feet_crossing_max=0.5)
+    assert turning_rate(fast_feet) == fast_feet.trunk_yaw_rate_max  # then the trunk limit binds
+
+
+def test_the_plans_own_blind_handover_does_not_replan():
+    """office 'across' turns blind at its landmark switch as the plan does, only at the feet's pace."""
+    from visiwalk.maps import load_map
+
+    world = load_map(EXAMPLES / "office.yaml")
+    query = world.query("across")
+    walked = walk(world, query.start, query.goal)
+    assert [replan.reason for replan in walked.replans] == []
+    assert walked.outcome == "reached"
+    assert walked.verification.landmark_in_fov_promised_fraction >= 0.98
+
+
+def test_a_walk_that_replans_records_it(grid_across):
+    world, recovered, plain = grid_across
+    assert plain.replans == () and recovered.replans, "office_from_grid 'across' leaves its free space"
     document = recovered.to_json()
     jsonschema.validate(document, walk_schema())
     first = len(recovered.plan.subsegments)
