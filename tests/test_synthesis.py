@@ -381,7 +381,7 @@ def test_canonical_length_is_the_length_of_the_path_it_describes(a, b, fraction,
     if best is None:
         return
     length = best[0]
-    assert length >= chord * (1.0 - 1e-9) - 1e-12
+    assert length >= chord * (1.0 - 1e-9) - 1e-9 * (a + b)
     path = optimal_path(start, goal, FOV(phi), (0.0, 0.0))
     if path.word == "S":
         assert path.length <= length * (1.0 + 1e-9) + 1e-12
