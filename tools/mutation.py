@@ -53,7 +53,8 @@ class Mutant:
             survivors), 2 for a held-out set written afterwards (run blind
             once: 5/12, then its holes were closed), 3 and 4 for further
             held-out sets, each run blind once and reported as it came out
-            (3: 7/12, then closed).
+            (3: 7/12, then closed); 5 is a blind set chosen from the source
+            alone for issue #15's target, run once and left as measured.
     """
 
     name: str
@@ -324,6 +325,103 @@ MUTANTS: tuple[Mutant, ...] = (
            "        previous[step.side] = step",
            "        previous[step.side] = previous.get(step.side, step)",
            METRICS_TESTS, "every swing compared with the first placement of that foot", 4),
+    # ------------------------------------------------- batch 5 (blind, issue #15 target)
+    # Chosen from the source alone (tests and earlier batches not read), run once blind.
+    Mutant("b5-geometry-nearest-corner", ("maps/geometry.py",),
+           "return float(np.max(np.hypot(*(corners - np.asarray(point)).T)))",
+           "return float(np.min(np.hypot(*(corners - np.asarray(point)).T)))",
+           MAPS_TESTS, "shadow reach = nearest map corner: far shadows truncated, hidden points visible", 5),
+    Mutant("b5-model-sees-range-or", ("maps/model.py",),
+           "in_range = (distance >= item.range_min) & (distance <= item.range_max)",
+           "in_range = (distance >= item.range_min) | (distance <= item.range_max)",
+           ("tests/test_maps_model.py", "tests/test_maps_geometry.py"),
+           "sees() ignores the landmark's range limits", 5),
+    Mutant("b5-regions-clip-fraction", ("maps/regions.py",),
+           "fraction = value / (value - next_value)",
+           "fraction = next_value / (next_value - value)",
+           ("tests/test_regions.py",), "clipped edge cut at 1 - t: wrong region polygon vertices", 5),
+    Mutant("b5-io-rect-rotation", ("maps/io.py",),
+           "return Polygon(corners @ rotation.T + [center_x, center_y])",
+           "return Polygon(corners @ rotation + [center_x, center_y])",
+           ("tests/test_maps_io.py",), "rectangle obstacles rotated by -yaw", 5),
+    Mutant("b5-canonical-tau-factor", ("planner/canonical.py",),
+           "tau = -2.0 * tan * math.log(sin)",
+           "tau = -tan * math.log(sin)",
+           ("tests/test_synthesis.py",), "spiral angle tau halved: wrong psi_max and arm angles", 5),
+    Mutant("b5-synthesis-cusp-sign", ("planner/synthesis.py",),
+           "cusp = np.sqrt(a * b) * np.exp(-0.5 * delta * k.cot)",
+           "cusp = np.sqrt(a * b) * np.exp(0.5 * delta * k.cot)",
+           ("tests/test_synthesis.py",), "vectorised T*T cusp radius grows with delta", 5),
+    Mutant("b5-optimal-backward-heading", ("planner/optimal_path.py",),
+           "return -1, math.atan2(-dy, -dx)",
+           "return -1, math.atan2(dy, dx)",
+           ("tests/test_synthesis.py",), "direct backward line starts facing the goal instead of away", 5),
+    Mutant("b5-footprints-lateral-sign", ("planner/footprints.py",),
+           "foot_x = x - sign * half * math.sin(yaw)",
+           "foot_x = x + sign * half * math.sin(yaw)",
+           ("tests/test_footprints.py",), "feet offset along the wrong x direction when yaw != 0", 5),
+    Mutant("b5-field-count-x", ("planner/field.py",),
+           "count_x = math.floor((xmax - xmin) / resolution + 1e-9) + 1",
+           "count_x = math.floor((xmax - xmin) / resolution + 1e-9)",
+           ("tests/test_field.py",), "heading-field grid misses its last column (x = xmax)", 5),
+    Mutant("b5-roadmap-switch-target", ("planner/roadmap.py",),
+           "b_nodes = switches[:, 2] * vertex_count + switches[:, 0]",
+           "b_nodes = switches[:, 1] * vertex_count + switches[:, 0]",
+           ("tests/test_roadmap.py",), "landmark switch edges lead back to the same landmark layer", 5),
+    Mutant("b5-global-coviewable-half", ("planner/global_planner.py",),
+           "return abs(gap) <= 2.0 * self.phi * (1.0 - HEADING_MARGIN)",
+           "return abs(gap) <= self.phi * (1.0 - HEADING_MARGIN)",
+           ("tests/test_global_planner_validity.py", "tests/test_global_planner.py"),
+           "two landmarks co-viewable only within one half-FOV, not the full FOV", 5),
+    Mutant("b5-lipm-pvu-lag", ("pg/lipm.py",),
+           "Pvu = np.where(lower, (1.0 + 2.0 * lag) * period**2 / 2.0, 0.0)",
+           "Pvu = np.where(lower, (1.0 + lag) * period**2 / 2.0, 0.0)",
+           ("tests/test_pg_lipm.py",), "velocity prediction of past jerks under-weighted", 5),
+    Mutant("b5-feet-double-width", ("pg/feet.py",),
+           "parameters.cop_half_width + abs(offset[1]) / 2.0)",
+           "parameters.cop_half_width + abs(offset[1]))",
+           ("tests/test_pg_feet.py",), "double-support CoP region twice as wide as the feet span", 5),
+    Mutant("b5-support-phase-off-by-one", ("pg/support.py",),
+           "step = (sample - start) // self.step_samples",
+           "step = (sample - start + 1) // self.step_samples",
+           ("tests/test_pg_feet.py",), "last sample of every step attributed to the next step", 5),
+    Mutant("b5-orientation-right-swap", ("pg/orientation.py",),
+           "return -hip_max, -hip_min",
+           "return -hip_min, -hip_max",
+           ("tests/test_pg_orientation.py",), "right hip-yaw bounds not swapped (lower > upper)", 5),
+    Mutant("b5-reference-ay-sign", ("pg/reference.py",),
+           "a_y, b_y = -speed * cosine * gradient_x, -speed * cosine * gradient_y",
+           "a_y, b_y = speed * cosine * gradient_x, speed * cosine * gradient_y",
+           ("tests/test_pg_reference.py", "tests/test_pg_formulation.py", "tests/test_pg_generator.py"),
+           "linearised field velocity: y component's heading derivative has the wrong sign", 5),
+    Mutant("b5-obstacles-shift-sign", ("pg/obstacles.py",),
+           "foot_b = foot.offsets - foot.normals @ shift",
+           "foot_b = foot.offsets + foot.normals @ shift",
+           ("tests/test_obstacle_walks.py",), "foot regions moved the wrong way into the estimate frame", 5),
+    Mutant("b5-generator-jerk-copy", ("pg/generator.py",),
+           "self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_y",
+           "self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_x",
+           ("tests/test_pg_generator.py",), "CoM y integrated with the x jerk (copy-paste)", 5),
+    Mutant("b5-noise-ou-scale", ("pg/noise.py",),
+           "value = a * memory + math.sqrt(1.0 - a * a) * fresh",
+           "value = a * memory + math.sqrt(1.0 - a) * fresh",
+           ("tests/test_pg_noise.py",), "correlated noise: stationary variance no longer sigma^2", 5),
+    Mutant("b5-metrics-steps", METRICS_FILES,
+           '"steps": max(0, len(footsteps) - 2),',
+           '"steps": max(0, len(footsteps) - 1),',
+           METRICS_TESTS, "step count includes one of the two initial placements", 5),
+    Mutant("b5-metrics-rotation-speed", METRICS_FILES,
+           "(speed < ROTATION_RADIUS_MAX * np.abs(yaw_rate))",
+           "(speed > ROTATION_RADIUS_MAX * np.abs(yaw_rate))",
+           METRICS_TESTS, "rotation episodes found while walking, not on the spot", 5),
+    Mutant("b5-claim-heading-lag", ("core/claim_metrics.py",),
+           "error = np.abs(_wrap(reference[:count, 1] - trunk_yaw[1:count + 1, 1]))",
+           "error = np.abs(_wrap(reference[:count, 1] - trunk_yaw[:count, 1]))",
+           ("tests/test_claim_metrics.py",), "heading error vs the trunk one sample early", 5),
+    Mutant("b5-verification-yaw-noise-arg", ("core/verification.py",),
+           "accepted_position, accepted_yaw = position_tolerance(noise_xy), yaw_tolerance(noise_yaw)",
+           "accepted_position, accepted_yaw = position_tolerance(noise_xy), yaw_tolerance(noise_xy)",
+           ("tests/test_verification.py",), "yaw tolerance scaled by the position noise", 5),
 )
 
 
@@ -358,7 +456,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default="", help="run the mutants whose name starts with this")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds per mutant (default 30)")
-    parser.add_argument("--batch", type=int, default=0, help="only batch 1 or 2 (default both)")
+    parser.add_argument("--batch", type=int, default=0, help="only this batch, 1 to 5 (default all)")
     parser.add_argument("--list", action="store_true", help="list the mutants and exit")
     args = parser.parse_args()
     chosen = [mutant for mutant in MUTANTS
