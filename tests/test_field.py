@@ -346,3 +346,67 @@ def test_cli_rejects_goal_at_landmark_and_bad_outputs(tmp_path, capsys):
     assert main([*base, "--goal", "0", "0", "0", "-o", str(tmp_path / "nowhere" / "f.npz")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------------
+# The derivative stencils and the lateral linearisation on their own (issue 15).
+# ---------------------------------------------------------------------------
+
+
+def test_derivative_stencils_are_exact_on_quadratics_piece_by_piece():
+    """Central and second-order one-sided differences are exact on a quadratic; one node pieces invalid."""
+    from visiwalk.planner.field import _blocked_derivative, _derivative
+
+    step = 0.05
+    x = np.arange(12) * step
+    y = np.arange(7) * step
+    xx, yy = np.meshgrid(x, y, indexing="ij")
+    theta = 0.4 * xx**2 - 0.7 * xx + 0.3 * yy**2 + 0.2 * yy + 0.1 * xx * yy
+    label = np.zeros(theta.shape, dtype=int)
+    label[5:, :] = 1  # a label change between i = 4 and 5: never differentiate across it
+    label[11, :] = 2  # a one-node piece along x
+    dx, valid_x = _derivative(theta, label, step, 0)
+    exact_dx = 0.8 * xx - 0.7 + 0.1 * yy
+    assert valid_x[:11].all() and not valid_x[11].any()
+    np.testing.assert_allclose(dx[:11], exact_dx[:11], atol=1e-9)
+    dy, valid_y = _derivative(theta, label, step, 1)
+    assert valid_y.all()
+    np.testing.assert_allclose(dy, 0.6 * yy + 0.2 + 0.1 * xx, atol=1e-9)
+    blocked, blocked_valid = _blocked_derivative(theta, label, step, 1)
+    np.testing.assert_array_equal(blocked, dy)
+    np.testing.assert_array_equal(blocked_valid, valid_y)
+    # Undefined cells (label < 0) are never valid; a two-node piece is first-order exact on lines.
+    label2 = np.full((6, 1), -1)
+    label2[2:4, 0] = 3
+    line = (np.arange(6) * 0.3 * step).reshape(6, 1)
+    line[[0, 1, 4, 5], 0] = [0.5, -0.4, 0.9, 0.2]  # outside the piece: must not be used
+    d, valid = _derivative(line, label2, step, 0)
+    np.testing.assert_array_equal(valid[:, 0], [False, False, True, True, False, False])
+    np.testing.assert_allclose(d[2:4, 0], 0.3, atol=1e-12)
+    # A jump above MAX_HEADING_JUMP breaks the link.
+    jump = np.array([[0.0], [0.01], [0.02], [2.0], [2.01], [2.02]])
+    d, valid = _derivative(jump, np.zeros((6, 1), dtype=int), 0.01, 0)
+    np.testing.assert_allclose(d[:, 0], 1.0, atol=1e-9)
+    assert valid.all()
+
+
+def test_lateral_polar_angle_gradient_matches_finite_differences():
+    from visiwalk.planner.field import lateral_polar_angle
+
+    rng = np.random.default_rng(15)
+    for _ in range(50):
+        x0, y0, lx, ly = rng.uniform(-4.0, 4.0, 4)
+        if math.hypot(x0 - lx, y0 - ly) < 0.2:
+            continue
+        polar, (gx, gy) = lateral_polar_angle(x0, y0, (lx, ly))
+        assert polar == pytest.approx(math.atan2(y0 - ly, x0 - lx), abs=1e-15)
+        h = 1e-6
+        fx = math.remainder(math.atan2(y0 - ly, x0 + h - lx) - math.atan2(y0 - ly, x0 - h - lx),
+                            2 * math.pi) / (2 * h)
+        fy = math.remainder(math.atan2(y0 + h - ly, x0 - lx) - math.atan2(y0 - h - ly, x0 - lx),
+                            2 * math.pi) / (2 * h)
+        assert gx == pytest.approx(fx, rel=1e-5, abs=1e-7)
+        assert gy == pytest.approx(fy, rel=1e-5, abs=1e-7)
+    # At the landmark the radius is floored: finite, no division by zero.
+    polar, gradient = lateral_polar_angle(1.0, 2.0, (1.0, 2.0))
+    assert all(math.isfinite(value) for value in (polar, *gradient))
