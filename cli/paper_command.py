@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
         task = bars.add_task("paper experiments", total=walks_total)
         results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
                             workers=args.workers, scheduler=args.scheduler)
-        rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task)) if args.sensitivity else None)
+        rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task), workers=args.workers,
+                            scheduler=args.scheduler) if args.sensitivity else None)
     table = results.table()
     files = [(output / "metrics.json", json_bytes(results.to_json())),
              (output / "metrics.md", table.encode())]

@@ -136,10 +136,12 @@ def paper_settings(**changes) -> WalkSettings:
     noise" (σ = 0.2 m, 10°), motivated by sliding on the floor and a noisy
     localisation: here the estimate gets the white noise at every control tick
     and the true CoM is pushed by :data:`PAPER_DRIFT_XY` per tick. The band
-    is left to its default width, 4 σ = 0.8 m.
+    is left to its default width, 4 σ = 0.8 m. The paper's walks follow their
+    heading field to the goal without replanning: ``recovery`` is off (it is a
+    row of the sensitivity table).
     """
     base = WalkSettings(noise=("tick", "drift"), noise_xy=PAPER_NOISE_XY, noise_yaw=PAPER_NOISE_YAW,
-                        drift_xy=PAPER_DRIFT_XY)
+                        drift_xy=PAPER_DRIFT_XY, recovery=False)
     return replace(base, **changes)
 
 
@@ -513,6 +515,7 @@ SENSITIVITY_SETTINGS: dict[str, dict] = {
                                            "slip_yaw": math.radians(1.0)},
     "correlated localisation (ar1, τ 1 s) + drift": {"noise": ("ar1", "drift")},
     "symmetric feet limit 0.09 rad (0.1)": {"walking": SYMMETRIC_FEET},
+    "replanning on (visiwalk.recovery)": {"recovery": True},
 }
 
 #: Metrics shown in the sensitivity table.
@@ -521,11 +524,16 @@ SENSITIVITY_METRICS = ("stride_rotations", "swings_large", "fraction_swings_larg
 
 
 def sensitivity(seeds: int, settings: dict[str, dict] | None = None, map_or_path=None,
-                progress: Callable[[], None] | None = None) -> list[tuple[str, PaperResults]]:
-    """Run the paper's experiments under several settings (default :data:`SENSITIVITY_SETTINGS`)."""
+                progress: Callable[[], None] | None = None, *, workers: int | None = None,
+                scheduler: str | None = None) -> list[tuple[str, PaperResults]]:
+    """Run the paper's experiments under several settings (default :data:`SENSITIVITY_SETTINGS`).
+
+    ``workers`` and ``scheduler`` as in :func:`run_paper`.
+    """
     settings = SENSITIVITY_SETTINGS if settings is None else settings
     world = as_map(paper_map_path() if map_or_path is None else map_or_path)
-    return [(name, run_paper(world, seeds, paper_settings(**changes), progress))
+    return [(name, run_paper(world, seeds, paper_settings(**changes), progress, workers=workers,
+                             scheduler=scheduler))
             for name, changes in settings.items()]
 
 
