@@ -6,8 +6,9 @@ identical results; `visiwalk paper --seeds 20` wall time <= 5 x one
 in a fresh cache (compiled QP code and heading fields) vs a warm one.
 
 Everything runs in one invocation (ratios from one run), in a private
-cache folder under the system temporary folder, warmed once before the
-timed runs (except the fresh-cache walk). Every time is a whole command
+cache folder under the system temporary folder; every configuration
+(the campaign's settings, the paper's) is warmed untimed before the timed
+runs (except the fresh-cache walk). Every time is a whole command
 (interpreter start and, for campaigns, the cluster start included).
 
 Run: python benchmarks/campaign.py [--seeds N] [--repeat N]
@@ -81,6 +82,12 @@ def main() -> None:
         walk = ["walk", "--example", "garcia2013", "--query", "paper", "--quiet",
                 "-o", str(scratch / "w.json")]
         fresh = timed(walk, env)  # fresh cache: CasADi compile + fields
+        # Warm every field configuration the timed runs use (the campaign's lateral
+        # setting, the paper's settings) untimed, so the 1-worker run, timed first,
+        # does not pay for the cache alone (that biased the speed-up superlinear).
+        timed(["campaign", str(spec), "-o", str(scratch / "warm"), "--quiet", "--workers", "1"], env)
+        if not options.no_paper:
+            timed(["paper", "-o", str(scratch / "warm-paper"), "--force", "--quiet", "--seeds", "1"], env)
         samples: dict[str, list[float]] = {"walk": [], "paper": [], "paper-1": [], "1": [], "2": []}
         for _ in range(options.repeat):
             samples["walk"].append(timed(walk, env, "walk"))
