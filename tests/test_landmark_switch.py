@@ -112,14 +112,18 @@ def test_random_maps_exercise_landmark_switches():
 
     (Before the fix, scene 1010 of this sweep had a blind switch under fov.)
     """
-    switching = 0
+    switching = planned = 0
     for seed in range(SCENES):
         _, result = fov_plan(seed)
         if result is None:
             continue
+        planned += 1
         names = [segment.landmark for segment in result.subsegments]
         switching += any(a != b for a, b in zip(names, names[1:], strict=False))
     assert switching >= SCENES // 8
+    # The sweep skips a scene without a start/goal or a path (6 of 80 measured): bound the
+    # skips so a planner that fails on most scenes cannot pass the sweep by skipping.
+    assert planned >= SCENES * 0.85
 
 
 def corridor_scene(seed: int) -> dict:
