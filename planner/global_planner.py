@@ -500,6 +500,8 @@ class _Recursion:
         self.free_spaces = self.checker.free_spaces
         self.phi = world.sensor.fov_half_angle
         self.fov = FOV.symmetric(self.phi)
+        #: Largest angle (rad) between two landmarks one heading still sees together.
+        self.coview_gap = 2.0 * self.phi * (1.0 - HEADING_MARGIN)
         self.positions = np.array([landmark.position for landmark in world.landmarks], dtype=float)
         self.names = [landmark.name for landmark in world.landmarks]
         self.roadmap: roadmaps.Roadmap | None = None
@@ -612,7 +614,7 @@ class _Recursion:
 
     def coviewable(self, xy, first: int, second: int) -> bool:
         gap = wrap_angle(self.direction(first, xy) - self.direction(second, xy))
-        return abs(gap) <= 2.0 * self.phi * (1.0 - HEADING_MARGIN)
+        return abs(gap) <= self.coview_gap
 
     def coviewable_subset(self, xy, required: list[int], candidates: list[int]) -> list[int]:
         """``required`` plus the candidates coviewable at ``xy`` with every one kept.
@@ -669,7 +671,7 @@ class _Recursion:
             self.positions[None, :, 1] - vertices[:, None, 1],
             self.positions[None, :, 0] - vertices[:, None, 0],
         )
-        limit = 2.0 * self.phi * (1.0 - HEADING_MARGIN) if self.switch == "fov" else math.inf
+        limit = self.coview_gap if self.switch == "fov" else math.inf
         for first in range(count):
             for second in range(first + 1, count):
                 gap = np.abs(wrap_angles(directions[:, first] - directions[:, second]))
