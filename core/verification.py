@@ -48,8 +48,8 @@ rotation counts as one place). Sample ``k`` is *promised* unless
    and the goal yaw cannot see the last landmark.
 
 ``landmark_in_fov_promised_fraction`` is the share of the promised samples
-with ``|bearing| <= phi``; the bearing is recomputed here with ``atan2``
-(not :func:`visiwalk.maps.types.bearing`, which the metrics use). The walk is
+with ``|bearing| <= phi`` (:func:`visiwalk.maps.types.bearing`, as in the
+metrics). The walk is
 ``lost_view`` when that share is below ``1 −`` :func:`view_tolerance`:
 :data:`VIEW_TOLERANCE` (the 98 % target of the noiseless walk) plus
 :data:`VIEW_NOISE_SCALE` ``× σ_yaw / phi`` with localisation noise (the trunk
@@ -154,13 +154,6 @@ def plan_view_fraction(world, global_plan, fov_half_angle: float) -> float:
     return float(np.mean(np.abs(alpha) <= fov_half_angle + 1e-9))
 
 
-def _bearing(xy: np.ndarray, yaw: np.ndarray, landmark_xy: np.ndarray) -> np.ndarray:
-    """Landmark direction minus heading, wrapped to (−π, π] (own formula, not ``maps.types.bearing``)."""
-    delta = landmark_xy - xy
-    angle = np.arctan2(delta[:, 1], delta[:, 0]) - yaw
-    return np.arctan2(np.sin(angle), np.cos(angle))
-
-
 def view_promise(world, plans, result, fov_half_angle: float) -> tuple[np.ndarray, np.ndarray]:
     """Per CoM sample: is view promised there, and is the landmark in view (module docstring).
 
@@ -181,13 +174,13 @@ def view_promise(world, plans, result, fov_half_angle: float) -> tuple[np.ndarra
     active = np.clip(active, 0, len(owners) - 1)
     landmarks = np.array([world.landmark(plan.subsegments[index].landmark).position
                           for plan, index in owners])
-    in_view = np.abs(_bearing(com[:, 1:3], yaw, landmarks[active])) <= fov_half_angle + 1e-9
+    in_view = np.abs(bearing(com[:, 1:3], yaw, landmarks[active])) <= fov_half_angle + 1e-9
     promised = np.ones(len(com), dtype=bool)
     for field_index in np.unique(active):
         plan, index = owners[field_index]
         rows = plan.path[plan.path_segment == index]
         target = np.broadcast_to(landmarks[field_index], (len(rows), 2))
-        rows_in_view = np.abs(_bearing(rows[:, :2], rows[:, 2], target)) <= fov_half_angle + 1e-9
+        rows_in_view = np.abs(bearing(rows[:, :2], rows[:, 2], target)) <= fov_half_angle + 1e-9
         indices = np.flatnonzero(active == field_index)
         for samples in np.array_split(indices, max(1, len(indices) // 256)):
             distances = np.hypot(com[samples, None, 1] - rows[None, :, 0],
@@ -201,7 +194,7 @@ def view_promise(world, plans, result, fov_half_angle: float) -> tuple[np.ndarra
         last_plan = plans[-1]
         goal = last_plan.goal
         landmark = np.array([world.landmark(last_plan.subsegments[-1].landmark).position])
-        goal_bearing = _bearing(np.array([[goal.x, goal.y]]), np.array([goal.yaw]), landmark)[0]
+        goal_bearing = bearing(np.array([[goal.x, goal.y]]), np.array([goal.yaw]), landmark)[0]
         if abs(goal_bearing) > fov_half_angle + 1e-9:
             promised[com[:, 0] >= turn_start - 1e-9] = False
     return promised, in_view
