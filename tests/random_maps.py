@@ -42,9 +42,11 @@ class Scene:
 
 
 def rectangle_polygon(spec: dict):
-    """A ``{type: rectangle, rect: [cx, cy, half_x, half_y], yaw_deg}`` entry as a polygon."""
+    """A ``{type: rectangle, rect: [cx, cy, half_x, half_y], yaw_deg | yaw (rad)}`` entry as a polygon."""
     cx, cy, half_x, half_y = spec["rect"]
     shape = box(cx - half_x, cy - half_y, cx + half_x, cy + half_y)
+    if "yaw_deg" not in spec and "yaw" in spec:
+        return affinity.rotate(shape, float(spec["yaw"]), origin=(cx, cy), use_radians=True)
     return affinity.rotate(shape, spec.get("yaw_deg", 0.0), origin=(cx, cy))
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from random_maps import rectangle_polygon
 from shapely.geometry import Point, Polygon
 
 #: HRP-2 sole (the map schema's defaults), m.
@@ -23,12 +24,7 @@ def obstacle_polygon(spec: dict):
     """One obstacle entry of a map document as a shapely polygon."""
     kind = spec["type"]
     if kind == "rectangle":
-        cx, cy, hx, hy = spec["rect"]
-        yaw = math.radians(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))
-        c, s = math.cos(yaw), math.sin(yaw)
-        corners = [(cx + c * x - s * y, cy + s * x + c * y)
-                   for x, y in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))]
-        return Polygon(corners)
+        return rectangle_polygon(spec)
     if kind == "polygon":
         return Polygon(spec["points"], spec.get("holes", []))
     if kind == "circle":
