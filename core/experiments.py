@@ -186,6 +186,12 @@ def run_one(world: Map, experiment: Experiment, seed: int, query: str = "paper")
     return walk(world, poses.start, poses.goal, replace(experiment.settings, seed=seed))
 
 
+def _jobs(seeds: int, setting: WalkSettings | None) -> list[tuple[Experiment, int]]:
+    """The ``(experiment, seed)`` pairs of a run: ``seeds`` seeds for the noisy experiments, one otherwise."""
+    return [(experiment, seed) for experiment in experiments(setting)
+            for seed in range(seeds if experiment.noisy else 1)]
+
+
 def run_experiments(world: Map, seeds: int, setting: WalkSettings | None = None,
                     progress: Callable[[], None] | None = None,
                     runner: Callable[[list[tuple[Experiment, int]]], list[Walk]] | None = None,
@@ -200,8 +206,7 @@ def run_experiments(world: Map, seeds: int, setting: WalkSettings | None = None,
         runner: Runs a list of ``(experiment, seed)`` jobs and returns their walks in
             order (e.g. on a Dask cluster with :func:`run_one`); default: one by one.
     """
-    jobs = [(experiment, seed) for experiment in experiments(setting)
-            for seed in range(seeds if experiment.noisy else 1)]
+    jobs = _jobs(seeds, setting)
     if runner is None:
         walks = []
         for experiment, seed in jobs:
@@ -223,17 +228,13 @@ def paper_task(task) -> dict:
     ``dataclasses.asdict``); returns the row ``{"task", "experiment", "seed",
     "metrics", "walk"}`` (``walk``: the walk JSON document).
     """
-    world = _ENGINE_MAPS.get(task.map_path)
-    if world is None:
-        world = _ENGINE_MAPS[task.map_path] = as_map(task.map_path)
+    from visiwalk.campaign import _worker_map
+
+    world = _worker_map(task.map_path)
     poses = world.query(task.query)
     walked = walk(world, poses.start, poses.goal, WalkSettings(**task.settings["walk"]))
     return {"task": task.key, "experiment": task.settings["experiment"], "seed": task.seed,
             "metrics": dict(walked.metrics, **wholebody_metrics(walked)), "walk": walked.to_json()}
-
-
-#: Maps loaded by the engine's workers, by path (each worker builds the scene once).
-_ENGINE_MAPS: dict[str, Map] = {}
 
 
 def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | None = None, *,
@@ -262,8 +263,7 @@ def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | No
 
     if not Path(world.source).is_file():
         raise InputError(f"the campaign engine needs a map file, not {world.source}")
-    jobs = [(experiment, seed) for experiment in experiments(setting)
-            for seed in range(seeds if experiment.noisy else 1)]
+    jobs = _jobs(seeds, setting)
     tasks = []
     for index, (experiment, seed) in enumerate(jobs):
         settings = dataclasses.asdict(replace(experiment.settings, seed=seed))
