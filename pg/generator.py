@@ -155,7 +155,6 @@ class PatternGenerator:
         self.predicted_xy = np.tile([start.x, start.y], (n, 1))
         self.stop_sample: int | None = None
         self.last_jerk = np.zeros(3)
-        self._half_length = np.full(n, parameters.cop_half_length)
         self._half_width = np.full(n, parameters.cop_half_width)
         both = hip_bounds(None, parameters.hip_yaw_min, parameters.hip_yaw_max)
         self._hip_both = (np.full(n, both[0]), np.full(n, both[1]))
@@ -164,6 +163,8 @@ class PatternGenerator:
         self._position_views = formulation.position_layout(n, self.regions is not None).views(
             self.position_qp.parameters)
         self._orientation_views = formulation.orientation_layout(n).views(self.orientation_qp.parameters)
+        # constant over the walk: written once into the (in-place updated) parameter buffer
+        self._position_views["half_length"][:] = parameters.cop_half_length
 
     # ------------------------------------------------------------------ state
 
@@ -298,7 +299,7 @@ class PatternGenerator:
     def _support_geometry(self, layout):
         """Per-sample known CoP centre, yaw and half width, hip bounds, closing segments.
 
-        The half length is the same at every sample (``self._half_length``).
+        The half length is the same at every sample (written once in ``__init__``).
         """
         p = self.parameters
         n = self.horizon
@@ -481,14 +482,13 @@ class PatternGenerator:
             v["fixed_y"][begin:end] = math.cos(slot_yaw[slot]) * lateral
         np.cos(support_yaw, out=v["cos"])
         np.sin(support_yaw, out=v["sin"])
-        v["half_length"][:] = self._half_length
         v["half_width"][:] = support.half_width
         v["previous_xy"][:] = previous[:2]
         kin_yaw = (previous[2], float(slot_yaw[0]))
         v["kin_cos"][:] = (math.cos(kin_yaw[0]), math.cos(kin_yaw[1]))
         v["kin_sin"][:] = (math.sin(kin_yaw[0]), math.sin(kin_yaw[1]))
         sides = (timeline.side(slot_steps[0]), timeline.side(slot_steps[1]))
-        v["kin_mirror"][:] = (1.0 if sides[0] == "right" else -1.0, 1.0 if sides[1] == "right" else -1.0)
+        v["kin_mirror"][:] = (-side_sign(sides[0]), -side_sign(sides[1]))
         v["kin_enable"][:] = used
         v["slot_weight"][:] = ~used
         cop_weight = v["cop_weight"]
