@@ -139,12 +139,6 @@ def scale_for(spec: BipedSpec) -> float:
     return spec.com_height / unit_com_height()
 
 
-def base_height(spec: BipedSpec) -> float:
-    """Pelvis height above the soles in the reference posture, m."""
-    s = scale_for(spec)
-    return s * (ANKLE_HEIGHT + (SHANK + THIGH) * math.cos(KNEE_BEND_HALF) + PELVIS_TO_HIP)
-
-
 def _inertial(mass: float, com_z: float, size: tuple[float, float, float]) -> str:
     """A box inertia at ``(0, 0, com_z)``."""
     a, b, c = size
