@@ -333,15 +333,13 @@ def test_random_maps_keep_the_view_promise_without_noise(seed):
     """Seeded random scenes (tests/random_maps.py): the verification's promised share >= 98 %."""
     from random_maps import random_scene
 
-    from visiwalk.errors import PlanningError
     from visiwalk.maps.model import Map
 
     scene = random_scene(seed)
     world = Map.from_dict(scene.document)
-    try:
-        walked = walk(world, Pose2D(*scene.start), Pose2D(*scene.goal), WalkSettings(seed=seed))
-    except PlanningError:
-        pytest.skip(f"no plan for scene {seed}")
+    # The three seeds all have a plan (measured): a PlanningError here is a failure, not a skip
+    # (skipping let a planner that fails everywhere pass this test).
+    walked = walk(world, Pose2D(*scene.start), Pose2D(*scene.goal), WalkSettings(seed=seed))
     verdict = walked.verification
     assert verdict.landmark_in_fov_promised_fraction >= 0.98, walked.summary()
     assert verdict.outcome in ("reached", "collided"), verdict.reasons  # collisions are obs's (#10 item 1)
