@@ -6,7 +6,7 @@ import numpy as np
 
 from visiwalk.maps.types import Footstep, Pose2D, bearing, wrap_angles
 from visiwalk.pg.generator import IterationRecord, PatternGenerator
-from visiwalk.pg.lipm import integrate
+from visiwalk.pg.lipm import center_of_pressure, integrate
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.result import WalkResult, WalkStats
 
@@ -59,11 +59,12 @@ class WalkRecorder:
         states = np.asarray(self.states)
         jerks = np.asarray(self.jerks).reshape(-1, 3)
         t = states[:, 0]
-        ratio = p.com_height / p.gravity
+        h, gravity = p.com_height, p.gravity
         com = np.stack([t, states[:, 1], states[:, 4]], axis=1)
         velocity = np.stack([t, states[:, 2], states[:, 5]], axis=1)
         acceleration = np.stack([t, states[:, 3], states[:, 6]], axis=1)
-        cop = np.stack([t, states[:, 1] - ratio * states[:, 3], states[:, 4] - ratio * states[:, 6]], axis=1)
+        cop = np.stack([t, center_of_pressure(states[:, 1], states[:, 3], h, gravity),
+                        center_of_pressure(states[:, 4], states[:, 6], h, gravity)], axis=1)
         trunk = np.stack([t, wrap_angles(states[:, 7])], axis=1)
         com_jerk = np.stack([t[:-1], jerks[:, 0], jerks[:, 1]], axis=1)
         com_fine, cop_fine = _interpolate(states, jerks, p)
@@ -92,17 +93,18 @@ def _interpolate(states: np.ndarray, jerks: np.ndarray, parameters: WalkingParam
     """CoM and CoP every control period by exact integration of the constant jerks."""
     steps = parameters.interpolation_steps
     local = np.arange(steps) * parameters.control_period
-    ratio = parameters.com_height / parameters.gravity
+    h, gravity = parameters.com_height, parameters.gravity
     rows_com, rows_cop = [], []
     for index in range(len(jerks)):
         t0 = states[index, 0]
         x = integrate(states[index, 1:4], jerks[index, 0], local)
         y = integrate(states[index, 4:7], jerks[index, 1], local)
         rows_com.append(np.stack([t0 + local, x[:, 0], y[:, 0]], axis=1))
-        rows_cop.append(np.stack([t0 + local, x[:, 0] - ratio * x[:, 2], y[:, 0] - ratio * y[:, 2]], axis=1))
+        rows_cop.append(np.stack([t0 + local, center_of_pressure(x[:, 0], x[:, 2], h, gravity),
+                                  center_of_pressure(y[:, 0], y[:, 2], h, gravity)], axis=1))
     last = states[-1]
     rows_com.append(np.array([[last[0], last[1], last[4]]]))
-    rows_cop.append(np.array([[last[0], last[1] - ratio * last[3], last[4] - ratio * last[6]]]))
+    rows_cop.append(np.array([[last[0], *center_of_pressure(last[[1, 4]], last[[3, 6]], h, gravity)]]))
     return np.vstack(rows_com), np.vstack(rows_cop)
 
 
