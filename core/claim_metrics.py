@@ -48,6 +48,8 @@ import math
 
 import numpy as np
 
+from visiwalk.maps.types import wrap_angles
+
 STRIDE_S = 1.6
 ROTATION_MIN_RAD = 0.2
 ROTATION_RADIUS_M = 0.5
@@ -60,10 +62,6 @@ HEADING_ERROR_HIGH = math.radians(30.0)
 SWING_LARGE_RAD = 0.1
 CAP_TOLERANCE_RAD = 0.005
 INCREMENT_MIN_RAD = 0.02
-
-
-def _wrap(angle):
-    return (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _within(times: np.ndarray, span) -> np.ndarray:
@@ -231,10 +229,10 @@ def reference_statistics(heading_reference: np.ndarray, trunk_yaw: np.ndarray, s
     if len(reference) < 2:
         return {"reference_jumps": 0, "mean_heading_error_rad": 0.0, "time_heading_error_high_s": 0.0}
     keep = _within(reference[:, 0], span)
-    jumps = np.abs(_wrap(np.diff(reference[:, 1])))
+    jumps = np.abs(wrap_angles(np.diff(reference[:, 1])))
     jump_keep = keep[:-1] & keep[1:]
     count = min(len(reference), len(trunk_yaw) - 1)
-    error = np.abs(_wrap(reference[:count, 1] - trunk_yaw[1:count + 1, 1]))
+    error = np.abs(wrap_angles(reference[:count, 1] - trunk_yaw[1:count + 1, 1]))
     period = np.diff(trunk_yaw[:count + 1, 0])
     keep = keep[:count]
     return {
@@ -254,7 +252,7 @@ def swing_increments(footsteps) -> dict[str, list[float]]:
     for step in (_step(item) for item in footsteps):
         side = step["side"]
         if side in last:
-            increments[side].append(float(_wrap(step["yaw"] - last[side])))
+            increments[side].append(float(wrap_angles(step["yaw"] - last[side])))
         last[side] = step["yaw"]
     return increments
 
