@@ -69,11 +69,10 @@ def camera_figure(report, document: dict, title: str = "", cones: int = 12):
     top, angles = figure.subplots(1, 2, gridspec_kw={"width_ratios": [1.1, 1]})
     com = np.asarray(document["com"], dtype=float)
     top.plot(com[:, 1], com[:, 2], color="0.3", linewidth=1.2, label="CoM")
+    from visiwalk.cli.walk_source import foot_size
     from visiwalk.maps.types import Pose2D, sole_corners
 
-    parameters = document.get("parameters") or {}
-    length = float(parameters.get("foot_length", parameters.get("sole_length", 0.2172)))
-    width = float(parameters.get("foot_width", parameters.get("sole_width", 0.138)))
+    length, width = foot_size(document)
     for side, colour in (("left", "tab:red"), ("right", "tab:blue")):
         first = True
         for step in document["footsteps"]:

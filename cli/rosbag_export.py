@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from visiwalk.cli.walk_source import WalkData, map_grids, planned_path
+from visiwalk.cli.walk_source import WalkData, foot_size, map_grids, planned_path
 from visiwalk.errors import InputError
 
 FRAME = "map"
@@ -164,8 +164,7 @@ def bag_messages(walk: WalkData, typestore) -> list[tuple[str, str, int, object]
     build = _Messages(typestore)
     document, world = walk.document, walk.world
     t0 = float(walk.com[0, 0])
-    robot = world.robot if world is not None else None
-    foot = (robot.foot_length, robot.foot_width) if robot else _foot_from_parameters(document)
+    foot = foot_size(document, world)
     messages: list[tuple[str, str, float, object]] = []
 
     def add(key: str, msgtype: str, t: float, message) -> None:
@@ -206,13 +205,6 @@ def bag_messages(walk: WalkData, typestore) -> list[tuple[str, str, int, object]
             add("grid", "nav_msgs/msg/OccupancyGrid", t0, build.occupancy_grid(t0, grid))
     order = sorted(range(len(messages)), key=lambda i: (nanoseconds(messages[i][2]), i))
     return [(messages[i][0], messages[i][1], nanoseconds(messages[i][2]), messages[i][3]) for i in order]
-
-
-def _foot_from_parameters(document: dict) -> tuple[float, float]:
-    parameters = document.get("parameters") or {}
-    length = parameters.get("foot_length", parameters.get("sole_length", 0.2172))
-    width = parameters.get("foot_width", parameters.get("sole_width", 0.138))
-    return float(length), float(width)
 
 
 def _fov_markers(build: _Messages, walk: WalkData, index: int, t, x, y, yaw, fov: float) -> list:

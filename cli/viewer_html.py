@@ -25,7 +25,7 @@ from importlib import resources
 
 import numpy as np
 
-from visiwalk.cli.walk_source import WalkData, planned_path
+from visiwalk.cli.walk_source import WalkData, foot_size, planned_path
 
 #: Decimal digits kept for lengths (m) and angles (rad).
 DIGITS = 4
@@ -78,7 +78,6 @@ def viewer_data(walk: WalkData) -> dict:
                                     for s in segments])
             landmark_index = per_segment[np.clip(np.asarray(active, dtype=int), 0, len(segments) - 1)]
     robot = world.robot if world is not None else None
-    parameters = document.get("parameters") or {}
     steps = walk.footsteps
     data = {
         "title": (document.get("map") or {}).get("name", "walk"),
@@ -92,8 +91,7 @@ def viewer_data(walk: WalkData) -> dict:
         "footsteps": [[0 if s["side"] == "left" else 1, round(s["x"], DIGITS), round(s["y"], DIGITS),
                        round(s["yaw"], DIGITS), round(s["t_start"], DIGITS), round(s["t_end"], DIGITS)]
                       for s in steps],
-        "foot": [robot.foot_length if robot else parameters.get("foot_length", 0.2172),
-                 robot.foot_width if robot else parameters.get("foot_width", 0.138)],
+        "foot": list(foot_size(document, world)),
         "radius": robot.radius if robot else 0.3,
         "fov": world.sensor.fov_half_angle if world is not None else math.radians(45.0),
         "landmarks": landmarks,

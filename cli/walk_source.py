@@ -20,6 +20,7 @@ import numpy as np
 
 from visiwalk.errors import InputError
 from visiwalk.maps import Map, load_map
+from visiwalk.maps.model import RobotSpec
 from visiwalk.maps.types import bearing
 
 LOG = logging.getLogger(__name__)
@@ -98,6 +99,21 @@ def read_walk(path: str | os.PathLike, map_path: str | os.PathLike | None = None
     alpha = bearing(com[:, 1:], yaw, np.nan_to_num(landmark))
     in_view = (np.abs(alpha) <= fov + 1e-9) & np.isfinite(landmark[:, 0])
     return WalkData(document, footsteps, com, cop, trunk_yaw, world, landmark, in_view)
+
+
+def foot_size(document: dict, world: Map | None = None) -> tuple[float, float]:
+    """Sole ``(foot_length, foot_width)`` in m for drawing a walk's footsteps.
+
+    The map's robot block when a map is known, else the walk's ``parameters``
+    (``foot_length``/``foot_width``, older files ``sole_length``/``sole_width``), else
+    the :class:`visiwalk.maps.model.RobotSpec` defaults.
+    """
+    if world is not None and world.robot is not None:
+        return world.robot.foot_length, world.robot.foot_width
+    parameters = document.get("parameters") or {}
+    length = parameters.get("foot_length", parameters.get("sole_length", RobotSpec.foot_length))
+    width = parameters.get("foot_width", parameters.get("sole_width", RobotSpec.foot_width))
+    return float(length), float(width)
 
 
 def _rows(document: dict, key: str, width: int, path: Path) -> np.ndarray:
