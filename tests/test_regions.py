@@ -120,8 +120,7 @@ def test_the_row_budget_shrinks_the_box_and_stays_free():
 @pytest.mark.parametrize("seed", range(10))
 def test_regions_on_random_maps_for_feet_and_com(seed):
     scene = random_scene(2000 + seed)
-    if scene is None:
-        pytest.skip("no scene")
+    assert scene is not None  # all ten seeds draw a scene (measured); a skip here checked nothing
     world = Map.from_dict(scene.document)
     obstacles = scene.obstacles()
     rng = np.random.default_rng(seed)
