@@ -185,13 +185,9 @@ class _FieldWalk:
     """The closed loop of :func:`simulate`: which field, which reference, when to stop."""
 
     def __init__(self, fields: list[GuidanceField], start: Pose2D, settings: SimulationSettings):
-        self.fields = fields
         self.settings = settings
         self.parameters = settings.parameters
-        self.goals = [item.goal for item in fields]
-        self.landmarks = [(float(item.landmark[0]), float(item.landmark[1])) for item in fields]
-        self.half_angles = [float(item.fov.half_angle) for item in fields]
-        self.lookups = [FieldLookup(item) for item in fields]
+        self._set_chain(fields)
         noise = settings.noise.model() if isinstance(settings.noise, LocalizationNoise) else settings.noise
         self.process: NoiseProcess | None = None if noise is None else noise.start(
             self.parameters.sampling_period)
@@ -215,6 +211,14 @@ class _FieldWalk:
         self.turn_target: tuple[float, float, float] | None = None
         self.turn_offsets: list[np.ndarray] = []
         self.hold: StopReference | None = None
+
+    def _set_chain(self, fields: list[GuidanceField]) -> None:
+        """Take ``fields`` as the chain to follow: their goals, landmarks, FOV half angles, lookups."""
+        self.fields = fields
+        self.goals = [item.goal for item in fields]
+        self.landmarks = [(float(item.landmark[0]), float(item.landmark[1])) for item in fields]
+        self.half_angles = [float(item.fov.half_angle) for item in fields]
+        self.lookups = [FieldLookup(item) for item in fields]
 
     def guidance(self, index: int, estimate_xy) -> FieldGuidance:
         """The field ``index`` near an estimated position."""
@@ -384,11 +388,7 @@ class _FieldWalk:
     def _follow(self, fields: list[GuidanceField]) -> None:
         """Replace the remaining chain of fields by a fresh one (the monitor replanned)."""
         self.segment_offset += len(self.fields)
-        self.fields = fields
-        self.goals = [item.goal for item in fields]
-        self.landmarks = [(float(item.landmark[0]), float(item.landmark[1])) for item in fields]
-        self.half_angles = [float(item.fov.half_angle) for item in fields]
-        self.lookups = [FieldLookup(item) for item in fields]
+        self._set_chain(fields)
         self.all_landmarks += self.landmarks
         self.active = 0
         self.approach_heading = None
