@@ -81,7 +81,8 @@ def _random_walk(index: int, noisy: bool, tmp_path, capsys):
             continue
         assert code in (0, 5)
         return scene, json.loads(output.read_text())
-    pytest.skip("no scene with a plan")
+    # Every index finds one within a few offsets (measured); a skip let "no path anywhere" pass.
+    pytest.fail("none of 20 random scenes has a plan")
 
 
 @pytest.mark.parametrize("noisy", [False, True], ids=["noiseless", "noise"])
