@@ -167,3 +167,22 @@ def test_invariant_to_a_constant_yaw_offset_and_the_sway_amplitude(offset, sway,
     shifted = np.column_stack([trunk[:, 0], (trunk[:, 1] + offset + math.pi) % (2 * math.pi) - math.pi])
     assert cm.stride_rotations(com, shifted) == cm.stride_rotations(com, trunk) == (0, 0.0)
     assert cm.turn_backs(shifted) == cm.turn_backs(trunk) == 0
+
+
+@given(st.floats(-0.8, 0.8).filter(lambda rate: abs(rate) > 0.05), st.floats(-math.pi, math.pi))
+def test_the_target_set_at_t_is_compared_with_the_trunk_at_t_plus_T(rate, start):
+    """A trunk that follows its target exactly one sample later has no heading error (and no jumps)."""
+    t = np.arange(0.0, 6.0 + T / 2, T)
+    yaw = start + rate * t
+    wrapped = (yaw + math.pi) % (2 * math.pi) - math.pi
+    trunk = np.column_stack([t, wrapped])
+    # the target of iteration k (row t_k) is the trunk yaw reached at t_{k+1}
+    target = (start + rate * (t + T) + math.pi) % (2 * math.pi) - math.pi
+    stats = cm.reference_statistics(np.column_stack([t, target]), trunk)
+    assert stats["mean_heading_error_rad"] == pytest.approx(0.0, abs=1e-9)
+    assert stats["time_heading_error_high_s"] == 0.0
+    assert stats["reference_jumps"] == 0
+    # the trunk one sample late has the error |rate| T at every sample
+    late = np.column_stack([t, (start + rate * (t - T) + math.pi) % (2 * math.pi) - math.pi])
+    assert cm.reference_statistics(np.column_stack([t, target]), late)["mean_heading_error_rad"] == \
+        pytest.approx(abs(rate) * T, rel=1e-6)

@@ -165,3 +165,56 @@ def test_heading_offset_brings_a_heading_within_pi_of_the_reference(reference, h
     offset = heading_offset(reference, heading)
     assert abs(heading + offset - reference) <= math.pi + 1e-9
     assert math.isclose(math.remainder(offset, 2.0 * math.pi), 0.0, abs_tol=1e-9)
+
+
+# ------------------------------------------------------------------ coviewable switches
+def lens_map(fov_deg: float = 45.0) -> Map:
+    """Two range-limited landmarks whose free spaces meet only in a lens below and above them.
+
+    A (-3, 3) and B (3, 3), range 5 m: the lens is x^2 + (y - 3)^2 <= 16, |x| small; seen from a
+    lens point the two landmarks are 74 to 180 degrees apart (74 at its tips (0, -1), (0, 7)).
+    """
+    return Map.from_dict({
+        "schema_version": 1, "bounds": [-6.0, -2.0, 6.0, 8.0], "robot": {"radius": 0.2},
+        "sensor": {"fov_half_angle_deg": fov_deg},
+        "landmarks": [{"name": "A", "position": [-3.0, 3.0], "range_min": 0.5, "range_max": 5.0},
+                      {"name": "B", "position": [3.0, 3.0], "range_min": 0.5, "range_max": 5.0}],
+    })
+
+
+def test_a_switch_where_the_landmarks_are_up_to_2phi_apart_is_found_and_keeps_both_in_view():
+    """FOV 2 x 45 degrees: one heading sees both landmarks where they are <= 90 degrees apart, i.e.
+    in the lens below the circle through A and B centred at (0, 3); the planner must use that band
+    (a limit of one half-angle, 45 degrees, would leave no switch point at all)."""
+    world = lens_map()
+    phi = world.sensor.fov_half_angle
+    start = Pose2D(-4.5, 1.0, math.atan2(2.0, 1.5))
+    goal = Pose2D(4.5, 1.0, math.atan2(2.0, -1.5))
+    result = plan(world, start, goal, landmark_switch="fov", roadmap_size=300)
+    assert [segment.landmark for segment in result.subsegments][0] == "A"
+    assert result.subsegments[-1].landmark == "B"
+    assert result.stats.blind_switches == 0
+    switched = 0
+    for before, after in zip(result.subsegments, result.subsegments[1:], strict=False):
+        if before.landmark == after.landmark:
+            continue
+        switched += 1
+        pose = before.goal
+        gap = abs(math.remainder(math.atan2(3.0 - pose.y, -3.0 - pose.x)
+                                 - math.atan2(3.0 - pose.y, 3.0 - pose.x), 2 * math.pi))
+        assert phi < gap <= 2 * phi + 1e-9  # only such points exist in the lens
+        for lx, ly in ((-3.0, 3.0), (3.0, 3.0)):
+            bearing = math.remainder(math.atan2(ly - pose.y, lx - pose.x) - pose.yaw, 2 * math.pi)
+            assert abs(bearing) <= phi + 1e-9
+    assert switched >= 1
+
+
+def test_no_fov_switch_where_the_landmarks_are_always_more_than_2phi_apart():
+    """FOV 2 x 35 degrees: the lens sees A and B at least 74 degrees apart, no heading sees both."""
+    world = lens_map(35.0)
+    start = Pose2D(-4.5, 1.0, math.atan2(2.0, 1.5))
+    goal = Pose2D(4.5, 1.0, math.atan2(2.0, -1.5))
+    with pytest.raises(NoPathError):
+        plan(world, start, goal, landmark_switch="fov", roadmap_size=300)
+    rotated = plan(world, start, goal, landmark_switch="rotate", roadmap_size=300)
+    assert rotated.stats.blind_switches >= 1

@@ -9,12 +9,15 @@ import os
 import jsonschema
 import numpy as np
 import pytest
+import shapely
 import yaml
 from conftest import GARCIA, SHIPPED_MAPS, run_cli
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from visiwalk.cli.main import main
 from visiwalk.errors import MapError
-from visiwalk.maps import load_map, map_schema
+from visiwalk.maps import Map, load_map, map_schema
 
 
 @pytest.mark.parametrize("path", SHIPPED_MAPS, ids=lambda p: p.stem)
@@ -274,3 +277,26 @@ def test_load_map_accepts_yaml_suffixes(name, tmp_path):
     path = tmp_path / name
     path.write_text(GARCIA.read_text())
     assert load_map(path).name == "garcia2013"
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(3.0, 7.0), st.floats(3.0, 7.0), st.floats(0.1, 1.5), st.floats(0.1, 1.5),
+       st.floats(-180.0, 180.0), st.booleans())
+def test_rectangle_corners_are_the_rotated_half_extents(cx, cy, half_x, half_y, yaw_deg, in_degrees):
+    """Oracle: corner = centre + half_x (cos, sin) +- half_y (-sin, cos), the body axes turned by +yaw."""
+    yaw = math.radians(yaw_deg)
+    spec = {"type": "rectangle", "rect": [cx, cy, half_x, half_y]}
+    spec.update({"yaw_deg": yaw_deg} if in_degrees else {"yaw": yaw})
+    world = Map.from_dict(variant(obstacles=[spec], landmarks=[{"name": "L", "position": [0.5, 0.5]}]))
+    polygon = world.obstacles[0].polygon
+    axis_x, axis_y = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
+    expected = [np.array([cx, cy]) + sx * half_x * axis_x + sy * half_y * axis_y
+                for sx in (-1, 1) for sy in (-1, 1)]
+    corners = np.asarray(polygon.exterior.coords)[:-1]
+    assert len(corners) == 4
+    for corner in expected:
+        assert np.min(np.hypot(*(corners - corner).T)) < 1e-9
+    assert polygon.area == pytest.approx(4.0 * half_x * half_y)
+    # A point just inside the tip of the long body axis is inside; the mirror turn (-yaw) would miss it.
+    along = np.array([cx, cy]) + 0.95 * half_x * axis_x + 0.9 * half_y * axis_y
+    assert shapely.contains_xy(polygon, *along)

@@ -106,3 +106,35 @@ def test_the_generator_clock_counts_sampling_periods_from_zero():
         walker.step(reference)
         assert walker.iteration == count
         assert walker.time == pytest.approx(count * PARAMETERS.sampling_period, abs=1e-12)
+
+
+def test_each_axis_integrates_its_own_first_jerk_over_one_period():
+    """Oracle: the triple integrator x' = A x + B j written out by hand, per axis, with that axis' jerk."""
+    T = PARAMETERS.sampling_period
+    A = np.array([[1.0, T, T * T / 2.0], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
+    B = np.array([T**3 / 6.0, T * T / 2.0, T])
+    walker, reference = make_walkers()[0]
+    distinct = 0
+    for _ in range(30):
+        before = (walker.com_x.copy(), walker.com_y.copy(), walker.trunk.copy())
+        walker.step(reference)
+        jerk_x, jerk_y, jerk_yaw = walker.last_jerk
+        np.testing.assert_allclose(walker.com_x, A @ before[0] + B * jerk_x, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(walker.com_y, A @ before[1] + B * jerk_y, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(walker.trunk, A @ before[2] + B * jerk_yaw, rtol=0, atol=1e-12)
+        distinct += abs(jerk_x - jerk_y) > 1e-3 and abs(jerk_x - jerk_yaw) > 1e-3
+    assert distinct > 10  # the walk makes the three jerks differ, so a swapped axis shows
+
+
+def test_a_straight_walk_along_x_keeps_the_com_between_the_feet():
+    """Walking forward along x from yaw 0: y only sways about the start line, x advances at the speed."""
+    walker = PatternGenerator(PARAMETERS, Pose2D(0.0, 0.0, 0.0), "daqp")
+    reference = ConstantReference(0.2, 0.0, 0.0, PARAMETERS)
+    ys = []
+    for _ in range(60):
+        walker.step(reference)
+        ys.append(walker.com_y[0])
+    ys = np.array(ys)
+    assert walker.com_x[0] > 0.2 * 60 * PARAMETERS.sampling_period * 0.3
+    assert np.max(np.abs(ys)) < PARAMETERS.foot_separation / 2.0
+    assert abs(walker.trunk[0]) < 1e-6

@@ -143,6 +143,23 @@ def test_tolerances_grow_with_the_noise(room, room_plan):
     assert noisy.position_tolerance_m == pytest.approx(0.5)
 
 
+@pytest.mark.parametrize(("noise_xy", "noise_yaw"), [(0.3, 0.0), (0.0, 0.3), (0.05, 0.2), (0.2, 0.05)])
+def test_each_tolerance_grows_with_its_own_noise_only(room, room_plan, noise_xy, noise_yaw):
+    """Oracle: 0.10 m + 2 sigma_xy and 0.10 rad + 2 sigma_yaw, each tested just inside and just outside."""
+    com = line_of_com((2.0, 3.0), (8.0, 3.0))
+    walked = Walked(stance(8, 3, 0), com)
+    accepted_xy, accepted_yaw = 0.10 + 2.0 * noise_xy, 0.10 + 2.0 * noise_yaw
+    inside = check(room, room_plan, walked, metrics(accepted_xy - 1e-3, accepted_yaw - 1e-3),
+                   noise_xy=noise_xy, noise_yaw=noise_yaw)
+    assert inside.outcome == "reached", inside.reasons
+    assert inside.position_tolerance_m == pytest.approx(accepted_xy)
+    assert inside.yaw_tolerance_rad == pytest.approx(accepted_yaw)
+    for errors, word in (((accepted_xy + 1e-3, 0.0), "position"), ((0.0, accepted_yaw + 1e-3), "yaw")):
+        outside = check(room, room_plan, walked, metrics(*errors), noise_xy=noise_xy, noise_yaw=noise_yaw)
+        assert outside.outcome == "missed"
+        assert len(outside.reasons) == 1 and f"final {word} error" in outside.reasons[0]
+
+
 def test_view_kept_below_98_percent_where_promised_is_lost_view(room, room_plan):
     """Both sides of the threshold: 3 of 200 promised samples out of view pass, 5 do not."""
     walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))

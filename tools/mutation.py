@@ -369,8 +369,8 @@ MUTANTS: tuple[Mutant, ...] = (
            "b_nodes = switches[:, 1] * vertex_count + switches[:, 0]",
            ("tests/test_roadmap.py",), "landmark switch edges lead back to the same landmark layer", 5),
     Mutant("b5-global-coviewable-half", ("planner/global_planner.py",),
-           "return abs(gap) <= 2.0 * self.phi * (1.0 - HEADING_MARGIN)",
-           "return abs(gap) <= self.phi * (1.0 - HEADING_MARGIN)",
+           "self.coview_gap = 2.0 * self.phi * (1.0 - HEADING_MARGIN)",
+           "self.coview_gap = self.phi * (1.0 - HEADING_MARGIN)",
            ("tests/test_global_planner_validity.py", "tests/test_global_planner.py"),
            "two landmarks co-viewable only within one half-FOV, not the full FOV", 5),
     Mutant("b5-lipm-pvu-lag", ("pg/lipm.py",),
@@ -415,8 +415,8 @@ MUTANTS: tuple[Mutant, ...] = (
            "(speed > ROTATION_RADIUS_MAX * np.abs(yaw_rate))",
            METRICS_TESTS, "rotation episodes found while walking, not on the spot", 5),
     Mutant("b5-claim-heading-lag", ("core/claim_metrics.py",),
-           "error = np.abs(_wrap(reference[:count, 1] - trunk_yaw[1:count + 1, 1]))",
-           "error = np.abs(_wrap(reference[:count, 1] - trunk_yaw[:count, 1]))",
+           "error = np.abs(wrap_angles(reference[:count, 1] - trunk_yaw[1:count + 1, 1]))",
+           "error = np.abs(wrap_angles(reference[:count, 1] - trunk_yaw[:count, 1]))",
            ("tests/test_claim_metrics.py",), "heading error vs the trunk one sample early", 5),
     Mutant("b5-verification-yaw-noise-arg", ("core/verification.py",),
            "accepted_position, accepted_yaw = position_tolerance(noise_xy), yaw_tolerance(noise_yaw)",
@@ -426,12 +426,19 @@ MUTANTS: tuple[Mutant, ...] = (
 
 
 def locate(mutant: Mutant) -> Path | None:
-    """The first candidate file that holds the mutant's text exactly once."""
+    """The first candidate file that holds the mutant's text exactly once.
+
+    When no candidate holds it (the code moved, e.g. a module split in two),
+    the other modules of the first candidate's package are searched: the one
+    module holding the text exactly once is mutated (none or several: stale).
+    """
     for relative in mutant.files:
         path = ROOT / relative
         if path.is_file() and path.read_text().count(mutant.before) == 1:
             return path
-    return None
+    package = (ROOT / mutant.files[0]).parent
+    holders = [path for path in sorted(package.glob("*.py")) if path.read_text().count(mutant.before) == 1]
+    return holders[0] if len(holders) == 1 else None
 
 
 def run_tests(tests: list[str], timeout: float) -> tuple[str, float]:
