@@ -105,7 +105,7 @@ def test_yaw_travel_split_by_the_locus():
     assert near == pytest.approx(0.3) and away == pytest.approx(0.7)
 
 
-@pytest.mark.parametrize("jump_deg, expected", [(59.0, 0), (61.0, 1)])
+@pytest.mark.parametrize("jump_deg, expected", [(59.0, 0), (61.0, 1), (-59.0, 0), (-61.0, 1)])
 def test_reference_jumps_both_sides(jump_deg, expected):
     t = np.arange(0.0, 5.0 + T / 2, T)
     reference = np.column_stack([t, np.where(t < 2.0, 0.0, math.radians(jump_deg))])
@@ -186,3 +186,25 @@ def test_the_target_set_at_t_is_compared_with_the_trunk_at_t_plus_T(rate, start)
     late = np.column_stack([t, (start + rate * (t - T) + math.pi) % (2 * math.pi) - math.pi])
     assert cm.reference_statistics(np.column_stack([t, target]), late)["mean_heading_error_rad"] == \
         pytest.approx(abs(rate) * T, rel=1e-6)
+
+
+def test_en_route_span_runs_from_the_first_liftoff_to_the_landing_of_the_final_stance():
+    """Hand values: initial stance lifts off at 0.8 s (right) and 1.6 s; the final stance lands at 7.2 s
+    and 8.0 s and stays until the end of the walk (12 s)."""
+    steps = [{"side": "left", "yaw": 0.0, "t_start": 0.0, "t_end": 1.6},
+             {"side": "right", "yaw": 0.0, "t_start": 0.0, "t_end": 0.8}]
+    for index in range(2, 12):
+        steps.append({"side": "left" if index % 2 == 0 else "right", "yaw": 0.0,
+                      "t_start": 0.8 * (index - 1), "t_end": 0.8 * (index + 1)})
+    steps[-2]["t_end"] = steps[-1]["t_end"] = 12.0
+    assert cm.en_route_span(steps) == pytest.approx((0.8, 8.0))
+    # a walk that ends before it starts (one stance only) has an empty span at the lift-off
+    assert cm.en_route_span(steps[:2]) == pytest.approx((0.8, 0.8))
+
+
+@pytest.mark.parametrize(("distance", "near"), [(0.39, True), (0.4, True), (0.41, False), (0.79, False)])
+def test_yaw_travel_near_the_locus_threshold_both_sides(distance, near):
+    t = np.arange(0.0, 4.0 + T / 2, T)
+    trunk = np.column_stack([t, -0.2 * t])  # 0.8 rad in 4 s, turning clockwise
+    inside, outside = cm.yaw_travel_by_locus(trunk, np.column_stack([t, np.full_like(t, distance)]))
+    assert (inside, outside) == pytest.approx((0.8, 0.0) if near else (0.0, 0.8))

@@ -410,3 +410,46 @@ def test_lateral_polar_angle_gradient_matches_finite_differences():
     # At the landmark the radius is floored: finite, no division by zero.
     polar, gradient = lateral_polar_angle(1.0, 2.0, (1.0, 2.0))
     assert all(math.isfinite(value) for value in (polar, *gradient))
+
+
+def test_nonholonomic_velocity_direction_is_the_first_motion_of_the_optimal_path(field):
+    """Oracle: the first sampled step of optimal_path from the node (backward nodes move opposite to
+    their heading), for forward and backward nodes alike."""
+    rng = np.random.default_rng(12)
+    seen = {1.0: 0, -1.0: 0}
+    for iy, ix in zip(rng.integers(0, field.shape[0], 400), rng.integers(0, field.shape[1], 400),
+                      strict=True):
+        if field.region[iy, ix] < 0 or field.lateral[iy, ix] or field.v[iy, ix] == 0.0:
+            continue
+        node = (float(field.x[ix]), float(field.y[iy]))
+        if math.hypot(*node) < 0.2 or math.dist(node, GOAL[:2]) < 0.2:
+            continue
+        linear = field.linearization(*node)
+        assert linear.mode == "nonholonomic" and linear.index == (iy, ix)
+        path = optimal_path(node, GOAL[:2], field.fov)
+        rows = path.sample(1e-4)
+        moving = np.flatnonzero(np.hypot(*(rows[:, :2] - node).T) > 0)[0]
+        motion = (rows[moving, :2] - node) / np.hypot(*(rows[moving, :2] - node))
+        assert linear.velocity_direction == pytest.approx(tuple(motion), abs=1e-3)
+        seen[linear.v] += 1
+    assert min(seen.values()) > 5, seen
+
+
+def test_contains_checks_each_axis_against_its_own_extent(field):
+    """EXTENT is not square (x to 3.0 m, y to 3.5 m): oracle = the node range per axis."""
+    rng = np.random.default_rng(4)
+    x = rng.uniform(-7.0, 4.0, 2000)
+    y = rng.uniform(-4.5, 4.5, 2000)
+    expected = (x >= field.x[0]) & (x <= field.x[-1]) & (y >= field.y[0]) & (y <= field.y[-1])
+    np.testing.assert_array_equal(field.contains(x, y), expected)
+    assert field.contains(0.0, 3.4) and not field.contains(3.4, 0.0)
+    assert field.contains(-5.9, -3.4) and not field.contains(-3.4, -6.0)
+
+
+def test_no_derivative_is_taken_within_two_grid_steps_of_the_landmark(field):
+    """The heading turns by 2 pi around the landmark: its nodes there carry no derivative."""
+    gx, gy = np.meshgrid(field.x, field.y)
+    near = np.hypot(gx, gy) < 2.0 * field.resolution
+    assert near.sum() >= 9
+    assert not field.derivative_valid[near].any()
+    assert (field.dtheta_dx[near] == 0.0).all() and (field.dtheta_dy[near] == 0.0).all()

@@ -203,9 +203,16 @@ def test_a_switch_where_the_landmarks_are_up_to_2phi_apart_is_found_and_keeps_bo
         gap = abs(math.remainder(math.atan2(3.0 - pose.y, -3.0 - pose.x)
                                  - math.atan2(3.0 - pose.y, 3.0 - pose.x), 2 * math.pi))
         assert phi < gap <= 2 * phi + 1e-9  # only such points exist in the lens
-        for lx, ly in ((-3.0, 3.0), (3.0, 3.0)):
-            bearing = math.remainder(math.atan2(ly - pose.y, lx - pose.x) - pose.yaw, 2 * math.pi)
-            assert abs(bearing) <= phi + 1e-9
+        bearings = [math.remainder(math.atan2(ly - pose.y, lx - pose.x) - pose.yaw, 2 * math.pi)
+                    for lx, ly in ((-3.0, 3.0), (3.0, 3.0))]
+        assert max(map(abs, bearings)) <= phi + 1e-9
+        # The yaw is the arrival heading if that sees both, else the nearest heading that does:
+        # then one landmark sits on the FOV border (the window of both is as wide as it can be).
+        arrival = before.path.goal_heading
+        if abs(math.remainder(pose.yaw - arrival, 2 * math.pi)) > 1e-9:
+            assert max(map(abs, bearings)) == pytest.approx(phi, abs=1e-5)
+            other = math.remainder(math.atan2(3.0 - pose.y, 3.0 - pose.x) - arrival, 2 * math.pi)
+            assert abs(other) > phi  # the arrival heading did not see the next landmark
     assert switched >= 1
 
 

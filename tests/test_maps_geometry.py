@@ -396,3 +396,18 @@ def test_free_space_excludes_the_range_boundary_and_keep_out_disk_exactly():
         points = np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
         inside = (np.abs(points) <= 5.0 - 0.2).all(axis=1)
         assert (world.is_free("L", points[inside]) == free).all(), radius
+
+
+@given(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0), st.floats(0.01, 3.0), st.integers(2, 16))
+def test_inner_disk_lies_inside_the_circle_and_outer_disk_around_it(cx, cy, radius, segments):
+    """Oracle: vertex and edge distances to the centre. Inner: vertices on the circle (so inside
+    it); outer: every edge at least r away (so it holds the whole disk)."""
+    from visiwalk.maps.geometry import inner_disk
+
+    inner = inner_disk((cx, cy), radius, segments)
+    vertices = np.asarray(inner.exterior.coords)
+    np.testing.assert_allclose(np.hypot(vertices[:, 0] - cx, vertices[:, 1] - cy), radius, rtol=1e-9)
+    assert inner.area < math.pi * radius**2
+    outer = outer_disk((cx, cy), radius, segments)
+    assert outer.exterior.distance(Point(cx, cy)) >= radius * (1 - 1e-9)
+    assert outer.area > math.pi * radius**2

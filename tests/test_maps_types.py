@@ -74,3 +74,32 @@ def test_bearing_takes_one_landmark_per_point():
                 for point, heading, landmark in zip(points, headings, landmarks, strict=True)]
     assert alpha.shape == (60,) and np.array_equal(alpha, np.array(expected))
     assert np.abs(wrap_angles(alpha - _body_frame_bearing(points, headings, landmarks.T))).max() < 1e-9
+
+
+def test_sole_corners_are_the_rotated_half_extents_in_order():
+    """Oracle: centre + (l/2) (cos, sin) +- (w/2) (-sin, cos), counter-clockwise from the front left."""
+    from visiwalk.maps.types import sole_corners
+
+    rng = np.random.default_rng(6)
+    poses = np.column_stack([rng.uniform(-5, 5, 50), rng.uniform(-5, 5, 50), rng.uniform(-4, 4, 50)])
+    corners = sole_corners(poses, 0.25, 0.1)
+    assert corners.shape == (50, 4, 2)
+    for (x, y, yaw), four in zip(poses, corners, strict=True):
+        ahead, left = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
+        expected = [np.array([x, y]) + sa * 0.125 * ahead + sl * 0.05 * left
+                    for sa, sl in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+        np.testing.assert_allclose(four, expected, atol=1e-12)
+    single = sole_corners(Pose2D(1.0, 2.0, 0.5), 0.25, 0.1)
+    np.testing.assert_allclose(single, sole_corners(np.array([1.0, 2.0, 0.5]), 0.25, 0.1))
+    assert single.shape == (4, 2)
+
+
+@pytest.mark.parametrize("bearing_value", [0.0, 0.5, -0.5, 0.7, -0.7, 0.71, -0.71, 3.0, -3.0,
+                                           2 * math.pi + 0.5, -2 * math.pi - 0.5])
+def test_fov_contains_a_bearing_on_both_sides_of_the_axis_alike(bearing_value):
+    from visiwalk.maps.types import FOV
+
+    fov = FOV(0.7)
+    folded = abs(math.remainder(bearing_value, 2 * math.pi))
+    assert fov.contains(bearing_value) is (folded <= 0.7 + 1e-12)
+    assert fov.contains(bearing_value) == fov.contains(-bearing_value)

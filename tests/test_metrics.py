@@ -153,7 +153,8 @@ def test_foot_yaw_rates_wrap_across_pi_and_pair_the_same_foot():
     assert metrics["steps"] == 2
 
 
-@pytest.mark.parametrize(("half_angle_deg", "fraction"), [(44.0, 0.0), (46.0, 1.0)])
+@pytest.mark.parametrize(("half_angle_deg", "fraction"), [(44.0, 0.0), (46.0, 1.0), (44.9999, 0.0),
+                                                        (45.0001, 1.0), (45.0, 1.0)])
 def test_landmark_in_fov_on_both_sides_of_the_half_angle(half_angle_deg, fraction):
     """The landmark stays at a bearing of exactly 45 degrees from the trunk."""
     com, yaw = trajectory([(2.0, 0.0, 0.0)])

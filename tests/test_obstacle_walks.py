@@ -11,17 +11,23 @@ here a few of each keep CI short.
 from __future__ import annotations
 
 import json
-import math
 
 import pytest
 import yaml
 from conftest import EXAMPLES
 from random_maps import random_scene
+from test_pg_obstacles import (  # noqa: F401  (the fast unit tests of pg/obstacles.py run first here too)
+    test_feet_are_inflated_by_the_half_diagonal_of_the_larger_sole,
+    test_fill_shifts_rows_to_the_true_frame_and_pads_unused_slots,
+    test_for_map_inflates_feet_by_the_sole_half_diagonal_and_com_by_the_radius,
+    test_region_rows_are_in_the_position_qp,
+    test_tracker_updates_on_a_new_slot_or_when_the_com_leaves_its_region,
+)
 from walk_checks import check_walk
 
 from visiwalk.cli.main import main
 from visiwalk.maps.types import Pose2D
-from visiwalk.pg.obstacles import COM_ROWS, FOOT_ROWS, ObstacleAvoidance
+from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.walk import SimulationSettings, simulate_constant
 
 #: The issue's noiseless reproduction: footstep 7 overlapped the rectangle, the CoM passed 0.13 m inside.
@@ -116,109 +122,3 @@ def test_walking_into_a_wall_stops_at_it(tmp_path):
     assert 1.9 - 0.3 - 0.1 <= result.com[-1, 1] <= 1.9 - 0.3
     free = simulate_constant((0.2, 0.0, 0.0), 15.0, start=Pose2D(0.0, 0.0, 0.0))
     assert free.com[-1, 1] > 2.5  # without the regions it walks through
-
-
-def test_region_rows_are_in_the_position_qp():
-    from visiwalk.pg import formulation
-
-    parameters = SimulationSettings().parameters
-    plain = formulation.position_problem(parameters).qp
-    with_regions = formulation.position_problem(parameters, regions=True).qp
-    rows = int(with_regions.constraints.numel()) - int(plain.constraints.numel())
-    assert rows == 2 * FOOT_ROWS + parameters.horizon * COM_ROWS
-    assert len(with_regions.row_range("regions")) == rows
-
-
-# ---------------------------------------------------------------------------
-# pg/obstacles.py unit by unit (issue 15): fast, against shapely and hand values.
-# ---------------------------------------------------------------------------
-
-WALL_DOCUMENT = {
-    "schema_version": 1, "bounds": [-2.0, -3.0, 6.0, 3.0], "robot": {"radius": 0.3},
-    "sensor": {"fov_half_angle_deg": 45.0},
-    "landmarks": [{"name": "L", "position": [-1.5, 0.0]}],
-    "obstacles": [{"type": "rectangle", "rect": [2.0, 0.0, 0.1, 2.5]}],
-}
-
-
-def _views(horizon: int):
-    import numpy as np
-
-    from visiwalk.pg.obstacles import region_blocks
-
-    return {name: np.full(size, np.nan) for name, size in region_blocks(horizon)}
-
-
-def test_for_map_inflates_feet_by_the_sole_half_diagonal_and_com_by_the_radius():
-    from visiwalk.maps import Map
-    from visiwalk.pg.obstacles import COM_SAMPLE_MARGIN
-
-    world = Map.from_dict(WALL_DOCUMENT)
-    parameters = SimulationSettings().parameters
-    avoidance = ObstacleAvoidance.for_map(world, parameters, margin=0.05)
-    half = max(math.hypot(parameters.foot_length, parameters.foot_width),
-               math.hypot(world.robot.foot_length, world.robot.foot_width)) / 2.0
-    assert avoidance.feet.radius == pytest.approx(half + 0.05)
-    assert avoidance.com.radius == pytest.approx(0.3 + 0.05 + COM_SAMPLE_MARGIN)
-    assert avoidance.feet.rows == FOOT_ROWS and avoidance.com.rows == COM_ROWS
-    assert avoidance.margin == 0.05
-    other = ObstacleAvoidance.for_map(world, parameters, radius=0.5)
-    assert other.com.radius == pytest.approx(0.5 + COM_SAMPLE_MARGIN)
-
-
-def test_tracker_updates_on_a_new_slot_or_when_the_com_leaves_its_region():
-    from visiwalk.maps import Map
-
-    world = Map.from_dict(WALL_DOCUMENT)
-    tracker = ObstacleAvoidance.for_map(world, SimulationSettings().parameters).start()
-    tracker.update(3, (0.0, 0.1), (0.0, 0.0))
-    assert tracker.updates == 1 and tracker.key == 3
-    assert tracker.foot_region.contains((0.0, 0.1)) and tracker.com_region.contains((0.0, 0.0))
-    tracker.update(3, (0.0, 0.1), (0.05, 0.0))  # same slot, CoM inside: kept
-    assert tracker.updates == 1
-    tracker.update(4, (0.0, 0.1), (0.05, 0.0))  # new slot
-    assert tracker.updates == 2 and tracker.key == 4
-    tracker.update(4, (0.0, 0.1), (5.0, 2.5))  # CoM outside its region
-    assert tracker.updates == 3
-    assert tracker.com_region.contains(tracker.com_region.seed)
-
-
-def test_fill_shifts_rows_to_the_true_frame_and_pads_unused_slots():
-    import numpy as np
-
-    from visiwalk.maps import Map
-    from visiwalk.maps.regions import PADDING_OFFSET
-    from visiwalk.pg.obstacles import closing_offset, fill_padding
-
-    world = Map.from_dict(WALL_DOCUMENT)
-    parameters = SimulationSettings().parameters
-    tracker = ObstacleAvoidance.for_map(world, parameters).start()
-    tracker.update(0, (0.5, 0.1), (0.4, 0.0))
-    views = _views(parameters.horizon)
-    offset = np.array([0.1, -0.2, 0.3])  # estimated - true (x, y, yaw: yaw unused)
-    closing = closing_offset(parameters, 0.0, "left")
-    np.testing.assert_allclose(closing, [0.0, parameters.foot_separation], atol=1e-15)
-    np.testing.assert_allclose(closing_offset(parameters, math.pi / 2.0, "right"),
-                               [parameters.foot_separation, 0.0], atol=1e-12)
-    tracker.fill(views, offset, (True, False), (closing, None))
-    foot, com = tracker.foot_region, tracker.com_region
-    part = slice(0, FOOT_ROWS)
-    np.testing.assert_array_equal(views["foot_region_ax"][part], foot.normals[:, 0])
-    np.testing.assert_array_equal(views["foot_region_ay"][part], foot.normals[:, 1])
-    # A true position p satisfies the rows iff p + o is in the estimated-frame region.
-    rng = np.random.default_rng(0)
-    points = rng.uniform([-2.0, -3.0], [6.0, 3.0], (400, 2))
-    true_rows = points @ np.column_stack([views["com_region_ax"], views["com_region_ay"]]).T
-    inside = np.all(true_rows <= views["com_region_b"], axis=1)
-    np.testing.assert_array_equal(inside, com.contains(points + offset[:2]))
-    # Foot slot 0: the foot and its closing foot (at F + d) both in the region.
-    foot_rows = points @ foot.normals.T <= views["foot_region_b"][part]
-    both = foot.contains(points + offset[:2]) & foot.contains(points + offset[:2] + closing)
-    np.testing.assert_array_equal(np.all(foot_rows, axis=1), both)
-    # Slot 1 unused: padding rows 0 p <= 1.
-    unused = slice(FOOT_ROWS, 2 * FOOT_ROWS)
-    assert np.all(views["foot_region_ax"][unused] == 0.0) and np.all(views["foot_region_ay"][unused] == 0.0)
-    assert np.all(views["foot_region_b"][unused] == PADDING_OFFSET)
-    fill_padding(views)
-    for name, values in views.items():
-        assert np.all(values == (PADDING_OFFSET if name.endswith("_b") else 0.0)), name

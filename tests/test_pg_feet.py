@@ -178,3 +178,40 @@ def test_landings_liftoffs_and_phases_agree(double, single):
         assert timeline.liftoff_sample(step) == timeline.landing_sample(step + 1)
         assert timeline.phase(landing)[1] == timeline.liftoff_sample(step)
     assert timeline.liftoff_sample(-1) == double and timeline.landing_sample(0) == 0
+
+
+@given(st.floats(-3, 3), st.floats(-3, 3), st.floats(-3.2, 3.2))
+def test_initial_and_closing_feet_sit_beside_each_other_across_the_yaw(x, y, yaw):
+    """Oracle: the lateral unit (-sin yaw, cos yaw) written out; left = +, right = -."""
+    from visiwalk.pg.feet import closing_foot, initial_feet
+
+    lateral = np.array([-np.sin(yaw), np.cos(yaw)])
+    separation = PARAMETERS.foot_separation
+    feet = initial_feet(PARAMETERS, (x, y), yaw)
+    np.testing.assert_allclose(feet["left"], np.array([x, y]) + separation / 2 * lateral, atol=1e-12)
+    np.testing.assert_allclose(feet["right"], np.array([x, y]) - separation / 2 * lateral, atol=1e-12)
+    # Closing a stance: the landing foot goes one full separation beside the support foot.
+    np.testing.assert_allclose(closing_foot(PARAMETERS, feet["right"], yaw, "left"), feet["left"], atol=1e-12)
+    np.testing.assert_allclose(closing_foot(PARAMETERS, feet["left"], yaw, "right"), feet["right"],
+                               atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-3.2, 3.2), st.floats(0.02, 0.2), st.floats(0.01, 0.1))
+def test_support_region_contains_exactly_its_rotated_rectangle(x, y, yaw, half_length, half_width):
+    """Oracle: shapely's rectangle built from the body axes (cos, sin) and (-sin, cos) by hand."""
+    from visiwalk.pg.feet import SupportRegion
+
+    region = SupportRegion((x, y), yaw, half_length, half_width)
+    ahead, left = np.array([np.cos(yaw), np.sin(yaw)]), np.array([-np.sin(yaw), np.cos(yaw)])
+    centre = np.array([x, y])
+    rectangle = Polygon([centre + sa * half_length * ahead + sl * half_width * left
+                         for sa, sl in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
+    rng = np.random.default_rng(int(1000 * abs(x + y)) % 2**32)
+    points = centre + rng.uniform(-0.25, 0.25, (200, 2))
+    for point in points:
+        if abs(rectangle.exterior.distance(Point(point))) < 1e-9:
+            continue
+        assert region.contains(point) == rectangle.contains(Point(point))
+    assert region.contains(centre + 0.99 * half_length * ahead + 0.99 * half_width * left)
+    assert Polygon(region.corners()).symmetric_difference(rectangle).area < 1e-12

@@ -173,3 +173,19 @@ def test_two_noise_seeds_give_two_different_walks(paper_field):
         noise=NoiseModel.tick(0.2, math.radians(10), seed=seed), max_duration=4.0)) for seed in (1, 2)]
     assert walks[0].com.shape == walks[1].com.shape
     assert not np.allclose(walks[0].com[:, 1:], walks[1].com[:, 1:])
+
+
+def test_a_slip_and_a_drift_in_one_tick_add_up_and_move_the_feet():
+    """Oracle: the two components drawn alone from the same seed (their own streams), summed by hand."""
+    both = NoiseModel((SlipNoise(0.02, 0.01), DriftNoise(0.01, 0.005)), seed=9).start(PERIOD)
+    slip = NoiseModel((SlipNoise(0.02, 0.01),), seed=9).start(PERIOD)
+    drift = NoiseModel((DriftNoise(0.01, 0.005),), seed=9).start(PERIOD)
+    for landed in (False, True, False, True):
+        total, alone_slip, alone_drift = (process.perturb_truth(landed) for process in (both, slip, drift))
+        if not landed:
+            assert alone_slip is None and total == alone_drift and not total.feet
+            continue
+        assert (total.dx, total.dy, total.dyaw) == pytest.approx(
+            (alone_slip.dx + alone_drift.dx, alone_slip.dy + alone_drift.dy,
+             alone_slip.dyaw + alone_drift.dyaw), abs=1e-15)
+        assert total.feet  # a slide of the whole robot, even with a push on top

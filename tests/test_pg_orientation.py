@@ -65,3 +65,31 @@ def test_fov_window_keeps_the_landmark_at_most_phi_minus_margin_off_axis(points,
 def test_a_margin_larger_than_the_fov_closes_the_window():
     low, high = fov_bounds(np.array([[1.0, 0.0]]), (0.0, 0.0), 0.05, 0.1, math.pi)
     assert low == pytest.approx(high)
+
+
+@given(st.lists(st.floats(-1.0, 1.0), min_size=5, max_size=5), st.integers(0, 7), st.integers(4, 12),
+       st.floats(0.05, 0.4))
+def test_hip_blend_interpolates_the_footstep_yaws_through_the_landings(yaws, elapsed, double, delta):
+    """Oracle: np.interp of the yaws through (landing of j, (y_{j-1} + y_j)/2), (mid-step, y_j),
+    (next landing, (y_j + y_{j+1})/2); double support keeps y_j. Half of y_j and of y_{j+1} come
+    from the slot yaws (coefficients), the rest from the known part q."""
+    from visiwalk.pg.orientation import hip_blend_matrices
+
+    S = 8
+    elapsed = min(elapsed, S - 1)
+    previous, support, following, slot0, slot1 = yaws
+    single = S - elapsed  # samples left in the current single support
+    horizon = single + double
+    # y_j = q_j + slot0; d_p = y_{j-1} - y_j = q_p - slot0; d_n = y_{j+1} - y_j = q_n - slot0 + slot1
+    q = np.array([support - slot0, previous - support + slot0, following - support + slot0 - slot1,
+                  following, 0.0, 0.0])
+    segments = ((0, single, elapsed, (1.0, 0.0), (-1.0, 0.0), (-1.0, 1.0)),
+                (single, horizon, None, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)))
+    coefficients, select, shrink = hip_blend_matrices(segments, horizon, S, delta)
+    blend = coefficients @ q + select.reshape(2, horizon).T @ np.array([slot0, slot1])
+    phase = (elapsed + np.arange(single)) / S
+    expected = np.interp(phase, [0.0, 0.5, 1.0],
+                         [(previous + support) / 2, support, (support + following) / 2])
+    np.testing.assert_allclose(blend[:single], expected, atol=1e-12)
+    np.testing.assert_allclose(blend[single:], following, atol=1e-12)
+    np.testing.assert_array_equal(shrink, np.where(np.arange(horizon) < single, delta / 2.0, 0.0))

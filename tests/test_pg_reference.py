@@ -53,3 +53,71 @@ def test_linearised_heading_follows_the_gradient_and_clips_the_correction():
     base = 0.5 + 4 * math.pi
     assert heading[0] == pytest.approx(base + 0.04) and heading[1] == pytest.approx(base - 0.1)
     assert heading[2] == pytest.approx(base + math.pi / 4)  # 0.8 rad clipped to pi/4
+
+
+@given(st.floats(-4.0, 4.0), st.floats(-4.0, 4.0), st.sampled_from([1.0, -1.0]))
+def test_lateral_guidance_moves_along_the_circle_about_the_landmark_and_faces_it(x0, y0, sign):
+    """Oracle (field docs): velocity direction eps (-sin psi, cos psi), heading psi + pi (facing)."""
+    from visiwalk.pg.reference import guidance_at_node
+
+    landmark = (0.3, -0.2)
+    if math.hypot(x0 - landmark[0], y0 - landmark[1]) < 0.05:
+        return
+    guidance = guidance_at_node(x0, y0, 0.0, 0.0, 0.0, 0.0, True, sign, landmark, 0.25)
+    psi = math.atan2(y0 - landmark[1], x0 - landmark[0])
+    assert guidance.mode == "lateral" and guidance.speed == 0.25
+    assert (math.cos(guidance.direction), math.sin(guidance.direction)) == pytest.approx(
+        (-sign * math.sin(psi), sign * math.cos(psi)), abs=1e-12)
+    facing = math.atan2(landmark[1] - y0, landmark[0] - x0)
+    assert math.remainder(guidance.heading - facing, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_nonholonomic_guidance_carries_the_sign_of_v_in_its_speed():
+    from visiwalk.pg.reference import guidance_at_node
+
+    cases = ((1.0, "nonholonomic", 0.2), (-1.0, "nonholonomic", -0.2), (0.0, "rotation", 0.0))
+    for v, mode, speed in cases:
+        guidance = guidance_at_node(1.0, 2.0, 0.7, 0.1, -0.3, v, False, 0.0, (0.0, 0.0), 0.2)
+        assert (guidance.mode, guidance.speed) == (mode, speed)
+        assert guidance.direction == guidance.heading == 0.7
+        assert guidance.direction_gradient == guidance.heading_gradient == (0.1, -0.3)
+
+
+@pytest.mark.parametrize(("error", "factor"), [(0.0, 1.0), (0.2, 1.0), (-0.2, 1.0), (0.3, 0.75), (-0.3, 0.75),
+                                               (0.5, 0.25), (0.6, 0.0), (2.0, 0.0)])
+def test_speed_factor_falls_linearly_from_full_to_turning_in_place(error, factor):
+    from visiwalk.pg.reference import speed_factor
+
+    assert speed_factor(error, 0.2, 0.6) == pytest.approx(factor)
+
+
+@pytest.mark.parametrize(("landmark", "heading"), [((3.0, 0.5), 0.0), ((-2.0, 0.3), math.pi),
+                                                   ((0.5, 3.0), 0.0), (None, 0.0)])
+def test_the_approach_walks_backward_only_when_the_landmark_is_behind(landmark, heading):
+    """Goal straight ahead along +x: forward if the landmark is within 90 degrees of +x, else backward."""
+    from visiwalk.pg.reference import ApproachReference
+
+    approach = ApproachReference((1.0, 0.0), (0.0, 0.0), 1.0, landmark, (0.0, 0.0, 0.0), 4)
+    assert math.remainder(approach.heading - heading, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    assert approach.orientation(np.zeros((4, 2)), 0.1) == pytest.approx(
+        np.full(4, heading if heading < 3 else math.pi))
+
+
+def test_field_lookup_reads_the_same_node_as_the_field_linearization():
+    """Oracle: HeadingField.linearization (nearest node, clipped) turned into guidance; the grid is
+    taller than wide and the points reach outside it on every side."""
+    from visiwalk.maps.types import FOV
+    from visiwalk.pg.reference import FieldLookup, field_guidance
+    from visiwalk.planner.field import HeadingField
+
+    field = HeadingField.compute(goal=(-1.0, -2.0, 0.0), fov=FOV(math.radians(40.0)), landmark=(0.5, 1.0),
+                                 extent=(-2.0, 1.5, -4.0, 4.0), resolution=0.1, lateral_width=0.4)
+    assert field.y.size > 2 * field.x.size and field.lateral.any()
+    lookup = FieldLookup(field)
+    rng = np.random.default_rng(8)
+    modes = set()
+    for x, y in zip(rng.uniform(-3.0, 2.5, 400), rng.uniform(-5.0, 5.0, 400), strict=True):
+        expected = field_guidance(field.linearization(x, y), field.landmark, 0.2)
+        assert lookup.guidance(x, y, 0.2) == expected, (x, y)
+        modes.add(expected.mode)
+    assert {"lateral", "nonholonomic"} <= modes

@@ -12,7 +12,7 @@ from oracle_lattice import lattice_distances
 from shapely.geometry import LineString, Point
 
 from visiwalk.maps.types import FOV, Pose2D, bearing
-from visiwalk.planner.canonical import WORDS, as_point, constants, solve_canonical
+from visiwalk.planner.canonical import UNDEFINED_REGION, WORDS, as_point, constants, solve_canonical
 from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 from visiwalk.planner.partition import rotation_locus, special_points
 from visiwalk.planner.primitives import Line, Rotation, Spiral
@@ -26,19 +26,147 @@ def _word_index(word: str) -> int:
 
 
 # ---------------------------------------------------------------------------
+# Conventions and straight lines, each against an oracle that does not use the
+# solver (first in the file: fast, they stop a mutation run early).
+# ---------------------------------------------------------------------------
+
+
+def _straight_line_admissible(start, goal, landmark, phi: float) -> int:
+    """+1 / -1 if the forward / backward straight segment keeps the landmark within phi (dense
+    sampling of the bearing along it, with a margin), 0 if neither does, None if too close to call."""
+    start, goal, landmark = (np.asarray(value, dtype=float) for value in (start, goal, landmark))
+    d = goal - start
+    points = start + np.linspace(0.0, 1.0, 2001)[:, None] * d
+    verdicts = []
+    for direction in (1, -1):
+        heading = math.atan2(direction * d[1], direction * d[0])
+        worst = np.abs(bearing(points, heading, landmark)).max()
+        if abs(worst - phi) < 1e-6:
+            return None
+        verdicts.append(worst < phi)
+    return 1 if verdicts[0] else -1 if verdicts[1] else 0
+
+
+def test_the_straight_line_is_chosen_exactly_where_it_keeps_the_landmark_in_view():
+    """The chord is a lower bound on every path: where the straight segment (forward or backward) is
+    admissible the optimal length is the chord and v* its direction; elsewhere the length is longer.
+    Starts are drawn near the line landmark-goal, where both straight lenses lie."""
+    rng = np.random.default_rng(17)
+    counts = {1: 0, -1: 0, 0: 0}
+    for degrees in (20.0, 35.0, 50.0, 70.0):
+        phi = math.radians(degrees)
+        fov = FOV(phi)
+        landmark = rng.uniform(-2.0, 2.0, 2)
+        goal = landmark + rng.uniform(1.0, 4.0) * np.array([math.cos(a := rng.uniform(-3, 3)), math.sin(a)])
+        axis = goal - landmark
+        normal = np.array([-axis[1], axis[0]]) / np.hypot(*axis)
+        t = rng.uniform(-1.0, 3.0, 300)
+        starts = landmark + t[:, None] * axis + rng.normal(0.0, 0.4, 300)[:, None] * normal
+        starts = starts[np.hypot(*(starts - landmark).T) > 0.05]
+        many = synthesize(starts, goal, fov, tuple(landmark))
+        for index, start in enumerate(starts):
+            verdict = _straight_line_admissible(start, goal, landmark, phi)
+            if verdict is None:
+                continue
+            counts[verdict] += 1
+            chord = math.dist(start, goal)
+            if verdict:
+                assert many.length[index] == pytest.approx(chord, rel=1e-9), (degrees, start)
+                assert many.v[index] == verdict and WORDS[many.region[index]] == "S"
+                path = optimal_path(start, goal, fov, tuple(landmark))
+                assert path.word == "S" and path.length == pytest.approx(chord, rel=1e-9)
+                assert path.initial_control[1] == verdict
+            else:
+                assert many.length[index] > chord * (1.0 + 1e-9), (degrees, start)
+    assert min(counts.values()) > 50, counts
+
+
+def test_side_is_plus_one_clockwise_of_the_goal_and_on_the_line_landmark_goal():
+    """Oracle: the sign of the cross product (goal - L) x (start - L); on the line itself (both rays)
+    the documented tie is +1. Checked for the vectorised solver and for the paths that turn."""
+    rng = np.random.default_rng(23)
+    fov = FOV(math.radians(40.0))
+    starts = rng.uniform(-6.0, 6.0, (400, 2))
+    px, py = GOAL
+    cross = px * starts[:, 1] - py * starts[:, 0]
+    many = synthesize(starts, GOAL, fov)
+    np.testing.assert_array_equal(many.side, np.where(cross <= 0.0, 1, -1))
+    for start, side in zip(starts[:60], many.side[:60], strict=True):
+        path = optimal_path(start, GOAL, fov)
+        if path.word not in ("S", "S(O)S"):
+            assert path.side == side
+    on_line = np.array([[-5.0, 0.0], [-4.0, 0.0], [-1.0, 0.0], [1.5, 0.0], [4.0, 0.0]])
+    np.testing.assert_array_equal(synthesize(on_line, GOAL, fov).side, 1)
+    np.testing.assert_array_equal(synthesize(on_line, GOAL, FOV(math.radians(120.0))).side, 1)
+
+
+def test_aligned_straight_paths_do_not_turn_about_the_landmark():
+    fov = FOV(math.radians(30.0))
+    for start in ((-5.0, 0.0), (-1.0, 0.0)):  # forward into, backward out of the goal's ray
+        path = optimal_path(start, GOAL, fov)
+        assert path.word == "S" and path.side == 0
+        assert path.length == pytest.approx(math.dist(start, GOAL))
+    turning = optimal_path((-1.0, 0.8), GOAL, fov)
+    assert turning.side == 1  # clockwise of the goal (y > 0 for the goal at polar angle pi)
+
+
+@pytest.mark.parametrize("degrees", [30.0, 100.0])
+def test_values_at_the_landmark_at_the_goal_and_exactly_behind_the_landmark(degrees):
+    """At the landmark: undefined, length |goal - landmark|; at the goal: undefined, 0. Behind the
+    landmark (delta = pi, foot inside the segment): the S(O)S infimum rho_Q + rho_P, forward."""
+    landmark = (0.5, -0.25)
+    goal = (landmark[0] - 3.0, landmark[1])
+    fov = FOV(math.radians(degrees))
+    behind = np.array([[landmark[0] + 2.0, landmark[1]], [landmark[0] + 0.7, landmark[1]]])
+    starts = np.vstack([[landmark, goal], behind])
+    many = synthesize(starts, goal, fov, landmark)
+    assert many.length[0] == pytest.approx(3.0) and many.region[0] == UNDEFINED_REGION
+    assert many.length[1] == 0.0 and many.region[1] == UNDEFINED_REGION
+    assert many.v[0] == many.v[1] == 0.0 and many.omega[0] == many.omega[1] == 0.0
+    for index, start in enumerate(behind, start=2):
+        expected = math.dist(start, landmark) + 3.0
+        assert many.length[index] == pytest.approx(expected, rel=1e-12)
+        assert WORDS[many.region[index]] == "S(O)S" and many.v[index] == 1.0
+        assert abs(bearing(start, many.theta[index], landmark)) < 1e-12  # faces the landmark
+        path = optimal_path(start, goal, fov, landmark)
+        assert path.word == "S(O)S" and path.length == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("degrees", [30.0, 45.0, 60.0])
+def test_special_points_row_0_is_the_side_clockwise_of_the_goal(degrees):
+    """Row 0 is sigma = +1: for the goal at polar angle pi that is the upper half plane (the table);
+    row 1 its mirror image about the line landmark-goal."""
+    points = special_points(GOAL, FOV(math.radians(degrees)))
+    for name, expected in TABLE[degrees].items():
+        assert points[name][0] == pytest.approx(expected, abs=1.5e-3)
+        assert points[name][1] == pytest.approx((expected[0], -expected[1]), abs=1.5e-3)
+    plus, minus = rotation_locus(GOAL, FOV(math.radians(degrees)))
+    assert (plus[1:-1, 1] >= -1e-12).all() and (minus[1:-1, 1] <= 1e-12).all()
+
+
+# ---------------------------------------------------------------------------
 # Independent oracle: log-polar lattice Dijkstra (tests/oracle_lattice.py).
 # ---------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module", params=[30.0, 45.0, 60.0], ids=lambda deg: f"phi{deg:g}")
-def lattice(request):
-    phi = math.radians(request.param)
+#: The 30 degree lattice (15 s, the finest in psi) runs in tests/test_synthesis_lattice.py.
+LATTICE_DEGREES = [45.0, 60.0]
+
+
+def lattice_for(degrees: float):
+    """``(phi, lattice distances)`` to GOAL at a half-angle of ``degrees``."""
+    phi = math.radians(degrees)
     # Start side sigma = +1 of the goal at polar angle pi: psi in [0, pi + margin].
     result = lattice_distances(
         goal_radius=3.0, goal_angle=math.pi, half_angle=phi, step=0.02,
         radius_range=(0.05, 8.0), angle_range=(-math.pi, 0.05), max_step=8, subdivision=2,
     )
     return phi, result
+
+
+@pytest.fixture(scope="module", params=LATTICE_DEGREES, ids=lambda deg: f"phi{deg:g}")
+def lattice(request):
+    return lattice_for(request.param)
 
 
 def test_analytic_length_never_above_the_lattice_upper_bound(lattice):

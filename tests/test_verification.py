@@ -113,6 +113,19 @@ def test_a_sole_on_the_obstacle_is_a_collision(room, room_plan):
     assert "footstep 1" in verdict.reasons[0]
 
 
+def test_a_collision_outranks_a_miss_and_a_lost_view_and_every_reason_is_kept(room, room_plan):
+    """Precedence collided > missed > lost_view (module docstring); the reasons follow that order."""
+    steps = stance(5.0, 1.6, 0.0)  # the right sole straddles the obstacle's top edge
+    walked = Walked(steps, line_of_com((2.0, 3.0), (8.0, 3.0))).turned_away(range(5, 30))
+    verdict = check(room, room_plan, walked, metrics(0.5, 0.0, 0.5))
+    assert verdict.outcome == "collided"
+    assert [reason.split()[1] for reason in verdict.reasons[:1]] == ["sole(s)"]
+    assert "final position error" in verdict.reasons[1] and "in view" in verdict.reasons[2]
+    missed = check(room, room_plan, Walked(stance(8, 3, 0), walked.com, trunk_yaw=walked.trunk_yaw),
+                   metrics(0.5, 0.0, 0.5))
+    assert missed.outcome == "missed" and len(missed.reasons) == 2
+
+
 def test_a_com_inside_the_robot_radius_is_a_collision(room, room_plan):
     walked = Walked(stance(8.0, 3.0, 0.0), line_of_com((2.0, 1.75), (8.0, 1.75)))  # 0.25 m < 0.3 m
     verdict = check(room, room_plan, walked, metrics(0.02))

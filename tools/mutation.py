@@ -428,7 +428,11 @@ MUTANTS: tuple[Mutant, ...] = (
     # ------------------------------------- batch 7: hardening, written by the test author (NOT blind)
     # Written while reading each module's source *and* its tests, to find what the tests miss; the
     # tests were then completed until every one died. Its kill rate measures that work, not the suite
-    # on unseen bugs (batches 2-5 and the held-out blind batch do that).
+    # on unseen bugs (batches 2-5 and the held-out blind batch do that). Four were found equivalent
+    # and left out or replaced: the forward line's foot test and lit-edge shadows (noted where they
+    # stood); the vectorised backward-line bearing (argmin falls back to the line where every other
+    # word is inadmissible) and the wide-FOV behind length (start, landmark, goal collinear: a + b
+    # is the distance).
     Mutant('b7-synthesis-sigma-side', ('planner/synthesis.py',),
            'sigma=np.where(swept <= 0.0, 1, -1).astype(np.int8)',
            'sigma=np.where(swept < 0.0, 1, -1).astype(np.int8)',
@@ -439,10 +443,6 @@ MUTANTS: tuple[Mutant, ...] = (
            'foot = (qx * dx + qy * dy) / (distance * distance)',
            ('tests/test_synthesis.py',),
            'perpendicular foot parameter with the wrong sign: direct lines misclassified', 7),
-    Mutant('b7-synthesis-cos-at-start', ('planner/synthesis.py',),
-           'line_backward = (p.foot <= 1e-12) & (cos_at_start >= k.cos - 1e-12)',
-           'line_backward = (p.foot <= 1e-12) & (cos_at_goal >= k.cos - 1e-12)',
-           ('tests/test_synthesis.py',), 'backward direct line tested with the bearing at the goal', 7),
     Mutant('b7-synthesis-tt-length', ('planner/synthesis.py',),
            'candidates[1, ok] = ((a + b - 2.0 * cusp) / k.cos)[ok]',
            'candidates[1, ok] = ((a + b - cusp) / k.cos)[ok]',
@@ -467,10 +467,6 @@ MUTANTS: tuple[Mutant, ...] = (
            'length = np.where(at_goal, 0.0, np.where(at_landmark, p.b, length))',
            'length = np.where(at_goal, 0.0, np.where(at_landmark, p.a, length))',
            ('tests/test_synthesis.py',), 'length at the landmark = its distance to itself', 7),
-    Mutant('b7-synthesis-wide-behind', ('planner/synthesis.py',),
-           'length[behind] = (p.a + p.b)[behind]',
-           'length[behind] = p.distance[behind]',
-           ('tests/test_synthesis.py',), 'wide FOV behind the landmark: the straight length through it', 7),
     Mutant('b7-synthesis-mixed-low', ('planner/synthesis.py',),
            '    low = radius_t * k.sin\n    high = np.minimum(radius_s * k.sin, radius_t / k.sin)',
            '    low = radius_t * k.sin * k.sin\n    high = np.minimum(radius_s * k.sin, radius_t / k.sin)',
@@ -495,11 +491,12 @@ MUTANTS: tuple[Mutant, ...] = (
            '    return values[0], values[1]',
            '    return values[1], values[0]',
            ('tests/test_synthesis.py',), 'as_point swaps x and y', 7),
-    Mutant('b7-optimal-forward-foot', ('planner/optimal_path.py',),
-           '    if foot >= 1.0 - 1e-12:\n        # Approaching',
-           '    if foot >= 1e-12:\n        # Approaching',
+    # (replaces 'foot >= 1e-12' for the forward line: equivalent, the bearing test rejects those lines)
+    Mutant('b7-optimal-forward-fov-slack', ('planner/optimal_path.py',),
+           '        if cos_bearing >= math.cos(phi) - 1e-12:\n            return 1,',
+           '        if cos_bearing >= math.cos(phi) - 1e-2:\n            return 1,',
            ('tests/test_synthesis.py',),
-           'direct forward line accepted before reaching the perpendicular foot', 7),
+           'direct forward line accepted up to a few degrees outside the FOV', 7),
     Mutant('b7-optimal-rotation-angle', ('planner/optimal_path.py',),
            'segments.append(Rotation(Pose2D(x0, y0, arrival), sigma * 2.0 * phi))',
            'segments.append(Rotation(Pose2D(x0, y0, arrival), sigma * phi))',
@@ -783,10 +780,11 @@ MUTANTS: tuple[Mutant, ...] = (
            'return shapely.Point(center).buffer(outward_radius(radius, quad_segments), quad_segs='
            'quad_segments)',
            ('tests/test_maps_geometry.py',), 'inner disk reaches outside the circle', 7),
-    Mutant('b7-geometry-shadow-side', ('maps/geometry.py',),
-           'keep = (np.abs(sweep) >= 1e-12) & (cross < 0.0)',
-           'keep = (np.abs(sweep) >= 1e-12) & (cross > 0.0)',
-           ('tests/test_maps_geometry.py',), 'shadows cast from the lit edges', 7),
+    # (replaces shadows cast from the lit edges: equivalent, every ray into an obstacle crosses a lit edge)
+    Mutant('b7-geometry-corner-missing', ('maps/geometry.py',),
+           'corners = np.array([[xmin, ymin], [xmin, ymax], [xmax, ymin], [xmax, ymax]])',
+           'corners = np.array([[xmin, ymin], [xmin, ymax], [xmax, ymin], [xmin, ymax]])',
+           ('tests/test_maps_geometry.py',), 'the (xmax, ymax) corner left out of the shadow reach', 7),
     Mutant('b7-geometry-far-point', ('maps/geometry.py',),
            'far_b = landmark + far * _units(near_b - landmark)',
            'far_b = landmark + far * _units(near_a - landmark)',
