@@ -66,7 +66,7 @@ def plan_figure(world, result, *, roadmap=None, title: str | None = None):
 
     Args:
         world: The :class:`visiwalk.maps.Map`.
-        result: The :class:`visiwalk.planner.global_planner.GlobalPlan`.
+        result: The :class:`visiwalk.planner.plan_result.GlobalPlan`.
         roadmap: A roadmap to draw (``--plot-roadmap``), or None.
         title: Figure title (a default summary otherwise).
 

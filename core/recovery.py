@@ -58,7 +58,7 @@ class Replan:
         t: Time of the trigger, s.
         pose: Estimated pose the new plan starts from.
         reason: ``left free space``, ``no progress`` or ``landmark out of view``.
-        plan: The new :class:`~visiwalk.planner.global_planner.GlobalPlan` (None if planning failed).
+        plan: The new :class:`~visiwalk.planner.plan_result.GlobalPlan` (None if planning failed).
         fields: Its heading fields (empty if planning failed).
         error: Why planning failed (empty when it succeeded).
     """

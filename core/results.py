@@ -11,7 +11,7 @@ x, y, yaw, t_start, t_end), ``com``, ``cop`` and ``com_velocity`` as rows
 ``com_segment`` and ``stage_times``.
 
 Plan (``schemas/plan.schema.json``, ``visiwalk plan``,
-:meth:`visiwalk.planner.global_planner.GlobalPlan.to_json`): ``schema_version``,
+:meth:`visiwalk.planner.plan_result.GlobalPlan.to_json`): ``schema_version``,
 ``frame`` ("world"), ``units``, ``map``, ``parameters``, ``start``, ``goal``,
 ``subgoals``, ``segments`` (landmark, word, length, start, goal and the
 primitives), ``length``, ``path`` (rows ``[x, y, yaw]`` of the sampled DDR
@@ -236,7 +236,7 @@ def plan_document(result) -> dict:
     """The JSON document of a plan (what ``visiwalk plan`` writes).
 
     Args:
-        result: A :class:`visiwalk.planner.global_planner.GlobalPlan`; its
+        result: A :class:`visiwalk.planner.plan_result.GlobalPlan`; its
             ``map`` and ``parameters`` (seed, roadmap size, landmark switch,
             strict headings) are recorded.
 
