@@ -120,9 +120,9 @@ def run(args: argparse.Namespace) -> int:
             if report.camera is None:
                 raise InputError(f"{name}: --plot-camera needs the walk's map "
                                  "(the walk names none; use --map)")
-            from visiwalk.wholebody.motion import load_walk_document
+            from visiwalk.walk_file import read_walk_document
 
-            document, _ = load_walk_document(args.walk)  # read again only for this figure
+            document, _ = read_walk_document(args.walk)  # read again only for this figure
             figure = camera_figure(report, document, title=name)
             files.append((args.plot_camera, figure_bytes(figure, args.plot_camera)))
     write_files(files)

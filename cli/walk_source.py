@@ -3,13 +3,13 @@
 The document is read by key: ``footsteps``, ``com``, ``cop`` and ``trunk_yaw``
 are required; ``map``, ``segments``, ``com_segment``, ``metrics``,
 ``plan_path`` and the rest are optional, and a missing one only removes what
-depends on it. The map named in ``map.source`` is loaded when it can be found
+depends on it; the document and those arrays are read and checked by
+:mod:`visiwalk.walk_file`, the one walk reader. The map named in ``map.source`` is loaded when it can be found
 (as written, then relative to the walk file's folder), unless given.
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import os
@@ -22,6 +22,7 @@ from visiwalk.errors import InputError
 from visiwalk.maps import Map, load_map
 from visiwalk.maps.model import RobotSpec
 from visiwalk.maps.types import bearing
+from visiwalk.walk_file import read_walk_document, walk_footsteps, walk_rows
 
 LOG = logging.getLogger(__name__)
 
@@ -72,25 +73,11 @@ def read_walk(path: str | os.PathLike, map_path: str | os.PathLike | None = None
 
     """
     path = Path(path)
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: walk file not found") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f"{path}: cannot read ({error})") from None
-    except json.JSONDecodeError as error:
-        raise InputError(f"{path}: not JSON (line {error.lineno}: {error.msg})") from None
-    if not isinstance(document, dict):
-        raise InputError(f"{path}: a walk file is a JSON object with footsteps, com, cop, trunk_yaw")
-    com = _rows(document, "com", 3, path)
-    cop = _rows(document, "cop", 3, path)
-    trunk = _rows(document, "trunk_yaw", 2, path)
-    footsteps = document.get("footsteps")
-    keys = ("index", "side", "x", "y", "yaw", "t_start", "t_end")
-    if not isinstance(footsteps, list) or not all(isinstance(s, dict) and all(k in s for k in keys)
-                                                  for s in footsteps):
-        raise InputError(f"{path}: footsteps must be a list of {{{', '.join(keys)}}}")
-    footsteps = sorted(footsteps, key=lambda step: step["index"])
+    document, name = read_walk_document(path, required=())
+    com = walk_rows(document, "com", 3, name)
+    cop = walk_rows(document, "cop", 3, name)
+    trunk = walk_rows(document, "trunk_yaw", 2, name)
+    footsteps = sorted(walk_footsteps(document, name), key=lambda step: step["index"])
     yaw = np.interp(com[:, 0], trunk[:, 0], np.unwrap(trunk[:, 1]))
     trunk_yaw = np.column_stack([com[:, 0], yaw])
     world = _walk_map(document, path, map_path)
@@ -114,19 +101,6 @@ def foot_size(document: dict, world: Map | None = None) -> tuple[float, float]:
     length = parameters.get("foot_length", parameters.get("sole_length", RobotSpec.foot_length))
     width = parameters.get("foot_width", parameters.get("sole_width", RobotSpec.foot_width))
     return float(length), float(width)
-
-
-def _rows(document: dict, key: str, width: int, path: Path) -> np.ndarray:
-    try:
-        rows = np.asarray(document[key], dtype=float)
-    except KeyError:
-        raise InputError(f"{path}: {key}: required key missing (is this a visiwalk walk file?)") from None
-    except (TypeError, ValueError):
-        rows = np.empty(0)
-    if rows.ndim != 2 or rows.shape[1] != width or len(rows) == 0 or not np.isfinite(rows).all():
-        raise InputError(f"{path}: {key}: must be a non-empty list of [{', '.join(['t', 'x', 'y'][:width])}"
-                         f"{', yaw' if width == 2 else ''}] rows of finite numbers".replace("x, yaw", "yaw"))
-    return rows
 
 
 def _walk_map(document: dict, path: Path, map_path) -> Map | None:

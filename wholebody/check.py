@@ -20,9 +20,10 @@ import numpy as np
 import pinocchio as pin
 
 from visiwalk.errors import InputError
+from visiwalk.walk_file import read_walk_document
 from visiwalk.wholebody import camera as camera_model
 from visiwalk.wholebody.ik import TASKS, IKSettings, StanceTarget, sole_placement, solve_stance, yaw_rotation
-from visiwalk.wholebody.motion import LIFT_HEIGHT, load_walk_document, walk_samples
+from visiwalk.wholebody.motion import LIFT_HEIGHT, walk_samples
 from visiwalk.wholebody.profiles import RobotProfile, biped_profile, load_profile
 from visiwalk.wholebody.report import CameraSummary, Infeasibility, WholeBodyReport
 
@@ -126,7 +127,7 @@ def check_walk(walk, robot=None, *, world=None, settings: CheckSettings = CheckS
 
     """
     start = time.perf_counter()
-    document, walk_name = load_walk_document(walk)
+    document, walk_name = read_walk_document(walk)
     world = _resolve_world(world, document, walk_name)
     if robot is None:
         robot = (document.get("settings") or {}).get("robot")

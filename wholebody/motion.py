@@ -24,14 +24,13 @@ and the landing of the next footstep of the same side, with
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from visiwalk.errors import InputError
+from visiwalk.walk_file import walk_footsteps, walk_rows
 
 #: Default height of the swing foot at mid-swing, m.
 LIFT_HEIGHT = 0.05
@@ -90,63 +89,13 @@ class WalkSamples:
     com_height: float
 
 
-def load_walk_document(walk) -> tuple[dict, str]:
-    """A walk document from a dict or a JSON file, and a name for messages.
-
-    Raises:
-        InputError: Not readable, not JSON, or not a walk (no footsteps/com).
-
-    """
-    if isinstance(walk, dict):
-        document, name = walk, "<walk>"
-    else:
-        name = str(walk)
-        try:
-            document = json.loads(Path(walk).read_text())
-        except OSError as error:
-            raise InputError(f"{name}: cannot read the walk file ({error.strerror or error})") from error
-        except json.JSONDecodeError as error:
-            raise InputError(f"{name}: not JSON (line {error.lineno}: {error.msg})") from error
-    if not isinstance(document, dict):
-        raise InputError(f"{name}: a walk document is a JSON object")
-    for key in ("footsteps", "com", "trunk_yaw"):
-        if not isinstance(document.get(key), list) or not document[key]:
-            raise InputError(f"{name}: $.{key}: missing or empty (not a visiwalk walk file)")
-    return document, name
-
-
 def _steps(document: dict, name: str) -> list[Step]:
-    steps = []
-    for index, item in enumerate(document["footsteps"]):
-        try:
-            step = Step(str(item["side"]), float(item["x"]), float(item["y"]), float(item["yaw"]),
-                        float(item["t_start"]), float(item["t_end"]))
-        except (KeyError, TypeError, ValueError) as error:
-            raise InputError(f"{name}: $.footsteps[{index}]: needs side, x, y, yaw, t_start, t_end "
-                             f"({type(error).__name__}: {error})") from error
-        if step.side not in ("left", "right"):
-            raise InputError(f"{name}: $.footsteps[{index}].side: 'left' or 'right', got {step.side!r}")
-        if not all(math.isfinite(value) for value in (step.x, step.y, step.yaw, step.t_start, step.t_end)):
-            raise InputError(f"{name}: $.footsteps[{index}]: non-finite number")
-        if step.t_end < step.t_start:
-            raise InputError(f"{name}: $.footsteps[{index}]: t_end < t_start")
-        steps.append(step)
+    steps = [Step(str(item["side"]), float(item["x"]), float(item["y"]), float(item["yaw"]),
+                  float(item["t_start"]), float(item["t_end"])) for item in walk_footsteps(document, name)]
     for side in ("left", "right"):
         if not any(step.side == side for step in steps):
             raise InputError(f"{name}: $.footsteps: no {side} footstep")
     return steps
-
-
-def _rows(document: dict, key: str, width: int, name: str) -> np.ndarray:
-    try:
-        rows = np.asarray(document[key], dtype=float)
-    except (TypeError, ValueError) as error:
-        raise InputError(f"{name}: $.{key}: rows of {width} numbers") from error
-    if rows.ndim != 2 or rows.shape[1] < width or not np.isfinite(rows[:, :width]).all():
-        raise InputError(f"{name}: $.{key}: rows of {width} finite numbers")
-    if np.any(np.diff(rows[:, 0]) <= 0):
-        raise InputError(f"{name}: $.{key}: times must increase")
-    return rows[:, :width]
 
 
 def foot_at(steps: list[Step], t: float, lift_height: float, trunk=None) -> tuple[np.ndarray, bool]:
@@ -200,8 +149,8 @@ def walk_samples(document: dict, name: str = "<walk>", sample_period: float | No
 
     """
     steps = _steps(document, name)
-    com = _rows(document, "com", 3, name)
-    trunk = _rows(document, "trunk_yaw", 2, name)
+    com = walk_rows(document, "com", 3, name)
+    trunk = walk_rows(document, "trunk_yaw", 2, name)
     if sample_period is not None:
         if not sample_period > 0:
             raise InputError(f"sample period must be > 0 s, got {sample_period}")
