@@ -258,7 +258,7 @@ def _robot(spec: dict, source: str) -> RobotSpec:
                 raise MapError(source, "$.robot.profile", f"must be a profile name or file, got {value!r}")
             values[key] = value
         elif key in ("hip_yaw_min", "hip_yaw_max"):
-            if not (-math.pi < value < math.pi) or (value >= 0) == (key == "hip_yaw_min"):
+            if not (-math.pi < value < math.pi) or (value >= 0 if key == "hip_yaw_min" else value <= 0):
                 allowed = "(-pi, 0)" if key == "hip_yaw_min" else "(0, pi)"
                 raise MapError(source, f"$.robot.{key}", f"must lie in {allowed} rad, got {value}")
             values[key] = float(value)

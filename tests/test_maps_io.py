@@ -155,7 +155,34 @@ BAD_DOCUMENTS = {
     "infinite bound": (variant(bounds=[0, 0, math.inf, 10]), "$.bounds[2]", "finite"),
     "query outside": (variant(queries=[{"name": "q", "start": [20, 1, 0], "goal": [2, 2, 0]}]),
                       "$.queries[0].start", "outside the bounds"),
+    "query above": (variant(queries=[{"name": "q", "start": [2, 2, 0], "goal": [5, 10.5, 5]}]),
+                    "$.queries[0].goal", "outside the bounds"),
+    "hip min zero": (variant(robot={"hip_yaw_min": 0.0}), "$.robot.hip_yaw_min", "(-pi, 0)"),
+    "hip max zero": (variant(robot={"hip_yaw_max": 0.0}), "$.robot.hip_yaw_max", "(0, pi)"),
+    "vertical fov right angle": (
+        variant(sensor={"fov_half_angle_deg": 45, "fov_vertical_half_angle_deg": 90}),
+        "$.sensor.fov_vertical_half_angle_deg", "(0, 90)"),
+    "negative height": (variant(landmarks=[{"name": "L", "position": [1, 1], "height": -0.1}]),
+                        "$.landmarks[0].height", ">= 0"),
 }
+
+
+def test_edge_values_that_are_valid_load_as_written():
+    """Each limit just inside: range_min 0, height 0, hip yaws one side of 0, an 89 degree vertical
+    FOV, a query yaw far outside [-pi, pi) (only x, y are bounded); reachable defaults to true."""
+    document = variant(
+        landmarks=[{"name": "L", "position": [1, 1], "range_min": 0.0, "range_max": 6.0, "height": 0.0}],
+        robot={"hip_yaw_min": -0.01, "hip_yaw_max": 0.01},
+        sensor={"fov_half_angle_deg": 45, "fov_vertical_half_angle_deg": 89},
+        queries=[{"name": "q", "start": [2, 2, 20.0], "goal": [8, 9.5, -7.0]}])
+    world = Map.from_dict(document)
+    landmark = world.landmarks[0]
+    assert (landmark.range_min, landmark.range_max, landmark.height) == (0.0, 6.0, 0.0)
+    assert (world.robot.hip_yaw_min, world.robot.hip_yaw_max) == (-0.01, 0.01)
+    assert world.sensor.fov_vertical_half_angle == pytest.approx(math.radians(89))
+    query = world.queries[0]
+    assert query.reachable is True and query.goal.y == 9.5
+    assert query.start.yaw == pytest.approx(math.remainder(20.0, 2 * math.pi))
 
 
 @pytest.mark.parametrize("case", sorted(BAD_DOCUMENTS))
