@@ -185,3 +185,89 @@ def test_tests_do_not_compile_into_the_home_cache():
     configured = Path(os.environ["VISIWALK_CACHE_DIR"])
     assert codegen.cache_directory() == configured
     assert Path.home() / ".cache" not in configured.parents
+
+
+# ---------------------------------------------------------------------------
+# The QPs' matrices against an independent numpy model of the Herdt problems
+# (tests/herdt_model.py: step-by-step LIPM, formulas written out, shapely polygon).
+# ---------------------------------------------------------------------------
+
+
+def _random_decisions(rng, variables, count, around=(0.0, 0.0)):
+    size = variables.size
+    draws = []
+    for _ in range(count):
+        u = rng.normal(0.0, 1.0, size)
+        views = {name: u[part] for name, part in variables.slices.items()}
+        for axis, name in enumerate(("foot_x", "foot_y")):
+            if name in views:
+                views[name][:] = around[axis] + rng.uniform(-0.5, 0.5, 2)
+        draws.append(u)
+    return draws
+
+
+@pytest.mark.parametrize("which", ["position", "orientation"])
+def test_qp_objective_and_rows_match_the_independent_model(generator, which):
+    import herdt_model
+
+    n = PARAMETERS.horizon
+    if which == "position":
+        qp, problem, model = generator.position_qp, formulation.position_problem(PARAMETERS), \
+            herdt_model.position_model
+        layout, variables = formulation.position_layout(n), formulation.position_variables(n)
+    else:
+        qp, problem, model = generator.orientation_qp, formulation.orientation_problem(PARAMETERS), \
+            herdt_model.orientation_model
+        layout, variables = formulation.orientation_layout(n), formulation.orientation_variables(n)
+    p = np.array(qp.parameters, dtype=float)
+    matrices = qp.matrices(p)
+    rng = np.random.default_rng(31)
+    zero = np.zeros(variables.size)
+    base, base_rows = model(PARAMETERS, layout, variables, p, zero)
+    # the rows' constant parts (at u = 0) are moved into the bounds: lba <= A u <= uba
+    for name, (constant, lower, upper) in base_rows.items():
+        index = list(problem.qp.row_range(name))
+        assert len(index) == len(constant), name
+        for bound, wanted in ((matrices.lba[index], lower), (matrices.uba[index], upper)):
+            finite = np.abs(wanted) < 1e19
+            np.testing.assert_allclose(bound[finite], (wanted - constant)[finite], rtol=1e-9, atol=1e-9,
+                                       err_msg=name)
+            assert np.all(np.abs(bound[~finite]) >= 1e19), name
+    support = generator.known[max(generator.known)][:2]
+    for u in _random_decisions(rng, variables, 6, around=support):
+        objective, rows = model(PARAMETERS, layout, variables, p, u)
+        quadratic = 0.5 * u @ matrices.H @ u + matrices.g @ u
+        assert quadratic == pytest.approx(objective - base, rel=1e-9, abs=1e-9)
+        for name, (values, _, _) in rows.items():
+            index = list(problem.qp.row_range(name))
+            np.testing.assert_allclose(matrices.A[index] @ u, values - base_rows[name][0], rtol=1e-9,
+                                       atol=1e-9, err_msg=name)
+
+
+def test_reachability_rows_hold_exactly_where_the_slot_is_in_the_reachable_polygon(generator):
+    import herdt_model
+
+    n = PARAMETERS.horizon
+    qp = generator.position_qp
+    layout, variables = formulation.position_layout(n), formulation.position_variables(n)
+    p = np.array(qp.parameters, dtype=float)
+    matrices = qp.matrices(p)
+    index = list(formulation.position_problem(PARAMETERS).qp.row_range("reachability"))
+    assert len(index) == 10
+    views = layout.views(p)
+    rng = np.random.default_rng(5)
+    seen = {True: 0, False: 0}
+    for u in _random_decisions(rng, variables, 400, around=views["previous_xy"]):
+        values = matrices.A[index] @ u
+        verdicts = herdt_model.reachable_slots(layout, variables, p, u)
+        for slot, (enabled, inside) in enumerate(verdicts):
+            rows = slice(5 * slot, 5 * slot + 5)
+            holds = bool(np.all(values[rows] <= matrices.uba[index][rows] + 1e-12))
+            if not enabled:
+                assert holds
+                continue
+            if abs(np.max(values[rows] - matrices.uba[index][rows])) < 1e-9:
+                continue  # on the polygon's border
+            assert holds == inside, (slot, u)
+            seen[inside] += 1
+    assert min(seen.values()) > 20, seen
