@@ -7,6 +7,7 @@ context managers run (the atomic writer removes its temporary files,
 ``tempfile`` folders vanish, a ``subprocess`` child is killed). The console
 script then calls :func:`finish`: it ignores further signals, removes the
 output folders the command created (:func:`visiwalk.cli.folders.remove_created_folders`),
+kills a background C compiler (:func:`visiwalk.pg.codegen.abandon_compilations`),
 writes one line and leaves with ``os._exit(128 + signal)``, skipping the
 interpreter's finalisation so native extensions (OMPL's nanobind bindings)
 print no "leaked instances" report.
@@ -72,6 +73,12 @@ def finish(interruption: Interrupted) -> None:
         removed = remove_created_folders()
     except Exception:  # noqa: BLE001 - best effort: the exit below must happen
         removed = []
+    codegen = sys.modules.get("visiwalk.pg.codegen")  # os._exit skips atexit: end compiles here
+    if codegen is not None:
+        try:
+            codegen.abandon_compilations()
+        except Exception:  # noqa: BLE001 - best effort: the exit below must happen
+            pass
     try:
         sys.stdout.flush()
     except (OSError, ValueError):

@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 from visiwalk.errors import InputError
-from visiwalk.pg.codegen import compile_function, quiet_stdout
+from visiwalk.pg.codegen import Compilation, compile_function, quiet_stdout
 
 logger = logging.getLogger(__name__)
 
@@ -201,6 +201,8 @@ class CompiledQP:
         parameter_count: Size of ``p``.
         softened: Whether this is the softened variant.
         build_seconds: Time to build it, in s.
+        compilation: The background compile of ``data`` (None: ``data`` is final);
+            users switch to its result when :meth:`Compilation.poll` gives one.
     """
 
     name: str
@@ -213,6 +215,13 @@ class CompiledQP:
     parameter_count: int
     softened: bool
     build_seconds: float
+    compilation: Compilation | None = None
+
+    def current_data(self) -> ca.Function:
+        """The best data function now: the compiled one once the background compile is done."""
+        if self.compilation is None:
+            return self.data
+        return self.compilation.poll() or self.data
 
     def new_solver(self) -> ca.Function:
         """A new CasADi ``conic`` solver for the QP's fixed sparsity (with its own state)."""
@@ -281,8 +290,11 @@ def compile_qp(problem: SymbolicQP, solver: str = DEFAULT_SOLVER, options: dict 
     hessian = ca.densify(hessian) if hessian.nnz() == hessian.numel() else hessian
     data = ca.Function(f"{problem.name}_data", [problem.parameters],
                        [hessian, gradient0, jacobian, lower - offset, upper - offset])
+    compilation = None
     if compiled:
         data = compile_function(data)
+        if isinstance(data, Compilation):  # not in the cache: interpreter until it is built
+            compilation, data = data, data.function
     plugin_options = dict({**SOLVER_OPTIONS, **EXPERIMENTAL_SOLVER_OPTIONS}[solver])
     plugin_options.update(options or {})
     # A failed solve raises inside CasADi: success needs no stats lookup, and
@@ -290,7 +302,7 @@ def compile_qp(problem: SymbolicQP, solver: str = DEFAULT_SOLVER, options: dict 
     plugin_options["error_on_fail"] = True
     return CompiledQP(problem.name, solver, plugin_options, data, int(variables.numel()), variable_count,
                       int(constraints.numel()), int(problem.parameters.numel()), softened,
-                      time.perf_counter() - started)
+                      time.perf_counter() - started, compilation)
 
 
 def _failure_status(buffer, error: Exception) -> str:
@@ -327,14 +339,13 @@ class ParametricQP:
         self.variable_count = compiled_qp.variable_count
         self.size = compiled_qp.size
         self.rows = compiled_qp.rows
-        data = compiled_qp.data
+        data = compiled_qp.current_data()
         # Zero-copy evaluation: numpy arrays bound once to CasADi function buffers.
         self.parameters = np.zeros(compiled_qp.parameter_count)
         self._data_out = [np.zeros(data.sparsity_out(i).nnz()) for i in range(5)]
-        self._data_buffer, self._data_eval = data.buffer()
-        self._data_buffer.set_arg(0, memoryview(self.parameters))
-        for index, array in enumerate(self._data_out):
-            self._data_buffer.set_res(index, memoryview(array))
+        self._bind_data(data)
+        # A background compile still running: switch to its result when it is ready.
+        self._pending = compiled_qp.compilation if data is compiled_qp.data else None
         self._bounds = (np.full(self.size, -INFINITY), np.full(self.size, INFINITY))
         self._warm = (np.zeros(self.size), np.zeros(self.size), np.zeros(self.rows))
         solver_in = [*self._data_out, *self._bounds, *self._warm]
@@ -346,6 +357,21 @@ class ParametricQP:
         self._solution = (np.zeros(self.size), np.zeros(1), np.zeros(self.rows), np.zeros(self.size))
         for index, array in enumerate(self._solution):
             self._solver_buffer.set_res(index, memoryview(array))
+
+    def _bind_data(self, data: ca.Function) -> None:
+        """Evaluate the QP data with ``data``, reading and writing the same numpy buffers."""
+        self._data_buffer, self._data_eval = data.buffer()
+        self._data_buffer.set_arg(0, memoryview(self.parameters))
+        for index, array in enumerate(self._data_out):
+            self._data_buffer.set_res(index, memoryview(array))
+
+    def _switch_when_compiled(self) -> None:
+        """Bind the compiled data function once the background compile has finished."""
+        data = self._pending.poll()
+        if data is not None:
+            self._pending = None
+            if data is not self.compiled_qp.data:
+                self._bind_data(data)
 
     def matrices(self, parameters: np.ndarray) -> QPMatrices:
         """Numeric QP data for ``parameters`` (dense numpy, for oracles and benchmarks)."""
@@ -371,6 +397,8 @@ class ParametricQP:
         started = clock()
         if parameters is not None:
             self.parameters[:] = parameters
+        if self._pending is not None:
+            self._switch_when_compiled()
         try:
             self._data_eval()
             built = clock()

@@ -313,20 +313,37 @@ def test_a_signal_while_ompl_grows_the_roadmap(tmp_path, signum):
     assert list(tmp_path.iterdir()) == []
 
 
+def live_processes_mentioning(text: str) -> list[str]:
+    """Command lines of the live (not zombie) processes that contain ``text`` (Linux ``/proc``)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            zombie = "zombie" in (entry / "status").read_text()
+        except (OSError, NotADirectoryError):
+            continue
+        if text in command and not zombie:
+            found.append(command)
+    return found
+
+
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_while_casadi_compiles_leaves_no_scratch_files(tmp_path, signum):
+    """The C compiler runs in the background while the walk goes on (long enough to be signalled)."""
     cache = tmp_path / "cache"
     work = tmp_path / "work"
     work.mkdir()
-    process = start(["-v", "pg", "--vref", "0.2", "0", "0", "--duration", "2", "-o", "pg.json"], work,
+    process = start(["-v", "pg", "--vref", "0.2", "0", "0", "--duration", "600", "-o", "pg.json"], work,
                     VISIWALK_CACHE_DIR=str(cache))
     wait_for(process, "compiling")
     time.sleep(0.2)
+    assert live_processes_mentioning(str(cache)) != []  # the compiler is running
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)
     assert list(work.iterdir()) == []
     leftovers = [path.name for path in cache.iterdir() if not path.name.endswith(".so")]
     assert leftovers == []
+    assert live_processes_mentioning(str(cache)) == []  # the compile did not outlive the command
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
