@@ -218,10 +218,7 @@ class Compilation:
             return
         process = self._process
         if process is not None and process.poll() is None:
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.killpg(process.pid, signal.SIGKILL)
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                process.wait(timeout=5.0)
+            self._kill()
             logger.info("abandoned the compile of %s at exit after %.1f s (it had not finished)",
                         self.function.name(), time.monotonic() - self._started)
         elif process is not None:
@@ -298,8 +295,25 @@ class Compilation:
         self.result = function
         self._release()
 
+    def _kill(self) -> None:
+        """Kill the compiler and its children (its own process group) and reap it."""
+        process = self._process
+        if process is not None and process.poll() is None:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(process.pid, signal.SIGKILL)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                process.wait(timeout=5.0)
+            deadline = time.monotonic() + 2.0  # the driver's children (cc1, as) die asynchronously
+            while time.monotonic() < deadline:
+                try:
+                    os.killpg(process.pid, 0)
+                except (ProcessLookupError, PermissionError):
+                    break
+                time.sleep(0.002)
+
     def _release(self) -> None:
-        """Remove the scratch folder, drop the lock file, forget this compilation."""
+        """Kill a running compiler, remove the scratch folder, drop the lock file, forget this compilation."""
+        self._kill()
         if self._scratch is not None:
             shutil.rmtree(self._scratch, ignore_errors=True)
             self._scratch = None
