@@ -242,8 +242,8 @@ class Compilation:
         if self.library.exists():  # built by the previous holder of the lock
             self._complete(_load(self.function, self.library))
             return
-        self._scratch = Path(tempfile.mkdtemp(prefix=f"{self.library.stem}.", suffix=".tmp",
-                                              dir=self.library.parent))
+        # (CasADi refuses a folder whose path contains the C file's name)
+        self._scratch = Path(tempfile.mkdtemp(prefix="build-", suffix=".tmp", dir=self.library.parent))
         source = self._scratch / f"{self.library.stem}.c"
         generator = ca.CodeGenerator(source.name, {"with_header": False})
         generator.add(self.function)
