@@ -337,6 +337,9 @@ def test_a_signal_while_casadi_compiles_leaves_no_scratch_files(tmp_path, signum
                     VISIWALK_CACHE_DIR=str(cache))
     wait_for(process, "compiling")
     time.sleep(0.2)
+    deadline = time.monotonic() + 10.0
+    while not live_processes_mentioning(str(cache)) and time.monotonic() < deadline:
+        time.sleep(0.01)
     assert live_processes_mentioning(str(cache)) != []  # the compiler is running
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)

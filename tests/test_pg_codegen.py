@@ -44,6 +44,14 @@ def slow_compiler(tmp_path: Path, delay: float) -> str:
     return str(script)
 
 
+def eventually_mentioned(text: str, timeout: float = 10.0) -> list[str]:
+    """:func:`processes_mentioning` once it is not empty (a child shows its command line after exec)."""
+    deadline = time.monotonic() + timeout
+    while not (found := processes_mentioning(text)) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return found
+
+
 def processes_mentioning(text: str) -> list[str]:
     """Command lines of the live processes that contain ``text``."""
     found = []
@@ -125,7 +133,7 @@ def test_a_second_user_waits_for_the_lock_holder_and_takes_over_when_it_gives_up
 def test_abandoning_at_exit_kills_the_compiler_and_leaves_nothing(cache, tmp_path, monkeypatch):
     monkeypatch.setenv("CC", slow_compiler(tmp_path, 30))
     compilation = codegen.compile_function(small_function("abandoned"))
-    assert processes_mentioning(str(cache)) != []
+    assert eventually_mentioned(str(cache)) != []
     started = time.monotonic()
     codegen.abandon_compilations()
     assert time.monotonic() - started < 10.0  # killed, not waited for (the compiler sleeps 30 s)
