@@ -59,6 +59,7 @@ import shapely
 from visiwalk.claim_metrics import claim_metrics, swing_cap
 from visiwalk.maps.types import bearing, wrap_angle
 from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.planner.footprints import footstep_poses
 
 ROTATION_RATE_MIN = 0.1
 ROTATION_RADIUS_MAX = 0.25
@@ -118,8 +119,17 @@ def peak_foot_yaw_rate(footsteps) -> float:
     return max((turn / duration for turn, duration in foot_swings(footsteps)), default=0.0)
 
 
+def sole_polygons(world, footsteps) -> np.ndarray:
+    """The sole rectangles of a walk's footsteps on ``world`` (:meth:`visiwalk.maps.Map.foot_polygons`).
+
+    Built once per walk and given to :func:`walk_metrics` (clearance) and
+    :func:`visiwalk.verification.verify` (soles on obstacles).
+    """
+    return world.foot_polygons(footstep_poses(footsteps))
+
+
 def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, world=None,
-                 locus_distance=None) -> dict:
+                 locus_distance=None, soles=None) -> dict:
     """All metrics of a walk (see the module docstring for the definitions).
 
     Args:
@@ -132,6 +142,8 @@ def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, wo
         world: The map, for the clearance.
         locus_distance: Rows ``[t, d]``: distance (m) of the CoM to the locus of
             in-place rotations at each CoM sample, for the yaw travel near it.
+        soles: The footsteps' :func:`sole_polygons` on ``world``, if already
+            built (None: built here).
 
     Returns:
         A JSON-ready dict of numbers (``None`` where undefined).
@@ -149,8 +161,8 @@ def walk_metrics(result, *, goal=None, landmark_xy=None, fov_half_angle=None, wo
     metrics.update(_view_metrics(com, trunk_yaw, landmark_xy, fov_half_angle))
     clearance = None
     if world is not None and world.obstacles:
-        poses = np.array([[step.pose.x, step.pose.y, step.pose.yaw] for step in footsteps])
-        clearance = float(np.min(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses))))
+        soles = sole_polygons(world, footsteps) if soles is None else soles
+        clearance = float(np.min(shapely.distance(world.obstacle_geometry, soles)))
     metrics["min_clearance_m"] = clearance
     metrics.update(result.stats.as_dict())
     # a result without its generator parameters is compared with the defaults' limits

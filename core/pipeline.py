@@ -25,7 +25,7 @@ from visiwalk.errors import InputError
 from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
 from visiwalk.maps.types import FOV, Pose2D
-from visiwalk.metrics import walk_metrics
+from visiwalk.metrics import sole_polygons, walk_metrics
 from visiwalk.pg.noise import NoiseModel, noise_model
 from visiwalk.pg.obstacles import DEFAULT_MARGIN_SIGMAS, ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
@@ -487,9 +487,10 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
     landmarks = np.array([field.landmark for field in fields])
     # Iteration k moves the CoM from sample k to k + 1; the last sample keeps the last segment.
     active = np.append(result.subsegment, result.subsegment[-1] if len(result.subsegment) else 0).astype(int)
+    soles = sole_polygons(world, result.footsteps)  # built once: clearance and verification
     metrics = walk_metrics(result, goal=goal, landmark_xy=landmarks[active],
                            fov_half_angle=fov_half_angle(world, settings), world=world,
-                           locus_distance=locus_distance_rows(result.com, fields, active))
+                           locus_distance=locus_distance_rows(result.com, fields, active), soles=soles)
     walked = Walk(world, settings, global_plan, fields, result, metrics, active, times, replans=replans)
     checked = None
     if settings.wholebody:
@@ -503,7 +504,7 @@ def walk(map_or_path: Map | str | os.PathLike, start, goal, settings: WalkSettin
                     checked.robot, checked.infeasible_samples, times["wholebody"])
     verification = verify(world, global_plan, result, metrics, fov_half_angle=fov_half_angle(world, settings),
                           noise_xy=settings.noise_xy, noise_yaw=settings.noise_yaw, wholebody=checked,
-                          replans=replans)
+                          replans=replans, soles=soles)
     metrics = {**metrics, "landmark_in_fov_promised_fraction": verification.landmark_in_fov_promised_fraction}
     logger.info("verification: %s%s", verification.outcome,
                 "".join(f"; {reason}" for reason in verification.reasons))

@@ -66,6 +66,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from visiwalk.maps.types import bearing
+from visiwalk.metrics import sole_polygons
 
 #: Final position error accepted without noise, m (the midpoint of the final stance to the goal).
 GOAL_POSITION_TOLERANCE_M = 0.10
@@ -201,7 +202,7 @@ def view_promise(world, plans, result, fov_half_angle: float) -> tuple[np.ndarra
 
 
 def verify(world, global_plan, result, metrics: dict, *, fov_half_angle: float, noise_xy: float = 0.0,
-           noise_yaw: float = 0.0, wholebody=None, replans=()) -> Verification:
+           noise_yaw: float = 0.0, wholebody=None, replans=(), soles=None) -> Verification:
     """Check a walk after the fact (see the module docstring).
 
     Args:
@@ -215,13 +216,15 @@ def verify(world, global_plan, result, metrics: dict, *, fov_half_angle: float, 
         wholebody: The whole-body report, if the walk was checked.
         replans: The walk's :class:`~visiwalk.recovery.Replan` records (their
             plans own the heading fields after the global plan's).
+        soles: The footsteps' :func:`visiwalk.metrics.sole_polygons`, if
+            already built (None: built here).
 
     Returns:
         The :class:`Verification`.
     """
     reasons: dict[str, list[str]] = {outcome: [] for outcome in OUTCOMES}
-    poses = np.array([[step.pose.x, step.pose.y, step.pose.yaw] for step in result.footsteps])
-    on_obstacles = np.flatnonzero(world.feet_collide(poses))
+    soles = sole_polygons(world, result.footsteps) if soles is None else soles
+    on_obstacles = np.flatnonzero(world.soles_collide(soles))
     if on_obstacles.size:
         indices = ", ".join(str(result.footsteps[i].index) for i in on_obstacles[:5])
         reasons["collided"].append(f"{on_obstacles.size} sole(s) on an obstacle or outside the map "

@@ -401,6 +401,22 @@ class Map:
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
         return shapely.polygons(sole_corners(poses, self.robot.foot_length, self.robot.foot_width))
 
+    def soles_collide(self, feet) -> np.ndarray:
+        """Whether sole polygons (:meth:`foot_polygons`) touch an obstacle or leave the bounds.
+
+        The exact shapely test of :meth:`feet_collide`, for soles already built.
+
+        Args:
+            feet: ``(n,)`` shapely polygons of the soles.
+
+        Returns:
+            Boolean ``(n,)`` array, True where a sole collides.
+        """
+        outside = ~shapely.within(feet, self.bounds_polygon)
+        if not self.obstacles:
+            return outside
+        return outside | shapely.intersects(self.obstacle_geometry, feet)
+
     def feet_collide(self, poses, backend: str = "shapely") -> np.ndarray:
         """Whether sole rectangles at poses touch an obstacle or leave the bounds.
 
@@ -416,15 +432,13 @@ class Map:
         """
         poses = np.atleast_2d(np.asarray(poses, dtype=float))
         feet = self.foot_polygons(poses)
-        outside = ~shapely.within(feet, self.bounds_polygon)
-        if not self.obstacles:
-            return outside
-        if backend == "shapely":
-            return outside | shapely.intersects(self.obstacle_geometry, feet)
+        if backend == "shapely" or not self.obstacles:
+            return self.soles_collide(feet)
         if backend == "fcl":
             from visiwalk.maps.collision import FootCollisionChecker
 
-            return outside | FootCollisionChecker.for_map(self).collide(poses)
+            inside = shapely.within(feet, self.bounds_polygon)
+            return ~inside | FootCollisionChecker.for_map(self).collide(poses)
         raise ValueError(f"unknown collision backend {backend!r} (shapely or fcl)")
 
     # ------------------------------------------------------------------- I/O
