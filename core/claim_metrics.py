@@ -245,15 +245,28 @@ def reference_statistics(heading_reference: np.ndarray, trunk_yaw: np.ndarray, s
 # ---------------------------------------------------------------------- feet
 
 
+def same_foot_pairs(footsteps):
+    """Each placement with the previous placement of the same foot, ``(earlier, later)``, in placement order.
+
+    The one definition of a swing: a foot swings from the lift-off of one of
+    its placements to the touch-down of its next one (the other foot's
+    placements in between do not count). Footsteps are dicts (``side``) or
+    :class:`visiwalk.maps.types.Footstep`-like objects (``.side``), yielded as given.
+    """
+    last: dict[str, object] = {}
+    for step in footsteps:
+        side = step["side"] if isinstance(step, dict) else step.side
+        earlier = last.get(side)
+        if earlier is not None:
+            yield earlier, step
+        last[side] = step
+
+
 def swing_increments(footsteps) -> dict[str, list[float]]:
     """Per side, the signed yaw change (rad) of each swing, in order (initial stance included)."""
     increments: dict[str, list[float]] = {"left": [], "right": []}
-    last: dict[str, float] = {}
-    for step in (_step(item) for item in footsteps):
-        side = step["side"]
-        if side in last:
-            increments[side].append(float(wrap_angles(step["yaw"] - last[side])))
-        last[side] = step["yaw"]
+    for earlier, step in same_foot_pairs(_step(item) for item in footsteps):
+        increments[step["side"]].append(float(wrap_angles(step["yaw"] - earlier["yaw"])))
     return increments
 
 

@@ -56,7 +56,7 @@ import math
 import numpy as np
 import shapely
 
-from visiwalk.claim_metrics import claim_metrics, swing_cap
+from visiwalk.claim_metrics import claim_metrics, same_foot_pairs, swing_cap
 from visiwalk.maps.types import bearing, wrap_angle
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.planner.footprints import footstep_poses
@@ -100,17 +100,17 @@ def foot_swings(footsteps) -> list[tuple[float, float]]:
     """Every swing as (|yaw change| in rad, swing duration in s).
 
     A swing goes from the lift-off of one placement of a foot to the
-    touch-down of the next placement of the same foot.
+    touch-down of the next placement of the same foot
+    (:func:`visiwalk.claim_metrics.same_foot_pairs`). Unlike
+    :func:`visiwalk.claim_metrics.swing_increments` (signed, per side, every
+    pair), pairs without swing time (``t_start - t_end <= 1e-9``) are left out,
+    so that each swing has a rate.
     """
     swings = []
-    previous: dict[str, object] = {}
-    for step in footsteps:
-        earlier = previous.get(step.side)
-        if earlier is not None:
-            duration = step.t_start - earlier.t_end
-            if duration > 1e-9:
-                swings.append((abs(wrap_angle(step.pose.yaw - earlier.pose.yaw)), duration))
-        previous[step.side] = step
+    for earlier, step in same_foot_pairs(footsteps):
+        duration = step.t_start - earlier.t_end
+        if duration > 1e-9:
+            swings.append((abs(wrap_angle(step.pose.yaw - earlier.pose.yaw)), duration))
     return swings
 
 

@@ -167,3 +167,33 @@ def test_invariant_to_a_constant_yaw_offset_and_the_sway_amplitude(offset, sway,
     shifted = np.column_stack([trunk[:, 0], (trunk[:, 1] + offset + math.pi) % (2 * math.pi) - math.pi])
     assert cm.stride_rotations(com, shifted) == cm.stride_rotations(com, trunk) == (0, 0.0)
     assert cm.turn_backs(shifted) == cm.turn_backs(trunk) == 0
+
+
+def test_same_foot_pairs_skip_the_other_foot():
+    steps = [{"side": side, "yaw": float(index)} for index, side in enumerate("LRRLL")]
+    steps = [{**step, "side": "left" if step["side"] == "L" else "right"} for step in steps]
+    pairs = [(a["yaw"], b["yaw"]) for a, b in cm.same_foot_pairs(steps)]
+    assert pairs == [(1.0, 2.0), (0.0, 3.0), (3.0, 4.0)]
+
+
+@given(st.lists(st.tuples(st.sampled_from(["left", "right"]), st.floats(-3.1, 3.1),
+                          st.floats(0.0, 0.5)), min_size=2, max_size=12))
+def test_swing_rates_and_increments_see_the_same_swings(rows):
+    """metrics.foot_swings keeps the timed swings of claim_metrics.swing_increments, unsigned."""
+    from visiwalk.maps.types import Footstep, Pose2D
+    from visiwalk.metrics import foot_swings
+
+    steps, t = [], 0.0
+    for index, (side, yaw, gap) in enumerate(rows):
+        steps.append(Footstep(index, side, Pose2D(0.0, 0.0, yaw), t, t + 0.4))
+        t += 0.4 + gap
+    increments = cm.swing_increments(steps)
+    used = {"left": 0, "right": 0}
+    expected = []
+    for earlier, step in cm.same_foot_pairs(steps):
+        value = increments[step.side][used[step.side]]
+        used[step.side] += 1
+        if step.t_start - earlier.t_end > 1e-9:
+            expected.append((abs(value), step.t_start - earlier.t_end))
+    assert used == {side: len(values) for side, values in increments.items()}
+    assert foot_swings(steps) == expected
