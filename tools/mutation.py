@@ -324,10 +324,11 @@ MUTANTS: tuple[Mutant, ...] = (
            '"path_length_m": float(np.sum(np.hypot(*np.diff(com[:, 1:], axis=0).T))),',
            '"path_length_m": float(np.sum(np.abs(np.diff(com[:, 1], axis=0)))),',
            METRICS_TESTS, "path length along x only", 4),
-    Mutant("metrics-swing-pairs", METRICS_FILES,
-           "        previous[step.side] = step",
-           "        previous[step.side] = previous.get(step.side, step)",
-           METRICS_TESTS, "every swing compared with the first placement of that foot", 4),
+    Mutant("metrics-swing-pairs", ("core/claim_metrics.py", *METRICS_FILES),  # moved: same_foot_pairs
+           "        last[side] = step",
+           "        last[side] = last.get(side, step)",
+           (*METRICS_TESTS, "tests/test_claim_metrics.py"),
+           "every swing compared with the first placement of that foot", 4),
     # ------------------------------------------------- batch 5 (blind, issue #15 target)
     # Chosen from the source alone (tests and earlier batches not read), run once blind.
     Mutant("b5-geometry-nearest-corner", ("maps/geometry.py",),
@@ -1077,10 +1078,8 @@ MUTANTS: tuple[Mutant, ...] = (
            'a = math.exp(-self.time_constant / period)',
            ('tests/test_pg_noise.py',), 'AR(1) coefficient with the ratio inverted', 7),
     Mutant('b7-metrics-min-clearance', ('core/metrics.py',),
-           'clearance = float(np.min(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses'
-           '))))',
-           'clearance = float(np.max(shapely.distance(world.obstacle_geometry, world.foot_polygons(poses'
-           '))))',
+           'clearance = float(np.min(shapely.distance(world.obstacle_geometry, soles)))',
+           'clearance = float(np.max(shapely.distance(world.obstacle_geometry, soles)))',
            ('tests/test_metrics.py',), 'clearance of the farthest sole', 7),
     Mutant('b7-metrics-mean-rate', ('core/metrics.py',),
            '"mean_foot_yaw_rate_rad_s": float(np.mean([turn / duration for turn, duration in swings]))',
