@@ -303,13 +303,6 @@ class Compilation:
                 os.killpg(process.pid, signal.SIGKILL)
             with contextlib.suppress(subprocess.TimeoutExpired):
                 process.wait(timeout=5.0)
-            deadline = time.monotonic() + 2.0  # the driver's children (cc1, as) die asynchronously
-            while time.monotonic() < deadline:
-                try:
-                    os.killpg(process.pid, 0)
-                except (ProcessLookupError, PermissionError):
-                    break
-                time.sleep(0.002)
 
     def _release(self) -> None:
         """Kill a running compiler, remove the scratch folder, drop the lock file, forget this compilation."""

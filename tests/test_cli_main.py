@@ -314,15 +314,22 @@ def test_a_signal_while_ompl_grows_the_roadmap(tmp_path, signum):
 
 
 def live_processes_mentioning(text: str) -> list[str]:
-    """Command lines of the live (not zombie) processes that contain ``text`` (Linux ``/proc``)."""
+    """Command lines of the processes that contain ``text`` and can still run (Linux ``/proc``).
+
+    Zombies and processes with SIGKILL pending (a killed compiler's ``cc1``
+    dies at its next scheduling) are not counted.
+    """
     found = []
     for entry in Path("/proc").iterdir():
         try:
             command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            zombie = "zombie" in (entry / "status").read_text()
+            status = dict(line.split(":", 1) for line in (entry / "status").read_text().splitlines()
+                          if ":" in line)
         except (OSError, NotADirectoryError):
             continue
-        if text in command and not zombie:
+        killed = any(int(status.get(name, "0").strip(), 16) >> (signal.SIGKILL - 1) & 1
+                     for name in ("SigPnd", "ShdPnd"))
+        if text in command and "zombie" not in status.get("State", "") and not killed:
             found.append(command)
     return found
 
