@@ -8,7 +8,10 @@ in a fresh cache (compiled QP code and heading fields) vs a warm one.
 Everything runs in one invocation (ratios from one run), in a private
 cache folder under the system temporary folder; every configuration
 (the campaign's settings, the paper's) is warmed untimed before the timed
-runs (except the fresh-cache walk). Every time is a whole command
+runs (the first walk with ``VISIWALK_COMPILE=foreground``, so the compiled
+QP code is in the cache). The fresh-cache walk runs once per repetition,
+each time in a new empty cache folder, interleaved with the warm walks
+(``benchmarks/cold_start.py`` breaks the fresh walk down further). Every time is a whole command
 (interpreter start and, for campaigns, the cluster start included).
 
 Run: python benchmarks/campaign.py [--seeds N] [--repeat N]
@@ -81,16 +84,20 @@ def main() -> None:
         spec.write_text(SPEC.format(seeds=options.seeds))
         walk = ["walk", "--example", "garcia2013", "--query", "paper", "--quiet",
                 "-o", str(scratch / "w.json")]
-        fresh = timed(walk, env)  # fresh cache: CasADi compile + fields
+        timed(walk, dict(env, VISIWALK_COMPILE="foreground"))  # compiled QP code and field cached
         # Warm every field configuration the timed runs use (the campaign's lateral
         # setting, the paper's settings) untimed, so the 1-worker run, timed first,
         # does not pay for the cache alone (that biased the speed-up superlinear).
         timed(["campaign", str(spec), "-o", str(scratch / "warm"), "--quiet", "--workers", "1"], env)
         if not options.no_paper:
             timed(["paper", "-o", str(scratch / "warm-paper"), "--force", "--quiet", "--seeds", "1"], env)
-        samples: dict[str, list[float]] = {"walk": [], "paper": [], "paper-1": [], "1": [], "2": []}
-        for _ in range(options.repeat):
+        samples: dict[str, list[float]] = {"walk": [], "fresh": [], "paper": [], "paper-1": [], "1": [],
+                                           "2": []}
+        for repetition in range(options.repeat):
             samples["walk"].append(timed(walk, env, "walk"))
+            # fresh cache (compiled QP code and field): a new empty folder each time
+            fresh_cache = str(scratch / f"fresh-{repetition}")
+            samples["fresh"].append(timed(walk, dict(env, VISIWALK_CACHE_DIR=fresh_cache)))
             for workers in ("1", "2"):
                 out = scratch / f"campaign-{workers}"
                 shutil.rmtree(out, ignore_errors=True)
@@ -106,8 +113,8 @@ def main() -> None:
         print(f"visiwalk campaign / paper benchmark (medians of {options.repeat}; "
               f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
         print(f"  one walk (garcia2013 paper), warm cache     {median['walk']:7.2f} s")
-        print(f"  one walk, fresh cache (first walk)          {fresh:7.2f} s   "
-              f"ratio {fresh / median['walk']:.2f} (target <= 1.5)")
+        print(f"  one walk, fresh cache (first walk)          {median['fresh']:7.2f} s   "
+              f"ratio {median['fresh'] / median['walk']:.2f} (target <= 1.5)")
         print(f"  campaign, {runs} walks, 1 worker             {median['1']:7.2f} s")
         print(f"  campaign, {runs} walks, 2 workers            {median['2']:7.2f} s   "
               f"speed-up {median['1'] / median['2']:.2f} (target >= 1.8); identical results: {same}")
@@ -118,7 +125,7 @@ def main() -> None:
                   f"{median['paper'] / median['walk']:.1f} x one walk (target <= 5)")
             print(f"  paper --seeds 20, in process (no cluster)   {median['paper-1']:7.2f} s   "
                   f"{median['paper-1'] / median['walk']:.1f} x one walk")
-        print(json.dumps({"medians_s": median, "cpu_s": cpu, "fresh_walk_s": fresh, "identical": same}))
+        print(json.dumps({"medians_s": median, "cpu_s": cpu, "identical": same}))
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
