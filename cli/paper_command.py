@@ -15,8 +15,8 @@ the locus). ``--sensitivity`` also runs the settings of
 from __future__ import annotations
 
 import argparse
-
-import numpy as np
+import logging
+import time
 
 from visiwalk.cli.common import add_setting_arguments, settings_from_arguments
 from visiwalk.cli.folders import add_force_argument, prepare_output_folder
@@ -33,7 +33,10 @@ from visiwalk.experiments import (
     sensitivity,
     sensitivity_table,
 )
+from visiwalk.experiments import representative_seed as median_seed
 from visiwalk.output import figure_bytes, json_bytes, write_files
+
+logger = logging.getLogger("visiwalk.cli.paper")
 
 
 def register(subparsers) -> None:
@@ -63,7 +66,8 @@ def register(subparsers) -> None:
     add_setting_arguments(parser, paper_settings(), "tick,drift")
     parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="run the walks on the Dask campaign engine with N local worker processes "
-                             "(default: one by one in this process; the numbers are the same)")
+                             "(default: one per CPU; 1: one by one in this process, no cluster; the "
+                             "numbers are the same)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run the walks on an existing Dask scheduler (tcp://host:8786)")
     parser.add_argument("--robot", default=None, metavar="NAME|FILE",
@@ -77,6 +81,11 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures, tables and every walk."""
+    from contextlib import nullcontext
+
+    from visiwalk.campaign_engine import default_workers, open_cluster
+    from visiwalk.cli.campaign_command import quiet_cluster_logs
+
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
     if args.workers is not None and not 1 <= args.workers <= 256:
@@ -85,22 +94,33 @@ def run(args: argparse.Namespace) -> int:
     output = prepare_output_folder(args.output, force=args.force)
     prepare_output_folder(str(output / "runs"), force=True)
     walks_total = (1 + 2 * args.seeds) * (1 + (len(SENSITIVITY_SETTINGS) if args.sensitivity else 0))
-    with progress_bar(not args.quiet) as bars:
+    workers = default_workers() if args.workers is None else args.workers
+    engine = args.scheduler is not None or workers > 1
+    if engine:
+        quiet_cluster_logs(args)
+    started = time.perf_counter()
+    with progress_bar(not args.quiet) as bars, \
+            (open_cluster(args.scheduler, workers, walks_total) if engine else nullcontext()) as cluster:
         task = bars.add_task("paper experiments", total=walks_total)
         results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
-                            workers=args.workers, scheduler=args.scheduler)
-        rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task), workers=args.workers,
-                            scheduler=args.scheduler) if args.sensitivity else None)
+                            cluster=cluster)
+        rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task), cluster=cluster)
+                if args.sensitivity else None)
+        where = f"on {cluster.worker_count} workers" if engine else "in this process"
+    logger.info("stage walks: %d walks %s, %.2f s", walks_total, where, time.perf_counter() - started)
+    started = time.perf_counter()
     table = results.table()
     files = [(output / "metrics.json", json_bytes(results.to_json())),
              (output / "metrics.md", table.encode())]
-    files += [(output / "runs" / f"{key}-{seed}.json", json_bytes(document))
-              for key, seed, document in results.documents()]
+    files += [(output / "runs" / f"{key}-{seed}.json", data) for key, seed, data in results.run_files()]
     if rows is not None:
         files.append((output / "sensitivity.md", sensitivity_table(rows).encode()))
     figures = _figures(results)
     files += [(output / name, figure_bytes(figure, output / name)) for figure, name in figures]
+    logger.info("stage figures and tables: %.2f s", time.perf_counter() - started)
+    started = time.perf_counter()
     write_files(files)
+    logger.info("stage write: %d files, %.2f s", len(files), time.perf_counter() - started)
     print(table)
     if rows is not None:
         print(sensitivity_table(rows))
@@ -111,12 +131,7 @@ def run(args: argparse.Namespace) -> int:
 
 def representative_seed(results: PaperResults, metric: str = "stride_rotations") -> int:
     """The seed whose (2) − (3) difference of ``metric`` is the median one (ties: the lowest seed)."""
-    before = {run["seed"]: run[metric] for run in results.runs[NONHOLONOMIC]}
-    after = {run["seed"]: run[metric] for run in results.runs[LATERAL]}
-    seeds = sorted(before)
-    difference = np.array([before[seed] - after[seed] for seed in seeds], dtype=float)
-    median = float(np.median(difference))
-    return seeds[int(np.argmin(np.abs(difference - median)))]
+    return median_seed(results.runs, metric)
 
 
 def _figures(results: PaperResults) -> list:

@@ -27,6 +27,7 @@ function that a campaign engine can map over seeds.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -221,49 +222,58 @@ def run_experiments(world: Map, seeds: int, setting: WalkSettings | None = None,
     return result
 
 
+#: Walks a worker process keeps after :func:`paper_task`, by task key, until fetched or forgotten.
+_KEPT: dict[str, Walk] = {}
+
+#: At most this many walks are kept per worker process (the oldest are dropped first).
+KEPT_WALKS_MAX = 256
+
+
 def paper_task(task) -> dict:
-    """One walk of the paper on the campaign engine (:func:`visiwalk.campaign.run_tasks`).
+    """One walk of the paper on the campaign engine (:func:`visiwalk.campaign_engine.run_tasks`).
 
     ``task.settings`` holds the experiment key and the walk settings (as
-    ``dataclasses.asdict``); returns the row ``{"task", "experiment", "seed",
-    "metrics", "walk"}`` (``walk``: the walk JSON document).
+    ``dataclasses.asdict``). Returns the small row ``{"task", "experiment",
+    "seed", "metrics", "caps", "_worker"}`` with the walk JSON as bytes in
+    ``"_walk"`` (rendered here, in the worker); the :class:`Walk` itself stays
+    in this worker process (:func:`take_walk` fetches it for the figures).
     """
-    from visiwalk.campaign import _worker_map
+    from visiwalk.campaign_engine import TASK_WALL, WALK_ENTRY, worker_address, worker_map
+    from visiwalk.output import json_bytes
 
-    world = _worker_map(task.map_path)
+    started = time.perf_counter()
+    world = worker_map(task.map_path)
     poses = world.query(task.query)
     walked = walk(world, poses.start, poses.goal, WalkSettings(**task.settings["walk"]))
+    while len(_KEPT) >= KEPT_WALKS_MAX:
+        del _KEPT[next(iter(_KEPT))]
+    _KEPT[task.key] = walked
+    data = json_bytes(walked.to_json())
     return {"task": task.key, "experiment": task.settings["experiment"], "seed": task.seed,
-            "metrics": dict(walked.metrics, **wholebody_metrics(walked)), "walk": walked.to_json()}
+            "metrics": dict(walked.metrics, **wholebody_metrics(walked)), "caps": metric_caps(walked),
+            "_worker": worker_address(), TASK_WALL: time.perf_counter() - started, WALK_ENTRY: data}
 
 
-def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | None = None, *,
-                              workers: int | None = None, scheduler: str | None = None,
-                              progress: Callable[[], None] | None = None) -> dict[str, list]:
-    """:func:`run_experiments` on the Dask campaign engine: per key, the (seed, :func:`paper_task` row) pairs.
+def take_walk(key: str) -> Walk | None:
+    """The walk :func:`paper_task` kept for task ``key`` in this process (forgotten here), or None."""
+    return _KEPT.pop(key, None)
 
-    Args:
-        world: The scene; it must have been read from a file (the workers load it).
-        seeds: Seeds of experiments 2 and 3.
-        setting: The noise setting (default :func:`paper_settings`).
-        workers: Worker processes of the local cluster (default: the CPUs).
-        scheduler: Address of an existing Dask scheduler instead.
-        progress: Called after each walk.
 
-    Raises:
-        InputError: The scene is not a file.
-    """
+def forget_walks(keys: list[str]) -> None:
+    """Forget the kept walks of these task keys in this process."""
+    for key in keys:
+        _KEPT.pop(key, None)
+
+
+def _paper_tasks(world: Map, jobs: list[tuple[Experiment, int]]) -> list:
+    """One campaign task per ``(experiment, seed)`` job of :func:`paper_task`."""
     import dataclasses
     import hashlib
     import json
-    import tempfile
 
     from visiwalk import __version__
-    from visiwalk.campaign import Task, run_tasks
+    from visiwalk.campaign_spec import Task
 
-    if not Path(world.source).is_file():
-        raise InputError(f"the campaign engine needs a map file, not {world.source}")
-    jobs = _jobs(seeds, setting)
     tasks = []
     for index, (experiment, seed) in enumerate(jobs):
         settings = dataclasses.asdict(replace(experiment.settings, seed=seed))
@@ -272,13 +282,68 @@ def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | No
         tasks.append(Task(index, world.name, str(world.source), "paper", seed, {"model": []},
                           {"experiment": experiment.key, "walk": settings},
                           key=hashlib.sha256(text.encode()).hexdigest()[:16]))
+    return tasks
+
+
+def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | None = None, *,
+                              cluster, progress: Callable[[], None] | None = None,
+                              ) -> tuple[dict[str, list], dict[str, list]]:
+    """:func:`run_experiments` on the campaign engine (the rows of :func:`paper_task`).
+
+    Args:
+        world: The scene; it must have been read from a file (the workers load it).
+        seeds: Seeds of experiments 2 and 3.
+        setting: The noise setting (default :func:`paper_settings`).
+        cluster: The runner (:func:`visiwalk.campaign_engine.open_cluster`, entered).
+        progress: Called after each walk.
+
+    Returns:
+        Per experiment key, the ``(seed, row)`` pairs and the ``(seed, walk JSON bytes)`` pairs.
+
+    Raises:
+        InputError: The scene is not a file.
+    """
+    import tempfile
+
+    from visiwalk.campaign_engine import run_tasks
+
+    if not Path(world.source).is_file():
+        raise InputError(f"the campaign engine needs a map file, not {world.source}")
+    jobs = _jobs(seeds, setting)
+    tasks = _paper_tasks(world, jobs)
+    documents: dict[str, bytes] = {}
     with tempfile.TemporaryDirectory(prefix="visiwalk-paper-") as folder:
-        report = run_tasks(tasks, folder, function=paper_task, scheduler=scheduler, workers=workers,
+        report = run_tasks(tasks, folder, function=paper_task, cluster=cluster, documents=documents,
                            on_result=(lambda row, done, total: progress()) if progress else None)
-    result: dict[str, list[tuple[int, dict]]] = {}
+    rows: dict[str, list[tuple[int, dict]]] = {}
+    files: dict[str, list[tuple[int, bytes]]] = {}
     for (experiment, seed), row in zip(jobs, report.rows, strict=True):
-        result.setdefault(experiment.key, []).append((seed, row))
-    return result
+        rows.setdefault(experiment.key, []).append((seed, row))
+        files.setdefault(experiment.key, []).append((seed, documents[row["task"]]))
+    return rows, files
+
+
+def representative_seed(runs: dict[str, list[dict]], metric: str = "stride_rotations") -> int:
+    """The seed whose (2) − (3) difference of ``metric`` is the median one (ties: the lowest seed).
+
+    Args:
+        runs: Per experiment key, each walk's metrics with its ``seed`` (:attr:`PaperResults.runs`).
+        metric: The metric compared.
+    """
+    import numpy as np
+
+    before = {run["seed"]: run[metric] for run in runs[NONHOLONOMIC]}
+    after = {run["seed"]: run[metric] for run in runs[LATERAL]}
+    seeds = sorted(before)
+    difference = np.array([before[seed] - after[seed] for seed in seeds], dtype=float)
+    median = float(np.median(difference))
+    return seeds[int(np.argmin(np.abs(difference - median)))]
+
+
+def figure_runs(runs: dict[str, list[dict]]) -> list[tuple[str, int]]:
+    """The ``(experiment key, seed)`` walks the paper's figures draw: (1), and (2), (3) of the median seed."""
+    seed = representative_seed(runs)
+    return [(NOISELESS, 0), (NONHOLONOMIC, seed), (LATERAL, seed)]
 
 
 def metric_caps(walked: Walk) -> dict[str, float]:
@@ -353,25 +418,48 @@ class PaperResults:
     runs: dict = field(repr=False)
     summaries: dict = field(repr=False)
     claim: dict
-    engine_documents: dict = field(default_factory=dict, repr=False)
+    files: dict = field(default_factory=dict, repr=False)
 
     def experiments(self) -> tuple[Experiment, ...]:
         """The experiments run."""
         return experiments(self.setting)
 
+    def run_files(self):
+        """Every run's walk JSON file (``visiwalk.output.json_bytes``): ``(key, seed, bytes)``, in order.
+
+        On the engine the workers rendered them (:attr:`files`); otherwise they
+        are rendered here from :attr:`walks`.
+        """
+        from visiwalk.output import json_bytes
+
+        if self.files:
+            for key, pairs in self.files.items():
+                for seed, data in pairs:
+                    yield key, seed, data
+            return
+        for key, pairs in self.walks.items():
+            for seed, walked in pairs:
+                yield key, seed, json_bytes(walked.to_json())
+
     def documents(self):
         """Every run's walk JSON document: ``(experiment key, seed, document)`` triples, in order."""
-        if self.engine_documents:
-            for key, pairs in self.engine_documents.items():
-                for seed, document in pairs:
-                    yield key, seed, document
+        import json
+
+        if self.files:
+            for key, seed, data in self.run_files():
+                yield key, seed, json.loads(data)
             return
         for key, pairs in self.walks.items():
             for seed, walked in pairs:
                 yield key, seed, walked.to_json()
 
     def walk(self, key: str, seed: int) -> Walk:
-        """The walk of one experiment and seed (recomputed, identical, when it ran on the engine)."""
+        """The walk of one experiment and seed.
+
+        Every walk when they ran in this process; on the engine, the walks of
+        the figures (:func:`figure_runs`), fetched from the workers. Any other
+        is recomputed (identical: walks are deterministic).
+        """
         pairs = self.walks.setdefault(key, [])
         for known, walked in pairs:
             if known == seed:
@@ -407,7 +495,7 @@ class PaperResults:
 
 def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: WalkSettings | None = None,
               progress: Callable[[], None] | None = None, runner=None, *, workers: int | None = None,
-              scheduler: str | None = None) -> PaperResults:
+              scheduler: str | None = None, cluster=None, figures: bool = True) -> PaperResults:
     """Run the three experiments and check the paper's claim.
 
     Args:
@@ -418,9 +506,14 @@ def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: Wa
         progress: Called after each walk (``1 + 2 * seeds`` walks).
         runner: See :func:`run_experiments`.
         workers: Run the walks on the Dask campaign engine with this many local
-            worker processes (:func:`run_experiments_on_engine`); None with no
-            ``scheduler``: one by one in this process.
+            worker processes (:func:`run_experiments_on_engine`); None or 1 with
+            no ``scheduler`` or ``cluster``: one by one in this process.
         scheduler: Run them on an existing Dask scheduler instead.
+        cluster: Run them on this entered runner of
+            :func:`visiwalk.campaign_engine.open_cluster` (left open: one
+            cluster for several calls) instead.
+        figures: On the engine, fetch the walks of :func:`figure_runs` from the
+            workers into :attr:`PaperResults.walks` (so figures recompute none).
 
     Returns:
         The :class:`PaperResults`.
@@ -428,22 +521,40 @@ def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: Wa
     world = as_map(paper_map_path() if map_or_path is None else map_or_path)
     setting = paper_settings() if setting is None else setting
     names = [key for key, _, _ in table_metrics(setting)] + [metric.key for metric in CLAIM_METRICS]
-    if workers is None and scheduler is None:
+    if cluster is None and scheduler is None and (workers is None or workers <= 1):
         walks = run_experiments(world, seeds, setting, progress, runner)
         runs = {key: [dict(walked.metrics, seed=seed, **wholebody_metrics(walked)) for seed, walked in pairs]
                 for key, pairs in walks.items()}
-        caps, documents = metric_caps(walks[NONHOLONOMIC][0][1]), {}
+        caps, files = metric_caps(walks[NONHOLONOMIC][0][1]), {}
     else:
-        rows = run_experiments_on_engine(world, seeds, setting, workers=workers, scheduler=scheduler,
-                                         progress=progress)
-        walks = {}
-        runs = {key: [dict(row["metrics"], seed=seed) for seed, row in pairs] for key, pairs in rows.items()}
-        documents = {key: [(seed, row["walk"]) for seed, row in pairs] for key, pairs in rows.items()}
-        caps = document_caps(documents[NONHOLONOMIC][0][1])
+        from contextlib import nullcontext
+
+        from visiwalk.campaign_engine import open_cluster
+
+        jobs = len(_jobs(seeds, setting))
+        opened = open_cluster(scheduler, workers, jobs) if cluster is None else nullcontext(cluster)
+        with opened as engine:
+            rows, files = run_experiments_on_engine(world, seeds, setting, cluster=engine, progress=progress)
+            runs = {key: [dict(row["metrics"], seed=seed) for seed, row in pairs]
+                    for key, pairs in rows.items()}
+            walks = _fetch_walks(engine, rows, figure_runs(runs) if figures else [])
+        caps = rows[NONHOLONOMIC][0][1]["caps"]
     summaries = {key: {name: summarise([run.get(name) for run in items]) for name in names}
                  for key, items in runs.items()}
     claim = compare(runs, caps)
-    return PaperResults(world, seeds, setting, walks, runs, summaries, claim, documents)
+    return PaperResults(world, seeds, setting, walks, runs, summaries, claim, files)
+
+
+def _fetch_walks(engine, rows: dict[str, list], wanted: list[tuple[str, int]]) -> dict[str, list]:
+    """The walks ``wanted`` from the workers that ran them; every worker then forgets its kept walks."""
+    walks: dict[str, list] = {}
+    for key, seed in wanted:
+        row = next(row for known, row in rows.get(key, []) if known == seed)
+        walked = engine.call(row.get("_worker"), take_walk, row["task"])
+        if walked is not None:  # None: that worker dropped it (then it is recomputed if drawn)
+            walks.setdefault(key, []).append((seed, walked))
+    engine.broadcast(forget_walks, [row["task"] for pairs in rows.values() for _, row in pairs])
+    return walks
 
 
 # ---------------------------------------------------------------------- tables
@@ -525,16 +636,24 @@ SENSITIVITY_METRICS = ("stride_rotations", "swings_large", "fraction_swings_larg
 
 def sensitivity(seeds: int, settings: dict[str, dict] | None = None, map_or_path=None,
                 progress: Callable[[], None] | None = None, *, workers: int | None = None,
-                scheduler: str | None = None) -> list[tuple[str, PaperResults]]:
+                scheduler: str | None = None, cluster=None) -> list[tuple[str, PaperResults]]:
     """Run the paper's experiments under several settings (default :data:`SENSITIVITY_SETTINGS`).
 
-    ``workers`` and ``scheduler`` as in :func:`run_paper`.
+    ``workers``, ``scheduler`` and ``cluster`` as in :func:`run_paper`; one
+    cluster serves every setting.
     """
+    from contextlib import nullcontext
+
+    from visiwalk.campaign_engine import open_cluster
+
     settings = SENSITIVITY_SETTINGS if settings is None else settings
     world = as_map(paper_map_path() if map_or_path is None else map_or_path)
-    return [(name, run_paper(world, seeds, paper_settings(**changes), progress, workers=workers,
-                             scheduler=scheduler))
-            for name, changes in settings.items()]
+    local = cluster is None and scheduler is None and (workers is None or workers <= 1)
+    opened = nullcontext(cluster) if local or cluster is not None else open_cluster(scheduler, workers)
+    with opened as engine:
+        return [(name, run_paper(world, seeds, paper_settings(**changes), progress, cluster=engine,
+                                 figures=False))
+                for name, changes in settings.items()]
 
 
 def sensitivity_table(rows: list[tuple[str, PaperResults]]) -> str:

@@ -6,6 +6,9 @@ import dataclasses
 import importlib.util
 import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import jsonschema
 import pytest
@@ -26,8 +29,14 @@ def recompute_script():
 
 @pytest.fixture(scope="module")
 def paper_folder(tmp_path_factory):
+    """``visiwalk paper`` on the Dask engine (2 workers), as a command: its outputs are checked below."""
     folder = tmp_path_factory.mktemp("paper")
-    assert main(["paper", "-o", str(folder), "--seeds", "3", "--quiet"]) == 0
+    result = subprocess.run([str(Path(sys.executable).with_name("visiwalk")), "paper", "-o", str(folder),
+                             "--seeds", "3", "--quiet", "--workers", "2"],
+                            capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr
+    # --quiet: no INFO line of Dask (scheduler, nannies, workers) either
+    assert "distributed" not in result.stderr and "INFO" not in result.stderr, result.stderr
     return folder
 
 
