@@ -1,9 +1,11 @@
 """Campaign and paper benchmark: 1 vs 2 Dask workers, and `visiwalk paper` vs one `visiwalk walk`.
 
-Targets (issue 13): a campaign on 2 workers >= 1.8 x faster than on 1, with
-identical results; `visiwalk paper --seeds 20` wall time <= 5 x one
-`visiwalk walk maps/examples/garcia2013.yaml --query paper`; the first walk
-in a fresh cache (compiled QP code and heading fields) vs a warm one.
+Targets (issue 13), printed as the ratios they name: a campaign on 2 workers
+>= 1.8 x faster than on 1, with identical results; `visiwalk paper --seeds 20`
+(the command as a user types it: one worker per CPU) wall time <= 5 x one
+`visiwalk walk maps/examples/garcia2013.yaml --query paper`; the first walk in
+a fresh cache (compiled QP code and heading fields) vs a warm one. Also shown:
+the paper in this process (`--workers 1`) and the CPU time of each command.
 
 Everything runs in one invocation (ratios from one run), in a private
 cache folder under the system temporary folder; every configuration
@@ -11,7 +13,10 @@ cache folder under the system temporary folder; every configuration
 runs (except the fresh-cache walk). Every time is a whole command
 (interpreter start and, for campaigns, the cluster start included).
 
-Run: python benchmarks/campaign.py [--seeds N] [--repeat N]
+Other processes on the machine distort every time; both sides of each ratio
+are measured in the same run, interleaved, and the load average is printed.
+
+Run: python benchmarks/campaign.py [--seeds N] [--repeat N] [--no-paper]
 """
 
 from __future__ import annotations
@@ -74,12 +79,13 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-paper", action="store_true", help="skip the two paper runs")
     options = parser.parse_args()
+    load_before = os.getloadavg()
     scratch = Path(tempfile.mkdtemp(prefix="visiwalk-bench-"))
     env = dict(os.environ, VISIWALK_CACHE_DIR=str(scratch / "cache"))
     try:
         spec = scratch / "spec.yaml"
         spec.write_text(SPEC.format(seeds=options.seeds))
-        walk = ["walk", "--example", "garcia2013", "--query", "paper", "--quiet",
+        walk = ["walk", str(ROOT / "maps" / "examples" / "garcia2013.yaml"), "--query", "paper", "--quiet",
                 "-o", str(scratch / "w.json")]
         fresh = timed(walk, env)  # fresh cache: CasADi compile + fields
         # Warm every field configuration the timed runs use (the campaign's lateral
@@ -96,29 +102,37 @@ def main() -> None:
                 shutil.rmtree(out, ignore_errors=True)
                 samples[workers].append(timed(["campaign", str(spec), "-o", str(out), "--quiet",
                                                "--workers", workers], env, workers))
-            for name, extra in () if options.no_paper else (("paper", ["--workers", "2"]), ("paper-1", [])):
+            for name, extra in () if options.no_paper else (("paper", []), ("paper-1", ["--workers", "1"])):
                 samples[name].append(timed(["paper", "-o", str(scratch / name), "--force", "--quiet",
-                                            "--seeds", "20", *extra], env))
+                                            "--seeds", "20", *extra], env, name))
         median = {name: statistics.median(values) for name, values in samples.items() if values}
         cpu = {name: statistics.median(values) for name, values in CPU.items()}
         same = results(scratch / "campaign-1") == results(scratch / "campaign-2")
+        tables = [scratch / name / "metrics.md" for name in ("paper", "paper-1")]
+        paper_same = None if options.no_paper else tables[0].read_text() == tables[1].read_text()
         runs = len(results(scratch / "campaign-1"))
-        print(f"visiwalk campaign / paper benchmark (medians of {options.repeat}; "
-              f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)")
+        load = os.getloadavg()
+        print(f"visiwalk campaign / paper benchmark (medians of {options.repeat}; load average "
+              f"{load_before[0]:.2f} before, {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} after, "
+              f"on {os.cpu_count()} CPUs)")
         print(f"  one walk (garcia2013 paper), warm cache     {median['walk']:7.2f} s")
         print(f"  one walk, fresh cache (first walk)          {fresh:7.2f} s   "
               f"ratio {fresh / median['walk']:.2f} (target <= 1.5)")
-        print(f"  campaign, {runs} walks, 1 worker             {median['1']:7.2f} s")
-        print(f"  campaign, {runs} walks, 2 workers            {median['2']:7.2f} s   "
+        print(f"  campaign, {runs} walks, --workers 1           {median['1']:7.2f} s")
+        print(f"  campaign, {runs} walks, --workers 2           {median['2']:7.2f} s   "
               f"speed-up {median['1'] / median['2']:.2f} (target >= 1.8); identical results: {same}")
         print(f"  CPU time (all processes): walk {cpu['walk']:.2f} s, campaign 1 worker {cpu['1']:.2f} s, "
-              f"2 workers {cpu['2']:.2f} s")
+              f"2 workers {cpu['2']:.2f} s"
+              + ("" if options.no_paper else f", paper {cpu['paper']:.2f} s, paper in process "
+                                             f"{cpu['paper-1']:.2f} s"))
         if not options.no_paper:
-            print(f"  paper --seeds 20, 2 workers                 {median['paper']:7.2f} s   "
+            print(f"  paper --seeds 20 (one worker per CPU)       {median['paper']:7.2f} s   "
                   f"{median['paper'] / median['walk']:.1f} x one walk (target <= 5)")
-            print(f"  paper --seeds 20, in process (no cluster)   {median['paper-1']:7.2f} s   "
-                  f"{median['paper-1'] / median['walk']:.1f} x one walk")
-        print(json.dumps({"medians_s": median, "cpu_s": cpu, "fresh_walk_s": fresh, "identical": same}))
+            print(f"  paper --seeds 20 --workers 1 (in process)   {median['paper-1']:7.2f} s   "
+                  f"{median['paper-1'] / median['walk']:.1f} x one walk; 2 workers speed-up "
+                  f"{median['paper-1'] / median['paper']:.2f}; identical tables: {paper_same}")
+        print(json.dumps({"medians_s": median, "cpu_s": cpu, "fresh_walk_s": fresh, "identical": same,
+                          "paper_identical": paper_same, "load_before": load_before, "load_after": load}))
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
