@@ -19,9 +19,10 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
 import time
 from collections.abc import Callable, Iterable, Sequence
-from contextlib import nullcontext
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -218,6 +219,27 @@ def open_cluster(scheduler: str | None = None, workers: int | None = None,
     return InProcess() if count <= 1 else Cluster(None, count)
 
 
+@contextmanager
+def _sigint_blocked():
+    """Block SIGINT in this thread for the block; threads and processes started in it keep it blocked.
+
+    Ctrl-C on a terminal signals the whole process group; the command (the
+    main thread) handles it and stops the cluster, so the worker processes
+    must not die on it each with its own traceback. A signal mask is
+    inherited by new threads (the cluster's event loop, which spawns the
+    workers) and by new processes; a SIGINT arriving meanwhile stays pending
+    and reaches this thread when the block ends.
+    """
+    if not hasattr(signal, "pthread_sigmask"):  # not POSIX
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 def _quiet_resource_tracker() -> None:
     """Start multiprocessing's resource tracker without its leaked-semaphore warning.
 
@@ -319,8 +341,9 @@ class Cluster:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
         os.environ.setdefault("MKL_NUM_THREADS", "1")
         _quiet_resource_tracker()
-        self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
-                                    dashboard_address=None, silence_logs=logging.CRITICAL)
+        with _sigint_blocked():
+            self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
+                                        dashboard_address=None, silence_logs=logging.CRITICAL)
         self.client = Client(self.cluster)
         logger.info("cluster: %d local workers started in %.2f s", max(1, count),
                     time.perf_counter() - started)
