@@ -39,7 +39,8 @@ def register(subparsers) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="address of a running Dask scheduler (default: a local cluster)")
     parser.add_argument("--workers", type=int, metavar="N",
-                        help="worker processes of the local cluster (default: one per CPU)")
+                        help="worker processes of the local cluster (default: one per CPU; 1: the walks "
+                             "run one by one in this process, no cluster)")
     parser.set_defaults(handler=run)
 
 
