@@ -58,3 +58,28 @@ def test_clearance_is_the_distance_to_the_obstacles_themselves():
     empty = Map.from_dict({"schema_version": 1, "bounds": [-5, -5, 5, 5],
                            "landmarks": [{"name": "L", "position": [-4, -4]}]})
     assert np.isinf(empty.clearance(points)).all()
+
+
+def test_an_index_one_past_the_last_landmark_is_a_key_error_everywhere(two_landmark_map):
+    world = two_landmark_map
+    count = len(world.landmarks)
+    for key in (count, count + 3, -1):
+        with pytest.raises(KeyError, match="no landmark with index"):
+            world.landmark_index(key)
+        with pytest.raises(KeyError):
+            world.landmark(key)
+        with pytest.raises(KeyError):
+            world.free_space(key)
+    assert world.landmark(count - 1) is world.landmarks[-1]
+
+
+def test_a_zero_length_segment_is_free_exactly_where_its_point_is():
+    from visiwalk.maps import Map
+
+    world = Map.from_dict({"schema_version": 1, "bounds": [-5, -5, 5, 5], "robot": {"radius": 0.3},
+                           "landmarks": [{"name": "L", "position": [-4, -4]}],
+                           "obstacles": [{"type": "rectangle", "rect": [1.0, 0.0, 0.5, 0.5]}]})
+    for point in ((1.0, 0.0), (1.6, 0.0), (4.9, 4.9), (-4.1, -4.1)):  # obstacle, inflated, border, keep-out
+        assert not world.segment_free(0, point, point)
+        assert not world.is_free(0, point)
+    assert world.segment_free(0, (-2.0, 0.0), (-2.0, 0.0)) and world.is_free(0, (-2.0, 0.0))
