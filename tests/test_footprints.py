@@ -52,6 +52,11 @@ def test_footsteps_alternate_and_sit_half_the_separation_beside_the_path():
     final = steps[-2:]
     assert math.isclose(math.dist(final[0].pose.xy, final[1].pose.xy), 0.2)
     assert [step.t_start for step in steps[2:]] == pytest.approx([0.8 * k for k in range(1, len(steps) - 1)])
+    # Each foot lifts off when the next placement lands, except the final two: they stand to the end.
+    end = 0.8 * (len(steps) - 1)
+    assert [step.t_end for step in steps[:-2]] == pytest.approx([step.t_start for step in steps[1:-1]])
+    assert final[0].t_end == final[1].t_end == pytest.approx(end)
+    assert final[0].t_start < end and final[1].t_start < end
 
 
 def test_footprint_reach_is_half_the_separation_plus_half_the_sole_diagonal():

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 import yaml
 from conftest import EXAMPLES
 from hypothesis import given
@@ -225,3 +226,40 @@ def test_no_fov_switch_where_the_landmarks_are_always_more_than_2phi_apart():
         plan(world, start, goal, landmark_switch="fov", roadmap_size=300)
     rotated = plan(world, start, goal, landmark_switch="rotate", roadmap_size=300)
     assert rotated.stats.blind_switches >= 1
+
+
+# ------------------------------------------------------------------ spirals between their samples
+def _bulge_scene(penetration: float):
+    """A spiral from rho 3 to 0.6 m (phi = 45 deg) and a box whose free-space boundary is a straight
+    line cutting the arc by ``penetration`` (m, < 0: clear of it) halfway between two arc points
+    5 cm apart near the tight end, where a 5 cm chord lies 0.34 mm inside the arc (the check must
+    sample the spiral at its tightest curvature, not every 5 cm)."""
+    length = 2.4 / math.cos(PHI)
+    spiral = spiral_from(3.0, 0.3, PHI, length)
+    count = math.ceil(length / 0.05)
+    s_mid = (count - 1.5) * length / count
+    before, middle, after = spiral.at(np.array([s_mid - 0.025, s_mid, s_mid + 0.025]))
+    tangent = (after[:2] - before[:2]) / np.hypot(*(after[:2] - before[:2]))
+    outward = np.array([tangent[1], -tangent[0]])
+    if outward @ middle[:2] < 0.0:  # the convex side faces away from the landmark (origin)
+        outward = -outward
+    yaw = math.degrees(math.atan2(tangent[1], tangent[0]))
+
+    def world_with_box(offset: float):
+        centre = middle[:2] + (offset + 0.05) * outward
+        return open_map(obstacles=[{"type": "rectangle", "rect": [*centre, 0.3, 0.05], "yaw_deg": yaw}])
+
+    probe = world_with_box(0.5)
+    face = shapely.Point(*middle[:2]).distance(probe.inflated_obstacles)  # to the box's inflated face
+    world = world_with_box(0.5 - face - penetration)
+    return world, hand_made("T", [spiral]), middle[:2]
+
+
+@pytest.mark.parametrize(("penetration", "valid"), [(1e-4, False), (-1e-3, True)])
+def test_a_spiral_leaving_the_free_space_between_two_coarse_samples_is_invalid(penetration, valid):
+    world, path, middle = _bulge_scene(penetration)
+    free = world.free_space(0)
+    assert free.contains(shapely.Point(*middle)) is (penetration < 0)  # the oracle: the arc point itself
+    dense = path.sample(1e-4)
+    assert bool(shapely.contains_xy(free, dense[:, 0], dense[:, 1]).all()) is valid
+    assert path_is_valid(world, 0, path) is valid

@@ -61,6 +61,34 @@ def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
     return str(path)
 
 
+@pytest.mark.parametrize("mode", ["trinary", "scale"])
+def test_a_pixel_exactly_at_a_threshold_is_neither_occupied_nor_free(mode):
+    """map_server: occupied only above occupied_thresh, free only below free_thresh (exact binary
+    fractions here: occupancy 0.75 and 0.25 with thresholds 0.75 and 0.25)."""
+    from visiwalk.maps.grid import occupancy_values
+
+    shade = np.array([[0.25, 0.75, 0.0, 1.0]])  # occupancy 0.75, 0.25, 1, 0
+    data = occupancy_values(shade, None, mode, False, 0.75, 0.25)[0]
+    between = -1 if mode == "trinary" else (100, 0)
+    assert data[2] == 100 and data[3] == 0
+    if mode == "trinary":
+        assert data[0] == data[1] == between
+    else:  # scale: the ends of the linear ramp
+        assert (data[0], data[1]) == between
+
+
+def test_raw_values_zero_to_100_are_kept_and_zero_is_free():
+    """Raw mode: a cell of value 0 is free, 1..100 scale up to occupied, anything else unknown."""
+    data = np.array([[0, 1, 50, 100, -1]], dtype=np.int8)
+    for threshold in (0.25, 0.65):
+        grid = OccupancyGrid(data=data, resolution=0.1, origin=Pose2D(0.0, 0.0, 0.0), mode="raw",
+                             occupied_thresh=threshold, free_thresh=0.01)
+        mask = grid.obstacle_mask(unknown_is_obstacle=False)
+        assert mask.tolist() == [[False, False, 50 > 100 * threshold, True, False]]
+        assert grid.obstacle_mask(unknown_is_obstacle=True).tolist() == [
+            [False, True, True, True, True]]
+
+
 @pytest.mark.parametrize("fmt", ["p5", "p2", "png"])
 @pytest.mark.parametrize("mode", ["trinary", "scale", "raw"])
 @pytest.mark.parametrize("negate", [0, 1])

@@ -83,3 +83,26 @@ def test_a_zero_length_segment_is_free_exactly_where_its_point_is():
         assert not world.segment_free(0, point, point)
         assert not world.is_free(0, point)
     assert world.segment_free(0, (-2.0, 0.0), (-2.0, 0.0)) and world.is_free(0, (-2.0, 0.0))
+
+
+def test_free_space_keeps_out_of_the_whole_keep_out_disk_and_the_border_band():
+    """Oracle: distances. Points just inside the keep-out circle (every direction, between polygon
+    vertices too) and just inside the robot-radius band along the border are never free; points
+    just outside both (visible, far from obstacles) are."""
+    from visiwalk.maps import Map
+
+    world = Map.from_dict({"schema_version": 1, "bounds": [-5, -4, 6, 5], "robot": {"radius": 0.4},
+                           "landmarks": [{"name": "L", "position": [0.5, 0.25], "range_min": 0.9}]})
+    angles = np.linspace(0.0, 2.0 * np.pi, 1441)
+    ring = np.column_stack([np.cos(angles), np.sin(angles)])
+    centre = np.array([0.5, 0.25])
+    assert not world.is_free(0, centre + 0.9 * (1.0 - 1e-5) * ring).any()
+    assert world.is_free(0, centre + 0.9 * 1.01 * ring).all()
+    rng = np.random.default_rng(3)
+    along = rng.uniform(-3.0, 4.0, 400)
+    for inset, expected in ((0.4 * (1.0 - 1e-4), False), (0.4 * 1.02, True)):
+        points = np.concatenate([np.column_stack([np.full(400, -5 + inset), along]),
+                                 np.column_stack([np.full(400, 6 - inset), along]),
+                                 np.column_stack([along, np.full(400, -4 + inset)]),
+                                 np.column_stack([along, np.full(400, 5 - inset)])])
+        assert (world.is_free(0, points) == expected).all(), inset

@@ -215,3 +215,18 @@ def test_support_region_contains_exactly_its_rotated_rectangle(x, y, yaw, half_l
         assert region.contains(point) == rectangle.contains(Point(point))
     assert region.contains(centre + 0.99 * half_length * ahead + 0.99 * half_width * left)
     assert Polygon(region.corners()).symmetric_difference(rectangle).area < 1e-12
+
+
+@pytest.mark.parametrize("closing", [1, 2, 5])
+def test_after_a_stop_the_closing_step_and_the_foot_before_it_never_lift_off(closing):
+    """Hand timeline: D = 4, S = 6; the stance closes with step ``closing``: steps closing - 1 and
+    closing stand to the end, every earlier foot lifts off when the next step lands."""
+    timeline = SupportTimeline(4, 6, "left").with_closing_step(closing)
+    assert timeline.liftoff_sample(closing) is None and timeline.liftoff_sample(closing - 1) is None
+    assert timeline.liftoff_sample(closing + 3) is None
+    for step in range(0, closing - 1):
+        assert timeline.liftoff_sample(step) == 4 + 6 * (step + 1)
+    if closing > 1:
+        assert timeline.liftoff_sample(-1) == 4
+    final = timeline.phase(4 + 6 * closing + 50)
+    assert final == ((closing - 1, closing), None)

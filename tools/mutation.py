@@ -433,7 +433,8 @@ MUTANTS: tuple[Mutant, ...] = (
     # and left out or replaced: the forward line's foot test and lit-edge shadows (noted where they
     # stood); the vectorised backward-line bearing (argmin falls back to the line where every other
     # word is inadmissible) and the wide-FOV behind length (start, landmark, goal collinear: a + b
-    # is the distance).
+    # is the distance); the second pass dropped the unclipped shadow-edge parameter (it differs from
+    # the clipped one by rounding only).
     Mutant('b7-synthesis-sigma-side', ('planner/synthesis.py',),
            'sigma=np.where(swept <= 0.0, 1, -1).astype(np.int8)',
            'sigma=np.where(swept < 0.0, 1, -1).astype(np.int8)',
@@ -998,10 +999,6 @@ MUTANTS: tuple[Mutant, ...] = (
            'xmax, xmin, ymax, ymin = offsets[0], -offsets[1], offsets[2], -offsets[3]',
            'xmax, xmin, ymax, ymin = offsets[0], offsets[1], offsets[2], -offsets[3]',
            ('tests/test_regions.py',), 'lower x bound of the box read without its sign', 7),
-    Mutant('b7-geometry-edge-clip', ('maps/geometry.py',),
-           't = np.clip(numerator / denominator, 0.0, 1.0)',
-           't = numerator / denominator',
-           ('tests/test_maps_geometry.py',), 'subdivided shadow edges not clipped to the edge', 7),
     Mutant('b7-pathcheck-step-max', ('planner/path_check.py', 'planner/global_planner.py'),
            'step = min(CHECK_STEP, math.sqrt(8.0 * CHORD_TOLERANCE / curvature))',
            'step = max(CHECK_STEP, math.sqrt(8.0 * CHORD_TOLERANCE / curvature))',
