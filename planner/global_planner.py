@@ -96,6 +96,7 @@ from visiwalk.planner.path_check import (
 from visiwalk.planner.path_split import split_piece
 from visiwalk.planner.plan_path import PATH_ANGLE_STEP, PATH_STEP, heading_offset, sample_plan
 from visiwalk.planner.plan_result import GlobalPlan, PlanStats, SubSegment
+from visiwalk.planner.roadmap_query import LabelledPath
 from visiwalk.planner.roadmap_search import (
     DEFAULT_ROADMAP_SIZE,
     ROADMAP_SIZE_MAX,
@@ -267,7 +268,7 @@ class _Recursion:
         self.fov = FOV.symmetric(self.phi)
         self.positions = self.views.positions
         self.roadmap: roadmaps.Roadmap | None = None
-        self.roadmap_path: roadmaps.LabelledPath | None = None
+        self.roadmap_path: LabelledPath | None = None
         self.max_depth = 0
         self.subproblems = 0
         self.optimal_paths = 0

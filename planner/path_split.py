@@ -4,7 +4,7 @@ When no optimal path between the ends of a roadmap piece is valid, the
 recursion of :mod:`visiwalk.planner.global_planner` cuts the piece in two:
 at its arc-length middle if all its legs carry one landmark, else at the
 landmark change closest to the middle, so that both sides of the switch can
-be accepted. Each half is again a :class:`visiwalk.planner.roadmap.LabelledPath`
+be accepted. Each half is again a :class:`visiwalk.planner.roadmap_query.LabelledPath`
 (the shortest roadmap path between its ends, so it is never re-queried).
 """
 
@@ -14,10 +14,10 @@ import math
 
 import numpy as np
 
-from visiwalk.planner import roadmap as roadmaps
+from visiwalk.planner.roadmap_query import LabelledPath
 
 
-def split_piece(piece: roadmaps.LabelledPath):
+def split_piece(piece: LabelledPath):
     """Split point, its landmarks, travel direction there, and the two halves.
 
     Args:
@@ -51,6 +51,6 @@ def split_piece(piece: roadmaps.LabelledPath):
     return point, [int(labels[leg])], tangent, left, right
 
 
-def _piece(points: np.ndarray, labels: np.ndarray) -> roadmaps.LabelledPath:
+def _piece(points: np.ndarray, labels: np.ndarray) -> LabelledPath:
     length = float(np.hypot(*np.diff(points, axis=0).T).sum())
-    return roadmaps.LabelledPath(points, labels, length)
+    return LabelledPath(points, labels, length)

@@ -16,8 +16,9 @@ import numpy as np
 
 from visiwalk.maps.model import Map
 from visiwalk.maps.types import Footstep, Pose2D
-from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.optimal_path import OptimalPath
+from visiwalk.planner.roadmap import Roadmap
+from visiwalk.planner.roadmap_query import LabelledPath
 
 
 @dataclass(frozen=True)
@@ -115,8 +116,8 @@ class GlobalPlan:
     path_segment: np.ndarray
     footprints: tuple[Footstep, ...]
     stats: PlanStats
-    roadmap: roadmaps.Roadmap | None = None
-    roadmap_path: roadmaps.LabelledPath | None = None
+    roadmap: Roadmap | None = None
+    roadmap_path: LabelledPath | None = None
     map: Map | None = field(default=None, repr=False)
     parameters: dict = field(default_factory=dict)
 

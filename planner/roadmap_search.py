@@ -3,7 +3,8 @@
 When the direct optimal path start -> goal is not valid, the global planner
 (:mod:`visiwalk.planner.global_planner`) builds a roadmap over
 ``F = ∪_l F_l`` (:mod:`visiwalk.planner.roadmap`, OMPL PRM) and takes the
-shortest path on it between the start and the goal. The roadmap is
+shortest path on it between the start and the goal
+(:mod:`visiwalk.planner.roadmap_query`). The roadmap is
 landmark-layered: every leg of the path carries a landmark l with the leg
 inside ``F_l``, and the landmark may change only at a roadmap vertex allowed by
 the switch policy (:meth:`visiwalk.planner.coviewability.LandmarkViews.switches`).
@@ -17,6 +18,7 @@ from visiwalk.errors import NoPathError
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.coviewability import LandmarkViews
+from visiwalk.planner.roadmap_query import LabelledPath, attach, shortest_labelled_path
 
 #: Default number of roadmap milestones.
 DEFAULT_ROADMAP_SIZE = 2000
@@ -42,7 +44,7 @@ def shortest_roadmap_path(
     size: int,
     seed: int,
     neighbors: int,
-) -> tuple[roadmaps.Roadmap, roadmaps.LabelledPath]:
+) -> tuple[roadmaps.Roadmap, LabelledPath]:
     """Build the roadmap and find the shortest labelled path from start to goal on it.
 
     Args:
@@ -70,14 +72,14 @@ def shortest_roadmap_path(
         seed=seed,
         neighbors=neighbors,
     )
-    start_links = roadmaps.attach(built, start.xy, views.free_spaces, start_allowed)
+    start_links = attach(built, start.xy, views.free_spaces, start_allowed)
     if not len(start_links):
         raise NoPathError(
             "no roadmap connection",
             f"no roadmap vertex ({built.size} milestones) is reachable from the start"
             f" ({start.x:.3f}, {start.y:.3f}) by a free straight segment",
         )
-    goal_links = roadmaps.attach(built, goal.xy, views.free_spaces, goal_allowed)
+    goal_links = attach(built, goal.xy, views.free_spaces, goal_allowed)
     if not len(goal_links):
         raise NoPathError(
             "no roadmap connection",
@@ -89,7 +91,7 @@ def shortest_roadmap_path(
         for index in sorted(set(start_allowed) & set(goal_allowed))
         if world.segment_free(index, start.xy, goal.xy)
     ]
-    found = roadmaps.shortest_labelled_path(
+    found = shortest_labelled_path(
         built,
         start.xy,
         goal.xy,
