@@ -360,7 +360,8 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
 
 def _occupancy_grid(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon):
     """Obstacles of a map_server grid (``visiwalk.maps.grid``), clipped to the map bounds."""
-    from visiwalk.maps.grid import grid_obstacles, load_occupancy_grid
+    from visiwalk.maps.grid import load_occupancy_grid
+    from visiwalk.maps.grid_polygons import grid_obstacles
 
     grid_path = base_dir / spec["file"]
     if not grid_path.is_file():

@@ -15,13 +15,8 @@ from PIL import Image
 from visiwalk.cli.main import main
 from visiwalk.errors import MapError
 from visiwalk.maps import load_map
-from visiwalk.maps.grid import (
-    OccupancyGrid,
-    cell_union,
-    grid_obstacles,
-    load_occupancy_grid,
-    write_pgm,
-)
+from visiwalk.maps.grid import OccupancyGrid, load_occupancy_grid, write_pgm
+from visiwalk.maps.grid_polygons import cell_union, grid_obstacles
 from visiwalk.maps.types import Pose2D
 
 
