@@ -72,7 +72,11 @@ def conservative_buffer(geometry, radius: float, quad_segments: int = QUAD_SEGME
 
     """
     distance = outward_radius(radius, quad_segments) * (1.0 + BUFFER_SIMPLIFY_FACTOR)
-    return geometry.buffer(distance, quad_segs=quad_segments)
+    buffered = geometry.buffer(distance, quad_segs=quad_segments)
+    if buffered.area < geometry.area:
+        # GEOS 3.14 returns an empty polygon for a box buffered by <= 1e-17 m: keep the geometry
+        buffered = shapely.union(buffered, geometry)
+    return buffered
 
 
 def outer_disk(center, radius: float, quad_segments: int = QUAD_SEGMENTS) -> Polygon:

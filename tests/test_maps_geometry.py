@@ -411,3 +411,18 @@ def test_inner_disk_lies_inside_the_circle_and_outer_disk_around_it(cx, cy, radi
     outer = outer_disk((cx, cy), radius, segments)
     assert outer.exterior.distance(Point(cx, cy)) >= radius * (1 - 1e-9)
     assert outer.area > math.pi * radius**2
+
+
+@pytest.mark.parametrize("radius", [1e-30, 1.175494351e-38, 1e-20, 1e-17, 1e-12, 0.3])
+def test_conservative_buffer_never_loses_the_geometry_even_for_a_vanishing_radius(radius):
+    """GEOS buffers a box by <= 1e-17 to an empty polygon; the inflated set must still hold it."""
+    shapes = [shapely.box(-0.5, -0.25, 0.5, 0.25), Point(1.0, 2.0).buffer(0.5, quad_segs=4),
+              Polygon([(0, 0), (2, 0), (2, 0.6), (0.6, 0.6), (0.6, 2), (0, 2)])]
+    for shape in shapes:
+        inflated = conservative_buffer(shape, radius)
+        assert inflated.covers(shape)
+        assert inflated.area >= shape.area
+    from visiwalk.maps.regions import RegionBuilder
+
+    builder = RegionBuilder([shapes[0]], (-4.0, -3.0, 4.0, 3.0), radius)
+    assert builder.clearance((0.0, 1.0)) <= 0.75 - radius + 1e-9
