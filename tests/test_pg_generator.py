@@ -138,3 +138,45 @@ def test_a_straight_walk_along_x_keeps_the_com_between_the_feet():
     assert walker.com_x[0] > 0.2 * 60 * PARAMETERS.sampling_period * 0.3
     assert np.max(np.abs(ys)) < PARAMETERS.foot_separation / 2.0
     assert abs(walker.trunk[0]) < 1e-6
+
+
+def test_a_short_curved_walk_keeps_every_independent_constraint():
+    """pg_oracles (shapely soles, the reachable polygon written out, the HRP-2 feet-yaw numbers, a
+    step-by-step LIPM): CoP in the support, feet reachable, feet yaw and hip limits, and the CoM
+    is the integral of the applied jerks."""
+    from pg_oracles import (
+        assert_cop_in_support,
+        assert_feet_yaw_within_limit,
+        assert_hip_window_at_contact,
+        assert_reachable,
+        integrate_jerks,
+    )
+
+    from visiwalk.pg.walk import simulate_constant
+
+    result = simulate_constant((0.15, 0.05, 0.25), 4.0, start=Pose2D(0.5, -0.5, 0.4))
+    assert len(result.footsteps) >= 8
+    assert_cop_in_support(result)
+    assert_reachable(result)
+    assert_feet_yaw_within_limit(result)
+    assert_hip_window_at_contact(result)
+    integrated = integrate_jerks(result)
+    np.testing.assert_allclose(integrated[:, :, 0], result.com[:, 1:], atol=1e-9)
+
+
+def test_displace_moves_the_com_trunk_and_the_feet_from_a_step_on():
+    walker, reference = make_walkers()[1]
+    for _ in range(25):
+        walker.step(reference)
+    before = (walker.com_x.copy(), walker.com_y.copy(), walker.trunk.copy(), dict(walker.known))
+    from_step = max(walker.known)
+    walker.displace(0.03, -0.02, 0.1, from_step=from_step)
+    np.testing.assert_allclose(walker.com_x, before[0] + [0.03, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(walker.com_y, before[1] + [-0.02, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(walker.trunk, before[2] + [0.1, 0.0, 0.0], atol=1e-15)
+    for step, (x, y, yaw) in before[3].items():
+        moved = step >= from_step
+        assert walker.known[step] == pytest.approx((x + 0.03 * moved, y - 0.02 * moved, yaw + 0.1 * moved))
+    pushed = dict(walker.known)
+    walker.displace(-0.01, 0.01)  # a push: the feet stay
+    assert walker.known == pushed
