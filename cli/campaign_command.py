@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the campaign; exit code 0, or raise."""
     from pathlib import Path
 
-    from visiwalk.campaign import load_campaign, run_campaign
+    from visiwalk.campaign import finish_closing, finished_rows, load_campaign, open_cluster, run_campaign
     from visiwalk.cli.progress import progress_bar
 
     if args.workers is not None and args.workers < 1:
@@ -73,14 +73,16 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"-o {output}: folder {output.parent} does not exist")
     campaign = load_campaign(args.spec)
     quiet_cluster_logs(args)
-    with progress_bar(not args.quiet) as progress:
+    pending = len(campaign.tasks) - len(finished_rows(output, campaign.tasks))
+    # the cluster closes in the background while the table and summary are written
+    with progress_bar(not args.quiet) as progress, \
+            open_cluster(args.scheduler, args.workers, pending, background_close=True) as cluster:
         bar = progress.add_task(f"campaign {campaign.name}", total=len(campaign.tasks))
 
         def advance(row: dict, done: int, total: int) -> None:
             progress.update(bar, completed=done)
 
-        report = run_campaign(campaign, output, scheduler=args.scheduler, workers=args.workers,
-                              on_result=advance)
+        report = run_campaign(campaign, output, on_result=advance, cluster=cluster)
     statuses = {}
     for row in report.rows:
         statuses[row["status"]] = statuses.get(row["status"], 0) + 1
@@ -89,4 +91,5 @@ def run(args: argparse.Namespace) -> int:
               f"{report.workers} workers, {report.skipped} already finished) in {report.wall_s:.1f} s; "
               + ", ".join(f"{count} {status}" for status, count in sorted(statuses.items()))
               + f"; wrote {output / 'runs.parquet'}, {output / 'summary.md'}")
+    finish_closing()
     return 0

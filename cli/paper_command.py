@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures, tables and every walk."""
     from contextlib import nullcontext
 
-    from visiwalk.campaign_engine import default_workers, open_cluster
+    from visiwalk.campaign_engine import default_workers, finish_closing, open_cluster
     from visiwalk.cli.campaign_command import quiet_cluster_logs
 
     if not 1 <= args.seeds <= 1000:
@@ -100,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
         quiet_cluster_logs(args)
     started = time.perf_counter()
     with progress_bar(not args.quiet) as bars, \
-            (open_cluster(args.scheduler, workers, walks_total) if engine else nullcontext()) as cluster:
+            (open_cluster(args.scheduler, workers, walks_total, background_close=True) if engine
+             else nullcontext()) as cluster:
         task = bars.add_task("paper experiments", total=walks_total)
         results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
                             cluster=cluster)
@@ -121,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     write_files(files)
     logger.info("stage write: %d files, %.2f s", len(files), time.perf_counter() - started)
+    finish_closing()  # the cluster closed meanwhile
     print(table)
     if rows is not None:
         print(sensitivity_table(rows))

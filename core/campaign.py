@@ -30,6 +30,7 @@ from visiwalk.campaign_engine import (
     InProcess,
     RunReport,
     default_workers,
+    finish_closing,
     finished_rows,
     open_cluster,
     row_path,
@@ -111,12 +112,14 @@ def walk_task(task: Task, document: bool = True) -> dict:
 
 def run_campaign(campaign: Campaign, directory: str | os.PathLike, *, scheduler: str | None = None,
                  workers: int | None = None,
-                 on_result: Callable[[dict, int, int], None] | None = None) -> RunReport:
+                 on_result: Callable[[dict, int, int], None] | None = None,
+                 cluster: Cluster | InProcess | None = None) -> RunReport:
     """Run a campaign and write its table and summary.
 
     Writes ``DIR/rows/*.json`` (one per finished run, as they finish),
     ``DIR/walks/*.json`` (if the campaign asks), ``DIR/runs.parquet``,
-    ``DIR/summary.json`` and ``DIR/summary.md``.
+    ``DIR/summary.json`` and ``DIR/summary.md``. ``cluster``: an entered
+    runner of :func:`open_cluster` to use instead of ``scheduler`` / ``workers``.
 
     Returns:
         The :class:`RunReport` of :func:`run_tasks`.
@@ -124,7 +127,7 @@ def run_campaign(campaign: Campaign, directory: str | os.PathLike, *, scheduler:
     directory = Path(directory)
     function = walk_task if campaign.walks else functools.partial(walk_task, document=False)
     report = run_tasks(campaign.tasks, directory, function=function, scheduler=scheduler, workers=workers,
-                       walks=campaign.walks, on_result=on_result)
+                       walks=campaign.walks, on_result=on_result, cluster=cluster)
     write_table(report.rows, directory / "runs.parquet")
     summary = summarise_campaign(campaign, report.rows)
     from visiwalk.output import json_bytes, write_files
@@ -136,6 +139,6 @@ def run_campaign(campaign: Campaign, directory: str | os.PathLike, *, scheduler:
 
 __all__ = ["HIGHER_IS_BETTER", "NOISE_KINDS", "SETTING_NAMES", "STATUSES", "TIMING_PREFIX", "WALK_ENTRY",
            "Campaign", "Cluster", "InProcess", "RunReport", "Task", "campaign_schema", "default_workers",
-           "example_map_path", "expand", "finished_rows", "load_campaign", "noise_label", "open_cluster",
-           "result_columns", "row_path", "run_campaign", "run_tasks", "summarise_campaign",
+           "example_map_path", "expand", "finish_closing", "finished_rows", "load_campaign", "noise_label",
+           "open_cluster", "result_columns", "row_path", "run_campaign", "run_tasks", "summarise_campaign",
            "summary_markdown", "walk_settings", "walk_task", "worker_map", "write_table"]

@@ -20,6 +20,7 @@ import json
 import logging
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from contextlib import contextmanager, nullcontext
@@ -200,23 +201,24 @@ def run_tasks(tasks: Sequence, directory: str | os.PathLike, *,
 
 
 def open_cluster(scheduler: str | None = None, workers: int | None = None,
-                 jobs: int | None = None) -> Cluster | InProcess:
+                 jobs: int | None = None, background_close: bool = False) -> Cluster | InProcess:
     """The runner for a batch of jobs: a :class:`Cluster`, or :class:`InProcess` for one local worker.
 
     Args:
         scheduler: Address of a running scheduler; None: a local runner.
         workers: Local worker processes (default :func:`default_workers`, at most ``jobs``).
         jobs: Number of jobs to come (bounds the worker count).
+        background_close: See :class:`Cluster`.
 
     Returns:
         A context manager; enter it before use.
     """
     if scheduler:
-        return Cluster(scheduler)
+        return Cluster(scheduler, background_close=background_close)
     count = default_workers() if workers is None else workers
     if jobs is not None:
         count = min(count, jobs)
-    return InProcess() if count <= 1 else Cluster(None, count)
+    return InProcess() if count <= 1 else Cluster(None, count, background_close=background_close)
 
 
 @contextmanager
@@ -238,6 +240,16 @@ def _sigint_blocked():
         yield
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+#: Clusters closing in the background (:class:`Cluster` ``background_close``).
+_CLOSING: list[threading.Thread] = []
+
+
+def finish_closing() -> None:
+    """Wait until every cluster closing in the background is closed."""
+    while _CLOSING:
+        _CLOSING.pop().join()
 
 
 def _quiet_resource_tracker() -> None:
@@ -311,18 +323,24 @@ class Cluster:
         workers: Worker processes of the ``LocalCluster`` (default
             :func:`default_workers`, at most ``jobs``).
         jobs: Number of jobs to come (bounds the default worker count).
+        background_close: After a block that ended without an exception, close
+            in a background thread, so the caller's next work (writing outputs,
+            drawing figures) overlaps the workers' shutdown; :func:`finish_closing`
+            waits for it.
 
     Raises:
         InputError: The scheduler cannot be reached.
     """
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None,
-                 jobs: int | None = None) -> None:
+                 jobs: int | None = None, background_close: bool = False) -> None:
         self.scheduler, self.workers, self.jobs = scheduler, workers, jobs
+        self.background_close = background_close
         self.cluster = None
         self.client = None
 
     def __enter__(self) -> Cluster:
+        import dask
         from dask.distributed import Client, LocalCluster
 
         started = time.perf_counter()
@@ -341,7 +359,9 @@ class Cluster:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
         os.environ.setdefault("MKL_NUM_THREADS", "1")
         _quiet_resource_tracker()
-        with _sigint_blocked():
+        # No statistical profiler in the workers: it samples the running task every 10 ms
+        # (about 4 % of a worker's CPU time on walks); the nannies pass this to their workers.
+        with _sigint_blocked(), dask.config.set({"distributed.worker.profile.enabled": False}):
             self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
                                         dashboard_address=None, silence_logs=logging.CRITICAL)
         self.client = Client(self.cluster)
@@ -349,7 +369,15 @@ class Cluster:
                     time.perf_counter() - started)
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, kind, value, traceback) -> None:
+        if kind is None and self.background_close:
+            closing = threading.Thread(target=self._close, name="visiwalk-cluster-close")
+            _CLOSING.append(closing)
+            closing.start()
+        else:
+            self._close()
+
+    def _close(self) -> None:
         started = time.perf_counter()
         if self.client is not None:
             self.client.close()
@@ -398,5 +426,6 @@ class Cluster:
         self.client.run(function, *args)
 
 
-__all__ = ["TASK_WALL", "WALK_ENTRY", "Cluster", "InProcess", "RunReport", "default_workers", "finished_rows",
-           "open_cluster", "row_path", "run_tasks", "worker_address", "worker_map"]
+__all__ = ["TASK_WALL", "WALK_ENTRY", "Cluster", "InProcess", "RunReport", "default_workers",
+           "finish_closing", "finished_rows", "open_cluster", "row_path", "run_tasks", "worker_address",
+           "worker_map"]
