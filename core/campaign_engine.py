@@ -363,7 +363,9 @@ class Cluster:
         # (about 4 % of a worker's CPU time on walks); the nannies pass this to their workers.
         with _sigint_blocked(), dask.config.set({"distributed.worker.profile.enabled": False}):
             self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.CRITICAL)
+                                        silence_logs=logging.CRITICAL,
+                                        # no dashboard; its HTTP server on a free port, not 8787
+                                        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
         self.client = Client(self.cluster)
         logger.info("cluster: %d local workers started in %.2f s", max(1, count),
                     time.perf_counter() - started)
