@@ -7,12 +7,13 @@ or of the parameters builds a new library and an unchanged one is loaded
 from disk.
 
 A library found in the cache is loaded at once. Otherwise
-:func:`compile_function` returns a :class:`Compilation`: the C compiler runs
-in the background (a child process in its own process group, at lower CPU
-priority) while the caller evaluates the function with CasADi's interpreter
-(the same operations in the same order: bit-identical results, ~4-7x slower
-evaluation); :meth:`Compilation.poll` hands over the compiled function once
-the library is in the cache. The library is written under a temporary name
+:func:`compile_function` returns a :class:`Compilation` and the caller
+evaluates the function with CasADi's interpreter (the same operations in the
+same order: bit-identical results, ~4-7x slower evaluation). After
+:data:`START_AFTER_EVALUATIONS` evaluations (a run long enough to profit) the
+C compiler starts in the background (a child process in its own process
+group, at lower CPU priority); :meth:`Compilation.poll` hands over the
+compiled function once the library is in the cache. The library is written under a temporary name
 in the cache folder and renamed (``os.replace``), so another process never
 loads a half-written file; a lock file (``flock``) lets one process compile
 while the others keep interpreting and pick the library up when it appears.
@@ -50,6 +51,13 @@ logger = logging.getLogger(__name__)
 #: Optimisation level of the compiled QP data (-O1: ~2.5x faster evaluation than -O0
 #: for ~2.5x the compile time; both give the interpreter's results bit for bit).
 OPTIMISATION = "-O1"
+
+#: Evaluations on the interpreter before the background compile starts. The
+#: interpreter costs ~50 us more per evaluation of the position QP data and the
+#: compiler ~3 s of CPU, which an exit before the end wastes: a short run (one
+#: 360-iteration walk) stays interpreted (+~20 ms) and starts no compiler; a long
+#: one (``visiwalk paper``, a campaign worker) compiles and switches.
+START_AFTER_EVALUATIONS = 1000
 
 #: Seconds between two checks of a running compilation by :meth:`Compilation.poll`.
 POLL_SECONDS = 0.05
@@ -99,8 +107,9 @@ def compile_function(function: ca.Function, wait: bool = False) -> ca.Function |
 
     Returns:
         The loaded library when it is in the cache (or ``wait``); else a
-        :class:`Compilation` whose :meth:`~Compilation.poll` gives the compiled
-        function when ready. ``function`` itself when there is no C compiler
+        :class:`Compilation` (not started: it starts after
+        :data:`START_AFTER_EVALUATIONS` polls) whose :meth:`~Compilation.poll`
+        gives the compiled function when ready. ``function`` itself when there is no C compiler
         or the cache folder cannot be used.
     """
     global _NO_COMPILER_LOGGED
@@ -123,11 +132,7 @@ def compile_function(function: ca.Function, wait: bool = False) -> ca.Function |
         logger.warning("cannot use the compile cache for %s (%s); using CasADi's interpreter",
                        function.name(), error)
         return function
-    try:
-        compilation = Compilation(function, library, cc)
-    except (OSError, RuntimeError) as error:
-        logger.warning("cannot compile %s (%s); using CasADi's interpreter", function.name(), error)
-        return function
+    compilation = Compilation(function, library, cc)
     return compilation.wait() if wait else compilation
 
 
@@ -154,10 +159,12 @@ except (OSError, AttributeError):  # no C library handle
 class Compilation:
     """A function's library being compiled in the background (or by another process).
 
-    Created by :func:`compile_function` on a cache miss. It tries to take the
-    library's lock file: the owner generates the C code and starts the
-    compiler; a process that finds the lock taken waits for the library to
-    appear (and takes over if the owner dies). Use :meth:`poll` (cheap,
+    Created by :func:`compile_function` on a cache miss; nothing runs until
+    :meth:`start` (called by :meth:`poll` after :data:`START_AFTER_EVALUATIONS`
+    polls, or by :meth:`wait`). Starting tries to take the library's lock
+    file: the owner generates the C code and starts the compiler; a process
+    that finds the lock taken waits for the library to appear (and takes
+    over if the owner dies). Call :meth:`poll` once per evaluation (cheap,
     rate-limited) from the thread that evaluates the function.
 
     Args:
@@ -175,14 +182,15 @@ class Compilation:
         self._process: subprocess.Popen | None = None
         self._scratch: Path | None = None
         self._lock: int | None = None
-        self._started = time.monotonic()
+        self._started: float | None = None
+        self._polls = 0
         self._next_poll = 0.0
-        _register(self)
-        try:
-            self._try_start()
-        except BaseException:
-            self._release()
-            raise
+        self._waiting_logged = False
+
+    @property
+    def started(self) -> bool:
+        """Whether :meth:`start` was called."""
+        return self._started is not None
 
     @property
     def done(self) -> bool:
@@ -197,15 +205,30 @@ class Compilation:
         """
         if self.result is not None:
             return self.result
+        self._polls += 1
+        if self._polls < START_AFTER_EVALUATIONS:
+            return None
         now = time.monotonic()
         if now < self._next_poll:
             return None
         self._next_poll = now + POLL_SECONDS
-        self._advance(block=False)
+        if self._started is None:
+            self.start()
+        else:
+            self._advance(block=False)
         return self.result
+
+    def start(self) -> None:
+        """Start compiling (or waiting for the process that holds the lock); at most once."""
+        if self._started is not None or self.result is not None:
+            return
+        self._started = time.monotonic()
+        _register(self)
+        self._guarded(self._try_start)
 
     def wait(self) -> ca.Function:
         """Block until the library is built (or the compile failed) and return the final function."""
+        self.start()
         while self.result is None:
             self._advance(block=True)
             if self.result is None:
@@ -220,7 +243,7 @@ class Compilation:
         if process is not None and process.poll() is None:
             self._kill()
             logger.info("abandoned the compile of %s at exit after %.1f s (it had not finished)",
-                        self.function.name(), time.monotonic() - self._started)
+                        self.function.name(), time.monotonic() - (self._started or 0.0))
         elif process is not None:
             self._finish(process.returncode)
         self.result = self.result or self.function
@@ -235,8 +258,10 @@ class Compilation:
                 fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 os.close(descriptor)
-                logger.info("%s is being compiled by another process; using CasADi's interpreter meanwhile",
-                            self.function.name())
+                if not self._waiting_logged:
+                    logger.info("%s is being compiled by another process; CasADi's interpreter meanwhile",
+                                self.function.name())
+                    self._waiting_logged = True
                 return
             self._lock = descriptor
         if self.library.exists():  # built by the previous holder of the lock
@@ -260,17 +285,30 @@ class Compilation:
         logger.info("compiling %s in the background to %s (CasADi's interpreter meanwhile)",
                     self.function.name(), self.library)
 
+    def _guarded(self, step) -> None:
+        """Run ``step``; on a file-system or CasADi error fall back to the interpreter for good.
+
+        Anything else (a signal's exception) kills the compiler and removes
+        its files before it propagates.
+        """
+        try:
+            step()
+        except (OSError, RuntimeError) as error:
+            logger.warning("cannot compile %s (%s); using CasADi's interpreter", self.function.name(), error)
+            self._complete(self.function)
+        except BaseException:
+            self._release()
+            raise
+
     def _advance(self, block: bool) -> None:
         """One step: collect a finished compiler, or look for another process's library."""
+        self._guarded(lambda: self._step(block))
+
+    def _step(self, block: bool) -> None:
         if self._process is not None:
             code = self._process.wait() if block else self._process.poll()
             if code is not None:
-                try:
-                    self._finish(code)
-                except OSError as error:
-                    logger.warning("cannot store the compiled %s (%s); using CasADi's interpreter",
-                                   self.function.name(), error)
-                    self._complete(self.function)
+                self._finish(code)
             return
         if self.library.exists():
             self._complete(_load(self.function, self.library))

@@ -111,6 +111,7 @@ def test_the_library_appears_only_complete(cache, tmp_path, monkeypatch):
     monkeypatch.setenv("CC", slow_compiler(tmp_path, 0.5))
     compilation = codegen.compile_function(small_function("atomic"))
     assert isinstance(compilation, codegen.Compilation)
+    compilation.start()
     assert compilation.poll() is None
     assert not compilation.library.exists()  # built in a scratch folder, renamed when complete
     assert Path(f"{compilation.library}.lock").exists()
@@ -127,6 +128,8 @@ def test_a_second_user_waits_for_the_lock_holder_and_takes_over_when_it_gives_up
     first = codegen.compile_function(small_function("shared"))
     monkeypatch.setenv("CC", real)
     second = codegen.compile_function(small_function("shared"))
+    first.start()
+    second.start()
     assert first._process is not None and second._process is None  # one compiler for both
     assert second.poll() is None
     first.abandon()  # the holder gives up: its compiler dies, nothing of it stays
@@ -141,6 +144,7 @@ def test_a_second_user_waits_for_the_lock_holder_and_takes_over_when_it_gives_up
 def test_abandoning_at_exit_kills_the_compiler_and_leaves_nothing(cache, tmp_path, monkeypatch):
     monkeypatch.setenv("CC", slow_compiler(tmp_path, 30))
     compilation = codegen.compile_function(small_function("abandoned"))
+    compilation.start()
     assert eventually_mentioned(str(cache)) != []
     started = time.monotonic()
     codegen.abandon_compilations()
@@ -149,6 +153,20 @@ def test_abandoning_at_exit_kills_the_compiler_and_leaves_nothing(cache, tmp_pat
     assert processes_mentioning(str(cache)) == []
     assert list(cache.iterdir()) == []
     assert codegen._PENDING == set()
+
+
+@needs_compiler
+def test_a_short_run_starts_no_compiler_and_a_long_one_switches(cache, monkeypatch):
+    monkeypatch.setattr(codegen, "POLL_SECONDS", 0.0)
+    compilation = codegen.compile_function(small_function("deferred"))
+    for _ in range(codegen.START_AFTER_EVALUATIONS - 1):
+        assert compilation.poll() is None
+    assert not compilation.started and list(cache.iterdir()) == []
+    assert codegen._PENDING == set()  # nothing to end at exit
+    while (result := compilation.poll()) is None:  # the next poll starts the compiler
+        assert compilation.started
+        time.sleep(0.01)
+    assert result is not compilation.function and compilation.library.exists()
 
 
 def test_a_failing_compiler_leaves_the_interpreter_and_no_files(cache, tmp_path, monkeypatch, caplog):
