@@ -9,12 +9,15 @@ import os
 import jsonschema
 import numpy as np
 import pytest
+import shapely
 import yaml
 from conftest import GARCIA, SHIPPED_MAPS, run_cli
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from visiwalk.cli.main import main
 from visiwalk.errors import MapError
-from visiwalk.maps import load_map, map_schema
+from visiwalk.maps import Map, load_map, map_schema
 
 
 @pytest.mark.parametrize("path", SHIPPED_MAPS, ids=lambda p: p.stem)
@@ -152,7 +155,34 @@ BAD_DOCUMENTS = {
     "infinite bound": (variant(bounds=[0, 0, math.inf, 10]), "$.bounds[2]", "finite"),
     "query outside": (variant(queries=[{"name": "q", "start": [20, 1, 0], "goal": [2, 2, 0]}]),
                       "$.queries[0].start", "outside the bounds"),
+    "query above": (variant(queries=[{"name": "q", "start": [2, 2, 0], "goal": [5, 10.5, 5]}]),
+                    "$.queries[0].goal", "outside the bounds"),
+    "hip min zero": (variant(robot={"hip_yaw_min": 0.0}), "$.robot.hip_yaw_min", "(-pi, 0)"),
+    "hip max zero": (variant(robot={"hip_yaw_max": 0.0}), "$.robot.hip_yaw_max", "(0, pi)"),
+    "vertical fov right angle": (
+        variant(sensor={"fov_half_angle_deg": 45, "fov_vertical_half_angle_deg": 90}),
+        "$.sensor.fov_vertical_half_angle_deg", "(0, 90)"),
+    "negative height": (variant(landmarks=[{"name": "L", "position": [1, 1], "height": -0.1}]),
+                        "$.landmarks[0].height", ">= 0"),
 }
+
+
+def test_edge_values_that_are_valid_load_as_written():
+    """Each limit just inside: range_min 0, height 0, hip yaws one side of 0, an 89 degree vertical
+    FOV, a query yaw far outside [-pi, pi) (only x, y are bounded); reachable defaults to true."""
+    document = variant(
+        landmarks=[{"name": "L", "position": [1, 1], "range_min": 0.0, "range_max": 6.0, "height": 0.0}],
+        robot={"hip_yaw_min": -0.01, "hip_yaw_max": 0.01},
+        sensor={"fov_half_angle_deg": 45, "fov_vertical_half_angle_deg": 89},
+        queries=[{"name": "q", "start": [2, 2, 20.0], "goal": [8, 9.5, -7.0]}])
+    world = Map.from_dict(document)
+    landmark = world.landmarks[0]
+    assert (landmark.range_min, landmark.range_max, landmark.height) == (0.0, 6.0, 0.0)
+    assert (world.robot.hip_yaw_min, world.robot.hip_yaw_max) == (-0.01, 0.01)
+    assert world.sensor.fov_vertical_half_angle == pytest.approx(math.radians(89))
+    query = world.queries[0]
+    assert query.reachable is True and query.goal.y == 9.5
+    assert query.start.yaw == pytest.approx(math.remainder(20.0, 2 * math.pi))
 
 
 @pytest.mark.parametrize("case", sorted(BAD_DOCUMENTS))
@@ -274,3 +304,26 @@ def test_load_map_accepts_yaml_suffixes(name, tmp_path):
     path = tmp_path / name
     path.write_text(GARCIA.read_text())
     assert load_map(path).name == "garcia2013"
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(3.0, 7.0), st.floats(3.0, 7.0), st.floats(0.1, 1.5), st.floats(0.1, 1.5),
+       st.floats(-180.0, 180.0), st.booleans())
+def test_rectangle_corners_are_the_rotated_half_extents(cx, cy, half_x, half_y, yaw_deg, in_degrees):
+    """Oracle: corner = centre + half_x (cos, sin) +- half_y (-sin, cos), the body axes turned by +yaw."""
+    yaw = math.radians(yaw_deg)
+    spec = {"type": "rectangle", "rect": [cx, cy, half_x, half_y]}
+    spec.update({"yaw_deg": yaw_deg} if in_degrees else {"yaw": yaw})
+    world = Map.from_dict(variant(obstacles=[spec], landmarks=[{"name": "L", "position": [0.5, 0.5]}]))
+    polygon = world.obstacles[0].polygon
+    axis_x, axis_y = np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)])
+    expected = [np.array([cx, cy]) + sx * half_x * axis_x + sy * half_y * axis_y
+                for sx in (-1, 1) for sy in (-1, 1)]
+    corners = np.asarray(polygon.exterior.coords)[:-1]
+    assert len(corners) == 4
+    for corner in expected:
+        assert np.min(np.hypot(*(corners - corner).T)) < 1e-9
+    assert polygon.area == pytest.approx(4.0 * half_x * half_y)
+    # A point just inside the tip of the long body axis is inside; the mirror turn (-yaw) would miss it.
+    along = np.array([cx, cy]) + 0.95 * half_x * axis_x + 0.9 * half_y * axis_y
+    assert shapely.contains_xy(polygon, *along)

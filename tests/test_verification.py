@@ -113,6 +113,19 @@ def test_a_sole_on_the_obstacle_is_a_collision(room, room_plan):
     assert "footstep 1" in verdict.reasons[0]
 
 
+def test_a_collision_outranks_a_miss_and_a_lost_view_and_every_reason_is_kept(room, room_plan):
+    """Precedence collided > missed > lost_view (module docstring); the reasons follow that order."""
+    steps = stance(5.0, 1.6, 0.0)  # the right sole straddles the obstacle's top edge
+    walked = Walked(steps, line_of_com((2.0, 3.0), (8.0, 3.0))).turned_away(range(5, 30))
+    verdict = check(room, room_plan, walked, metrics(0.5, 0.0, 0.5))
+    assert verdict.outcome == "collided"
+    assert [reason.split()[1] for reason in verdict.reasons[:1]] == ["sole(s)"]
+    assert "final position error" in verdict.reasons[1] and "in view" in verdict.reasons[2]
+    missed = check(room, room_plan, Walked(stance(8, 3, 0), walked.com, trunk_yaw=walked.trunk_yaw),
+                   metrics(0.5, 0.0, 0.5))
+    assert missed.outcome == "missed" and len(missed.reasons) == 2
+
+
 def test_a_com_inside_the_robot_radius_is_a_collision(room, room_plan):
     walked = Walked(stance(8.0, 3.0, 0.0), line_of_com((2.0, 1.75), (8.0, 1.75)))  # 0.25 m < 0.3 m
     verdict = check(room, room_plan, walked, metrics(0.02))
@@ -141,6 +154,23 @@ def test_tolerances_grow_with_the_noise(room, room_plan):
                   noise_yaw=math.radians(10))
     assert noisy.outcome == "reached"
     assert noisy.position_tolerance_m == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(("noise_xy", "noise_yaw"), [(0.3, 0.0), (0.0, 0.3), (0.05, 0.2), (0.2, 0.05)])
+def test_each_tolerance_grows_with_its_own_noise_only(room, room_plan, noise_xy, noise_yaw):
+    """Oracle: 0.10 m + 2 sigma_xy and 0.10 rad + 2 sigma_yaw, each tested just inside and just outside."""
+    com = line_of_com((2.0, 3.0), (8.0, 3.0))
+    walked = Walked(stance(8, 3, 0), com)
+    accepted_xy, accepted_yaw = 0.10 + 2.0 * noise_xy, 0.10 + 2.0 * noise_yaw
+    inside = check(room, room_plan, walked, metrics(accepted_xy - 1e-3, accepted_yaw - 1e-3),
+                   noise_xy=noise_xy, noise_yaw=noise_yaw)
+    assert inside.outcome == "reached", inside.reasons
+    assert inside.position_tolerance_m == pytest.approx(accepted_xy)
+    assert inside.yaw_tolerance_rad == pytest.approx(accepted_yaw)
+    for errors, word in (((accepted_xy + 1e-3, 0.0), "position"), ((0.0, accepted_yaw + 1e-3), "yaw")):
+        outside = check(room, room_plan, walked, metrics(*errors), noise_xy=noise_xy, noise_yaw=noise_yaw)
+        assert outside.outcome == "missed"
+        assert len(outside.reasons) == 1 and f"final {word} error" in outside.reasons[0]
 
 
 def test_view_kept_below_98_percent_where_promised_is_lost_view(room, room_plan):
