@@ -258,7 +258,7 @@ def _robot(spec: dict, source: str) -> RobotSpec:
                 raise MapError(source, "$.robot.profile", f"must be a profile name or file, got {value!r}")
             values[key] = value
         elif key in ("hip_yaw_min", "hip_yaw_max"):
-            if not (-math.pi < value < math.pi) or (value >= 0) == (key == "hip_yaw_min"):
+            if not (-math.pi < value < math.pi) or (value >= 0 if key == "hip_yaw_min" else value <= 0):
                 allowed = "(-pi, 0)" if key == "hip_yaw_min" else "(0, pi)"
                 raise MapError(source, f"$.robot.{key}", f"must lie in {allowed} rad, got {value}")
             values[key] = float(value)
@@ -360,7 +360,8 @@ def _mesh(spec: dict, path: str, source: str, base_dir: Path) -> Polygon:
 
 def _occupancy_grid(spec: dict, path: str, source: str, base_dir: Path, bounds_polygon):
     """Obstacles of a map_server grid (``visiwalk.maps.grid``), clipped to the map bounds."""
-    from visiwalk.maps.grid import grid_obstacles, load_occupancy_grid
+    from visiwalk.maps.grid import load_occupancy_grid
+    from visiwalk.maps.grid_polygons import grid_obstacles
 
     grid_path = base_dir / spec["file"]
     if not grid_path.is_file():
