@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 from ctypes import c_int
 
@@ -150,6 +151,8 @@ def main() -> None:
     parser.add_argument("--obstacles", action="store_true",
                         help="footsteps and CoM in convex free regions (pg/obstacles.py) of a walled scene")
     args = parser.parse_args()
+    # compiled code from the first timed iteration (a cache miss compiles now, not mid-run)
+    os.environ.setdefault("VISIWALK_COMPILE", "foreground")
     default_median = None
     for reference_name in ("straight", "curved", "field"):
         reference_steps = None
