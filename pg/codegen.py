@@ -30,7 +30,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import ctypes
-import fcntl
 import hashlib
 import io
 import logging
@@ -46,7 +45,15 @@ from pathlib import Path
 
 import casadi as ca
 
+try:
+    import fcntl
+except ImportError:  # not POSIX (no flock, no process groups): interpreter only
+    fcntl = None
+
 logger = logging.getLogger(__name__)
+
+#: Values of ``$VISIWALK_COMPILE``.
+COMPILE_MODES = ("background", "foreground", "off")
 
 #: Optimisation level of the compiled QP data (-O1: ~2.5x faster evaluation than -O0
 #: for ~2.5x the compile time; both give the interpreter's results bit for bit).
@@ -113,14 +120,18 @@ def compile_function(function: ca.Function, wait: bool = False) -> ca.Function |
         or the cache folder cannot be used.
     """
     global _NO_COMPILER_LOGGED
-    mode = os.environ.get("VISIWALK_COMPILE", "background")
+    mode = os.environ.get("VISIWALK_COMPILE") or "background"
+    if mode not in COMPILE_MODES:
+        logger.warning("VISIWALK_COMPILE=%s is none of %s; compiling in the background",
+                       mode, ", ".join(COMPILE_MODES))
     if mode == "off":
         return function
     wait = wait or mode == "foreground"
-    cc = compiler()
+    cc = compiler() if fcntl is not None else None
     if cc is None:
         if not _NO_COMPILER_LOGGED:
-            logger.info("no C compiler ($CC, gcc or cc): QP data evaluated by CasADi's interpreter")
+            logger.info("no C compiler ($CC, gcc or cc) on a POSIX system: QP data evaluated by "
+                        "CasADi's interpreter")
             _NO_COMPILER_LOGGED = True
         return function
     try:
@@ -267,8 +278,12 @@ class Compilation:
         if self.library.exists():  # built by the previous holder of the lock
             self._complete(_load(self.function, self.library))
             return
-        # (CasADi refuses a folder whose path contains the C file's name)
-        self._scratch = Path(tempfile.mkdtemp(prefix="build-", suffix=".tmp", dir=self.library.parent))
+        # Scratch folders of this library left by a holder of the lock that was
+        # killed outright (SIGKILL): nobody else can be using them now.
+        prefix = f"build-{self.library.stem.rsplit('_', 1)[-1]}-"  # not the C file's name: CasADi refuses it
+        for stale in self.library.parent.glob(f"{prefix}*.tmp"):
+            shutil.rmtree(stale, ignore_errors=True)
+        self._scratch = Path(tempfile.mkdtemp(prefix=prefix, suffix=".tmp", dir=self.library.parent))
         source = self._scratch / f"{self.library.stem}.c"
         generator = ca.CodeGenerator(source.name, {"with_header": False})
         generator.add(self.function)

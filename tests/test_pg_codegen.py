@@ -169,6 +169,21 @@ def test_a_short_run_starts_no_compiler_and_a_long_one_switches(cache, monkeypat
     assert result is not compilation.function and compilation.library.exists()
 
 
+@needs_compiler
+def test_the_next_holder_of_the_lock_removes_a_killed_holders_scratch_folder(cache):
+    function = small_function("stale")
+    library = codegen.library_path(function)
+    cache.mkdir()
+    stale = cache / f"build-{library.stem.rsplit('_', 1)[-1]}-x1y2z3.tmp"  # a SIGKILLed process's
+    stale.mkdir()
+    (stale / "half.so").write_bytes(b"\x7fELF")
+    other = cache / "build-0123456789abcdef0123-keep.tmp"  # another library's: untouched
+    other.mkdir()
+    compilation = codegen.compile_function(function)
+    assert compilation.wait() is not function
+    assert sorted(path.name for path in cache.iterdir()) == sorted([library.name, other.name])
+
+
 def test_a_failing_compiler_leaves_the_interpreter_and_no_files(cache, tmp_path, monkeypatch, caplog):
     failing = tmp_path / "failing-cc"
     failing.write_text("#!/bin/sh\necho 'no such luck' >&2\nexit 3\n")
