@@ -35,6 +35,7 @@ from visiwalk.maps.types import Pose2D
 from visiwalk.pg import qp as qp_module
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.records import ROW_FIELDS
 from visiwalk.pg.reference import (
     ConstantReference,
     FieldLookup,
@@ -123,11 +124,12 @@ def run(solver: str, reference_name: str, iterations: int, compiled: bool, obsta
             started = time.perf_counter()
             guidance = lookup.guidance(*generator.com_xy, 0.2)
             reference = FieldReference(guidance, zeros, parameters.horizon)
-            record = generator.step(reference, zeros, time.perf_counter() - started)
+            generator.advance(reference, zeros, time.perf_counter() - started)
         else:
-            record = generator.step(reference)
-        totals.append(record.total_time)
-        statuses.add(record.position.status)
+            generator.advance(reference)
+        record = generator.log.rows[-1]
+        totals.append(record[ROW_FIELDS.index("total_time")])
+        statuses.add(record[ROW_FIELDS.index("position_status")])
         saved.append(generator.position_qp.parameters.copy())
         saved_orientation.append(generator.orientation_qp.parameters.copy())
     # Bare solves after the loop, so that they do not disturb the timed iterations.

@@ -70,6 +70,8 @@ SUCCESS_STATUS = "SOLVER_RET_SUCCESS"
 #: Value standing for "no bound" in constraint bounds.
 INFINITY = 1e20
 
+_sum = np.add.reduce
+
 
 @dataclass(frozen=True)
 class Solution:
@@ -346,6 +348,13 @@ class ParametricQP:
         self._solution = (np.zeros(self.size), np.zeros(1), np.zeros(self.rows), np.zeros(self.size))
         for index, array in enumerate(self._solution):
             self._solver_buffer.set_res(index, memoryview(array))
+        #: Primal solution of the last solve (view of the output buffer; the
+        #: slacks of a softened QP left out).
+        self.x = self._solution[0][: self.variable_count]
+        self.build_time = 0.0
+        self.solve_time = 0.0
+        self.status = "not solved"
+        self.found = False
 
     def matrices(self, parameters: np.ndarray) -> QPMatrices:
         """Numeric QP data for ``parameters`` (dense numpy, for oracles and benchmarks)."""
@@ -356,6 +365,52 @@ class ParametricQP:
         for array in self._warm:
             array[:] = 0.0
 
+    def run(self) -> bool:
+        """Solve for the parameters already in :attr:`parameters`, in place (the generator's path).
+
+        Nothing is allocated: the primal solution is :attr:`x` (a view of the
+        solver's output buffer, valid until the next solve of this QP), the
+        build and solve times (s) are :attr:`build_time` and :attr:`solve_time`,
+        the status :attr:`status`. On success the warm start is the solution;
+        on failure it is forgotten and :attr:`x` is zero.
+
+        Returns:
+            Whether the solver reported success with a finite solution.
+        """
+        clock = time.perf_counter
+        started = clock()
+        built = started
+        try:
+            self._data_eval()
+            built = clock()
+            self._solver_eval()
+        except RuntimeError as error:
+            return self._fail(_failure_status(self._solver_buffer, error), started, built)
+        solved = clock()
+        solution = self._solution
+        if not math.isfinite(_sum(solution[0])):  # any inf or nan makes the sum non-finite
+            return self._fail("non-finite solution", started, built)
+        warm_x, warm_bound_duals, warm_duals = self._warm
+        warm_x[:] = solution[0]
+        warm_bound_duals[:] = solution[3]
+        warm_duals[:] = solution[2]
+        self.build_time = built - started
+        self.solve_time = solved - built
+        self.status = SUCCESS_STATUS
+        self.found = True
+        return True
+
+    def _fail(self, status: str, started: float, built: float) -> bool:
+        """Record a failed solve (zeros, warm start forgotten)."""
+        solved = time.perf_counter()
+        self.reset_warm_start()
+        self._solution[0][:] = 0.0
+        self.build_time = built - started
+        self.solve_time = solved - built
+        self.status = status
+        self.found = False
+        return False
+
     def solve(self, parameters: np.ndarray | None = None) -> Solution:
         """Solve for one parameter vector, warm-started from the previous solve.
 
@@ -364,35 +419,12 @@ class ParametricQP:
                 into :attr:`parameters`" (no copy).
 
         Returns:
-            The solution; ``found`` False on any solver failure (never raises
-            for a failed solve; the caller decides how to recover).
+            The solution (a copy); ``found`` False on any solver failure (never
+            raises for a failed solve; the caller decides how to recover).
         """
-        clock = time.perf_counter
-        started = clock()
         if parameters is not None:
             self.parameters[:] = parameters
-        try:
-            self._data_eval()
-            built = clock()
-            self._solver_eval()
-        except RuntimeError as error:
-            built = locals().get("built", started)
-            return self._failed(_failure_status(self._solver_buffer, error), started, built)
-        solved = clock()
-        x_solution, cost = self._solution[0], self._solution[1]
-        if not math.isfinite(x_solution.sum()):  # any inf or nan makes the sum non-finite
-            return self._failed("non-finite solution", started, built)
-        warm_x, warm_bound_duals, warm_duals = self._warm
-        np.copyto(warm_x, x_solution)
-        np.copyto(warm_bound_duals, self._solution[3])
-        np.copyto(warm_duals, self._solution[2])
-        x = x_solution[: self.variable_count].copy() if self.softened else x_solution.copy()
-        return Solution(x, True, SUCCESS_STATUS, float(cost[0]), built - started, solved - built,
-                        self.softened)
-
-    def _failed(self, status: str, started: float, built: float) -> Solution:
-        """The solution of a failed solve (zeros, warm start forgotten)."""
-        solved = time.perf_counter()
-        self.reset_warm_start()
-        return Solution(np.zeros(self.variable_count if self.softened else self.size), False, status,
-                        math.nan, built - started, solved - built, self.softened)
+        found = self.run()
+        return Solution(self.x.copy(), found, self.status,
+                        float(self._solution[1][0]) if found else math.nan, self.build_time,
+                        self.solve_time, self.softened)

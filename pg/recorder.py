@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 from visiwalk.maps.types import Footstep, Pose2D, bearing, wrap_angles
-from visiwalk.pg.generator import IterationRecord, PatternGenerator
+from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.lipm import center_of_pressure, integrate
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.result import WalkResult, WalkStats
 
 
 class WalkRecorder:
-    """State after every MPC iteration, the applied jerks and the iteration records.
+    """State after every MPC iteration, the applied jerks and the sub-segment served.
+
+    The iteration records are the generator's own (:attr:`PatternGenerator.log`),
+    from the row it had when the recorder was created.
 
     Args:
         generator: The generator being run (its initial state is the first sample).
@@ -22,18 +25,17 @@ class WalkRecorder:
         self.generator = generator
         self.states = [self._state()]
         self.jerks: list[np.ndarray] = []
-        self.records: list[IterationRecord] = []
         self.subsegments: list[int] = []
+        self._first_row = len(generator.log)
 
     def _state(self) -> np.ndarray:
         g = self.generator
         return np.concatenate([[g.time], g.com_x, g.com_y, g.trunk])
 
-    def add(self, record: IterationRecord, subsegment: int) -> None:
-        """Record one iteration (just run by the generator) and the sub-segment it served."""
+    def add(self, subsegment: int) -> None:
+        """Record the iteration just run by the generator and the sub-segment it served."""
         self.jerks.append(self.generator.last_jerk.copy())
         self.states.append(self._state())
-        self.records.append(record)
         self.subsegments.append(subsegment)
 
     def refresh(self) -> None:
@@ -74,18 +76,19 @@ class WalkRecorder:
             sample = np.append(subsegment, subsegment[-1] if len(subsegment) else 0)
             alpha = bearing(com[:, 1:3], trunk[:, 1], np.asarray(landmarks, dtype=float)[sample])
             max_bearing = float(np.max(np.abs(alpha)))
-        totals = np.array([record.total_time for record in self.records] or [0.0])
+        records = g.log.records(self._first_row)
+        totals = np.array([record.total_time for record in records] or [0.0])
         stats = WalkStats(
             reached=reached, subsegments_completed=subsegments_completed,
             samples_outside_field=samples_outside_field,
             softened_solves=int(sum(record.orientation.softened + record.position.softened
-                                    for record in self.records)),
+                                    for record in records)),
             iteration_median_s=float(np.median(totals)), iteration_p90_s=float(np.percentile(totals, 90)),
             max_abs_bearing_rad=max_bearing, goal_turn_start_s=goal_turn_start_s)
         return WalkResult(
             footsteps=_footsteps(g, float(t[-1])), com=com, cop=cop, com_velocity=velocity,
             com_acceleration=acceleration, com_jerk=com_jerk, trunk_yaw=trunk,
-            com_fine=com_fine, cop_fine=cop_fine, iterations=tuple(self.records),
+            com_fine=com_fine, cop_fine=cop_fine, iterations=records,
             subsegment=subsegment, parameters=p, solver=solver, stats=stats)
 
 

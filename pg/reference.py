@@ -74,6 +74,18 @@ def constant_velocity_reference(velocity_x: float, velocity_y: float,
                              velocity_x * sine + velocity_y * cosine)
 
 
+def linearized_velocity(direction: float, gradient, speed: float, node_xy) -> tuple[float, ...]:
+    """Eq. 6 as six numbers ``(a_x, b_x, a_y, b_y, d_x, d_y)`` (see :func:`linearized_velocity_reference`)."""
+    cosine, sine = math.cos(direction), math.sin(direction)
+    gradient_x, gradient_y = float(gradient[0]), float(gradient[1])
+    a_x, b_x = speed * sine * gradient_x, speed * sine * gradient_y
+    a_y, b_y = -speed * cosine * gradient_x, -speed * cosine * gradient_y
+    x0, y0 = float(node_xy[0]), float(node_xy[1])
+    d_x = speed * cosine + a_x * x0 + b_x * y0
+    d_y = speed * sine + a_y * x0 + b_y * y0
+    return a_x, b_x, a_y, b_y, d_x, d_y
+
+
 def linearized_velocity_reference(direction: float, gradient, speed: float, node_xy,
                                   horizon: int) -> VelocityReference:
     """Eq. 6: velocity ``speed · (cos θ_d, sin θ_d)`` with θ_d linearised at ``node_xy``.
@@ -85,15 +97,17 @@ def linearized_velocity_reference(direction: float, gradient, speed: float, node
         node_xy: Linearisation node ``(x0, y0)`` in m (in the frame of the MPC state).
         horizon: ``N``.
     """
-    cosine, sine = math.cos(direction), math.sin(direction)
-    gradient_x, gradient_y = float(gradient[0]), float(gradient[1])
-    a_x, b_x = speed * sine * gradient_x, speed * sine * gradient_y
-    a_y, b_y = -speed * cosine * gradient_x, -speed * cosine * gradient_y
-    x0, y0 = float(node_xy[0]), float(node_xy[1])
-    d_x = speed * cosine + a_x * x0 + b_x * y0
-    d_y = speed * sine + a_y * x0 + b_y * y0
+    a_x, b_x, a_y, b_y, d_x, d_y = linearized_velocity(direction, gradient, speed, node_xy)
     return VelocityReference(np.array([a_x, b_x, a_y, b_y]), np.full(horizon, d_x),
                              np.full(horizon, d_y))
+
+
+def write_velocity(values: tuple[float, ...], linearization: np.ndarray, reference_x: np.ndarray,
+                   reference_y: np.ndarray) -> None:
+    """Write ``(a_x, b_x, a_y, b_y, d_x, d_y)`` into the position QP's blocks, in place."""
+    linearization[0], linearization[1], linearization[2], linearization[3] = values[:4]
+    reference_x.fill(values[4])
+    reference_y.fill(values[5])
 
 
 def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarray,
@@ -102,10 +116,23 @@ def linearized_heading(heading: float, gradient, node_xy, positions_xy: np.ndarr
 
     Unwrapped near ``reference_yaw``; the correction is clipped to ±π/4.
     """
-    correction = ((positions_xy[:, 0] - node_xy[0]) * gradient[0]
-                  + (positions_xy[:, 1] - node_xy[1]) * gradient[1])
+    out = np.empty(len(positions_xy))
+    heading_into(out, np.empty(len(positions_xy)), heading, gradient, node_xy, positions_xy, reference_yaw)
+    return out
+
+
+def heading_into(out: np.ndarray, scratch: np.ndarray, heading: float, gradient, node_xy,
+                 positions_xy: np.ndarray, reference_yaw: float) -> None:
+    """:func:`linearized_heading` written into ``out`` (``scratch``: a second buffer of its size)."""
+    np.subtract(positions_xy[:, 0], node_xy[0], out=scratch)
+    scratch *= gradient[0]
+    np.subtract(positions_xy[:, 1], node_xy[1], out=out)
+    out *= gradient[1]
+    np.add(scratch, out, out=out)
+    np.maximum(out, -MAX_LINEAR_CORRECTION, out=out)
+    np.minimum(out, MAX_LINEAR_CORRECTION, out=out)
     base = reference_yaw + wrap_angle(heading - reference_yaw)
-    return base + np.minimum(np.maximum(correction, -MAX_LINEAR_CORRECTION), MAX_LINEAR_CORRECTION)
+    np.add(base, out, out=out)
 
 
 @dataclass(frozen=True)
@@ -343,6 +370,9 @@ class StopReference:
 class FieldReference:
     """Eq. 6 reference from one linearisation of a heading field.
 
+    Besides the :class:`ReferenceSource` methods it writes its data straight
+    into the QP parameter blocks (:meth:`write_orientation`, :meth:`write_velocity`).
+
     Args:
         guidance: The field near the estimated CoM.
         offset: Localisation error (estimated − true) ``(dx, dy, dyaw)``.
@@ -353,20 +383,38 @@ class FieldReference:
         self.guidance = guidance
         self.mode = guidance.mode
         self.offset = np.asarray(offset, dtype=float)
-        self.node_true = np.asarray(guidance.node) - self.offset[:2]
+        node = guidance.node
+        #: The linearisation node in the true frame (m).
+        self.node_true = (node[0] - float(self.offset[0]), node[1] - float(self.offset[1]))
         self.horizon = horizon
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
         """Heading target linearised at the predicted positions (true frame)."""
-        g = self.guidance
-        return linearized_heading(g.heading, g.heading_gradient, self.node_true, predicted_xy,
-                                  trunk_yaw + self.offset[2]) - self.offset[2]
+        out = np.empty(self.horizon)
+        self.write_orientation(out, predicted_xy, trunk_yaw, np.empty(self.horizon))
+        return out
 
-    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+    def write_orientation(self, out: np.ndarray, predicted_xy: np.ndarray, trunk_yaw: float,
+                          scratch: np.ndarray) -> None:
+        """:meth:`orientation` written into ``out`` (``scratch``: a buffer of the same size)."""
+        g = self.guidance
+        offset_yaw = self.offset[2]
+        heading_into(out, scratch, g.heading, g.heading_gradient, self.node_true, predicted_xy,
+                     trunk_yaw + offset_yaw)
+        out -= offset_yaw
+
+    def velocity(self, trunk_prediction: np.ndarray | None = None) -> VelocityReference:
         """Eq. 6 with the node shifted into the true frame."""
         g = self.guidance
         return linearized_velocity_reference(g.direction, g.direction_gradient, g.speed,
                                              self.node_true, self.horizon)
+
+    def write_velocity(self, linearization: np.ndarray, reference_x: np.ndarray,
+                       reference_y: np.ndarray) -> None:
+        """:meth:`velocity` written into the position QP's blocks."""
+        g = self.guidance
+        write_velocity(linearized_velocity(g.direction, g.direction_gradient, g.speed, self.node_true),
+                       linearization, reference_x, reference_y)
 
 
 class ApproachReference:
@@ -405,17 +453,32 @@ class ApproachReference:
         if landmark_xy is not None and abs(bearing(estimate_xy, direction, landmark_xy)) > math.pi / 2:
             self.heading = direction + math.pi
 
-    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
-        """Constant heading target, unwrapped near the trunk yaw."""
+    def _target(self, trunk_yaw: float) -> float:
         estimated_yaw = trunk_yaw + self.offset[2]
         target = estimated_yaw + wrap_angle(self.heading - estimated_yaw)
-        return np.full(self.horizon, target - self.offset[2])
+        return target - self.offset[2]
 
-    def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
+    def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
+        """Constant heading target, unwrapped near the trunk yaw."""
+        return np.full(self.horizon, self._target(trunk_yaw))
+
+    def write_orientation(self, out: np.ndarray, predicted_xy: np.ndarray, trunk_yaw: float,
+                          scratch: np.ndarray) -> None:
+        """:meth:`orientation` written into ``out``."""
+        out.fill(self._target(trunk_yaw))
+
+    def velocity(self, trunk_prediction: np.ndarray | None = None) -> VelocityReference:
         """``e = ċ + k c − k goal``: ``a_x = b_y = k``, ``d = k goal``."""
         k = self.gain
         return VelocityReference(np.array([k, 0.0, 0.0, k]), np.full(self.horizon, k * self.goal_true[0]),
                                  np.full(self.horizon, k * self.goal_true[1]))
+
+    def write_velocity(self, linearization: np.ndarray, reference_x: np.ndarray,
+                       reference_y: np.ndarray) -> None:
+        """:meth:`velocity` written into the position QP's blocks."""
+        k = self.gain
+        write_velocity((k, 0.0, 0.0, k, k * self.goal_true[0], k * self.goal_true[1]), linearization,
+                       reference_x, reference_y)
 
 
 class GoalTurnReference(ApproachReference):

@@ -167,7 +167,8 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
     samples = round(duration / parameters.sampling_period)
     total = samples + (parameters.step_samples * 2 + parameters.final_double_support_samples if stop else 0)
     while generator.iteration < samples:
-        recorder.add(generator.step(reference), 0)
+        generator.advance(reference)
+        recorder.add(0)
         _report(progress, generator, total)
     if stop:
         generator.request_stop()
@@ -176,7 +177,8 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
             stance = generator.final_stance()
             if stance is not None:
                 hold.settle_inside(stance)
-            recorder.add(generator.step(hold), 0)
+            generator.advance(hold)
+            recorder.add(0)
             _report(progress, generator, total)
     return recorder.result(settings.solver)
 
@@ -284,9 +286,9 @@ class _FieldWalk:
 
     def _log_iteration(self) -> None:
         """``-vv`` detail of the last MPC iteration: time, mode, CoM, solve times and status."""
-        if not self.recorder.records:
+        if not self.generator.log.rows:
             return
-        record = self.recorder.records[-1]
+        record = self.generator.log.record()
         logger.debug(
             "MPC %d t=%.2f s %s sub-segment %d CoM (%.3f, %.3f) m, QP orientation %.2f ms %s, "
             "position %.2f ms %s%s, iteration %.2f ms",
@@ -338,7 +340,8 @@ class _FieldWalk:
         stance = generator.final_stance()
         if stance is not None:
             self.hold.settle_inside(stance)
-        self.recorder.add(generator.step(self.hold, self.offset), self.segment_offset + self.active)
+        generator.advance(self.hold, self.offset)
+        self.recorder.add(self.segment_offset + self.active)
 
     def _walk_iteration(self) -> bool:
         """One iteration on the active field; False (nothing run) when the goal is reached."""
@@ -381,8 +384,8 @@ class _FieldWalk:
             guidance = turning_guidance(guidance, error, settings.full_speed_error,
                                         settings.turn_in_place_error)
             reference = FieldReference(guidance, self.offset, self.parameters.horizon)
-        self.recorder.add(generator.step(reference, self.offset, time.perf_counter() - prepared),
-                          self.segment_offset + active)
+        generator.advance(reference, self.offset, time.perf_counter() - prepared)
+        self.recorder.add(self.segment_offset + active)
         return True
 
     def _follow(self, fields: list[GuidanceField]) -> None:

@@ -110,29 +110,29 @@ def test_lateral_reference_moves_sideways():
 
 
 def test_solver_failure_is_recovered_or_raised(monkeypatch):
-    original = qp_module.ParametricQP.solve
+    # the generator solves in place (ParametricQP.run); a forced failure is what
+    # ParametricQP records for a failed solve
+    original = qp_module.ParametricQP.run
     calls = {"count": 0}
 
-    def failing_once(self, parameters=None):
-        solution = original(self, parameters)
+    def failing_once(self):
+        found = original(self)
         if self.name == "position" and not self.softened and calls["count"] == 0:
             calls["count"] += 1
-            return qp_module.Solution(x=np.zeros(self.size), found=False, status="forced failure",
-                                objective=math.nan, build_time=0.0, solve_time=0.0)
-        return solution
+            return self._fail("forced failure", 0.0, 0.0)
+        return found
 
-    monkeypatch.setattr(qp_module.ParametricQP, "solve", failing_once)
+    monkeypatch.setattr(qp_module.ParametricQP, "run", failing_once)
     result = simulate_constant((0.2, 0.0, 0.0), 1.0, stop=False)
     softened = [record for record in result.iterations if record.position.softened]
     assert len(softened) == 1 and "forced failure" in softened[0].position.status
     assert result.stats.softened_solves == 1
 
-    def always_failing(self, parameters=None):
-        original(self, parameters)
-        return qp_module.Solution(x=np.zeros(self.size), found=False, status="forced failure",
-                            objective=math.nan, build_time=0.0, solve_time=0.0)
+    def always_failing(self):
+        original(self)
+        return self._fail("forced failure", 0.0, 0.0)
 
-    monkeypatch.setattr(qp_module.ParametricQP, "solve", always_failing)
+    monkeypatch.setattr(qp_module.ParametricQP, "run", always_failing)
     with pytest.raises(SolverError) as raised:
         simulate_constant((0.2, 0.0, 0.0), 1.0)
     assert raised.value.iteration == 0 and "forced failure" in raised.value.status

@@ -1,0 +1,211 @@
+"""Writing one MPC iteration's parameters into the two QPs' flat parameter vectors, in place.
+
+:class:`QPPacker` holds, for one generator, numpy views of the named blocks
+of the orientation and position QPs' parameter vectors
+(:func:`visiwalk.pg.formulation.orientation_layout`,
+:func:`~visiwalk.pg.formulation.position_layout`), the constants of the walk
+and scratch buffers, so that an iteration writes its numbers where the
+compiled QP data functions read them, without building intermediate arrays.
+The operations and their order are those of the formulas they implement
+(bit-identical walks).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from visiwalk.pg import formulation
+from visiwalk.pg.feet import side_sign
+from visiwalk.pg.horizon import HorizonSupport
+from visiwalk.pg.obstacles import closing_offset
+from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.qp import INFINITY, ParametricQP
+
+_TWO_PI = 2.0 * np.pi
+
+
+class QPPacker:
+    """The parameter blocks of one generator's two QPs and how an iteration fills them.
+
+    Args:
+        parameters: Walking parameters.
+        orientation_qp: The generator's orientation QP.
+        position_qp: The generator's position QP.
+        regions: Whether the position QP has the obstacle-region blocks.
+    """
+
+    def __init__(self, parameters: WalkingParameters, orientation_qp: ParametricQP,
+                 position_qp: ParametricQP, regions: bool):
+        p = parameters
+        n = p.horizon
+        self.parameters = p
+        self.horizon = n
+        self.orientation = formulation.orientation_layout(n).views(orientation_qp.parameters)
+        self.position = formulation.position_layout(n, regions).views(position_qp.parameters)
+        # constant over the walk: written once into the (in-place updated) parameter buffer
+        self.position["half_length"][:] = p.cop_half_length
+        self._feet_bounds = {side: p.feet_yaw_bounds(side) for side in ("left", "right")}
+        self._mirror = {side: -side_sign(side) for side in ("left", "right")}
+        self._lateral = {side: side_sign(side) * p.foot_separation for side in ("left", "right")}
+        self._cop_weight = p.cop_weight
+        self._stance_cop_weight = p.stance_cop_weight
+        self._fov_margin = p.fov_margin
+        self._fov_points = np.zeros((n, 2))
+        self._fov_angle = np.zeros(n)
+        self._wrapped = np.zeros(n, dtype=bool)
+        self._slot_part = np.zeros(n)
+        self._support_yaw = np.zeros(n)
+        self._heading_part = np.zeros(n)
+
+    # ------------------------------------------------------------------ orientation QP
+
+    def fill_orientation(self, support: HorizonSupport, timeline, trunk: np.ndarray, predicted_xy: np.ndarray,
+                         reference, last_slots: dict, landmark, fov_half_angle, estimate_offset) -> None:
+        """Write the orientation QP's parameters: yaw target, hip window, feet-yaw slots, FOV."""
+        layout = support.layout
+        used = layout.slot_used
+        previous = support.previous
+        trunk_yaw = float(trunk[0])
+        o = self.orientation
+        o["state"][:] = trunk
+        write = getattr(reference, "write_orientation", None)
+        if write is not None:
+            write(o["reference"], predicted_xy, trunk_yaw, self._heading_part)
+        else:
+            o["reference"][:] = reference.orientation(predicted_xy, trunk_yaw)
+        o["select"][:] = layout.slot_select.T.ravel()
+        o["fixed_yaw"][:] = support.fixed_yaw
+        coefficients, values, hip_select, shrink = support.blend
+        np.dot(coefficients, values, out=o["hip_fixed"])
+        o["hip_select"][:] = hip_select
+        np.add(support.hip_low, shrink, out=o["hip_low"])
+        np.subtract(support.hip_high, shrink, out=o["hip_high"])
+        o["previous_yaw"][0] = previous[2]
+        feet_low, feet_high = o["feet_low"], o["feet_high"]
+        slot_steps = support.slot_steps
+        for slot in (0, 1):
+            if used[slot]:
+                feet_low[slot], feet_high[slot] = self._feet_bounds[timeline.side(slot_steps[slot])]
+            else:
+                feet_low[slot], feet_high[slot] = -INFINITY, INFINITY
+        o["slot_weight"][:] = ~used
+        nominal = o["slot_nominal"]
+        nominal[0] = last_slots.get(slot_steps[0], previous)[2]
+        nominal[1] = last_slots.get(slot_steps[1], previous)[2]
+        if landmark is not None:
+            self._fov_window(predicted_xy, landmark, fov_half_angle, estimate_offset,
+                             trunk_yaw + estimate_offset[2])
+        else:
+            o["fov_low"].fill(-INFINITY)
+            o["fov_high"].fill(INFINITY)
+
+    def _fov_window(self, predicted_xy, landmark, fov_half_angle: float, estimate_offset,
+                    reference_yaw: float) -> None:
+        """The FOV rows' bounds, in place: :func:`visiwalk.pg.orientation.fov_bounds` of the estimate.
+
+        The same operations in the same order as ``fov_bounds`` (bit-identical),
+        into preallocated arrays: the landmark direction from each predicted
+        (estimated) CoM, unwrapped near the estimated trunk yaw, ``± (φ − margin)``,
+        shifted back into the true frame.
+        """
+        o = self.orientation
+        points, angle = self._fov_points, self._fov_angle
+        np.add(predicted_xy, estimate_offset[:2], out=points)
+        np.subtract(landmark, points, out=points)
+        np.arctan2(points[:, 1], points[:, 0], out=angle)
+        angle -= reference_yaw
+        angle += np.pi
+        np.remainder(angle, _TWO_PI, out=angle)
+        angle -= np.pi
+        # wrap_angles: [-pi, pi); subtracting 0 elsewhere changes no bit
+        np.greater_equal(angle, np.pi, out=self._wrapped)
+        np.subtract(angle, _TWO_PI, out=angle, where=self._wrapped)
+        np.add(reference_yaw, angle, out=angle)
+        width = max(fov_half_angle - self._fov_margin, 0.0)
+        low, high = o["fov_low"], o["fov_high"]
+        np.subtract(angle, width, out=low)
+        low -= estimate_offset[2]
+        np.add(angle, width, out=high)
+        high -= estimate_offset[2]
+
+    # ------------------------------------------------------------------ position QP
+
+    def fill_position(self, support: HorizonSupport, timeline, com_x, com_y, reference, slot_yaw,
+                      trunk_prediction, last_slots: dict) -> None:
+        """Write the position QP's parameters: CoM state, Eq. 6 reference, supports, reachability.
+
+        ``trunk_prediction`` is called (no argument) for the predicted trunk yaw
+        when the reference needs it.
+        """
+        layout = support.layout
+        mask = layout.fixed_mask
+        used = layout.slot_used
+        previous = support.previous
+        slot_steps = support.slot_steps
+        support_yaw = self._support_yaw
+        np.matmul(layout.slot_select, slot_yaw, out=self._slot_part)
+        np.add(support.fixed_yaw, self._slot_part, out=support_yaw)
+        v = self.position
+        v["com_x"][:] = com_x
+        v["com_y"][:] = com_y
+        write = getattr(reference, "write_velocity", None)
+        if write is not None:
+            write(v["linearization"], v["reference_x"], v["reference_y"])
+        else:
+            velocity = reference.velocity(trunk_prediction())
+            v["linearization"][:] = velocity.linearization
+            v["reference_x"][:] = velocity.reference_x
+            v["reference_y"][:] = velocity.reference_y
+        v["select"][:] = self.orientation["select"]
+        fixed_x, fixed_y = v["fixed_x"], v["fixed_y"]
+        center = support.center
+        np.multiply(center[:, 0], mask, out=fixed_x)
+        np.multiply(center[:, 1], mask, out=fixed_y)
+        for begin, end, slot, lateral in support.closing:
+            fixed_x[begin:end] = -math.sin(slot_yaw[slot]) * lateral
+            fixed_y[begin:end] = math.cos(slot_yaw[slot]) * lateral
+        np.cos(support_yaw, out=v["cos"])
+        np.sin(support_yaw, out=v["sin"])
+        v["half_width"][:] = support.half_width
+        previous_xy = v["previous_xy"]
+        previous_xy[0], previous_xy[1] = previous[0], previous[1]
+        yaw0, yaw1 = previous[2], float(slot_yaw[0])
+        kin_cos, kin_sin, kin_mirror = v["kin_cos"], v["kin_sin"], v["kin_mirror"]
+        kin_cos[0], kin_cos[1] = math.cos(yaw0), math.cos(yaw1)
+        kin_sin[0], kin_sin[1] = math.sin(yaw0), math.sin(yaw1)
+        sides = (timeline.side(slot_steps[0]), timeline.side(slot_steps[1]))
+        kin_mirror[0], kin_mirror[1] = self._mirror[sides[0]], self._mirror[sides[1]]
+        v["kin_enable"][:] = used
+        v["slot_weight"][:] = self.orientation["slot_weight"]
+        cop_weight = v["cop_weight"]
+        cop_weight.fill(self._cop_weight)
+        closing_step = timeline.closing_step
+        if closing_step is not None:
+            for begin, end, (_, second) in layout.segments:
+                if second == closing_step:
+                    cop_weight[begin:end] = self._stance_cop_weight
+        nominal_x, nominal_y = v["slot_nominal_x"], v["slot_nominal_y"]
+        anchor = previous
+        for slot in (0, 1):
+            step_index = slot_steps[slot]
+            guess = last_slots.get(step_index)
+            if guess is None:
+                lateral = self._lateral[sides[slot]]
+                guess = (anchor[0] - math.sin(anchor[2]) * lateral, anchor[1] + math.cos(anchor[2]) * lateral)
+            nominal_x[slot] = guess[0]
+            nominal_y[slot] = guess[1]
+            anchor = last_slots.get(step_index, previous)
+
+    def fill_regions(self, regions, support: HorizonSupport, timeline, com_xy, slot_yaw,
+                     estimate_offset) -> None:
+        """Write the obstacle-region rows (:mod:`visiwalk.pg.obstacles`), regions from the estimate."""
+        offset = np.asarray(estimate_offset, dtype=float)[:2]
+        regions.update(support.slot_steps[0], np.asarray(support.previous[:2]) + offset, com_xy + offset)
+        closing = timeline.closing_step
+        offsets = [None, None]
+        for slot, step_index in enumerate(support.slot_steps):
+            if closing is not None and closing == step_index + 1:
+                offsets[slot] = closing_offset(self.parameters, float(slot_yaw[slot]), timeline.side(closing))
+        regions.fill(self.position, offset, support.layout.slot_used, offsets)
