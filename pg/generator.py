@@ -235,7 +235,7 @@ class PatternGenerator:
         n = self.horizon
         support = self.support
         jerk_x, jerk_y = float(position[0]), float(position[n + 2])
-        used = support.layout.slot_used
+        used = support.plan.slot_used
         last_slots = self.last_slots
         for slot, step_index in enumerate(support.slot_steps):
             if used[slot] or step_index not in last_slots:
@@ -281,9 +281,9 @@ class PatternGenerator:
         support = self.support
         packer = self.packer
         self._freeze()
-        support.update(self.timeline, self.iteration, self.known)
-        packer.fill_orientation(support, self.timeline, self.trunk, self.predicted_xy, reference,
-                                self.last_slots, self.landmark, self.fov_half_angle, estimate_offset)
+        support.update(self.timeline, self.iteration, self.known, self._first_unknown())
+        packer.fill_orientation(support, self.trunk, self.predicted_xy, reference, self.last_slots,
+                                self.landmark, self.fov_half_angle, estimate_offset)
         reference_time = clock() - started
         orientation, orientation_failed = self._solve(self.orientation_qp, "orientation", ("fov", True))
         yaw_solution = orientation.x
@@ -294,10 +294,10 @@ class PatternGenerator:
         def trunk_prediction():
             return self.prediction.Pps @ self.trunk + self.prediction.Ppu @ yaw_jerk
 
-        packer.fill_position(support, self.timeline, self.com_x, self.com_y, reference, slot_yaw,
-                             trunk_prediction, self.last_slots)
+        packer.fill_position(support, self.com_x, self.com_y, reference, slot_yaw, trunk_prediction,
+                             self.last_slots)
         if self.regions is not None:
-            packer.fill_regions(self.regions, support, self.timeline, self.com_xy, slot_yaw, estimate_offset)
+            packer.fill_regions(self.regions, support, self.com_xy, slot_yaw, estimate_offset)
         reference_time += clock() - reference_started
         position, position_failed = self._solve(
             self.position_qp, "position", ("regions", True) if self.regions is not None else (True,))

@@ -5,39 +5,198 @@ Per iteration (:meth:`HorizonSupport.update`): the layout of the horizon
 which on the two footstep slots), the CoP centre, yaw and half width of the
 known supports, the hip window of each sample, the final-stance runs around
 a free slot and the continuous hip blend of the footstep yaws
-(:func:`visiwalk.pg.orientation.hip_blend_matrices`). One instance per
-generator; its arrays are rewritten in place every iteration.
+(:func:`visiwalk.pg.orientation.hip_blend_matrices`).
+
+Everything that depends only on the *structure* of the horizon (which
+samples stand on which step, which steps are known) repeats from step to
+step: it is a :class:`HorizonPlan`, computed once per structure and kept by
+the generator's :class:`HorizonSupport`. A plan is written relative to a
+shift ``m`` of the step indices (sample ``k`` of step ``j`` and sample
+``k − S m`` of step ``j − m`` have the same layout; the side of a step
+alternates, so the side of step ``m`` is part of the structure). The
+per-iteration work is then the known footsteps' numbers only, written in
+place into arrays reused every iteration.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from visiwalk.pg.feet import side_sign
 from visiwalk.pg.orientation import hip_blend_matrices, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.pg.support import NO_STEP, HorizonLayout, SupportTimeline, horizon_layout
+from visiwalk.pg.qp import INFINITY
+from visiwalk.pg.support import NO_STEP, SupportTimeline, horizon_layout
 
 _NO_SLOT = (0.0, 0.0)
 _SLOT_SELECT = ((1.0, 0.0), (0.0, 1.0))
+
+# how a segment's hip-blend values q = (y_j, d_p, d_n) come from the known yaws
+_PREVIOUS_CLIPPED, _PREVIOUS_KNOWN, _PREVIOUS_SLOT = 0, 1, 2
+_FOLLOWING_ZERO, _FOLLOWING_KNOWN, _FOLLOWING_SLOT, _FOLLOWING_AS_PREVIOUS = 0, 1, 2, 3
+
+
+def _read_only(*arrays: np.ndarray) -> None:
+    for array in arrays:
+        array.flags.writeable = False
+
+
+@dataclass(frozen=True, eq=False)
+class HorizonPlan:
+    """What one horizon structure fixes (step indices relative to the shift ``m``).
+
+    Attributes:
+        slot_select: (N, 2) one-hot rows: sample on the foot of slot 0 or 1.
+        select_flat: ``slot_select`` flattened column by column (the QPs' ``select``).
+        fixed_mask: (N,) 1 where the support is known.
+        slot_used: (2,) whether each slot supports a predicted sample.
+        slot_step: Relative step index of slot 0.
+        half_width: (N,) CoP half width where it does not depend on the feet (m).
+        hip_low: (N,) lower hip bound before the blend shrink (rad).
+        hip_high: (N,) upper hip bound (rad).
+        closing: ``(begin, end, slot, lateral)`` final-stance runs around a free slot.
+        single: ``(begin, end, step)`` runs on one known foot.
+        double: ``(begin, end, first, second)`` runs on two known feet.
+        blend: ``(coefficients, select, shrink)`` of :func:`hip_blend_matrices`.
+        blend_values: Per segment ``(kind, first, previous kind, following kind)``
+            of the blend's known values (``kind`` 0: double support).
+        sides: Side of each slot's step.
+        feet_low: (2,) feet-yaw lower bound of each slot (rad, −INFINITY if unused).
+        feet_high: (2,) upper bound.
+        kin_mirror: (2,) mirror of the reachability polygon of each slot.
+        nominal_lateral: (2,) lateral offset (m) of the default guess of each slot.
+        cop_weight: (N,) CoP weight of each sample.
+        closing_slots: Per slot, the side of the closing foot if the closing step
+            follows the slot's step, else None.
+    """
+
+    slot_select: np.ndarray
+    select_flat: np.ndarray
+    fixed_mask: np.ndarray
+    slot_used: np.ndarray
+    slot_step: int
+    half_width: np.ndarray
+    hip_low: np.ndarray
+    hip_high: np.ndarray
+    closing: tuple
+    single: tuple
+    double: tuple
+    blend: tuple
+    blend_values: tuple
+    sides: tuple[str, str]
+    feet_low: np.ndarray
+    feet_high: np.ndarray
+    kin_mirror: np.ndarray
+    nominal_lateral: tuple[float, float]
+    cop_weight: np.ndarray
+    closing_slots: tuple
+
+
+def build_plan(parameters: WalkingParameters, timeline: SupportTimeline, iteration: int,
+               first_free: int, horizon: int) -> HorizonPlan:
+    """The plan of the horizon after sample ``iteration`` when steps ``−1 .. first_free − 1`` are known.
+
+    Step indices in the plan are those of ``timeline`` (the caller passes the
+    shifted timeline and iteration).
+    """
+    p = parameters
+    n = horizon
+    known = frozenset(range(-1, first_free))
+    layout = horizon_layout(timeline, iteration, n, known)
+    first_slot = int(layout.slot_step[0])
+    slot_used = layout.slot_used.copy()
+    cop_half_width = p.cop_half_width
+    half_width = np.full(n, cop_half_width)
+    both = hip_bounds(None, p.hip_yaw_min, p.hip_yaw_max)
+    hip_low, hip_high = np.full(n, both[0]), np.full(n, both[1])
+    closing_runs, single, double = [], [], []
+    limit = p.feet_yaw_step_max
+    closing_step = timeline.closing_step
+    structure, blend_values = [], []
+    cop_weight = np.full(n, p.cop_weight)
+    for begin, end, (first, second) in layout.segments:
+        if closing_step is not None and second == closing_step:
+            cop_weight[begin:end] = p.stance_cop_weight
+        # geometry of the known supports
+        if second != NO_STEP and second not in known:
+            # final stance around a free footstep: hull centre offset by half the
+            # feet distance towards the closing foot, set once the slot yaw is known
+            half_width[begin:end] = cop_half_width + p.foot_separation / 2.0
+            lateral = side_sign(timeline.side(second)) * p.foot_separation / 2.0
+            closing_runs.append((begin, end, first - first_slot, lateral))
+        elif second == NO_STEP:
+            if not p.hip_limits_both_legs:
+                hip_low[begin:end], hip_high[begin:end] = hip_bounds(timeline.side(first), p.hip_yaw_min,
+                                                                     p.hip_yaw_max)
+            if first in known:
+                single.append((begin, end, first))
+        else:
+            double.append((begin, end, first, second))
+        # hip blend: slot coefficients (structure) and how the known values are read
+        support_known = first in known
+        support_select = _NO_SLOT if support_known else _SLOT_SELECT[first - first_slot]
+        if second != NO_STEP:
+            structure.append((begin, end, None, support_select, _NO_SLOT, _NO_SLOT))
+            blend_values.append((0, first, support_known, None, None))
+            continue
+        if first - 1 in known:  # previous minus support, clipped when both are known
+            previous_kind = _PREVIOUS_CLIPPED if support_known else _PREVIOUS_KNOWN
+            previous_select = (-support_select[0], -support_select[1])
+        else:
+            previous_kind = _PREVIOUS_SLOT
+            other = _SLOT_SELECT[first - 1 - first_slot]
+            previous_select = (other[0] - support_select[0], other[1] - support_select[1])
+        following_slot = first + 1 - first_slot
+        if closing_step is not None and first + 1 >= closing_step:
+            following_kind, following_select = _FOLLOWING_ZERO, _NO_SLOT  # the closing foot lands parallel
+        elif first + 1 in known:
+            following_kind, following_select = _FOLLOWING_KNOWN, _NO_SLOT
+        elif following_slot in (0, 1) and layout.slot_used[following_slot]:
+            other = _SLOT_SELECT[following_slot]
+            following_kind = _FOLLOWING_SLOT
+            following_select = (other[0] - support_select[0], other[1] - support_select[1])
+        else:  # beyond the previewed steps: keep turning as from y_{j-1} to y_j
+            following_kind = _FOLLOWING_AS_PREVIOUS
+            following_select = (-previous_select[0], -previous_select[1])
+        start = timeline.double_support_samples + timeline.step_samples * first
+        structure.append((begin, end, iteration + 1 + begin - start, support_select,
+                          previous_select, following_select))
+        blend_values.append((1, first, support_known, previous_kind, following_kind))
+    blend = hip_blend_matrices(tuple(structure), n, timeline.step_samples, limit)
+    sides = (timeline.side(first_slot), timeline.side(first_slot + 1))
+    bounds = [p.feet_yaw_bounds(side) if slot_used[slot] else (-INFINITY, INFINITY)
+              for slot, side in enumerate(sides)]
+    closing_slots = tuple(timeline.side(closing_step)
+                          if closing_step is not None and closing_step == first_slot + slot + 1 else None
+                          for slot in (0, 1))
+    select_flat = layout.slot_select.T.ravel().copy()
+    plan = HorizonPlan(
+        layout.slot_select, select_flat, layout.fixed_mask, slot_used, first_slot, half_width, hip_low,
+        hip_high, tuple(closing_runs), tuple(single), tuple(double), blend, tuple(blend_values), sides,
+        np.array([low for low, _ in bounds]), np.array([high for _, high in bounds]),
+        np.array([-side_sign(side) for side in sides]),
+        (side_sign(sides[0]) * p.foot_separation, side_sign(sides[1]) * p.foot_separation),
+        cop_weight, closing_slots)
+    _read_only(plan.slot_select, plan.select_flat, plan.fixed_mask, plan.slot_used, plan.half_width,
+               plan.hip_low, plan.hip_high, plan.feet_low, plan.feet_high, plan.kin_mirror, plan.cop_weight)
+    return plan
 
 
 class HorizonSupport:
     """Support of the predicted samples of one generator (buffers reused every iteration).
 
     Attributes (valid after :meth:`update`):
-        layout: Supports and footstep slots of the horizon.
+        plan: The :class:`HorizonPlan` of this iteration's structure.
+        shift: ``m``, added to the plan's step indices.
         center: (N, 2) CoP centre of the known supports (m), 0 elsewhere.
         fixed_yaw: (N,) yaw of the known supports, 0 on slot samples (rad).
         half_width: (N,) half width of the CoP region (m).
-        hip_low: (N,) lower hip bound before the blend shrink (rad).
-        hip_high: (N,) upper hip bound (rad).
-        closing: ``(begin, end, slot, lateral)`` final-stance runs around a free slot.
         slot_steps: Step index of each footstep slot.
         previous: ``(x, y, yaw)`` of the known step before slot 0.
-        blend: ``(coefficients, q, select, shrink)`` of the hip blend (see :meth:`hip_blend`).
+        blend_q: The hip blend's known values ``q`` (see :func:`hip_blend_matrices`).
 
     Args:
         parameters: Walking parameters.
@@ -45,127 +204,90 @@ class HorizonSupport:
     """
 
     def __init__(self, parameters: WalkingParameters, horizon: int):
-        p = parameters
-        self.parameters = p
+        self.parameters = parameters
         self.horizon = horizon
         self.center = np.zeros((horizon, 2))
         self.fixed_yaw = np.zeros(horizon)
         self.half_width = np.zeros(horizon)
-        self.hip_low = np.zeros(horizon)
-        self.hip_high = np.zeros(horizon)
-        self.layout: HorizonLayout | None = None
-        self.closing: list[tuple[int, int, int, float]] = []
+        self.plan: HorizonPlan | None = None
+        self.shift = 0
         self.slot_steps = (1, 2)
         self.previous = (0.0, 0.0, 0.0)
-        self.blend = None
-        # constants of the walk
-        self._cop_half_width = p.cop_half_width
-        self._stance_half_width = p.cop_half_width + p.foot_separation / 2.0
-        self._half_separation = p.foot_separation / 2.0
-        both = hip_bounds(None, p.hip_yaw_min, p.hip_yaw_max)
-        self._hip_both = both
-        self._hip_side = {side: hip_bounds(side, p.hip_yaw_min, p.hip_yaw_max) for side in ("left", "right")}
-        self._step_limit = p.feet_yaw_step_max
+        self.blend_q: np.ndarray | None = None
+        self._plans: dict[tuple, HorizonPlan] = {}
+        self._cop_half_width = parameters.cop_half_width
+        self._step_limit = parameters.feet_yaw_step_max
 
-    def update(self, timeline: SupportTimeline, iteration: int, known: dict) -> None:
-        """Lay out the support of samples ``iteration + 1 ..`` given the known steps."""
-        layout = horizon_layout(timeline, iteration, self.horizon, known)
-        self.layout = layout
-        first_slot = int(layout.slot_step[0])
+    def update(self, timeline: SupportTimeline, iteration: int, known: dict, first_free: int) -> None:
+        """Lay out the support of samples ``iteration + 1 ..``.
+
+        Args:
+            timeline: The step timing.
+            iteration: Current sample ``k``.
+            known: Known footsteps ``step → (x, y, yaw)``: steps ``−1 .. first_free − 1``.
+            first_free: The first step ``>= 1`` not known.
+        """
+        first_sample = iteration + 1
+        start = timeline.double_support_samples
+        shift = 0
+        if first_sample >= start:
+            shift = min((first_sample - start) // timeline.step_samples, first_free - 1)
+        closing = timeline.closing_step
+        key = (timeline.side(shift), iteration - timeline.step_samples * shift, first_free - shift,
+               None if closing is None else closing - shift)
+        plan = self._plans.get(key)
+        if plan is None:
+            shifted = SupportTimeline(start, timeline.step_samples, key[0], key[3])
+            plan = build_plan(self.parameters, shifted, key[1], key[2], self.horizon)
+            self._plans[key] = plan
+        self.plan = plan
+        self.shift = shift
+        first_slot = plan.slot_step + shift
         self.slot_steps = (first_slot, first_slot + 1)
         self.previous = known[first_slot - 1]
-        self._geometry(timeline, layout, known, first_slot)
-        self.blend = self._hip_blend(timeline, layout, known, first_slot, iteration)
+        self._geometry(plan, known, shift)
+        self.blend_q = self._blend_values(plan, known, shift)
 
-    def _geometry(self, timeline: SupportTimeline, layout: HorizonLayout, known: dict,
-                  first_slot: int) -> None:
-        """Per-sample known CoP centre, yaw and half width, hip bounds, closing segments.
-
-        The half length is the same at every sample (written once by the generator).
-        """
+    def _geometry(self, plan: HorizonPlan, known: dict, shift: int) -> None:
+        """Per-sample known CoP centre, yaw and half width (the plan has the rest)."""
         center, yaw, half_width = self.center, self.fixed_yaw, self.half_width
-        hip_low, hip_high = self.hip_low, self.hip_high
         center.fill(0.0)
         yaw.fill(0.0)
-        half_width.fill(self._cop_half_width)
-        # double support (and both legs' limits): the intersection of the two windows
-        hip_low.fill(self._hip_both[0])
-        hip_high.fill(self._hip_both[1])
-        closing = self.closing
-        closing.clear()
-        both_legs = self.parameters.hip_limits_both_legs
-        for begin, end, (first, second) in layout.segments:
-            if second != NO_STEP and second not in known:
-                # final stance around a free footstep: hull centre offset by half the
-                # feet distance towards the closing foot, set once the slot yaw is known
-                half_width[begin:end] = self._stance_half_width
-                lateral = side_sign(timeline.side(second)) * self._half_separation
-                closing.append((begin, end, first - first_slot, lateral))
-            elif second == NO_STEP:
-                if not both_legs:
-                    hip_low[begin:end], hip_high[begin:end] = self._hip_side[timeline.side(first)]
-                if first in known:
-                    foot = known[first]
-                    center[begin:end] = foot[:2]
-                    yaw[begin:end] = foot[2]
-            else:
-                a, b = known[first], known[second]
-                center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)
-                yaw[begin:end] = a[2]
-                half_width[begin:end] = self._cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
-        yaw *= layout.fixed_mask
+        half_width[:] = plan.half_width
+        for begin, end, first in plan.single:
+            foot = known[first + shift]
+            center[begin:end] = foot[:2]
+            yaw[begin:end] = foot[2]
+        for begin, end, first, second in plan.double:
+            a, b = known[first + shift], known[second + shift]
+            center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)
+            yaw[begin:end] = a[2]
+            half_width[begin:end] = self._cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
+        yaw *= plan.fixed_mask
 
-    def _hip_blend(self, timeline: SupportTimeline, layout: HorizonLayout, known: dict, first_slot: int,
-                   iteration: int):
-        """Blend of the footstep yaws the hip window is centred on (see :func:`hip_blend_matrices`).
-
-        Returns:
-            ``(coefficients, q, select, shrink)``: the blend is ``coefficients q
-            + select Θ_F`` (``select`` flattened column-wise, as the QP's
-            ``select``); ``shrink`` (rad) is what the window loses at each sample.
-        """
+    def _blend_values(self, plan: HorizonPlan, known: dict, shift: int) -> np.ndarray:
+        """The known values ``q = (y_j, d_p, d_n)`` per segment of the hip blend."""
         limit = self._step_limit
-        closing = timeline.closing_step
-        no_slot = _NO_SLOT
-        slot_select = _SLOT_SELECT
-        structure = []
         values = []
-        for begin, end, (first, second) in layout.segments:
-            # the support is a known step or a used slot (see horizon_layout)
-            if first in known:
-                support, support_select = known[first][2], no_slot
-            else:
-                support, support_select = 0.0, slot_select[first - first_slot]
-            if second != NO_STEP:
-                structure.append((begin, end, None, support_select, no_slot, no_slot))
+        for single, first, support_known, previous_kind, following_kind in plan.blend_values:
+            step = first + shift
+            support = known[step][2] if support_known else 0.0
+            if not single:
                 values += (support, 0.0, 0.0)
                 continue
-            if first - 1 in known:  # previous minus support, clipped when both are known
-                previous = known[first - 1][2] - support
-                if support_select is no_slot:
-                    previous = min(max(previous, -limit), limit)
-                previous_select = (-support_select[0], -support_select[1])
-            else:
+            if previous_kind == _PREVIOUS_SLOT:
                 previous = -support
-                other = slot_select[first - 1 - first_slot]
-                previous_select = (other[0] - support_select[0], other[1] - support_select[1])
-            following_slot = first + 1 - first_slot
-            if closing is not None and first + 1 >= closing:
-                following, following_select = 0.0, no_slot  # the closing foot lands parallel
-            elif first + 1 in known:
-                following = min(max(known[first + 1][2] - support, -limit), limit)
-                following_select = no_slot
-            elif following_slot in (0, 1) and layout.slot_used[following_slot]:
-                other = slot_select[following_slot]
+            else:
+                previous = known[step - 1][2] - support
+                if previous_kind == _PREVIOUS_CLIPPED:
+                    previous = min(max(previous, -limit), limit)
+            if following_kind == _FOLLOWING_ZERO:
+                following = 0.0
+            elif following_kind == _FOLLOWING_KNOWN:
+                following = min(max(known[step + 1][2] - support, -limit), limit)
+            elif following_kind == _FOLLOWING_SLOT:
                 following = -support
-                following_select = (other[0] - support_select[0], other[1] - support_select[1])
-            else:  # beyond the previewed steps: keep turning as from y_{j-1} to y_j
+            else:
                 following = -previous
-                following_select = (-previous_select[0], -previous_select[1])
-            start = timeline.double_support_samples + timeline.step_samples * first
-            structure.append((begin, end, iteration + 1 + begin - start, support_select,
-                              previous_select, following_select))
             values += (support, previous, following)
-        coefficients, select, shrink = hip_blend_matrices(tuple(structure), self.horizon,
-                                                          timeline.step_samples, limit)
-        return coefficients, np.array(values), select, shrink
+        return np.array(values)

@@ -17,7 +17,6 @@ import math
 import numpy as np
 
 from visiwalk.pg import formulation
-from visiwalk.pg.feet import side_sign
 from visiwalk.pg.horizon import HorizonSupport
 from visiwalk.pg.obstacles import closing_offset
 from visiwalk.pg.parameters import WalkingParameters
@@ -46,11 +45,6 @@ class QPPacker:
         self.position = formulation.position_layout(n, regions).views(position_qp.parameters)
         # constant over the walk: written once into the (in-place updated) parameter buffer
         self.position["half_length"][:] = p.cop_half_length
-        self._feet_bounds = {side: p.feet_yaw_bounds(side) for side in ("left", "right")}
-        self._mirror = {side: -side_sign(side) for side in ("left", "right")}
-        self._lateral = {side: side_sign(side) * p.foot_separation for side in ("left", "right")}
-        self._cop_weight = p.cop_weight
-        self._stance_cop_weight = p.stance_cop_weight
         self._fov_margin = p.fov_margin
         self._fov_points = np.zeros((n, 2))
         self._fov_angle = np.zeros(n)
@@ -61,11 +55,10 @@ class QPPacker:
 
     # ------------------------------------------------------------------ orientation QP
 
-    def fill_orientation(self, support: HorizonSupport, timeline, trunk: np.ndarray, predicted_xy: np.ndarray,
+    def fill_orientation(self, support: HorizonSupport, trunk: np.ndarray, predicted_xy: np.ndarray,
                          reference, last_slots: dict, landmark, fov_half_angle, estimate_offset) -> None:
         """Write the orientation QP's parameters: yaw target, hip window, feet-yaw slots, FOV."""
-        layout = support.layout
-        used = layout.slot_used
+        plan = support.plan
         previous = support.previous
         trunk_yaw = float(trunk[0])
         o = self.orientation
@@ -75,22 +68,18 @@ class QPPacker:
             write(o["reference"], predicted_xy, trunk_yaw, self._heading_part)
         else:
             o["reference"][:] = reference.orientation(predicted_xy, trunk_yaw)
-        o["select"][:] = layout.slot_select.T.ravel()
+        o["select"][:] = plan.select_flat
         o["fixed_yaw"][:] = support.fixed_yaw
-        coefficients, values, hip_select, shrink = support.blend
-        np.dot(coefficients, values, out=o["hip_fixed"])
+        coefficients, hip_select, shrink = plan.blend
+        np.dot(coefficients, support.blend_q, out=o["hip_fixed"])
         o["hip_select"][:] = hip_select
-        np.add(support.hip_low, shrink, out=o["hip_low"])
-        np.subtract(support.hip_high, shrink, out=o["hip_high"])
+        np.add(plan.hip_low, shrink, out=o["hip_low"])
+        np.subtract(plan.hip_high, shrink, out=o["hip_high"])
         o["previous_yaw"][0] = previous[2]
-        feet_low, feet_high = o["feet_low"], o["feet_high"]
+        o["feet_low"][:] = plan.feet_low
+        o["feet_high"][:] = plan.feet_high
+        o["slot_weight"][:] = ~plan.slot_used
         slot_steps = support.slot_steps
-        for slot in (0, 1):
-            if used[slot]:
-                feet_low[slot], feet_high[slot] = self._feet_bounds[timeline.side(slot_steps[slot])]
-            else:
-                feet_low[slot], feet_high[slot] = -INFINITY, INFINITY
-        o["slot_weight"][:] = ~used
         nominal = o["slot_nominal"]
         nominal[0] = last_slots.get(slot_steps[0], previous)[2]
         nominal[1] = last_slots.get(slot_steps[1], previous)[2]
@@ -132,20 +121,19 @@ class QPPacker:
 
     # ------------------------------------------------------------------ position QP
 
-    def fill_position(self, support: HorizonSupport, timeline, com_x, com_y, reference, slot_yaw,
+    def fill_position(self, support: HorizonSupport, com_x, com_y, reference, slot_yaw,
                       trunk_prediction, last_slots: dict) -> None:
         """Write the position QP's parameters: CoM state, Eq. 6 reference, supports, reachability.
 
         ``trunk_prediction`` is called (no argument) for the predicted trunk yaw
         when the reference needs it.
         """
-        layout = support.layout
-        mask = layout.fixed_mask
-        used = layout.slot_used
+        plan = support.plan
+        mask = plan.fixed_mask
         previous = support.previous
         slot_steps = support.slot_steps
         support_yaw = self._support_yaw
-        np.matmul(layout.slot_select, slot_yaw, out=self._slot_part)
+        np.matmul(plan.slot_select, slot_yaw, out=self._slot_part)
         np.add(support.fixed_yaw, self._slot_part, out=support_yaw)
         v = self.position
         v["com_x"][:] = com_x
@@ -158,12 +146,12 @@ class QPPacker:
             v["linearization"][:] = velocity.linearization
             v["reference_x"][:] = velocity.reference_x
             v["reference_y"][:] = velocity.reference_y
-        v["select"][:] = self.orientation["select"]
+        v["select"][:] = plan.select_flat
         fixed_x, fixed_y = v["fixed_x"], v["fixed_y"]
         center = support.center
         np.multiply(center[:, 0], mask, out=fixed_x)
         np.multiply(center[:, 1], mask, out=fixed_y)
-        for begin, end, slot, lateral in support.closing:
+        for begin, end, slot, lateral in plan.closing:
             fixed_x[begin:end] = -math.sin(slot_yaw[slot]) * lateral
             fixed_y[begin:end] = math.cos(slot_yaw[slot]) * lateral
         np.cos(support_yaw, out=v["cos"])
@@ -172,40 +160,29 @@ class QPPacker:
         previous_xy = v["previous_xy"]
         previous_xy[0], previous_xy[1] = previous[0], previous[1]
         yaw0, yaw1 = previous[2], float(slot_yaw[0])
-        kin_cos, kin_sin, kin_mirror = v["kin_cos"], v["kin_sin"], v["kin_mirror"]
+        kin_cos, kin_sin = v["kin_cos"], v["kin_sin"]
         kin_cos[0], kin_cos[1] = math.cos(yaw0), math.cos(yaw1)
         kin_sin[0], kin_sin[1] = math.sin(yaw0), math.sin(yaw1)
-        sides = (timeline.side(slot_steps[0]), timeline.side(slot_steps[1]))
-        kin_mirror[0], kin_mirror[1] = self._mirror[sides[0]], self._mirror[sides[1]]
-        v["kin_enable"][:] = used
+        v["kin_mirror"][:] = plan.kin_mirror
+        v["kin_enable"][:] = plan.slot_used
         v["slot_weight"][:] = self.orientation["slot_weight"]
-        cop_weight = v["cop_weight"]
-        cop_weight.fill(self._cop_weight)
-        closing_step = timeline.closing_step
-        if closing_step is not None:
-            for begin, end, (_, second) in layout.segments:
-                if second == closing_step:
-                    cop_weight[begin:end] = self._stance_cop_weight
+        v["cop_weight"][:] = plan.cop_weight
         nominal_x, nominal_y = v["slot_nominal_x"], v["slot_nominal_y"]
         anchor = previous
         for slot in (0, 1):
             step_index = slot_steps[slot]
             guess = last_slots.get(step_index)
             if guess is None:
-                lateral = self._lateral[sides[slot]]
+                lateral = plan.nominal_lateral[slot]
                 guess = (anchor[0] - math.sin(anchor[2]) * lateral, anchor[1] + math.cos(anchor[2]) * lateral)
             nominal_x[slot] = guess[0]
             nominal_y[slot] = guess[1]
             anchor = last_slots.get(step_index, previous)
 
-    def fill_regions(self, regions, support: HorizonSupport, timeline, com_xy, slot_yaw,
-                     estimate_offset) -> None:
+    def fill_regions(self, regions, support: HorizonSupport, com_xy, slot_yaw, estimate_offset) -> None:
         """Write the obstacle-region rows (:mod:`visiwalk.pg.obstacles`), regions from the estimate."""
         offset = np.asarray(estimate_offset, dtype=float)[:2]
         regions.update(support.slot_steps[0], np.asarray(support.previous[:2]) + offset, com_xy + offset)
-        closing = timeline.closing_step
-        offsets = [None, None]
-        for slot, step_index in enumerate(support.slot_steps):
-            if closing is not None and closing == step_index + 1:
-                offsets[slot] = closing_offset(self.parameters, float(slot_yaw[slot]), timeline.side(closing))
-        regions.fill(self.position, offset, support.layout.slot_used, offsets)
+        offsets = [None if side is None else closing_offset(self.parameters, float(slot_yaw[slot]), side)
+                   for slot, side in enumerate(support.plan.closing_slots)]
+        regions.fill(self.position, offset, support.plan.slot_used, offsets)

@@ -211,7 +211,8 @@ class _FieldWalk:
         self.turning = False
         self.turn_start: float | None = None
         self.turn_target: tuple[float, float, float] | None = None
-        self.turn_offsets: list[np.ndarray] = []
+        self.turn_offset_sum: np.ndarray | None = None  # running sum of the goal turn's estimate errors
+        self.turn_samples = 0
         self.hold: StopReference | None = None
 
     def _set_chain(self, fields: list[GuidanceField]) -> None:
@@ -274,11 +275,17 @@ class _FieldWalk:
             visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin
             if not visible:
                 self.generator.set_landmark(None, None)
-            self.turn_offsets = []
+            self.turn_offset_sum = None
+            self.turn_samples = 0
         # Standing at the goal, the robot averages its localisation: the goal in
-        # the true frame is the goal minus the mean estimate error of the turn so far.
-        self.turn_offsets.append(self.offset)
-        mean = np.mean(self.turn_offsets, axis=0)
+        # the true frame is the goal minus the mean estimate error of the turn so far
+        # (a running sum, added in the order np.mean adds the rows of axis 0).
+        if self.turn_offset_sum is None:
+            self.turn_offset_sum = np.array(self.offset, dtype=float)
+        else:
+            self.turn_offset_sum += self.offset
+        self.turn_samples += 1
+        mean = self.turn_offset_sum / self.turn_samples
         self.turn_target = (goal.x - mean[0], goal.y - mean[1], goal.yaw - mean[2])
         gain = self.settings.speed / max(self.settings.approach_radius, self.settings.goal_tolerance, 1e-3)
         x, y, yaw = self.turn_target
