@@ -43,6 +43,13 @@ class QPPacker:
         self.horizon = n
         self.orientation = formulation.orientation_layout(n).views(orientation_qp.parameters)
         self.position = formulation.position_layout(n, regions).views(position_qp.parameters)
+        slices = formulation.orientation_layout(n).slices
+        if slices["fov_high"].start != slices["fov_low"].stop:
+            raise ValueError("the orientation layout must keep fov_low and fov_high adjacent")
+        #: (2, N) view of the FOV bounds: row 0 ``fov_low``, row 1 ``fov_high``.
+        self._fov = orientation_qp.parameters[slices["fov_low"].start:slices["fov_high"].stop].reshape(2, n)
+        self._fov_width = math.nan
+        self._fov_widths = np.zeros((2, 1))
         # constant over the walk: written once into the (in-place updated) parameter buffer
         self.position["half_length"][:] = p.cop_half_length
         self._fov_margin = p.fov_margin
@@ -99,7 +106,6 @@ class QPPacker:
         (estimated) CoM, unwrapped near the estimated trunk yaw, ``± (φ − margin)``,
         shifted back into the true frame.
         """
-        o = self.orientation
         points, angle = self._fov_points, self._fov_angle
         np.add(predicted_xy, estimate_offset[:2], out=points)
         np.subtract(landmark, points, out=points)
@@ -113,11 +119,13 @@ class QPPacker:
         np.subtract(angle, _TWO_PI, out=angle, where=self._wrapped)
         np.add(reference_yaw, angle, out=angle)
         width = max(fov_half_angle - self._fov_margin, 0.0)
-        low, high = o["fov_low"], o["fov_high"]
-        np.subtract(angle, width, out=low)
-        low -= estimate_offset[2]
-        np.add(angle, width, out=high)
-        high -= estimate_offset[2]
+        if width != self._fov_width:
+            self._fov_width = width
+            self._fov_widths[:, 0] = (-width, width)
+        # angle − width is angle + (−width) (IEEE): both rows in one operation
+        fov = self._fov
+        np.add(angle, self._fov_widths, out=fov)
+        fov -= estimate_offset[2]
 
     # ------------------------------------------------------------------ position QP
 

@@ -93,22 +93,26 @@ class WalkRecorder:
 
 
 def _interpolate(states: np.ndarray, jerks: np.ndarray, parameters: WalkingParameters):
-    """CoM and CoP every control period by exact integration of the constant jerks."""
+    """CoM and CoP every control period by exact integration of the constant jerks.
+
+    All samples at once: row ``i`` of each (samples, steps) array is the
+    integration over sample ``i`` (the same element operations as one
+    :func:`~visiwalk.pg.lipm.integrate` call per sample), flattened sample by sample.
+    """
     steps = parameters.interpolation_steps
     local = np.arange(steps) * parameters.control_period
     h, gravity = parameters.com_height, parameters.gravity
-    rows_com, rows_cop = [], []
-    for index in range(len(jerks)):
-        t0 = states[index, 0]
-        x = integrate(states[index, 1:4], jerks[index, 0], local)
-        y = integrate(states[index, 4:7], jerks[index, 1], local)
-        rows_com.append(np.stack([t0 + local, x[:, 0], y[:, 0]], axis=1))
-        rows_cop.append(np.stack([t0 + local, center_of_pressure(x[:, 0], x[:, 2], h, gravity),
-                                  center_of_pressure(y[:, 0], y[:, 2], h, gravity)], axis=1))
+    count = len(jerks)
+    start = states[:count]
+    x = integrate(start[:, 1:4].T[:, :, None], jerks[:, 0][:, None], local)
+    y = integrate(start[:, 4:7].T[:, :, None], jerks[:, 1][:, None], local)
+    t = start[:, 0][:, None] + local
+    com = np.stack([t, x[..., 0], y[..., 0]], axis=-1).reshape(-1, 3)
+    cop = np.stack([t, center_of_pressure(x[..., 0], x[..., 2], h, gravity),
+                    center_of_pressure(y[..., 0], y[..., 2], h, gravity)], axis=-1).reshape(-1, 3)
     last = states[-1]
-    rows_com.append(np.array([[last[0], last[1], last[4]]]))
-    rows_cop.append(np.array([[last[0], *center_of_pressure(last[[1, 4]], last[[3, 6]], h, gravity)]]))
-    return np.vstack(rows_com), np.vstack(rows_cop)
+    return (np.vstack([com, [[last[0], last[1], last[4]]]]),
+            np.vstack([cop, [[last[0], *center_of_pressure(last[[1, 4]], last[[3, 6]], h, gravity)]]]))
 
 
 def _footsteps(generator: PatternGenerator, end_time: float) -> tuple[Footstep, ...]:

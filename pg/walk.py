@@ -46,6 +46,9 @@ Progress = Callable[[float], None]
 
 logger = logging.getLogger(__name__)
 
+_NO_OFFSET = np.zeros(3)
+_NO_OFFSET.flags.writeable = False
+
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -307,8 +310,8 @@ class _FieldWalk:
         )
 
     def _estimate(self, landed: bool) -> np.ndarray:
-        """Localisation error (estimated − true) for the coming iteration."""
-        return np.zeros(3) if self.process is None else self.process.estimate(landed)
+        """Localisation error (estimated − true) for the coming iteration (read only without noise)."""
+        return _NO_OFFSET if self.process is None else self.process.estimate(landed)
 
     def _perturb_truth(self) -> tuple[bool, bool]:
         """Apply this tick's process noise while walking (none once the stop is requested).

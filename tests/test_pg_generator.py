@@ -106,3 +106,60 @@ def test_the_generator_clock_counts_sampling_periods_from_zero():
         walker.step(reference)
         assert walker.iteration == count
         assert walker.time == pytest.approx(count * PARAMETERS.sampling_period, abs=1e-12)
+
+
+def _plan_fields(plan):
+    from dataclasses import fields
+    return {field.name: getattr(plan, field.name) for field in fields(plan)}
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray):
+        return a.shape == np.shape(b) and np.array_equal(a, b)
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
+@pytest.mark.parametrize(("stop_at", "first_support", "shifts"), [(2, "left", 1), (23, "right", 3),
+                                                                  (40, "left", 4)])
+def test_the_cached_horizon_plan_equals_the_unshifted_one(stop_at, first_support, shifts):
+    """HorizonSupport reuses a plan per structure, built with shifted step indices.
+
+    Oracle: the plan built on the generator's own timeline, iteration and
+    steps (no shift, nothing cached), and horizon_layout itself, at every
+    iteration of a turning walk that stops (in the initial double support or
+    while walking), so the slots, the closing step and both feet's sides go
+    through every phase.
+    """
+    from visiwalk.pg.horizon import build_plan
+    from visiwalk.pg.support import horizon_layout
+
+    walker = PatternGenerator(PARAMETERS, Pose2D(0.2, -0.1, 0.3), "daqp", first_support=first_support)
+    reference = ConstantReference(0.15, 0.02, 0.3, PARAMETERS)
+    checked = set()
+    while not walker.finished and walker.iteration < 200:
+        if walker.iteration == stop_at:
+            walker.request_stop()
+        walker.step(reference)
+        support = walker.support
+        iteration = walker.iteration - 1
+        first_free = walker._first_free
+        unshifted = build_plan(PARAMETERS, walker.timeline, iteration, first_free, PARAMETERS.horizon)
+        cached, expected = _plan_fields(support.plan), _plan_fields(unshifted)
+        for name, value in expected.items():
+            if name == "slot_step":
+                assert cached[name] + support.shift == value, (iteration, name)
+            elif name in ("single", "double", "blend_values"):
+                shifted = tuple(tuple(item + support.shift if index in
+                                      ((2,) if name == "single" else (2, 3) if name == "double" else (1,))
+                                      else item for index, item in enumerate(entry))
+                                for entry in cached[name])
+                assert _same(shifted, value), (iteration, name)
+            else:
+                assert _same(cached[name], value), (iteration, name)
+        layout = horizon_layout(walker.timeline, iteration, PARAMETERS.horizon, walker.known)
+        assert np.array_equal(support.plan.slot_select, layout.slot_select)
+        assert support.slot_steps == (int(layout.slot_step[0]), int(layout.slot_step[1]))
+        checked.add(support.shift)
+    assert walker.finished and len(checked) >= shifts
