@@ -12,6 +12,9 @@ Modules (pure maths unless noted):
 - :mod:`~visiwalk.pg.codegen`: C compiler detection, CasADi code generation, compile cache;
 - :mod:`~visiwalk.pg.qp`: a generic parametric QP (compiled data shared, solver state per user);
 - :mod:`~visiwalk.pg.formulation`: the Herdt position and orientation QPs (CasADi);
+- :mod:`~visiwalk.pg.horizon`: the support of the predicted samples (structure cached as plans);
+- :mod:`~visiwalk.pg.packing`: one iteration's numbers written in place into both QPs' parameters;
+- :mod:`~visiwalk.pg.records`: what each iteration measured (a log of rows, records on demand);
 - :mod:`~visiwalk.pg.generator`: one closed-loop MPC iteration;
 - :mod:`~visiwalk.pg.noise`: localisation noise;
 - :mod:`~visiwalk.pg.result`, :mod:`~visiwalk.pg.recorder`: the ``WalkResult`` and how it is recorded;

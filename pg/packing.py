@@ -12,17 +12,60 @@ The operations and their order are those of the formulas they implement
 
 from __future__ import annotations
 
+import functools
 import math
 
+import casadi as ca
 import numpy as np
 
 from visiwalk.pg import formulation
+from visiwalk.pg.codegen import compile_function
 from visiwalk.pg.horizon import HorizonSupport
 from visiwalk.pg.obstacles import closing_offset
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import INFINITY, ParametricQP
 
 _TWO_PI = 2.0 * np.pi
+
+
+@functools.lru_cache(maxsize=8)
+def angle_functions(horizon: int, compiled: bool = True) -> tuple[ca.Function, ca.Function]:
+    """Compiled element operations of the orientation QP's heading target and FOV window (pure).
+
+    ``heading(P, s)``: the linearised heading target of
+    :func:`visiwalk.pg.reference.heading_into` minus the estimate's yaw error, at
+    the predicted positions ``P`` (N × 2, row-major), ``s = (x0, y0, ∂x, ∂y,
+    base, δyaw)``. ``window(ψ, s)``: the FOV rows' bounds from the landmark
+    directions ``ψ`` (numpy's ``arctan2``, which this machine vectorises: its
+    bits differ from the C library's), ``s = (reference yaw, width, δyaw)``,
+    wrapped as ``wrap_angles`` does; ``[low; high]``. Only additions,
+    multiplications, ``fmod``, ``fmax``/``fmin`` and comparisons, in the order
+    of the numpy formulas, so the results are bit-identical to them (numpy's
+    ``remainder`` by 2π > 0 is ``fmod`` plus 2π when negative, +0 for ±0).
+    """
+    n = horizon
+    positions = ca.SX.sym("P", 2 * n)
+    terms = ca.SX.sym("s", 6)
+    x0, y0, gradient_x, gradient_y, base, offset_yaw = (terms[i] for i in range(6))
+    from visiwalk.pg.reference import MAX_LINEAR_CORRECTION
+
+    correction = (positions[0::2] - x0) * gradient_x + (positions[1::2] - y0) * gradient_y
+    correction = ca.fmin(ca.fmax(correction, -MAX_LINEAR_CORRECTION), MAX_LINEAR_CORRECTION)
+    heading = ca.Function("visiwalk_heading_target", [positions, terms], [(base + correction) - offset_yaw])
+    direction = ca.SX.sym("psi", n)
+    window_terms = ca.SX.sym("w", 3)
+    reference_yaw, width, window_offset = (window_terms[i] for i in range(3))
+    angle = (direction - reference_yaw) + math.pi
+    angle = ca.fmod(angle, _TWO_PI)
+    angle = angle + _TWO_PI * (angle < 0.0)
+    angle = angle - math.pi
+    angle = angle - _TWO_PI * (angle >= math.pi)
+    angle = reference_yaw + angle
+    window = ca.Function("visiwalk_fov_window", [direction, window_terms],
+                         [ca.vertcat((angle + (-width)) - window_offset, (angle + width) - window_offset)])
+    if compiled:
+        heading, window = compile_function(heading), compile_function(window)
+    return heading, window
 
 
 class QPPacker:
@@ -33,10 +76,13 @@ class QPPacker:
         orientation_qp: The generator's orientation QP.
         position_qp: The generator's position QP.
         regions: Whether the position QP has the obstacle-region blocks.
+        predicted_xy: The generator's (N, 2) predicted CoM positions (updated in place).
+        compiled: Compile the heading-target and FOV functions (:func:`angle_functions`).
     """
 
     def __init__(self, parameters: WalkingParameters, orientation_qp: ParametricQP,
-                 position_qp: ParametricQP, regions: bool):
+                 position_qp: ParametricQP, regions: bool, predicted_xy: np.ndarray,
+                 compiled: bool = True):
         p = parameters
         n = p.horizon
         self.parameters = p
@@ -48,13 +94,24 @@ class QPPacker:
             raise ValueError("the orientation layout must keep fov_low and fov_high adjacent")
         #: (2, N) view of the FOV bounds: row 0 ``fov_low``, row 1 ``fov_high``.
         self._fov = orientation_qp.parameters[slices["fov_low"].start:slices["fov_high"].stop].reshape(2, n)
-        self._fov_width = math.nan
-        self._fov_widths = np.zeros((2, 1))
+        # heading target and FOV window: compiled functions on buffers bound once
+        heading, window = angle_functions(n, compiled)
+        self._heading_terms = np.zeros(6)
+        self._window_terms = np.zeros(3)
+        self._heading_buffer, self._heading_eval = heading.buffer()
+        self._heading_buffer.set_arg(0, memoryview(predicted_xy.reshape(-1)))
+        self._heading_buffer.set_arg(1, memoryview(self._heading_terms))
+        self._heading_buffer.set_res(0, memoryview(self.orientation["reference"]))
+        self._window_buffer, self._window_eval = window.buffer()
+        self._window_buffer.set_arg(1, memoryview(self._window_terms))
+        self._window_buffer.set_res(0, memoryview(self._fov.reshape(-1)))
+        self._predicted_xy = predicted_xy
+        self._fov_angle = np.zeros(n)
+        self._window_buffer.set_arg(0, memoryview(self._fov_angle))
         # constant over the walk: written once into the (in-place updated) parameter buffer
         self.position["half_length"][:] = p.cop_half_length
         self._fov_margin = p.fov_margin
         self._fov_points = np.zeros((n, 2))
-        self._fov_angle = np.zeros(n)
         self._wrapped = np.zeros(n, dtype=bool)
         self._slot_part = np.zeros(n)
         self._support_yaw = np.zeros(n)
@@ -70,11 +127,16 @@ class QPPacker:
         trunk_yaw = float(trunk[0])
         o = self.orientation
         o["state"][:] = trunk
-        write = getattr(reference, "write_orientation", None)
-        if write is not None:
-            write(o["reference"], predicted_xy, trunk_yaw, self._heading_part)
+        heading_terms = getattr(reference, "heading_terms", None)
+        if heading_terms is not None and predicted_xy is self._predicted_xy:
+            self._heading_terms[:] = heading_terms(trunk_yaw)
+            self._heading_eval()
         else:
-            o["reference"][:] = reference.orientation(predicted_xy, trunk_yaw)
+            write = getattr(reference, "write_orientation", None)
+            if write is not None:
+                write(o["reference"], predicted_xy, trunk_yaw, self._heading_part)
+            else:
+                o["reference"][:] = reference.orientation(predicted_xy, trunk_yaw)
         o["select"][:] = plan.select_flat
         o["fixed_yaw"][:] = support.fixed_yaw
         coefficients, hip_select, shrink = plan.blend
@@ -110,22 +172,11 @@ class QPPacker:
         np.add(predicted_xy, estimate_offset[:2], out=points)
         np.subtract(landmark, points, out=points)
         np.arctan2(points[:, 1], points[:, 0], out=angle)
-        angle -= reference_yaw
-        angle += np.pi
-        np.remainder(angle, _TWO_PI, out=angle)
-        angle -= np.pi
-        # wrap_angles: [-pi, pi); subtracting 0 elsewhere changes no bit
-        np.greater_equal(angle, np.pi, out=self._wrapped)
-        np.subtract(angle, _TWO_PI, out=angle, where=self._wrapped)
-        np.add(reference_yaw, angle, out=angle)
-        width = max(fov_half_angle - self._fov_margin, 0.0)
-        if width != self._fov_width:
-            self._fov_width = width
-            self._fov_widths[:, 0] = (-width, width)
-        # angle − width is angle + (−width) (IEEE): both rows in one operation
-        fov = self._fov
-        np.add(angle, self._fov_widths, out=fov)
-        fov -= estimate_offset[2]
+        terms = self._window_terms
+        terms[0] = reference_yaw
+        terms[1] = max(fov_half_angle - self._fov_margin, 0.0)
+        terms[2] = estimate_offset[2]
+        self._window_eval()
 
     # ------------------------------------------------------------------ position QP
 

@@ -229,6 +229,8 @@ class FieldLookup:
         self.y_nodes = np.asarray(field.y, dtype=float)
         self.last_x = self.x_nodes.size - 1
         self.last_y = self.y_nodes.size - 1
+        self._x_list = self.x_nodes.tolist()
+        self._y_list = self.y_nodes.tolist()
         self.table = np.ascontiguousarray(np.stack([
             field.theta, field.dtheta_dx, field.dtheta_dy, field.v,
             np.asarray(field.lateral, dtype=float), np.asarray(field.lateral_sign, dtype=float),
@@ -240,7 +242,7 @@ class FieldLookup:
         ix = min(max(round((x - self.x_first) / self.resolution), 0), self.last_x)
         iy = min(max(round((y - self.y_first) / self.resolution), 0), self.last_y)
         theta, gradient_x, gradient_y, v, lateral, sign = self.table[iy, ix].tolist()
-        return guidance_at_node(float(self.x_nodes[ix]), float(self.y_nodes[iy]), theta, gradient_x,
+        return guidance_at_node(self._x_list[ix], self._y_list[iy], theta, gradient_x,
                                 gradient_y, v, lateral > 0.5, sign, self.landmark, speed)
 
 
@@ -393,6 +395,20 @@ class FieldReference:
         out = np.empty(self.horizon)
         self.write_orientation(out, predicted_xy, trunk_yaw, np.empty(self.horizon))
         return out
+
+    def heading_terms(self, trunk_yaw: float) -> tuple[float, ...]:
+        """``(x0, y0, ∂x, ∂y, base, δyaw)`` of :meth:`orientation` (see :func:`heading_into`).
+
+        The target is ``base + clip(∂x (x − x0) + ∂y (y − y0)) − δyaw`` at each
+        predicted position, ``base`` the node heading unwrapped near the
+        estimated trunk yaw, ``δyaw`` the estimate's yaw error.
+        """
+        g = self.guidance
+        offset_yaw = self.offset[2]
+        reference_yaw = trunk_yaw + offset_yaw
+        gradient = g.heading_gradient
+        return (self.node_true[0], self.node_true[1], gradient[0], gradient[1],
+                reference_yaw + wrap_angle(g.heading - reference_yaw), offset_yaw)
 
     def write_orientation(self, out: np.ndarray, predicted_xy: np.ndarray, trunk_yaw: float,
                           scratch: np.ndarray) -> None:

@@ -53,3 +53,67 @@ def test_linearised_heading_follows_the_gradient_and_clips_the_correction():
     base = 0.5 + 4 * math.pi
     assert heading[0] == pytest.approx(base + 0.04) and heading[1] == pytest.approx(base - 0.1)
     assert heading[2] == pytest.approx(base + math.pi / 4)  # 0.8 rad clipped to pi/4
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_heading_and_fov_functions_give_the_numpy_formulas_bits(compiled):
+    """pg/packing.angle_functions against linearized_heading and orientation.fov_bounds, bit for bit.
+
+    Random predicted positions, nodes, gradients (corrections beyond the ±π/4
+    clip included), yaws many turns away, estimate offsets, and landmark
+    directions exactly at ±π from the reference (the wrap edges).
+    """
+    from visiwalk.maps.types import wrap_angle
+    from visiwalk.pg.orientation import fov_bounds
+    from visiwalk.pg.packing import angle_functions
+
+    horizon = 16
+    heading, window = angle_functions(horizon, compiled)
+    rng = np.random.default_rng(7)
+    for trial in range(300):
+        positions = rng.uniform(-5.0, 5.0, (horizon, 2))
+        node = rng.uniform(-5.0, 5.0, 2)
+        gradient = rng.normal(0.0, 2.0, 2)
+        node_heading, trunk_yaw = rng.uniform(-20.0, 20.0, 2)
+        offset = rng.normal(0.0, 0.2, 3) if trial % 3 else np.zeros(3)
+        reference_yaw = trunk_yaw + offset[2]
+        expected = linearized_heading(node_heading, gradient, node, positions, reference_yaw) - offset[2]
+        base = reference_yaw + wrap_angle(node_heading - reference_yaw)
+        actual = np.array(heading(positions.ravel(), [*node, *gradient, base, offset[2]])).ravel()
+        assert np.array_equal(actual, expected), trial
+        landmark = rng.uniform(-5.0, 5.0, 2)
+        if trial % 10 == 0:  # a landmark straight behind the estimated trunk: the ±π edge
+            direction = reference_yaw + math.pi
+            landmark = positions[0] + offset[:2] + 2.0 * np.array([math.cos(direction), math.sin(direction)])
+        half_angle, margin = rng.uniform(0.1, 1.5), math.radians(3.0)
+        low, high = fov_bounds(positions + offset[:2], landmark, half_angle, margin, reference_yaw)
+        points = landmark - (positions + offset[:2])
+        directions = np.arctan2(points[:, 1], points[:, 0])
+        terms = [reference_yaw, max(half_angle - margin, 0.0), offset[2]]
+        bounds = np.array(window(directions, terms)).ravel()
+        assert np.array_equal(bounds, np.concatenate([low - offset[2], high - offset[2]])), trial
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_fov_window_wraps_like_wrap_angles_at_the_edges(compiled):
+    """Directions just below −π from the reference round to +π in the remainder: mapped to −π."""
+    from visiwalk.maps.types import wrap_angles
+    from visiwalk.pg.packing import angle_functions
+
+    _, window = angle_functions(16, compiled)
+    rng = np.random.default_rng(3)
+    wrapped_up = 0
+    for _ in range(200):
+        reference_yaw = rng.uniform(-30.0, 30.0)
+        edge = reference_yaw - math.pi
+        directions = np.array([np.nextafter(edge, -np.inf), edge, np.nextafter(edge, np.inf),
+                               reference_yaw + math.pi, reference_yaw, *rng.uniform(-40.0, 40.0, 11)])
+        directions[5] = reference_yaw - math.pi - 1e-16
+        width, offset_yaw = rng.uniform(0.0, 1.0), rng.normal(0.0, 0.1)
+        raw = (directions - reference_yaw + np.pi) % (2.0 * np.pi) - np.pi
+        wrapped_up += int(np.count_nonzero(raw >= np.pi))
+        angle = reference_yaw + wrap_angles(directions - reference_yaw)
+        expected = np.concatenate([(angle - width) - offset_yaw, (angle + width) - offset_yaw])
+        actual = np.array(window(directions, [reference_yaw, width, offset_yaw])).ravel()
+        assert np.array_equal(actual, expected)
+    assert wrapped_up > 0  # the rounding edge was exercised
