@@ -95,7 +95,6 @@ class PatternGenerator:
         self._first_free = 1  # no step below it is unknown (known steps are only ever added)
         self._freeze_threshold = max(parameters.freeze_samples, 1)
         self._predicted_x = np.zeros(n)
-        self._predicted_y = np.zeros(n)
         self._jerk_part = np.zeros(n)
         self._state_part = np.zeros(3)
         self._input_part = np.zeros(3)
@@ -245,16 +244,20 @@ class PatternGenerator:
         prediction = self.prediction
         predicted = self.predicted_xy
         along, jerk_part = self._predicted_x, self._jerk_part
-        for axis, state, jerks in ((0, self.com_x, position[:n]), (1, self.com_y, position[n + 2:2 * n + 2])):
-            np.matmul(prediction.Pps, state, out=along)
-            np.matmul(prediction.Ppu, jerks, out=jerk_part)
-            along += jerk_part
-            predicted[:-1, axis] = along[1:]
+        np.matmul(prediction.Pps, self.com_x, out=along)
+        np.matmul(prediction.Ppu, position[:n], out=jerk_part)
+        along += jerk_part
+        predicted[:-1, 0] = along[1:]
+        np.matmul(prediction.Pps, self.com_y, out=along)
+        np.matmul(prediction.Ppu, position[n + 2:2 * n + 2], out=jerk_part)
+        along += jerk_part
+        predicted[:-1, 1] = along[1:]
         predicted[-1] = predicted[-2]
+        state_matrix, control_vector = self.state_matrix, self.control_vector
         state_part, input_part = self._state_part, self._input_part
         for state, jerk in ((self.com_x, jerk_x), (self.com_y, jerk_y), (self.trunk, yaw_jerk)):
-            np.matmul(self.state_matrix, state, out=state_part)
-            np.multiply(self.control_vector, jerk, out=input_part)
+            np.matmul(state_matrix, state, out=state_part)
+            np.multiply(control_vector, jerk, out=input_part)
             np.add(state_part, input_part, out=state)
         last = self.last_jerk
         last[0], last[1], last[2] = jerk_x, jerk_y, yaw_jerk

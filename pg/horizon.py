@@ -53,6 +53,7 @@ class HorizonPlan:
         select_flat: ``slot_select`` flattened column by column (the QPs' ``select``).
         fixed_mask: (N,) 1 where the support is known.
         slot_used: (2,) whether each slot supports a predicted sample.
+        slot_weight: (2,) 1.0 for an unused slot (held at its nominal), else 0.0.
         slot_step: Relative step index of slot 0.
         half_width: (N,) CoP half width where it does not depend on the feet (m).
         hip_low: (N,) lower hip bound before the blend shrink (rad).
@@ -77,6 +78,7 @@ class HorizonPlan:
     select_flat: np.ndarray
     fixed_mask: np.ndarray
     slot_used: np.ndarray
+    slot_weight: np.ndarray
     slot_step: int
     half_width: np.ndarray
     hip_low: np.ndarray
@@ -174,13 +176,15 @@ def build_plan(parameters: WalkingParameters, timeline: SupportTimeline, iterati
                           for slot in (0, 1))
     select_flat = layout.slot_select.T.ravel().copy()
     plan = HorizonPlan(
-        layout.slot_select, select_flat, layout.fixed_mask, slot_used, first_slot, half_width, hip_low,
+        layout.slot_select, select_flat, layout.fixed_mask, slot_used, (~slot_used).astype(float),
+        first_slot, half_width, hip_low,
         hip_high, tuple(closing_runs), tuple(single), tuple(double), blend, tuple(blend_values), sides,
         np.array([low for low, _ in bounds]), np.array([high for _, high in bounds]),
         np.array([-side_sign(side) for side in sides]),
         (side_sign(sides[0]) * p.foot_separation, side_sign(sides[1]) * p.foot_separation),
         cop_weight, closing_slots)
-    _read_only(plan.slot_select, plan.select_flat, plan.fixed_mask, plan.slot_used, plan.half_width,
+    _read_only(plan.slot_select, plan.select_flat, plan.fixed_mask, plan.slot_used, plan.slot_weight,
+               plan.half_width,
                plan.hip_low, plan.hip_high, plan.feet_low, plan.feet_high, plan.kin_mirror, plan.cop_weight)
     return plan
 

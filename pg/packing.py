@@ -147,7 +147,7 @@ class QPPacker:
         o["previous_yaw"][0] = previous[2]
         o["feet_low"][:] = plan.feet_low
         o["feet_high"][:] = plan.feet_high
-        o["slot_weight"][:] = ~plan.slot_used
+        o["slot_weight"][:] = plan.slot_weight
         slot_steps = support.slot_steps
         nominal = o["slot_nominal"]
         nominal[0] = last_slots.get(slot_steps[0], previous)[2]
