@@ -68,6 +68,14 @@ def angle_functions(horizon: int, compiled: bool = True) -> tuple[ca.Function, c
     return heading, window
 
 
+def _run(vector: np.ndarray, slices: dict, names: tuple[str, ...]) -> np.ndarray:
+    """The view of ``vector`` over the adjacent blocks ``names`` (in this order)."""
+    for before, after in zip(names, names[1:], strict=False):
+        if slices[before].stop != slices[after].start:
+            raise ValueError(f"parameter blocks {before} and {after} must be adjacent")
+    return vector[slices[names[0]].start:slices[names[-1]].stop]
+
+
 class QPPacker:
     """The parameter blocks of one generator's two QPs and how an iteration fills them.
 
@@ -94,6 +102,12 @@ class QPPacker:
             raise ValueError("the orientation layout must keep fov_low and fov_high adjacent")
         #: (2, N) view of the FOV bounds: row 0 ``fov_low``, row 1 ``fov_high``.
         self._fov = orientation_qp.parameters[slices["fov_low"].start:slices["fov_high"].stop].reshape(2, n)
+        # blocks that only depend on the horizon plan, adjacent in the layouts: one copy per run
+        self._hip_run = _run(orientation_qp.parameters, slices, ("hip_select", "hip_low", "hip_high"))
+        self._feet_run = _run(orientation_qp.parameters, slices, ("feet_low", "feet_high", "slot_weight"))
+        self._kin_run = _run(position_qp.parameters, formulation.position_layout(n, regions).slices,
+                             ("kin_mirror", "kin_enable", "slot_weight"))
+        self._runs: dict = {}
         # heading target and FOV window: compiled functions on buffers bound once
         heading, window = angle_functions(n, compiled)
         self._heading_terms = np.zeros(6)
@@ -117,6 +131,16 @@ class QPPacker:
         self._support_yaw = np.zeros(n)
         self._heading_part = np.zeros(n)
 
+    def _plan_runs(self, plan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The values of the plan-only runs of blocks (computed once per plan)."""
+        _, hip_select, shrink = plan.blend
+        hip_low, hip_high = np.add(plan.hip_low, shrink), np.subtract(plan.hip_high, shrink)
+        runs = (np.concatenate([hip_select, hip_low, hip_high]),
+                np.concatenate([plan.feet_low, plan.feet_high, plan.slot_weight]),
+                np.concatenate([plan.kin_mirror, plan.slot_used, plan.slot_weight]))
+        self._runs[plan] = runs
+        return runs
+
     # ------------------------------------------------------------------ orientation QP
 
     def fill_orientation(self, support: HorizonSupport, trunk: np.ndarray, predicted_xy: np.ndarray,
@@ -139,15 +163,14 @@ class QPPacker:
                 o["reference"][:] = reference.orientation(predicted_xy, trunk_yaw)
         o["select"][:] = plan.select_flat
         o["fixed_yaw"][:] = support.fixed_yaw
-        coefficients, hip_select, shrink = plan.blend
-        np.dot(coefficients, support.blend_q, out=o["hip_fixed"])
-        o["hip_select"][:] = hip_select
-        np.add(plan.hip_low, shrink, out=o["hip_low"])
-        np.subtract(plan.hip_high, shrink, out=o["hip_high"])
+        np.dot(plan.blend[0], support.blend_q, out=o["hip_fixed"])
+        runs = self._runs.get(plan)
+        if runs is None:
+            runs = self._plan_runs(plan)
+        # the plan's own blocks: hip_select, hip_low, hip_high | feet_low, feet_high, slot_weight
+        self._hip_run[:] = runs[0]
+        self._feet_run[:] = runs[1]
         o["previous_yaw"][0] = previous[2]
-        o["feet_low"][:] = plan.feet_low
-        o["feet_high"][:] = plan.feet_high
-        o["slot_weight"][:] = plan.slot_weight
         slot_steps = support.slot_steps
         nominal = o["slot_nominal"]
         nominal[0] = last_slots.get(slot_steps[0], previous)[2]
@@ -222,9 +245,7 @@ class QPPacker:
         kin_cos, kin_sin = v["kin_cos"], v["kin_sin"]
         kin_cos[0], kin_cos[1] = math.cos(yaw0), math.cos(yaw1)
         kin_sin[0], kin_sin[1] = math.sin(yaw0), math.sin(yaw1)
-        v["kin_mirror"][:] = plan.kin_mirror
-        v["kin_enable"][:] = plan.slot_used
-        v["slot_weight"][:] = self.orientation["slot_weight"]
+        self._kin_run[:] = self._runs[plan][2]  # kin_mirror, kin_enable, slot_weight
         v["cop_weight"][:] = plan.cop_weight
         nominal_x, nominal_y = v["slot_nominal_x"], v["slot_nominal_y"]
         anchor = previous
