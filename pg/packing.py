@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from visiwalk.pg import formulation
-from visiwalk.pg.codegen import compile_function
+from visiwalk.pg.codegen import Compilation, compile_function
 from visiwalk.pg.horizon import HorizonSupport
 from visiwalk.pg.obstacles import closing_offset
 from visiwalk.pg.parameters import WalkingParameters
@@ -29,8 +29,13 @@ _TWO_PI = 2.0 * np.pi
 
 
 @functools.lru_cache(maxsize=8)
-def angle_functions(horizon: int, compiled: bool = True) -> tuple[ca.Function, ca.Function]:
+def angle_functions(horizon: int, compiled: bool = True, wait: bool = False) -> tuple:
     """Compiled element operations of the orientation QP's heading target and FOV window (pure).
+
+    Each is a CasADi function, or, while its library is compiled in the
+    background (:func:`visiwalk.pg.codegen.compile_function`, ``wait`` False), a
+    :class:`~visiwalk.pg.codegen.Compilation` (:func:`current` gives the function
+    to use now: the interpreter until the library is ready, same bits).
 
     ``heading(P, s)``: the linearised heading target of
     :func:`visiwalk.pg.reference.heading_into` minus the estimate's yaw error, at
@@ -64,8 +69,15 @@ def angle_functions(horizon: int, compiled: bool = True) -> tuple[ca.Function, c
     window = ca.Function("visiwalk_fov_window", [direction, window_terms],
                          [ca.vertcat((angle + (-width)) - window_offset, (angle + width) - window_offset)])
     if compiled:
-        heading, window = compile_function(heading), compile_function(window)
+        heading, window = compile_function(heading, wait), compile_function(window, wait)
     return heading, window
+
+
+def current(function) -> ca.Function:
+    """The function to evaluate now for an entry of :func:`angle_functions`."""
+    if isinstance(function, Compilation):
+        return function.poll() or function.function
+    return function
 
 
 def _run(vector: np.ndarray, slices: dict, names: tuple[str, ...]) -> np.ndarray:
@@ -109,19 +121,13 @@ class QPPacker:
                              ("kin_mirror", "kin_enable", "slot_weight"))
         self._runs: dict = {}
         # heading target and FOV window: compiled functions on buffers bound once
-        heading, window = angle_functions(n, compiled)
+        self._angle_functions = angle_functions(n, compiled)
         self._heading_terms = np.zeros(6)
         self._window_terms = np.zeros(3)
-        self._heading_buffer, self._heading_eval = heading.buffer()
-        self._heading_buffer.set_arg(0, memoryview(predicted_xy.reshape(-1)))
-        self._heading_buffer.set_arg(1, memoryview(self._heading_terms))
-        self._heading_buffer.set_res(0, memoryview(self.orientation["reference"]))
-        self._window_buffer, self._window_eval = window.buffer()
-        self._window_buffer.set_arg(1, memoryview(self._window_terms))
-        self._window_buffer.set_res(0, memoryview(self._fov.reshape(-1)))
-        self._predicted_xy = predicted_xy
         self._fov_angle = np.zeros(n)
-        self._window_buffer.set_arg(0, memoryview(self._fov_angle))
+        self._predicted_flat = predicted_xy.reshape(-1)
+        self._bind_angle_functions()
+        self._predicted_xy = predicted_xy
         # constant over the walk: written once into the (in-place updated) parameter buffer
         self.position["half_length"][:] = p.cop_half_length
         self._fov_margin = p.fov_margin
@@ -130,6 +136,20 @@ class QPPacker:
         self._slot_part = np.zeros(n)
         self._support_yaw = np.zeros(n)
         self._heading_part = np.zeros(n)
+
+    def _bind_angle_functions(self) -> None:
+        """Bind the heading and FOV functions (compiled, or the interpreter until they are) to the buffers."""
+        heading, window = (current(function) for function in self._angle_functions)
+        self._angles_pending = any(isinstance(function, Compilation) and not function.done
+                                   for function in self._angle_functions)
+        self._heading_buffer, self._heading_eval = heading.buffer()
+        self._heading_buffer.set_arg(0, memoryview(self._predicted_flat))
+        self._heading_buffer.set_arg(1, memoryview(self._heading_terms))
+        self._heading_buffer.set_res(0, memoryview(self.orientation["reference"]))
+        self._window_buffer, self._window_eval = window.buffer()
+        self._window_buffer.set_arg(0, memoryview(self._fov_angle))
+        self._window_buffer.set_arg(1, memoryview(self._window_terms))
+        self._window_buffer.set_res(0, memoryview(self._fov.reshape(-1)))
 
     def _plan_runs(self, plan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The values of the plan-only runs of blocks (computed once per plan)."""
@@ -150,6 +170,9 @@ class QPPacker:
         previous = support.previous
         trunk_yaw = float(trunk[0])
         o = self.orientation
+        if self._angles_pending and not any(isinstance(function, Compilation) and function.poll() is None
+                                            for function in self._angle_functions):
+            self._bind_angle_functions()  # the background compile finished: switch to the library
         o["state"][:] = trunk
         heading_terms = getattr(reference, "heading_terms", None)
         if heading_terms is not None and predicted_xy is self._predicted_xy:

@@ -68,7 +68,7 @@ def test_compiled_heading_and_fov_functions_give_the_numpy_formulas_bits(compile
     from visiwalk.pg.packing import angle_functions
 
     horizon = 16
-    heading, window = angle_functions(horizon, compiled)
+    heading, window = angle_functions(horizon, compiled, wait=True)
     rng = np.random.default_rng(7)
     for trial in range(300):
         positions = rng.uniform(-5.0, 5.0, (horizon, 2))
@@ -100,7 +100,7 @@ def test_compiled_fov_window_wraps_like_wrap_angles_at_the_edges(compiled):
     from visiwalk.maps.types import wrap_angles
     from visiwalk.pg.packing import angle_functions
 
-    _, window = angle_functions(16, compiled)
+    _, window = angle_functions(16, compiled, wait=True)
     rng = np.random.default_rng(3)
     wrapped_up = 0
     for _ in range(200):
