@@ -244,19 +244,19 @@ class PatternGenerator:
         prediction = self.prediction
         predicted = self.predicted_xy
         along, jerk_part = self._predicted_x, self._jerk_part
-        np.matmul(prediction.Pps, self.com_x, out=along)
-        np.matmul(prediction.Ppu, position[:n], out=jerk_part)
+        np.dot(prediction.Pps, self.com_x, out=along)
+        np.dot(prediction.Ppu, position[:n], out=jerk_part)
         along += jerk_part
         predicted[:-1, 0] = along[1:]
-        np.matmul(prediction.Pps, self.com_y, out=along)
-        np.matmul(prediction.Ppu, position[n + 2:2 * n + 2], out=jerk_part)
+        np.dot(prediction.Pps, self.com_y, out=along)
+        np.dot(prediction.Ppu, position[n + 2:2 * n + 2], out=jerk_part)
         along += jerk_part
         predicted[:-1, 1] = along[1:]
         predicted[-1] = predicted[-2]
         state_matrix, control_vector = self.state_matrix, self.control_vector
         state_part, input_part = self._state_part, self._input_part
         for state, jerk in ((self.com_x, jerk_x), (self.com_y, jerk_y), (self.trunk, yaw_jerk)):
-            np.matmul(state_matrix, state, out=state_part)
+            np.dot(state_matrix, state, out=state_part)
             np.multiply(control_vector, jerk, out=input_part)
             np.add(state_part, input_part, out=state)
         last = self.last_jerk

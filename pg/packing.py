@@ -238,7 +238,7 @@ class QPPacker:
         previous = support.previous
         slot_steps = support.slot_steps
         support_yaw = self._support_yaw
-        np.matmul(plan.slot_select, slot_yaw, out=self._slot_part)
+        np.dot(plan.slot_select, slot_yaw, out=self._slot_part)
         np.add(support.fixed_yaw, self._slot_part, out=support_yaw)
         v = self.position
         v["com_x"][:] = com_x

@@ -239,6 +239,7 @@ class FieldLookup:
 
     def guidance(self, x: float, y: float, speed: float) -> FieldGuidance:
         """Guidance at the node nearest to ``(x, y)`` (m) for ``speed`` (m/s)."""
+        x, y = float(x), float(y)  # Python floats: the same values, cheaper arithmetic
         ix = min(max(round((x - self.x_first) / self.resolution), 0), self.last_x)
         iy = min(max(round((y - self.y_first) / self.resolution), 0), self.last_y)
         theta, gradient_x, gradient_y, v, lateral, sign = self.table[iy, ix].tolist()
