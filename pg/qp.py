@@ -61,6 +61,11 @@ EXPERIMENTAL_SOLVER_OPTIONS: dict[str, dict] = {
 #: (qpOASES prints its copyright banner before CasADi can pass ``printLevel``).
 _NOISY_CONSTRUCTORS = frozenset({"qpoases"})
 
+#: Plugins whose results do not depend on the ``x0``, ``lam_x0``, ``lam_a0``
+#: inputs (CasADi 3.8: measured, ``tests/test_pg_generator.py`` fails when this
+#: stops being true): the previous solution is not copied into them.
+WARM_START_IGNORED = frozenset({"daqp", "qpoases", "proxqp", "highs"})
+
 #: Default solver: the fastest accurate one in ``benchmarks/mpc.py``.
 DEFAULT_SOLVER = "daqp"
 
@@ -350,6 +355,7 @@ class ParametricQP:
         self._pending = compiled_qp.compilation if data is compiled_qp.data else None
         self._bounds = (np.full(self.size, -INFINITY), np.full(self.size, INFINITY))
         self._warm = (np.zeros(self.size), np.zeros(self.size), np.zeros(self.rows))
+        self._copy_warm_start = self.solver_name not in WARM_START_IGNORED
         solver_in = [*self._data_out, *self._bounds, *self._warm]
         self.solver = compiled_qp.new_solver()
         with quiet_stdout(self.solver_name in _NOISY_CONSTRUCTORS):
@@ -397,7 +403,8 @@ class ParametricQP:
         Nothing is allocated: the primal solution is :attr:`x` (a view of the
         solver's output buffer, valid until the next solve of this QP), the
         build and solve times (s) are :attr:`build_time` and :attr:`solve_time`,
-        the status :attr:`status`. On success the warm start is the solution;
+        the status :attr:`status`. On success the warm start is the solution
+        (for plugins that read it, see :data:`WARM_START_IGNORED`);
         on failure it is forgotten and :attr:`x` is zero.
 
         Returns:
@@ -418,10 +425,11 @@ class ParametricQP:
         solution = self._solution
         if not math.isfinite(_sum(solution[0])):  # any inf or nan makes the sum non-finite
             return self._fail("non-finite solution", started, built)
-        warm_x, warm_bound_duals, warm_duals = self._warm
-        warm_x[:] = solution[0]
-        warm_bound_duals[:] = solution[3]
-        warm_duals[:] = solution[2]
+        if self._copy_warm_start:
+            warm_x, warm_bound_duals, warm_duals = self._warm
+            warm_x[:] = solution[0]
+            warm_bound_duals[:] = solution[3]
+            warm_duals[:] = solution[2]
         self.build_time = built - started
         self.solve_time = solved - built
         self.status = SUCCESS_STATUS

@@ -163,3 +163,28 @@ def test_the_cached_horizon_plan_equals_the_unshifted_one(stop_at, first_support
         assert support.slot_steps == (int(layout.slot_step[0]), int(layout.slot_step[1]))
         checked.add(support.shift)
     assert walker.finished and len(checked) >= shifts
+
+
+@pytest.mark.parametrize("solver", ["daqp", "qpoases", "proxqp", "highs"])
+def test_these_solvers_ignore_the_warm_start_inputs(solver, monkeypatch):
+    """Why ParametricQP does not copy their solution into x0/lam (qp.WARM_START_IGNORED).
+
+    Random warm starts before every solve leave a 40-iteration turning walk
+    (both QPs) bit-identical; should a CasADi upgrade make a plugin read them,
+    this fails and the plugin must leave the set.
+    """
+    from visiwalk.pg import qp as qp_module
+
+    assert solver in qp_module.WARM_START_IGNORED
+    expected = run_alone(1, 40, solver)
+    original = qp_module.ParametricQP.run
+    rng = np.random.default_rng(5)
+
+    def run_with_garbage(self):
+        for array in self._warm:
+            array[:] = rng.normal(0.0, 5.0, array.shape)
+        return original(self)
+
+    monkeypatch.setattr(qp_module.ParametricQP, "run", run_with_garbage)
+    actual = run_alone(1, 40, solver)
+    assert all(np.array_equal(a, b) for a, b in zip(expected, actual, strict=True))
