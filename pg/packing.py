@@ -73,6 +73,31 @@ def angle_functions(horizon: int, compiled: bool = True, wait: bool = False) -> 
     return heading, window
 
 
+@functools.lru_cache(maxsize=8)
+def support_function(horizon: int, compiled: bool = True, wait: bool = False):
+    """Compiled ``(fixed_yaw, [select; mask], slot_yaw, center) ↦ [fixed_x; fixed_y; cos; sin]`` (pure).
+
+    The support yaw of each predicted sample is its known yaw plus the yaw of
+    its footstep slot (``select`` one-hot rows, column by column as the QPs'
+    ``select``: exact whatever the order of the sum), its cosine and sine (the C
+    library's, which numpy's equal here) and the known CoP centre masked to the
+    known samples, as the position QP's adjacent blocks ``fixed_x, fixed_y, cos,
+    sin``. A function or a :class:`~visiwalk.pg.codegen.Compilation`, as in
+    :func:`angle_functions`.
+    """
+    n = horizon
+    fixed_yaw = ca.SX.sym("fixed_yaw", n)
+    structure = ca.SX.sym("select_mask", 3 * n)
+    slot_yaw = ca.SX.sym("slot_yaw", 2)
+    center = ca.SX.sym("center", 2 * n)
+    select0, select1, mask = structure[:n], structure[n:2 * n], structure[2 * n:]
+    support_yaw = fixed_yaw + (select0 * slot_yaw[0] + select1 * slot_yaw[1])
+    function = ca.Function("visiwalk_support_trig", [fixed_yaw, structure, slot_yaw, center],
+                           [ca.vertcat(center[0::2] * mask, center[1::2] * mask, ca.cos(support_yaw),
+                                       ca.sin(support_yaw))])
+    return compile_function(function, wait) if compiled else function
+
+
 def current(function) -> ca.Function:
     """The function to evaluate now for an entry of :func:`angle_functions`."""
     if isinstance(function, Compilation):
@@ -97,13 +122,15 @@ class QPPacker:
         position_qp: The generator's position QP.
         regions: Whether the position QP has the obstacle-region blocks.
         predicted_xy: The generator's (N, 2) predicted CoM positions (updated in place).
+        support: The generator's horizon support (its arrays are read in place).
         compiled: Compile the heading-target and FOV functions (:func:`angle_functions`).
     """
 
     def __init__(self, parameters: WalkingParameters, orientation_qp: ParametricQP,
                  position_qp: ParametricQP, regions: bool, predicted_xy: np.ndarray,
-                 compiled: bool = True):
+                 support: HorizonSupport, compiled: bool = True):
         p = parameters
+        self._support = support
         n = p.horizon
         self.parameters = p
         self.horizon = n
@@ -121,7 +148,9 @@ class QPPacker:
                              ("kin_mirror", "kin_enable", "slot_weight"))
         self._runs: dict = {}
         # heading target and FOV window: compiled functions on buffers bound once
-        self._angle_functions = angle_functions(n, compiled)
+        self._angle_functions = (*angle_functions(n, compiled), support_function(n, compiled))
+        self._trig_run = _run(position_qp.parameters, formulation.position_layout(n, regions).slices,
+                              ("fixed_x", "fixed_y", "cos", "sin"))
         self._heading_terms = np.zeros(6)
         self._window_terms = np.zeros(3)
         self._fov_angle = np.zeros(n)
@@ -133,13 +162,11 @@ class QPPacker:
         self._fov_margin = p.fov_margin
         self._fov_points = np.zeros((n, 2))
         self._wrapped = np.zeros(n, dtype=bool)
-        self._slot_part = np.zeros(n)
-        self._support_yaw = np.zeros(n)
         self._heading_part = np.zeros(n)
 
     def _bind_angle_functions(self) -> None:
         """Bind the heading and FOV functions (compiled, or the interpreter until they are) to the buffers."""
-        heading, window = (current(function) for function in self._angle_functions)
+        heading, window, trig = (current(function) for function in self._angle_functions)
         self._angles_pending = any(isinstance(function, Compilation) and not function.done
                                    for function in self._angle_functions)
         self._heading_buffer, self._heading_eval = heading.buffer()
@@ -150,14 +177,19 @@ class QPPacker:
         self._window_buffer.set_arg(0, memoryview(self._fov_angle))
         self._window_buffer.set_arg(1, memoryview(self._window_terms))
         self._window_buffer.set_res(0, memoryview(self._fov.reshape(-1)))
+        self._trig_buffer, self._trig_eval = trig.buffer()
+        self._trig_buffer.set_arg(0, memoryview(self._support.fixed_yaw))
+        self._trig_buffer.set_arg(3, memoryview(self._support.center.reshape(-1)))
+        self._trig_buffer.set_res(0, memoryview(self._trig_run))
 
-    def _plan_runs(self, plan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _plan_runs(self, plan) -> tuple[np.ndarray, ...]:
         """The values of the plan-only runs of blocks (computed once per plan)."""
         _, hip_select, shrink = plan.blend
         hip_low, hip_high = np.add(plan.hip_low, shrink), np.subtract(plan.hip_high, shrink)
         runs = (np.concatenate([hip_select, hip_low, hip_high]),
                 np.concatenate([plan.feet_low, plan.feet_high, plan.slot_weight]),
-                np.concatenate([plan.kin_mirror, plan.slot_used, plan.slot_weight]))
+                np.concatenate([plan.kin_mirror, plan.slot_used, plan.slot_weight]),
+                np.concatenate([plan.select_flat, plan.fixed_mask]))
         self._runs[plan] = runs
         return runs
 
@@ -234,12 +266,8 @@ class QPPacker:
         when the reference needs it.
         """
         plan = support.plan
-        mask = plan.fixed_mask
         previous = support.previous
         slot_steps = support.slot_steps
-        support_yaw = self._support_yaw
-        np.dot(plan.slot_select, slot_yaw, out=self._slot_part)
-        np.add(support.fixed_yaw, self._slot_part, out=support_yaw)
         v = self.position
         v["com_x"][:] = com_x
         v["com_y"][:] = com_y
@@ -252,15 +280,14 @@ class QPPacker:
             v["reference_x"][:] = velocity.reference_x
             v["reference_y"][:] = velocity.reference_y
         v["select"][:] = plan.select_flat
+        # fixed_x, fixed_y (known centres on known samples), cos, sin of the support yaw
+        self._trig_buffer.set_arg(1, memoryview(self._runs[plan][3]))
+        self._trig_buffer.set_arg(2, memoryview(slot_yaw))
+        self._trig_eval()
         fixed_x, fixed_y = v["fixed_x"], v["fixed_y"]
-        center = support.center
-        np.multiply(center[:, 0], mask, out=fixed_x)
-        np.multiply(center[:, 1], mask, out=fixed_y)
         for begin, end, slot, lateral in plan.closing:
             fixed_x[begin:end] = -math.sin(slot_yaw[slot]) * lateral
             fixed_y[begin:end] = math.cos(slot_yaw[slot]) * lateral
-        np.cos(support_yaw, out=v["cos"])
-        np.sin(support_yaw, out=v["sin"])
         v["half_width"][:] = support.half_width
         previous_xy = v["previous_xy"]
         previous_xy[0], previous_xy[1] = previous[0], previous[1]

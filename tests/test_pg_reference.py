@@ -117,3 +117,27 @@ def test_compiled_fov_window_wraps_like_wrap_angles_at_the_edges(compiled):
         actual = np.array(window(directions, [reference_yaw, width, offset_yaw])).ravel()
         assert np.array_equal(actual, expected)
     assert wrapped_up > 0  # the rounding edge was exercised
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_support_function_gives_the_numpy_formulas_bits(compiled):
+    """pg/packing.support_function against numpy: known centres masked, cos and sin of the support yaw."""
+    from visiwalk.pg.packing import support_function
+
+    horizon = 16
+    function = support_function(horizon, compiled, wait=True)
+    rng = np.random.default_rng(11)
+    for trial in range(300):
+        mask = (rng.random(horizon) < 0.5).astype(float)
+        select = np.zeros((horizon, 2))
+        free = np.flatnonzero(mask == 0.0)
+        select[free, rng.integers(0, 2, free.size)] = 1.0
+        slot_yaw = rng.uniform(-20.0, 20.0, 2)
+        fixed_yaw = rng.uniform(-20.0, 20.0, horizon) * mask
+        center = rng.uniform(-10.0, 10.0, (horizon, 2))
+        support_yaw = fixed_yaw + select @ slot_yaw
+        expected = np.concatenate([center[:, 0] * mask, center[:, 1] * mask, np.cos(support_yaw),
+                                   np.sin(support_yaw)])
+        structure = np.concatenate([select.T.ravel(), mask])
+        actual = np.array(function(fixed_yaw, structure, slot_yaw, center.ravel())).ravel()
+        assert np.array_equal(actual, expected), trial
