@@ -314,15 +314,22 @@ def test_a_signal_while_ompl_grows_the_roadmap(tmp_path, signum):
 
 
 def live_processes_mentioning(text: str) -> list[str]:
-    """Command lines of the live (not zombie) processes that contain ``text`` (Linux ``/proc``)."""
+    """Command lines of the processes that contain ``text`` and can still run (Linux ``/proc``).
+
+    Zombies and processes with SIGKILL pending (a killed compiler's ``cc1``
+    dies at its next scheduling) are not counted.
+    """
     found = []
     for entry in Path("/proc").iterdir():
         try:
             command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            zombie = "zombie" in (entry / "status").read_text()
+            status = dict(line.split(":", 1) for line in (entry / "status").read_text().splitlines()
+                          if ":" in line)
         except (OSError, NotADirectoryError):
             continue
-        if text in command and not zombie:
+        killed = any(int(status.get(name, "0").strip(), 16) >> (signal.SIGKILL - 1) & 1
+                     for name in ("SigPnd", "ShdPnd"))
+        if text in command and "zombie" not in status.get("State", "") and not killed:
             found.append(command)
     return found
 
@@ -349,10 +356,13 @@ def test_a_signal_while_casadi_compiles_leaves_no_scratch_files(tmp_path, signum
     assert live_processes_mentioning(str(cache)) == []  # the compile did not outlive the command
 
 
+@pytest.mark.parametrize(("workers", "marker"), [("1", "stage fields"), ("2", "local workers started")])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_during_paper_removes_the_folder_it_created(tmp_path, signum):
-    process = start(["-v", "paper", "-o", "new/paper", "--seeds", "1", "--quiet"], tmp_path)
-    wait_for(process, "stage fields")
+def test_a_signal_during_paper_removes_the_folder_it_created(tmp_path, signum, workers, marker):
+    """In this process (``--workers 1``) and on the Dask engine (the default on several CPUs)."""
+    process = start(["-v", "paper", "-o", "new/paper", "--seeds", "1", "--quiet", "--workers", workers],
+                    tmp_path)
+    wait_for(process, marker)
     assert (tmp_path / "new" / "paper").is_dir()
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)
