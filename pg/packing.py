@@ -202,9 +202,11 @@ class QPPacker:
         previous = support.previous
         trunk_yaw = float(trunk[0])
         o = self.orientation
-        if self._angles_pending and not any(isinstance(function, Compilation) and function.poll() is None
-                                            for function in self._angle_functions):
-            self._bind_angle_functions()  # the background compile finished: switch to the library
+        if self._angles_pending:  # one poll per evaluation of each (see Compilation.poll)
+            waiting = [function.poll() is None for function in self._angle_functions
+                       if isinstance(function, Compilation)]
+            if not any(waiting):
+                self._bind_angle_functions()  # the background compiles finished: switch to the libraries
         o["state"][:] = trunk
         heading_terms = getattr(reference, "heading_terms", None)
         if heading_terms is not None and predicted_xy is self._predicted_xy:
