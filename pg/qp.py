@@ -61,6 +61,11 @@ EXPERIMENTAL_SOLVER_OPTIONS: dict[str, dict] = {
 #: (qpOASES prints its copyright banner before CasADi can pass ``printLevel``).
 _NOISY_CONSTRUCTORS = frozenset({"qpoases"})
 
+#: Plugins whose results do not depend on the ``x0``, ``lam_x0``, ``lam_a0``
+#: inputs (CasADi 3.8: measured, ``tests/test_pg_generator.py`` fails when this
+#: stops being true): the previous solution is not copied into them.
+WARM_START_IGNORED = frozenset({"daqp", "qpoases", "proxqp", "highs"})
+
 #: Default solver: the fastest accurate one in ``benchmarks/mpc.py``.
 DEFAULT_SOLVER = "daqp"
 
@@ -69,6 +74,8 @@ SUCCESS_STATUS = "SOLVER_RET_SUCCESS"
 
 #: Value standing for "no bound" in constraint bounds.
 INFINITY = 1e20
+
+_sum = np.add.reduce
 
 
 @dataclass(frozen=True)
@@ -348,6 +355,7 @@ class ParametricQP:
         self._pending = compiled_qp.compilation if data is compiled_qp.data else None
         self._bounds = (np.full(self.size, -INFINITY), np.full(self.size, INFINITY))
         self._warm = (np.zeros(self.size), np.zeros(self.size), np.zeros(self.rows))
+        self._copy_warm_start = self.solver_name not in WARM_START_IGNORED
         solver_in = [*self._data_out, *self._bounds, *self._warm]
         self.solver = compiled_qp.new_solver()
         with quiet_stdout(self.solver_name in _NOISY_CONSTRUCTORS):
@@ -357,6 +365,13 @@ class ParametricQP:
         self._solution = (np.zeros(self.size), np.zeros(1), np.zeros(self.rows), np.zeros(self.size))
         for index, array in enumerate(self._solution):
             self._solver_buffer.set_res(index, memoryview(array))
+        #: Primal solution of the last solve (view of the output buffer; the
+        #: slacks of a softened QP left out).
+        self.x = self._solution[0][: self.variable_count]
+        self.build_time = 0.0
+        self.solve_time = 0.0
+        self.status = "not solved"
+        self.found = False
 
     def _bind_data(self, data: ca.Function) -> None:
         """Evaluate the QP data with ``data``, reading and writing the same numpy buffers."""
@@ -382,6 +397,56 @@ class ParametricQP:
         for array in self._warm:
             array[:] = 0.0
 
+    def run(self) -> bool:
+        """Solve for the parameters already in :attr:`parameters`, in place (the generator's path).
+
+        Nothing is allocated: the primal solution is :attr:`x` (a view of the
+        solver's output buffer, valid until the next solve of this QP), the
+        build and solve times (s) are :attr:`build_time` and :attr:`solve_time`,
+        the status :attr:`status`. On success the warm start is the solution
+        (for plugins that read it, see :data:`WARM_START_IGNORED`);
+        on failure it is forgotten and :attr:`x` is zero.
+
+        Returns:
+            Whether the solver reported success with a finite solution.
+        """
+        clock = time.perf_counter
+        started = clock()
+        built = started
+        if self._pending is not None:
+            self._switch_when_compiled()
+        try:
+            self._data_eval()
+            built = clock()
+            self._solver_eval()
+        except RuntimeError as error:
+            return self._fail(_failure_status(self._solver_buffer, error), started, built)
+        solved = clock()
+        solution = self._solution
+        if not math.isfinite(_sum(solution[0])):  # any inf or nan makes the sum non-finite
+            return self._fail("non-finite solution", started, built)
+        if self._copy_warm_start:
+            warm_x, warm_bound_duals, warm_duals = self._warm
+            warm_x[:] = solution[0]
+            warm_bound_duals[:] = solution[3]
+            warm_duals[:] = solution[2]
+        self.build_time = built - started
+        self.solve_time = solved - built
+        self.status = SUCCESS_STATUS
+        self.found = True
+        return True
+
+    def _fail(self, status: str, started: float, built: float) -> bool:
+        """Record a failed solve (zeros, warm start forgotten)."""
+        solved = time.perf_counter()
+        self.reset_warm_start()
+        self._solution[0][:] = 0.0
+        self.build_time = built - started
+        self.solve_time = solved - built
+        self.status = status
+        self.found = False
+        return False
+
     def solve(self, parameters: np.ndarray | None = None) -> Solution:
         """Solve for one parameter vector, warm-started from the previous solve.
 
@@ -390,37 +455,12 @@ class ParametricQP:
                 into :attr:`parameters`" (no copy).
 
         Returns:
-            The solution; ``found`` False on any solver failure (never raises
-            for a failed solve; the caller decides how to recover).
+            The solution (a copy); ``found`` False on any solver failure (never
+            raises for a failed solve; the caller decides how to recover).
         """
-        clock = time.perf_counter
-        started = clock()
         if parameters is not None:
             self.parameters[:] = parameters
-        if self._pending is not None:
-            self._switch_when_compiled()
-        try:
-            self._data_eval()
-            built = clock()
-            self._solver_eval()
-        except RuntimeError as error:
-            built = locals().get("built", started)
-            return self._failed(_failure_status(self._solver_buffer, error), started, built)
-        solved = clock()
-        x_solution, cost = self._solution[0], self._solution[1]
-        if not math.isfinite(x_solution.sum()):  # any inf or nan makes the sum non-finite
-            return self._failed("non-finite solution", started, built)
-        warm_x, warm_bound_duals, warm_duals = self._warm
-        np.copyto(warm_x, x_solution)
-        np.copyto(warm_bound_duals, self._solution[3])
-        np.copyto(warm_duals, self._solution[2])
-        x = x_solution[: self.variable_count].copy() if self.softened else x_solution.copy()
-        return Solution(x, True, SUCCESS_STATUS, float(cost[0]), built - started, solved - built,
-                        self.softened)
-
-    def _failed(self, status: str, started: float, built: float) -> Solution:
-        """The solution of a failed solve (zeros, warm start forgotten)."""
-        solved = time.perf_counter()
-        self.reset_warm_start()
-        return Solution(np.zeros(self.variable_count if self.softened else self.size), False, status,
-                        math.nan, built - started, solved - built, self.softened)
+        found = self.run()
+        return Solution(self.x.copy(), found, self.status,
+                        float(self._solution[1][0]) if found else math.nan, self.build_time,
+                        self.solve_time, self.softened)

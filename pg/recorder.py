@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 from visiwalk.maps.types import Footstep, Pose2D, bearing, wrap_angles
-from visiwalk.pg.generator import IterationRecord, PatternGenerator
+from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.lipm import center_of_pressure, integrate
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.result import WalkResult, WalkStats
 
 
 class WalkRecorder:
-    """State after every MPC iteration, the applied jerks and the iteration records.
+    """State after every MPC iteration, the applied jerks and the sub-segment served.
+
+    The iteration records are the generator's own (:attr:`PatternGenerator.log`),
+    from the row it had when the recorder was created.
 
     Args:
         generator: The generator being run (its initial state is the first sample).
@@ -22,18 +25,17 @@ class WalkRecorder:
         self.generator = generator
         self.states = [self._state()]
         self.jerks: list[np.ndarray] = []
-        self.records: list[IterationRecord] = []
         self.subsegments: list[int] = []
+        self._first_row = len(generator.log)
 
     def _state(self) -> np.ndarray:
         g = self.generator
         return np.concatenate([[g.time], g.com_x, g.com_y, g.trunk])
 
-    def add(self, record: IterationRecord, subsegment: int) -> None:
-        """Record one iteration (just run by the generator) and the sub-segment it served."""
+    def add(self, subsegment: int) -> None:
+        """Record the iteration just run by the generator and the sub-segment it served."""
         self.jerks.append(self.generator.last_jerk.copy())
         self.states.append(self._state())
-        self.records.append(record)
         self.subsegments.append(subsegment)
 
     def refresh(self) -> None:
@@ -74,38 +76,43 @@ class WalkRecorder:
             sample = np.append(subsegment, subsegment[-1] if len(subsegment) else 0)
             alpha = bearing(com[:, 1:3], trunk[:, 1], np.asarray(landmarks, dtype=float)[sample])
             max_bearing = float(np.max(np.abs(alpha)))
-        totals = np.array([record.total_time for record in self.records] or [0.0])
+        records = g.log.records(self._first_row)
+        totals = np.array([record.total_time for record in records] or [0.0])
         stats = WalkStats(
             reached=reached, subsegments_completed=subsegments_completed,
             samples_outside_field=samples_outside_field,
             softened_solves=int(sum(record.orientation.softened + record.position.softened
-                                    for record in self.records)),
+                                    for record in records)),
             iteration_median_s=float(np.median(totals)), iteration_p90_s=float(np.percentile(totals, 90)),
             max_abs_bearing_rad=max_bearing, goal_turn_start_s=goal_turn_start_s)
         return WalkResult(
             footsteps=_footsteps(g, float(t[-1])), com=com, cop=cop, com_velocity=velocity,
             com_acceleration=acceleration, com_jerk=com_jerk, trunk_yaw=trunk,
-            com_fine=com_fine, cop_fine=cop_fine, iterations=tuple(self.records),
+            com_fine=com_fine, cop_fine=cop_fine, iterations=records,
             subsegment=subsegment, parameters=p, solver=solver, stats=stats)
 
 
 def _interpolate(states: np.ndarray, jerks: np.ndarray, parameters: WalkingParameters):
-    """CoM and CoP every control period by exact integration of the constant jerks."""
+    """CoM and CoP every control period by exact integration of the constant jerks.
+
+    All samples at once: row ``i`` of each (samples, steps) array is the
+    integration over sample ``i`` (the same element operations as one
+    :func:`~visiwalk.pg.lipm.integrate` call per sample), flattened sample by sample.
+    """
     steps = parameters.interpolation_steps
     local = np.arange(steps) * parameters.control_period
     h, gravity = parameters.com_height, parameters.gravity
-    rows_com, rows_cop = [], []
-    for index in range(len(jerks)):
-        t0 = states[index, 0]
-        x = integrate(states[index, 1:4], jerks[index, 0], local)
-        y = integrate(states[index, 4:7], jerks[index, 1], local)
-        rows_com.append(np.stack([t0 + local, x[:, 0], y[:, 0]], axis=1))
-        rows_cop.append(np.stack([t0 + local, center_of_pressure(x[:, 0], x[:, 2], h, gravity),
-                                  center_of_pressure(y[:, 0], y[:, 2], h, gravity)], axis=1))
+    count = len(jerks)
+    start = states[:count]
+    x = integrate(start[:, 1:4].T[:, :, None], jerks[:, 0][:, None], local)
+    y = integrate(start[:, 4:7].T[:, :, None], jerks[:, 1][:, None], local)
+    t = start[:, 0][:, None] + local
+    com = np.stack([t, x[..., 0], y[..., 0]], axis=-1).reshape(-1, 3)
+    cop = np.stack([t, center_of_pressure(x[..., 0], x[..., 2], h, gravity),
+                    center_of_pressure(y[..., 0], y[..., 2], h, gravity)], axis=-1).reshape(-1, 3)
     last = states[-1]
-    rows_com.append(np.array([[last[0], last[1], last[4]]]))
-    rows_cop.append(np.array([[last[0], *center_of_pressure(last[[1, 4]], last[[3, 6]], h, gravity)]]))
-    return np.vstack(rows_com), np.vstack(rows_cop)
+    return (np.vstack([com, [[last[0], last[1], last[4]]]]),
+            np.vstack([cop, [[last[0], *center_of_pressure(last[[1, 4]], last[[3, 6]], h, gravity)]]]))
 
 
 def _footsteps(generator: PatternGenerator, end_time: float) -> tuple[Footstep, ...]:
