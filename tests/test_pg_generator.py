@@ -262,3 +262,65 @@ def test_displace_moves_the_com_trunk_and_the_feet_from_a_step_on():
     pushed = dict(walker.known)
     walker.displace(-0.01, 0.01)  # a push: the feet stay
     assert walker.known == pushed
+
+
+def _cop_regions(walker):
+    """Per horizon sample: the CoP rectangle's centre (fixed part + selected slots of the last
+    solution), yaw and half extents, read from the position QP's parameters."""
+    n = PARAMETERS.horizon
+    views = formulation.position_layout(n).views(walker.position_qp.parameters)
+    solution = walker.position_qp.solve().x
+    u = formulation.position_variables(n).views(solution)
+    select = np.column_stack([views["select"][:n], views["select"][n:]])
+    centre = np.column_stack([views["fixed_x"] + select @ u["foot_x"],
+                              views["fixed_y"] + select @ u["foot_y"]])
+    yaw = np.arctan2(views["sin"], views["cos"])
+    return centre, yaw, views["half_length"].copy(), views["half_width"].copy(), u
+
+
+def test_the_initial_double_support_region_is_the_hull_of_both_soles():
+    """Hand values: feet 0.2 m apart about the start, so the region is centred on the start, turned
+    by its yaw, and cop_half_width + 0.1 m wide (half)."""
+    start = Pose2D(1.0, 2.0, 0.3)
+    walker = PatternGenerator(PARAMETERS, start, "daqp")
+    walker.step(ConstantReference(0.1, 0.0, 0.0, PARAMETERS))
+    assert PARAMETERS.foot_separation == 0.2
+    centre, yaw, half_length, half_width, _ = _cop_regions(walker)
+    double = PARAMETERS.initial_double_support_samples - 1  # samples 1 .. D - 1 after the first
+    assert double >= 2
+    np.testing.assert_allclose(centre[:double], np.tile([1.0, 2.0], (double, 1)), atol=1e-12)
+    np.testing.assert_allclose(yaw[:double], 0.3, atol=1e-12)
+    np.testing.assert_allclose(half_width[:double], PARAMETERS.cop_half_width + 0.1, atol=1e-12)
+    np.testing.assert_allclose(half_length, PARAMETERS.cop_half_length, atol=1e-12)
+    assert np.all(half_width[double:] <= PARAMETERS.cop_half_width + 0.1 + 1e-12)
+
+
+def test_the_final_stance_region_lies_between_the_free_foot_and_its_closing_partner():
+    """After a stop request the last free footstep is a slot and the closing foot lands one
+    separation beside it, on its own side: the region is centred halfway, across the slot's yaw."""
+    from visiwalk.pg.feet import side_sign
+
+    walker = PatternGenerator(PARAMETERS, Pose2D(0.0, 0.0, 0.2), "daqp")
+    reference = ConstantReference(0.15, 0.0, 0.1, PARAMETERS)
+    for _ in range(20):
+        walker.step(reference)
+    walker.request_stop()
+    checked = 0
+    for _ in range(6):
+        walker.step(reference)
+        closing = walker.timeline.closing_step
+        if closing in walker.known:
+            break
+        centre, yaw, _, half_width, u = _cop_regions(walker)
+        wide = np.flatnonzero(np.abs(half_width - (PARAMETERS.cop_half_width + 0.1)) < 1e-12)
+        wide = wide[wide > 0]
+        if not wide.size:
+            continue
+        slot = int(np.argmax(np.abs(formulation.position_layout(PARAMETERS.horizon).views(
+            walker.position_qp.parameters)["select"].reshape(2, -1)[:, wide[-1]])))
+        foot = np.array([u["foot_x"][slot], u["foot_y"][slot]])
+        lateral = side_sign(walker.timeline.side(closing)) * 0.1
+        expected = foot + lateral * np.array([-np.sin(yaw[wide[-1]]), np.cos(yaw[wide[-1]])])
+        np.testing.assert_allclose(centre[wide[-1]], expected, atol=1e-9)
+        checked += 1
+    assert checked >= 1
