@@ -12,6 +12,8 @@ import logging
 import os
 import signal
 import stat
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -182,6 +184,44 @@ def test_the_next_holder_of_the_lock_removes_a_killed_holders_scratch_folder(cac
     compilation = codegen.compile_function(function)
     assert compilation.wait() is not function
     assert sorted(path.name for path in cache.iterdir()) == sorted([library.name, other.name])
+
+
+CONCURRENT_USER = """
+import logging, os, sys, time
+from pathlib import Path
+import casadi as ca
+import numpy as np
+logging.basicConfig(level=logging.INFO, format="%(message)s")
+from visiwalk.pg import codegen
+p = ca.SX.sym("p", 3)
+function = ca.Function("concurrent", [p], [ca.vertcat(p[0] * p[1] - p[2], p[2] / (1.0 + p[0] ** 2))])
+barrier = Path(sys.argv[1])  # both processes start together, imports done
+(barrier / str(os.getpid())).touch()
+while len(list(barrier.iterdir())) < 2:
+    time.sleep(0.001)
+compiled = codegen.compile_function(function, wait=True)
+values = ca.DM([0.3, -1.7, 2.9])
+assert compiled is not function
+assert np.array_equal(np.array(compiled(values)), np.array(function(values)))
+print("ok")
+"""
+
+
+@needs_compiler
+def test_two_processes_on_one_fresh_cache_compile_once_and_both_load_the_library(cache, tmp_path,
+                                                                                monkeypatch):
+    monkeypatch.setenv("CC", slow_compiler(tmp_path, 1.5))  # a window for the other to find the lock
+    barrier = tmp_path / "barrier"
+    barrier.mkdir()
+    users = [subprocess.Popen([sys.executable, "-c", CONCURRENT_USER, barrier], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outputs = [user.communicate(timeout=120) for user in users]
+    for user, (out, err) in zip(users, outputs, strict=True):
+        assert user.returncode == 0 and out.strip() == "ok", err
+    logs = "".join(err for _, err in outputs)
+    assert logs.count("compiling concurrent") == 1, logs
+    assert logs.count("being compiled by another process") == 1, logs
+    assert [path.suffix for path in cache.iterdir()] == [".so"]
 
 
 def test_a_failing_compiler_leaves_the_interpreter_and_no_files(cache, tmp_path, monkeypatch, caplog):
