@@ -515,6 +515,8 @@ def test_ctrl_c_typed_in_a_terminal(tmp_path):
     assert text.rstrip().endswith("visiwalk: interrupted (Ctrl-C); removed out")
     assert "\x1b[?25h" in text.split("paper experiments")[-1]  # cursor shown again
     assert sorted(path.name for path in tmp_path.iterdir()) in ([], ["cache"])
-    leftovers = [path for path in (tmp_path / "cache").glob("*") if path.suffix != ".so"] \
-        if (tmp_path / "cache").exists() else []
+    # complete cache entries (compiled libraries, heading fields) may stay; nothing else
+    cache = tmp_path / "cache"
+    leftovers = [path for path in cache.glob("*") if path.suffix != ".so" and path.name != "fields"] \
+        + [path for path in cache.glob("fields/*") if path.suffix != ".npz"]
     assert leftovers == []
