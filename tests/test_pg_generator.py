@@ -108,6 +108,88 @@ def test_the_generator_clock_counts_sampling_periods_from_zero():
         assert walker.time == pytest.approx(count * PARAMETERS.sampling_period, abs=1e-12)
 
 
+def _plan_fields(plan):
+    from dataclasses import fields
+    return {field.name: getattr(plan, field.name) for field in fields(plan)}
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray):
+        return a.shape == np.shape(b) and np.array_equal(a, b)
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
+@pytest.mark.parametrize(("stop_at", "first_support", "shifts"), [(2, "left", 1), (23, "right", 3),
+                                                                  (40, "left", 4)])
+def test_the_cached_horizon_plan_equals_the_unshifted_one(stop_at, first_support, shifts):
+    """HorizonSupport reuses a plan per structure, built with shifted step indices.
+
+    Oracle: the plan built on the generator's own timeline, iteration and
+    steps (no shift, nothing cached), and horizon_layout itself, at every
+    iteration of a turning walk that stops (in the initial double support or
+    while walking), so the slots, the closing step and both feet's sides go
+    through every phase.
+    """
+    from visiwalk.pg.horizon import build_plan
+    from visiwalk.pg.support import horizon_layout
+
+    walker = PatternGenerator(PARAMETERS, Pose2D(0.2, -0.1, 0.3), "daqp", first_support=first_support)
+    reference = ConstantReference(0.15, 0.02, 0.3, PARAMETERS)
+    checked = set()
+    while not walker.finished and walker.iteration < 200:
+        if walker.iteration == stop_at:
+            walker.request_stop()
+        walker.step(reference)
+        support = walker.support
+        iteration = walker.iteration - 1
+        first_free = walker._first_free
+        unshifted = build_plan(PARAMETERS, walker.timeline, iteration, first_free, PARAMETERS.horizon)
+        cached, expected = _plan_fields(support.plan), _plan_fields(unshifted)
+        for name, value in expected.items():
+            if name == "slot_step":
+                assert cached[name] + support.shift == value, (iteration, name)
+            elif name in ("single", "double", "blend_values"):
+                shifted = tuple(tuple(item + support.shift if index in
+                                      ((2,) if name == "single" else (2, 3) if name == "double" else (1,))
+                                      else item for index, item in enumerate(entry))
+                                for entry in cached[name])
+                assert _same(shifted, value), (iteration, name)
+            else:
+                assert _same(cached[name], value), (iteration, name)
+        layout = horizon_layout(walker.timeline, iteration, PARAMETERS.horizon, walker.known)
+        assert np.array_equal(support.plan.slot_select, layout.slot_select)
+        assert support.slot_steps == (int(layout.slot_step[0]), int(layout.slot_step[1]))
+        checked.add(support.shift)
+    assert walker.finished and len(checked) >= shifts
+
+
+@pytest.mark.parametrize("solver", ["daqp", "qpoases", "proxqp", "highs"])
+def test_these_solvers_ignore_the_warm_start_inputs(solver, monkeypatch):
+    """Why ParametricQP does not copy their solution into x0/lam (qp.WARM_START_IGNORED).
+
+    Random warm starts before every solve leave a 40-iteration turning walk
+    (both QPs) bit-identical; should a CasADi upgrade make a plugin read them,
+    this fails and the plugin must leave the set.
+    """
+    from visiwalk.pg import qp as qp_module
+
+    assert solver in qp_module.WARM_START_IGNORED
+    expected = run_alone(1, 40, solver)
+    original = qp_module.ParametricQP.run
+    rng = np.random.default_rng(5)
+
+    def run_with_garbage(self):
+        for array in self._warm:
+            array[:] = rng.normal(0.0, 5.0, array.shape)
+        return original(self)
+
+    monkeypatch.setattr(qp_module.ParametricQP, "run", run_with_garbage)
+    actual = run_alone(1, 40, solver)
+    assert all(np.array_equal(a, b) for a, b in zip(expected, actual, strict=True))
+
+
 def test_each_axis_integrates_its_own_first_jerk_over_one_period():
     """Oracle: the triple integrator x' = A x + B j written out by hand, per axis, with that axis' jerk."""
     T = PARAMETERS.sampling_period
@@ -138,3 +220,45 @@ def test_a_straight_walk_along_x_keeps_the_com_between_the_feet():
     assert walker.com_x[0] > 0.2 * 60 * PARAMETERS.sampling_period * 0.3
     assert np.max(np.abs(ys)) < PARAMETERS.foot_separation / 2.0
     assert abs(walker.trunk[0]) < 1e-6
+
+
+def test_a_short_curved_walk_keeps_every_independent_constraint():
+    """pg_oracles (shapely soles, the reachable polygon written out, the HRP-2 feet-yaw numbers, a
+    step-by-step LIPM): CoP in the support, feet reachable, feet yaw and hip limits, and the CoM
+    is the integral of the applied jerks."""
+    from pg_oracles import (
+        assert_cop_in_support,
+        assert_feet_yaw_within_limit,
+        assert_hip_window_at_contact,
+        assert_reachable,
+        integrate_jerks,
+    )
+
+    from visiwalk.pg.walk import simulate_constant
+
+    result = simulate_constant((0.15, 0.05, 0.25), 4.0, start=Pose2D(0.5, -0.5, 0.4))
+    assert len(result.footsteps) >= 8
+    assert_cop_in_support(result)
+    assert_reachable(result)
+    assert_feet_yaw_within_limit(result)
+    assert_hip_window_at_contact(result)
+    integrated = integrate_jerks(result)
+    np.testing.assert_allclose(integrated[:, :, 0], result.com[:, 1:], atol=1e-9)
+
+
+def test_displace_moves_the_com_trunk_and_the_feet_from_a_step_on():
+    walker, reference = make_walkers()[1]
+    for _ in range(25):
+        walker.step(reference)
+    before = (walker.com_x.copy(), walker.com_y.copy(), walker.trunk.copy(), dict(walker.known))
+    from_step = max(walker.known)
+    walker.displace(0.03, -0.02, 0.1, from_step=from_step)
+    np.testing.assert_allclose(walker.com_x, before[0] + [0.03, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(walker.com_y, before[1] + [-0.02, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(walker.trunk, before[2] + [0.1, 0.0, 0.0], atol=1e-15)
+    for step, (x, y, yaw) in before[3].items():
+        moved = step >= from_step
+        assert walker.known[step] == pytest.approx((x + 0.03 * moved, y - 0.02 * moved, yaw + 0.1 * moved))
+    pushed = dict(walker.known)
+    walker.displace(-0.01, 0.01)  # a push: the feet stay
+    assert walker.known == pushed
