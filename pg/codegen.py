@@ -320,6 +320,8 @@ class Compilation:
         self._guarded(lambda: self._step(block))
 
     def _step(self, block: bool) -> None:
+        if os.getpid() != self._owner_pid:  # a forked child: the compiler and its files are the parent's
+            self._adopt()
         if self._process is not None:
             code = self._process.wait() if block else self._process.poll()
             if code is not None:
@@ -329,6 +331,14 @@ class Compilation:
             self._complete(_load(self.function, self.library))
             return
         self._try_start()  # the other process may have died: take over
+
+    def _adopt(self) -> None:
+        """In a forked child: forget the parent's compiler, scratch folder and lock (left to it)."""
+        if self._lock is not None:
+            os.close(self._lock)  # the child's copy only: the parent's descriptor keeps the lock
+        self._process = self._scratch = self._lock = None
+        self._owner_pid = os.getpid()
+        _PENDING.add(self)
 
     def _finish(self, code: int) -> None:
         """Move the compiler's output into the cache (or log its failure) and load it."""

@@ -319,6 +319,25 @@ def test_a_walk_that_switches_to_compiled_code_midway_equals_a_compiled_one(monk
         np.testing.assert_array_equal(interpreted[name], compiled[name], err_msg=name)
 
 
+@needs_compiler
+def test_a_forked_child_leaves_the_parents_compile_alone_and_waits_for_its_library(cache, tmp_path,
+                                                                                 monkeypatch):
+    monkeypatch.setenv("CC", slow_compiler(tmp_path, 1.0))
+    compilation = codegen.compile_function(small_function("forked"))
+    compilation.start()
+    parent_process, parent_scratch = compilation._process, compilation._scratch
+    parent_lock = os.dup(compilation._lock)  # after a fork both hold the descriptor
+    compilation._owner_pid = os.getpid() + 1  # seen from the child of a fork: not its compiler
+    compilation._advance(block=False)
+    assert compilation._process is None and compilation.result is None  # waits, like a second process
+    assert parent_scratch.exists() and parent_process.poll() is None  # the parent's compile goes on
+    assert Path(f"{compilation.library}.lock").exists()
+    assert parent_process.wait() == 0
+    os.replace(parent_scratch / compilation.library.name, compilation.library)  # what the parent does
+    os.close(parent_lock)
+    assert compilation.wait() is not compilation.function
+
+
 def test_a_forked_child_does_not_kill_its_parents_compiler(cache, monkeypatch):
     compilation = codegen.Compilation.__new__(codegen.Compilation)
     compilation.result = None
