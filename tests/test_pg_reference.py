@@ -55,6 +55,94 @@ def test_linearised_heading_follows_the_gradient_and_clips_the_correction():
     assert heading[2] == pytest.approx(base + math.pi / 4)  # 0.8 rad clipped to pi/4
 
 
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_heading_and_fov_functions_give_the_numpy_formulas_bits(compiled):
+    """pg/packing.angle_functions against linearized_heading and orientation.fov_bounds, bit for bit.
+
+    Random predicted positions, nodes, gradients (corrections beyond the ±π/4
+    clip included), yaws many turns away, estimate offsets, and landmark
+    directions exactly at ±π from the reference (the wrap edges).
+    """
+    from visiwalk.maps.types import wrap_angle
+    from visiwalk.pg.orientation import fov_bounds
+    from visiwalk.pg.packing import angle_functions
+
+    horizon = 16
+    heading, window = angle_functions(horizon, compiled, wait=True)
+    rng = np.random.default_rng(7)
+    for trial in range(300):
+        positions = rng.uniform(-5.0, 5.0, (horizon, 2))
+        node = rng.uniform(-5.0, 5.0, 2)
+        gradient = rng.normal(0.0, 2.0, 2)
+        node_heading, trunk_yaw = rng.uniform(-20.0, 20.0, 2)
+        offset = rng.normal(0.0, 0.2, 3) if trial % 3 else np.zeros(3)
+        reference_yaw = trunk_yaw + offset[2]
+        expected = linearized_heading(node_heading, gradient, node, positions, reference_yaw) - offset[2]
+        base = reference_yaw + wrap_angle(node_heading - reference_yaw)
+        actual = np.array(heading(positions.ravel(), [*node, *gradient, base, offset[2]])).ravel()
+        assert np.array_equal(actual, expected), trial
+        landmark = rng.uniform(-5.0, 5.0, 2)
+        if trial % 10 == 0:  # a landmark straight behind the estimated trunk: the ±π edge
+            direction = reference_yaw + math.pi
+            landmark = positions[0] + offset[:2] + 2.0 * np.array([math.cos(direction), math.sin(direction)])
+        half_angle, margin = rng.uniform(0.1, 1.5), math.radians(3.0)
+        low, high = fov_bounds(positions + offset[:2], landmark, half_angle, margin, reference_yaw)
+        points = landmark - (positions + offset[:2])
+        directions = np.arctan2(points[:, 1], points[:, 0])
+        terms = [reference_yaw, max(half_angle - margin, 0.0), offset[2]]
+        bounds = np.array(window(directions, terms)).ravel()
+        assert np.array_equal(bounds, np.concatenate([low - offset[2], high - offset[2]])), trial
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_fov_window_wraps_like_wrap_angles_at_the_edges(compiled):
+    """Directions just below −π from the reference round to +π in the remainder: mapped to −π."""
+    from visiwalk.maps.types import wrap_angles
+    from visiwalk.pg.packing import angle_functions
+
+    _, window = angle_functions(16, compiled, wait=True)
+    rng = np.random.default_rng(3)
+    wrapped_up = 0
+    for _ in range(200):
+        reference_yaw = rng.uniform(-30.0, 30.0)
+        edge = reference_yaw - math.pi
+        directions = np.array([np.nextafter(edge, -np.inf), edge, np.nextafter(edge, np.inf),
+                               reference_yaw + math.pi, reference_yaw, *rng.uniform(-40.0, 40.0, 11)])
+        directions[5] = reference_yaw - math.pi - 1e-16
+        width, offset_yaw = rng.uniform(0.0, 1.0), rng.normal(0.0, 0.1)
+        raw = (directions - reference_yaw + np.pi) % (2.0 * np.pi) - np.pi
+        wrapped_up += int(np.count_nonzero(raw >= np.pi))
+        angle = reference_yaw + wrap_angles(directions - reference_yaw)
+        expected = np.concatenate([(angle - width) - offset_yaw, (angle + width) - offset_yaw])
+        actual = np.array(window(directions, [reference_yaw, width, offset_yaw])).ravel()
+        assert np.array_equal(actual, expected)
+    assert wrapped_up > 0  # the rounding edge was exercised
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_support_function_gives_the_numpy_formulas_bits(compiled):
+    """pg/packing.support_function against numpy: known centres masked, cos and sin of the support yaw."""
+    from visiwalk.pg.packing import support_function
+
+    horizon = 16
+    function = support_function(horizon, compiled, wait=True)
+    rng = np.random.default_rng(11)
+    for trial in range(300):
+        mask = (rng.random(horizon) < 0.5).astype(float)
+        select = np.zeros((horizon, 2))
+        free = np.flatnonzero(mask == 0.0)
+        select[free, rng.integers(0, 2, free.size)] = 1.0
+        slot_yaw = rng.uniform(-20.0, 20.0, 2)
+        fixed_yaw = rng.uniform(-20.0, 20.0, horizon) * mask
+        center = rng.uniform(-10.0, 10.0, (horizon, 2))
+        support_yaw = fixed_yaw + select @ slot_yaw
+        expected = np.concatenate([center[:, 0] * mask, center[:, 1] * mask, np.cos(support_yaw),
+                                   np.sin(support_yaw)])
+        structure = np.concatenate([select.T.ravel(), mask])
+        actual = np.array(function(fixed_yaw, structure, slot_yaw, center.ravel())).ravel()
+        assert np.array_equal(actual, expected), trial
+
+
 @given(st.floats(-4.0, 4.0), st.floats(-4.0, 4.0), st.sampled_from([1.0, -1.0]))
 def test_lateral_guidance_moves_along_the_circle_about_the_landmark_and_faces_it(x0, y0, sign):
     """Oracle (field docs): velocity direction eps (-sin psi, cos psi), heading psi + pi (facing)."""
