@@ -197,6 +197,7 @@ class Compilation:
         self._polls = 0
         self._next_poll = 0.0
         self._waiting_logged = False
+        self._foreground = False
 
     @property
     def started(self) -> bool:
@@ -238,7 +239,12 @@ class Compilation:
         self._guarded(self._try_start)
 
     def wait(self) -> ca.Function:
-        """Block until the library is built (or the compile failed) and return the final function."""
+        """Block until the library is built (or the compile failed) and return the final function.
+
+        A compiler started here runs at normal priority (the caller waits for it).
+        """
+        if self._started is None:
+            self._foreground = True
         self.start()
         while self.result is None:
             self._advance(block=True)
@@ -295,6 +301,9 @@ class Compilation:
                  str(self._scratch / self.library.name)],
                 stdin=subprocess.DEVNULL, stdout=log, stderr=log, process_group=0,
                 preexec_fn=_die_with_parent if _PRCTL is not None and single_threaded else None)
+        if self._foreground:
+            logger.info("compiling %s to %s", self.function.name(), self.library)
+            return
         with contextlib.suppress(OSError):
             os.setpriority(os.PRIO_PGRP, self._process.pid, COMPILER_NICENESS)
         logger.info("compiling %s in the background to %s (CasADi's interpreter meanwhile)",
