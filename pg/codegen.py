@@ -197,6 +197,7 @@ class Compilation:
         self._polls = 0
         self._next_poll = 0.0
         self._waiting_logged = False
+        self._foreground = False
 
     @property
     def started(self) -> bool:
@@ -238,7 +239,12 @@ class Compilation:
         self._guarded(self._try_start)
 
     def wait(self) -> ca.Function:
-        """Block until the library is built (or the compile failed) and return the final function."""
+        """Block until the library is built (or the compile failed) and return the final function.
+
+        A compiler started here runs at normal priority (the caller waits for it).
+        """
+        if self._started is None:
+            self._foreground = True
         self.start()
         while self.result is None:
             self._advance(block=True)
@@ -295,6 +301,9 @@ class Compilation:
                  str(self._scratch / self.library.name)],
                 stdin=subprocess.DEVNULL, stdout=log, stderr=log, process_group=0,
                 preexec_fn=_die_with_parent if _PRCTL is not None and single_threaded else None)
+        if self._foreground:
+            logger.info("compiling %s to %s", self.function.name(), self.library)
+            return
         with contextlib.suppress(OSError):
             os.setpriority(os.PRIO_PGRP, self._process.pid, COMPILER_NICENESS)
         logger.info("compiling %s in the background to %s (CasADi's interpreter meanwhile)",
@@ -320,6 +329,8 @@ class Compilation:
         self._guarded(lambda: self._step(block))
 
     def _step(self, block: bool) -> None:
+        if os.getpid() != self._owner_pid:  # a forked child: the compiler and its files are the parent's
+            self._adopt()
         if self._process is not None:
             code = self._process.wait() if block else self._process.poll()
             if code is not None:
@@ -329,6 +340,14 @@ class Compilation:
             self._complete(_load(self.function, self.library))
             return
         self._try_start()  # the other process may have died: take over
+
+    def _adopt(self) -> None:
+        """In a forked child: forget the parent's compiler, scratch folder and lock (left to it)."""
+        if self._lock is not None:
+            os.close(self._lock)  # the child's copy only: the parent's descriptor keeps the lock
+        self._process = self._scratch = self._lock = None
+        self._owner_pid = os.getpid()
+        _PENDING.add(self)
 
     def _finish(self, code: int) -> None:
         """Move the compiler's output into the cache (or log its failure) and load it."""

@@ -12,6 +12,8 @@ import logging
 import os
 import signal
 import stat
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -184,6 +186,44 @@ def test_the_next_holder_of_the_lock_removes_a_killed_holders_scratch_folder(cac
     assert sorted(path.name for path in cache.iterdir()) == sorted([library.name, other.name])
 
 
+CONCURRENT_USER = """
+import logging, os, sys, time
+from pathlib import Path
+import casadi as ca
+import numpy as np
+logging.basicConfig(level=logging.INFO, format="%(message)s")
+from visiwalk.pg import codegen
+p = ca.SX.sym("p", 3)
+function = ca.Function("concurrent", [p], [ca.vertcat(p[0] * p[1] - p[2], p[2] / (1.0 + p[0] ** 2))])
+barrier = Path(sys.argv[1])  # both processes start together, imports done
+(barrier / str(os.getpid())).touch()
+while len(list(barrier.iterdir())) < 2:
+    time.sleep(0.001)
+compiled = codegen.compile_function(function, wait=True)
+values = ca.DM([0.3, -1.7, 2.9])
+assert compiled is not function
+assert np.array_equal(np.array(compiled(values)), np.array(function(values)))
+print("ok")
+"""
+
+
+@needs_compiler
+def test_two_processes_on_one_fresh_cache_compile_once_and_both_load_the_library(cache, tmp_path,
+                                                                                monkeypatch):
+    monkeypatch.setenv("CC", slow_compiler(tmp_path, 1.5))  # a window for the other to find the lock
+    barrier = tmp_path / "barrier"
+    barrier.mkdir()
+    users = [subprocess.Popen([sys.executable, "-c", CONCURRENT_USER, barrier], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outputs = [user.communicate(timeout=120) for user in users]
+    for user, (out, err) in zip(users, outputs, strict=True):
+        assert user.returncode == 0 and out.strip() == "ok", err
+    logs = "".join(err for _, err in outputs)
+    assert logs.count("compiling concurrent") == 1, logs
+    assert logs.count("being compiled by another process") == 1, logs
+    assert [path.suffix for path in cache.iterdir()] == [".so"]
+
+
 def test_a_failing_compiler_leaves_the_interpreter_and_no_files(cache, tmp_path, monkeypatch, caplog):
     failing = tmp_path / "failing-cc"
     failing.write_text("#!/bin/sh\necho 'no such luck' >&2\nexit 3\n")
@@ -277,6 +317,25 @@ def test_a_walk_that_switches_to_compiled_code_midway_equals_a_compiled_one(monk
     for name in compiled:
         np.testing.assert_array_equal(midway[name], compiled[name], err_msg=name)
         np.testing.assert_array_equal(interpreted[name], compiled[name], err_msg=name)
+
+
+@needs_compiler
+def test_a_forked_child_leaves_the_parents_compile_alone_and_waits_for_its_library(cache, tmp_path,
+                                                                                 monkeypatch):
+    monkeypatch.setenv("CC", slow_compiler(tmp_path, 1.0))
+    compilation = codegen.compile_function(small_function("forked"))
+    compilation.start()
+    parent_process, parent_scratch = compilation._process, compilation._scratch
+    parent_lock = os.dup(compilation._lock)  # after a fork both hold the descriptor
+    compilation._owner_pid = os.getpid() + 1  # seen from the child of a fork: not its compiler
+    compilation._advance(block=False)
+    assert compilation._process is None and compilation.result is None  # waits, like a second process
+    assert parent_scratch.exists() and parent_process.poll() is None  # the parent's compile goes on
+    assert Path(f"{compilation.library}.lock").exists()
+    assert parent_process.wait() == 0
+    os.replace(parent_scratch / compilation.library.name, compilation.library)  # what the parent does
+    os.close(parent_lock)
+    assert compilation.wait() is not compilation.function
 
 
 def test_a_forked_child_does_not_kill_its_parents_compiler(cache, monkeypatch):
