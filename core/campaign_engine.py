@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import logging
+import multiprocessing
 import os
 import signal
 import threading
@@ -252,6 +253,28 @@ def finish_closing() -> None:
         _CLOSING.pop().join()
 
 
+#: Modules the fork server imports before it forks any worker.
+FORKSERVER_PRELOAD = ("distributed", "visiwalk.campaign", "visiwalk.pipeline", "visiwalk.experiments")
+
+
+def _start_forkserver() -> None:
+    """Start multiprocessing's fork server with visiwalk imported (no-op when it already runs).
+
+    Spawned workers each start a fresh interpreter and import Dask and
+    visiwalk (about 2 s of CPU each) and each exit through a full interpreter
+    shutdown (about 1 s); workers forked from one server that imported them
+    once start with everything loaded and exit at once. The server is a
+    single-threaded process started for this (BLAS thread pools are off by
+    then: ``OPENBLAS_NUM_THREADS=1``); it inherits the caller's signal mask.
+    """
+    from multiprocessing import forkserver
+
+    from distributed.utils import get_mp_context
+
+    get_mp_context().set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    forkserver.ensure_running()
+
+
 def _quiet_resource_tracker() -> None:
     """Start multiprocessing's resource tracker without its leaked-semaphore warning.
 
@@ -361,7 +384,12 @@ class Cluster:
         _quiet_resource_tracker()
         # No statistical profiler in the workers: it samples the running task every 10 ms
         # (about 4 % of a worker's CPU time on walks); the nannies pass this to their workers.
-        with _sigint_blocked(), dask.config.set({"distributed.worker.profile.enabled": False}):
+        # Workers forked from a server that has imported visiwalk once (see _start_forkserver).
+        method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+        with _sigint_blocked(), dask.config.set({"distributed.worker.profile.enabled": False,
+                                                 "distributed.worker.multiprocessing-method": method}):
+            if method == "forkserver":
+                _start_forkserver()
             self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
                                         silence_logs=logging.CRITICAL,
                                         # no dashboard; its HTTP server on a free port, not 8787

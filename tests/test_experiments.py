@@ -15,7 +15,14 @@ import pytest
 from conftest import ROOT
 
 from visiwalk.cli.main import main
-from visiwalk.experiments import CLAIM_METRICS, LATERAL, NONHOLONOMIC, TABLE_METRICS, paper_settings
+from visiwalk.experiments import (
+    CLAIM_METRICS,
+    LATERAL,
+    NOISELESS,
+    NONHOLONOMIC,
+    TABLE_METRICS,
+    paper_settings,
+)
 from visiwalk.pipeline import WalkSettings
 from visiwalk.results import walk_schema
 
@@ -146,5 +153,8 @@ def test_the_campaign_engine_gives_the_same_runs_and_documents():
     for key, seed, document in local.documents():
         assert documents[(key, seed)]["footsteps"] == document["footsteps"]
         assert documents[(key, seed)]["com"] == document["com"]
-    # a walk the engine ran is recomputed identically for the figures
+    # the figures' walks came back from the workers (none recomputed here), equal to their documents
+    assert {key: [seed for seed, _ in pairs] for key, pairs in engine.walks.items()} == \
+           {NOISELESS: [0], NONHOLONOMIC: [0], LATERAL: [0]}
     assert engine.walk(LATERAL, 0).to_json()["com"] == documents[(LATERAL, 0)]["com"]
+    assert engine.walk(NOISELESS, 0).to_json()["footsteps"] == documents[(NOISELESS, 0)]["footsteps"]
