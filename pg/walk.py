@@ -46,6 +46,9 @@ Progress = Callable[[float], None]
 
 logger = logging.getLogger(__name__)
 
+_NO_OFFSET = np.zeros(3)
+_NO_OFFSET.flags.writeable = False
+
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -167,7 +170,8 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
     samples = round(duration / parameters.sampling_period)
     total = samples + (parameters.step_samples * 2 + parameters.final_double_support_samples if stop else 0)
     while generator.iteration < samples:
-        recorder.add(generator.step(reference), 0)
+        generator.advance(reference)
+        recorder.add(0)
         _report(progress, generator, total)
     if stop:
         generator.request_stop()
@@ -176,7 +180,8 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
             stance = generator.final_stance()
             if stance is not None:
                 hold.settle_inside(stance)
-            recorder.add(generator.step(hold), 0)
+            generator.advance(hold)
+            recorder.add(0)
             _report(progress, generator, total)
     return recorder.result(settings.solver)
 
@@ -209,7 +214,8 @@ class _FieldWalk:
         self.turning = False
         self.turn_start: float | None = None
         self.turn_target: tuple[float, float, float] | None = None
-        self.turn_offsets: list[np.ndarray] = []
+        self.turn_offset_sum: np.ndarray | None = None  # running sum of the goal turn's estimate errors
+        self.turn_samples = 0
         self.hold: StopReference | None = None
 
     def _set_chain(self, fields: list[GuidanceField]) -> None:
@@ -272,11 +278,17 @@ class _FieldWalk:
             visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin
             if not visible:
                 self.generator.set_landmark(None, None)
-            self.turn_offsets = []
+            self.turn_offset_sum = None
+            self.turn_samples = 0
         # Standing at the goal, the robot averages its localisation: the goal in
-        # the true frame is the goal minus the mean estimate error of the turn so far.
-        self.turn_offsets.append(self.offset)
-        mean = np.mean(self.turn_offsets, axis=0)
+        # the true frame is the goal minus the mean estimate error of the turn so far
+        # (a running sum, added in the order np.mean adds the rows of axis 0).
+        if self.turn_offset_sum is None:
+            self.turn_offset_sum = np.array(self.offset, dtype=float)
+        else:
+            self.turn_offset_sum += self.offset
+        self.turn_samples += 1
+        mean = self.turn_offset_sum / self.turn_samples
         self.turn_target = (goal.x - mean[0], goal.y - mean[1], goal.yaw - mean[2])
         gain = self.settings.speed / max(self.settings.approach_radius, self.settings.goal_tolerance, 1e-3)
         x, y, yaw = self.turn_target
@@ -284,9 +296,9 @@ class _FieldWalk:
 
     def _log_iteration(self) -> None:
         """``-vv`` detail of the last MPC iteration: time, mode, CoM, solve times and status."""
-        if not self.recorder.records:
+        if not self.generator.log.rows:
             return
-        record = self.recorder.records[-1]
+        record = self.generator.log.record()
         logger.debug(
             "MPC %d t=%.2f s %s sub-segment %d CoM (%.3f, %.3f) m, QP orientation %.2f ms %s, "
             "position %.2f ms %s%s, iteration %.2f ms",
@@ -298,8 +310,8 @@ class _FieldWalk:
         )
 
     def _estimate(self, landed: bool) -> np.ndarray:
-        """Localisation error (estimated − true) for the coming iteration."""
-        return np.zeros(3) if self.process is None else self.process.estimate(landed)
+        """Localisation error (estimated − true) for the coming iteration (read only without noise)."""
+        return _NO_OFFSET if self.process is None else self.process.estimate(landed)
 
     def _perturb_truth(self) -> tuple[bool, bool]:
         """Apply this tick's process noise while walking (none once the stop is requested).
@@ -338,7 +350,8 @@ class _FieldWalk:
         stance = generator.final_stance()
         if stance is not None:
             self.hold.settle_inside(stance)
-        self.recorder.add(generator.step(self.hold, self.offset), self.segment_offset + self.active)
+        generator.advance(self.hold, self.offset)
+        self.recorder.add(self.segment_offset + self.active)
 
     def _walk_iteration(self) -> bool:
         """One iteration on the active field; False (nothing run) when the goal is reached."""
@@ -381,8 +394,8 @@ class _FieldWalk:
             guidance = turning_guidance(guidance, error, settings.full_speed_error,
                                         settings.turn_in_place_error)
             reference = FieldReference(guidance, self.offset, self.parameters.horizon)
-        self.recorder.add(generator.step(reference, self.offset, time.perf_counter() - prepared),
-                          self.segment_offset + active)
+        generator.advance(reference, self.offset, time.perf_counter() - prepared)
+        self.recorder.add(self.segment_offset + active)
         return True
 
     def _follow(self, fields: list[GuidanceField]) -> None:

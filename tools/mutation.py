@@ -403,8 +403,8 @@ MUTANTS: tuple[Mutant, ...] = (
            "foot_b = foot.offsets + foot.normals @ shift",
            ("tests/test_obstacle_walks.py",), "foot regions moved the wrong way into the estimate frame", 5),
     Mutant("b5-generator-jerk-copy", ("pg/generator.py",),
-           "self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_y",
-           "self.com_y = self.state_matrix @ self.com_y + self.control_vector * jerk_x",
+           "(self.com_y, jerk_y), (self.trunk, yaw_jerk)",
+           "(self.com_y, jerk_x), (self.trunk, yaw_jerk)",
            ("tests/test_pg_generator.py",), "CoM y integrated with the x jerk (copy-paste)", 5),
     Mutant("b5-noise-ou-scale", ("pg/noise.py",),
            "value = a * memory + math.sqrt(1.0 - a * a) * fresh",
@@ -433,7 +433,8 @@ MUTANTS: tuple[Mutant, ...] = (
     # and left out or replaced: the forward line's foot test and lit-edge shadows (noted where they
     # stood); the vectorised backward-line bearing (argmin falls back to the line where every other
     # word is inadmissible) and the wide-FOV behind length (start, landmark, goal collinear: a + b
-    # is the distance).
+    # is the distance); the second pass dropped the unclipped shadow-edge parameter (it differs from
+    # the clipped one by rounding only).
     Mutant('b7-synthesis-sigma-side', ('planner/synthesis.py',),
            'sigma=np.where(swept <= 0.0, 1, -1).astype(np.int8)',
            'sigma=np.where(swept < 0.0, 1, -1).astype(np.int8)',
@@ -739,8 +740,8 @@ MUTANTS: tuple[Mutant, ...] = (
            ('tests/test_pg_reference.py', 'tests/test_pg_formulation.py', 'tests/test_pg_generator.py'),
            'the approach walks backward when the landmark is ahead', 7),
     Mutant('b7-reference-correction-clip', ('pg/reference.py',),
-           'return base + np.minimum(np.maximum(correction, -MAX_LINEAR_CORRECTION), MAX_LINEAR_CORRECTION)',
-           'return base + np.minimum(np.maximum(correction, 0.0), MAX_LINEAR_CORRECTION)',
+           'np.maximum(out, -MAX_LINEAR_CORRECTION, out=out)',
+           'np.maximum(out, 0.0, out=out)',
            ('tests/test_pg_reference.py', 'tests/test_pg_formulation.py', 'tests/test_pg_generator.py'),
            'negative heading corrections dropped', 7),
     Mutant('b7-reference-lookup-y', ('pg/reference.py',),
@@ -998,10 +999,6 @@ MUTANTS: tuple[Mutant, ...] = (
            'xmax, xmin, ymax, ymin = offsets[0], -offsets[1], offsets[2], -offsets[3]',
            'xmax, xmin, ymax, ymin = offsets[0], offsets[1], offsets[2], -offsets[3]',
            ('tests/test_regions.py',), 'lower x bound of the box read without its sign', 7),
-    Mutant('b7-geometry-edge-clip', ('maps/geometry.py',),
-           't = np.clip(numerator / denominator, 0.0, 1.0)',
-           't = numerator / denominator',
-           ('tests/test_maps_geometry.py',), 'subdivided shadow edges not clipped to the edge', 7),
     Mutant('b7-pathcheck-step-max', ('planner/path_check.py', 'planner/global_planner.py'),
            'step = min(CHECK_STEP, math.sqrt(8.0 * CHORD_TOLERANCE / curvature))',
            'step = max(CHECK_STEP, math.sqrt(8.0 * CHORD_TOLERANCE / curvature))',
@@ -1097,6 +1094,26 @@ MUTANTS: tuple[Mutant, ...] = (
            't_end = end_time if index >= count - 2 else index * step_period',
            't_end = end_time if index >= count - 1 else index * step_period',
            ('tests/test_footprints.py',), 'the second-to-last footstep lifts off before the end', 7),
+    Mutant('b7-generator-displace-y', ('pg/generator.py',),
+           '        self.com_y[0] += dy',
+           '        self.com_y[0] += dx',
+           ('tests/test_pg_generator.py',), 'a push along y moves the CoM by the x component', 7),
+    Mutant('b7-generator-displace-feet-yaw', ('pg/generator.py',),
+           'steps[step] = (x + dx, y + dy, yaw + dyaw)',
+           'steps[step] = (x + dx, y + dy, yaw)',
+           ('tests/test_pg_generator.py',), 'a slide turns the trunk but not the feet', 7),
+    Mutant('b7-generator-double-center', ('pg/generator.py',),
+           'center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)',
+           'center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[0]) / 2.0)',
+           ('tests/test_pg_generator.py',), "double-support centre y from the other foot's x", 7),
+    Mutant('b7-generator-double-width', ('pg/generator.py',),
+           'half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0',
+           'half_width[begin:end] = p.cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1])',
+           ('tests/test_pg_generator.py',), 'double-support CoP region twice the feet span', 7),
+    Mutant('b7-generator-closing-lateral', ('pg/generator.py',),
+           'lateral = side_sign(self.timeline.side(second)) * p.foot_separation / 2.0',
+           'lateral = side_sign(self.timeline.side(first)) * p.foot_separation / 2.0',
+           ('tests/test_pg_generator.py',), 'final stance centre offset towards the support foot', 7),
 )
 
 
