@@ -324,3 +324,20 @@ def test_the_final_stance_region_lies_between_the_free_foot_and_its_closing_part
         np.testing.assert_allclose(centre[wide[-1]], expected, atol=1e-9)
         checked += 1
     assert checked >= 1
+
+
+def test_a_walk_cut_by_its_duration_reports_times_within_it_and_wrapped_trunk_yaws():
+    """Without a stop the last feet are still swinging at the end: every footstep lies within
+    [0, end] (t_start <= t_end <= end); a turn across pi is reported wrapped to [-pi, pi) and
+    unwraps back to the same turn."""
+    from visiwalk.pg.walk import simulate_constant
+
+    result = simulate_constant((0.05, 0.0, 0.5), 10.0, start=Pose2D(0.0, 0.0, 2.5), stop=False)
+    end = result.com[-1, 0]
+    assert all(0.0 <= step.t_start <= step.t_end <= end + 1e-9 for step in result.footsteps)
+    assert result.footsteps[-1].t_end == pytest.approx(end)
+    yaw = result.trunk_yaw[:, 1]
+    assert np.all((yaw >= -np.pi) & (yaw < np.pi))
+    turned = np.unwrap(yaw)[-1] - yaw[0]
+    assert yaw[0] + turned > np.pi + 1.0  # the trunk did cross the wrap-around
+    np.testing.assert_allclose(np.cos(yaw), np.cos(np.unwrap(yaw)), atol=1e-12)
