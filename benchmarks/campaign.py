@@ -60,7 +60,11 @@ CPU: dict[str, list[float]] = {}
 
 
 def timed(arguments: list[str], env: dict, name: str | None = None) -> float:
-    """Wall time of one command, s; its CPU time (children included) is kept in CPU[name]."""
+    """Wall time of one command, s; its CPU time (waited children included) is kept in CPU[name].
+
+    Dask workers forked by multiprocessing's fork server are not children of
+    the command: their CPU time is not in it (only ``--workers 1`` runs count whole).
+    """
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command() + arguments, check=True, env=env, stdout=subprocess.DEVNULL)
@@ -129,7 +133,8 @@ def main() -> None:
         print(f"  campaign, {runs} walks, --workers 1           {median['1']:7.2f} s")
         print(f"  campaign, {runs} walks, --workers 2           {median['2']:7.2f} s   "
               f"speed-up {median['1'] / median['2']:.2f} (target >= 1.8); identical results: {same}")
-        print(f"  CPU time (all processes): walk {cpu['walk']:.2f} s, campaign 1 worker {cpu['1']:.2f} s, "
+        print(f"  CPU time (command, without fork-server workers): walk {cpu['walk']:.2f} s, "
+              f"campaign 1 worker {cpu['1']:.2f} s, "
               f"2 workers {cpu['2']:.2f} s"
               + ("" if options.no_paper else f", paper {cpu['paper']:.2f} s, paper in process "
                                              f"{cpu['paper-1']:.2f} s"))
