@@ -269,9 +269,7 @@ def _start_forkserver() -> None:
     """
     from multiprocessing import forkserver
 
-    from distributed.utils import get_mp_context
-
-    get_mp_context().set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    multiprocessing.get_context("forkserver").set_forkserver_preload(list(FORKSERVER_PRELOAD))
     forkserver.ensure_running()
 
 
@@ -363,11 +361,10 @@ class Cluster:
         self.client = None
 
     def __enter__(self) -> Cluster:
-        import dask
-        from dask.distributed import Client, LocalCluster
-
         started = time.perf_counter()
         if self.scheduler:
+            from dask.distributed import Client
+
             try:
                 self.client = Client(self.scheduler, timeout=30)
             except (OSError, TimeoutError) as error:
@@ -382,18 +379,23 @@ class Cluster:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
         os.environ.setdefault("MKL_NUM_THREADS", "1")
         _quiet_resource_tracker()
-        # No statistical profiler in the workers: it samples the running task every 10 ms
-        # (about 4 % of a worker's CPU time on walks); the nannies pass this to their workers.
-        # Workers forked from a server that has imported visiwalk once (see _start_forkserver).
+        # Workers forked from a server that has imported visiwalk once (see _start_forkserver);
+        # it starts first, so it imports while this process imports Dask.
         method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-        with _sigint_blocked(), dask.config.set({"distributed.worker.profile.enabled": False,
-                                                 "distributed.worker.multiprocessing-method": method}):
+        with _sigint_blocked():
             if method == "forkserver":
                 _start_forkserver()
-            self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
-                                        silence_logs=logging.CRITICAL,
-                                        # no dashboard; its HTTP server on a free port, not 8787
-                                        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
+            import dask
+            from dask.distributed import Client, LocalCluster
+
+            # No statistical profiler in the workers: it samples the running task every 10 ms
+            # (about 4 % of a worker's CPU time on walks); the nannies pass this to their workers.
+            with dask.config.set({"distributed.worker.profile.enabled": False,
+                                  "distributed.worker.multiprocessing-method": method}):
+                self.cluster = LocalCluster(n_workers=max(1, count), threads_per_worker=1, processes=True,
+                                            silence_logs=logging.CRITICAL,
+                                            # no dashboard; its HTTP server on a free port, not 8787
+                                            scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
         self.client = Client(self.cluster)
         logger.info("cluster: %d local workers started in %.2f s", max(1, count),
                     time.perf_counter() - started)
