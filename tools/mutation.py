@@ -55,6 +55,9 @@ class Mutant:
             held-out sets, each run blind once and reported as it came out
             (3: 7/12, then closed); 5 is a blind set chosen from the source
             alone for issue #15's target, run once (18/21, 2 stale), then its
+            survivors were closed; 6 is a second blind set written from the
+            source alone by someone who had not read the tests, run once after
+            batch 7's hardening (30/36 = 83 %, slowest kill 5.4 s), then its
             survivors were closed; 7 is *not* blind: hardening mutants
             written by the test author with the tests in view, to find and
             close holes module by module.
@@ -1142,6 +1145,268 @@ MUTANTS: tuple[Mutant, ...] = (
            'trunk = np.stack([t, states[:, 7]], axis=1)',
            ('tests/test_pg_walk.py', 'tests/test_pg_generator.py'), 'trunk yaw rows not wrapped', 7),
 )
+
+
+# ------------------------------------------------- batch 6 (blind, issue #15 target)
+# Written from the source alone (tests not read), run once blind at 13:15 UTC on 2026-12-15 after
+# batch 7's hardening: 30/36 killed (83 %), slowest kill 5.4 s. b6-generator-fov-margin-sign was
+# re-expressed on pg/packing.py, where the line moved before the run (same bug, same tests).
+BATCH6 = [
+    # ------------------------------------------------------------------ maps (8)
+    Mutant(name="b6-types-sole-rotation-sign", files=("maps/types.py",),
+           before="corners_x = rows[:, None, 0] + cosines[:, None] * local[:, 0] - sines[:, None] * local[:, 1]",
+           after="corners_x = rows[:, None, 0] + cosines[:, None] * local[:, 0] + sines[:, None] * local[:, 1]",
+           tests=("tests/test_maps_types.py",),
+           why="sole corners use a wrong (non-rotation) matrix: right at yaw 0 and pi, "
+               "skewed soles for every other yaw (collision tests, footprints, support regions)",
+           batch=6),
+    Mutant(name="b6-geometry-split-angle-x-for-y", files=("maps/geometry.py",),
+           before='start_angle = np.arctan2(starts[:, 1] - landmark[1], starts[:, 0] - landmark[0])',
+           after='start_angle = np.arctan2(starts[:, 1] - landmark[1], starts[:, 0] - landmark[1])',
+           tests=("tests/test_maps_geometry.py",),
+           why="the polar angle of an edge start uses the landmark's y for its x: edges split into several pieces (sweep > 20 deg, obstacles near the landmark) get their intermediate split points at wrong places, so the shadow quads leave gaps (hidden points count as visible)",
+           batch=6),
+    Mutant(name="b6-geometry-shadow-far-point", files=("maps/geometry.py",),
+           before="far_b = landmark + far * _units(near_b - landmark)",
+           after="far_b = landmark + far * _units(near_a - landmark)",
+           tests=("tests/test_maps_geometry.py",),
+           why="each shadow quad collapses to a triangle: a wedge behind every edge piece "
+               "is missing from the shadow, so hidden points count as visible",
+           batch=6),
+    Mutant(name="b6-collision-box-half-extents", files=("maps/collision.py",),
+           before="self.foot_shape = fcl.Box(foot_length, foot_width, PRISM_HEIGHT)",
+           after="self.foot_shape = fcl.Box(foot_length / 2.0, foot_width / 2.0, PRISM_HEIGHT)",
+           tests=("tests/test_maps_model.py",),
+           why="fcl boxes take full sides, not half extents: the fcl backend tests a sole of "
+               "half size and misses collisions near its border (no test_maps_collision.py; "
+               "closest: test_maps_model.py, Map.feet_collide(backend='fcl'))",
+           batch=6),
+    Mutant(name="b6-regions-budget-box-no-sqrt2", files=("maps/regions.py",),
+           before="half = distance / math.sqrt(2.0) * (1.0 - 1e-9)",
+           after="half = distance * (1.0 - 1e-9)",
+           tests=("tests/test_regions.py",),
+           why="when the row budget runs out the fallback box has half-size d instead of "
+               "d/sqrt(2): its corners leave the free disk and the region meets obstacles",
+           batch=6),
+    Mutant(name="b6-io-rectangle-yaw-degrees", files=("maps/io.py",),
+           before='yaw = math.radians(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))',
+           after='yaw = float(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))',
+           tests=("tests/test_maps_io.py",),
+           why="a rectangle's yaw_deg is used as radians: rectangles given in degrees are turned by the wrong angle",
+           batch=6),
+    Mutant(name="b6-grid-rows-not-flipped", files=("maps/grid.py",),
+           before="return np.ascontiguousarray(data[::-1].astype(np.int8))",
+           after="return np.ascontiguousarray(data.astype(np.int8))",
+           tests=("tests/test_maps_grid.py",),
+           why="row 0 of the occupancy grid is the image's top row instead of its bottom row: "
+               "grid obstacles are mirrored in y",
+           batch=6),
+    Mutant(name="b6-model-range-clip-comparison", files=("maps/model.py",),
+           before='if math.isfinite(landmark.range_max) and landmark.range_max < reach:',
+           after='if math.isfinite(landmark.range_max) and landmark.range_max > reach:',
+           tests=("tests/test_maps_model.py",),
+           why="the sensing range is applied only when it exceeds the map (where it changes nothing): a landmark's range_max never limits its visibility and free space",
+           batch=6),
+    # --------------------------------------------------------------- planner (12)
+    Mutant(name="b6-canonical-cusp-half-dropped", files=("planner/canonical.py",),
+           before="cusp = math.sqrt(a * b) * math.exp(-0.5 * delta * k.cot)",
+           after="cusp = math.sqrt(a * b) * math.exp(-delta * k.cot)",
+           tests=("tests/test_synthesis.py",),
+           why="the T*T cusp radius uses exp(-delta cot) instead of exp(-delta cot / 2): wrong "
+               "T*T lengths and words in optimal_path (no test_canonical.py; closest: "
+               "test_synthesis.py, which covers the scalar and vectorised solvers)",
+           batch=6),
+    Mutant(name="b6-optimal-line-bearing-acos", files=("planner/optimal_path.py",),
+           before="alpha = sigma * direction * math.asin(ratio)",
+           after="alpha = sigma * direction * math.acos(ratio)",
+           tests=("tests/test_synthesis.py",),
+           why="line arms of canonical paths get the complementary bearing: wrong headings, "
+               "the landmark leaves the FOV along S arms (no test_optimal_path.py; closest: "
+               "test_synthesis.py)",
+           batch=6),
+    Mutant(name="b6-synthesis-ts-heading-sign", files=("planner/synthesis.py",),
+           before="theta = np.where(first_spiral_out, psi_q + np.pi + sigma * phi, theta)",
+           after="theta = np.where(first_spiral_out, psi_q + np.pi - sigma * phi, theta)",
+           tests=("tests/test_synthesis.py",),
+           why="in the T S region the feedback heading has the landmark at the wrong FOV "
+               "border (bearing +phi instead of -phi for the outgoing spiral)",
+           batch=6),
+    Mutant(name="b6-synthesis-omega-side-dropped", files=("planner/synthesis.py",),
+           before="spiral_rate = sigma * k.sin / a",
+           after="spiral_rate = k.sin / a",
+           tests=("tests/test_synthesis.py",),
+           why="omega* on spiral arms ignores the turning side: wrong yaw-rate sign for every "
+               "start clockwise of the goal",
+           batch=6),
+    Mutant(name="b6-partition-locus-tan-for-cot", files=("planner/partition.py",),
+           before="b * np.exp(spiral_angle * k.cot)",
+           after="b * np.exp(spiral_angle * k.tan)",
+           tests=("tests/test_synthesis.py", "tests/test_field_locus.py"),
+           why="the spiral part of the rotation locus uses tan(phi) for cot(phi): the locus no "
+               "longer ends at C* (no test_partition.py; closest: test_synthesis.py and "
+               "test_field_locus.py, which compare against the locus)",
+           batch=6),
+    Mutant(name="b6-field-locus-fold-sign", files=("planner/field.py",),
+           before='w = -np.abs(dy * cos_p - dx * sin_p)',
+           after='w = np.abs(dy * cos_p - dx * sin_p)',
+           tests=("tests/test_field.py", "tests/test_field_locus.py"),
+           why='points are folded onto the side opposite to the one the arc and spiral formulas describe: the exact locus distance (and so the lateral band) is wrong everywhere off the landmark-goal line',
+           batch=6),
+    Mutant(name="b6-field-central-difference-2x", files=("planner/field.py",),
+           before="np.where(central, 0.5 * (d_forward + d_backward) / step, derivative)",
+           after="np.where(central, (d_forward + d_backward) / step, derivative)",
+           tests=("tests/test_field.py",),
+           why="central differences of the heading are twice too large: the MPC's "
+               "linearised heading field over-corrects",
+           batch=6),
+    Mutant(name="b6-roadmap-path-vertex-off-by-one", files=("planner/roadmap.py",),
+           before="points.append(roadmap.vertices[inner_vertices[position - 1]])",
+           after="points.append(roadmap.vertices[inner_vertices[position]])",
+           tests=("tests/test_roadmap.py",),
+           why="the labelled roadmap polyline skips its first vertex and repeats the last: the "
+               "leg start -> second vertex was never checked, length and labels are wrong",
+           batch=6),
+    Mutant(name="b6-planner-direct-longest", files=("planner/global_planner.py",),
+           before="if (best is None or path.length < best[0]) and self.checker.valid(landmark, path):",
+           after="if (best is None or path.length > best[0]) and self.checker.valid(landmark, path):",
+           tests=("tests/test_global_planner.py", "tests/test_global_planner_validity.py"),
+           why="with several usable landmarks the direct step keeps the longest valid optimal "
+               "path instead of the shortest",
+           batch=6),
+    Mutant(name="b6-planner-split-fraction-off-by-one", files=("planner/global_planner.py",),
+           before="fraction = (total / 2.0 - cumulative[leg]) / legs[leg] if legs[leg] > 0 else 0.0",
+           after="fraction = (total / 2.0 - cumulative[leg + 1]) / legs[leg] if legs[leg] > 0 else 0.0",
+           tests=("tests/test_global_planner.py", "tests/test_global_planner_validity.py"),
+           why="the split point is measured from the end of its leg (negative fraction): it "
+               "lies off the roadmap path, behind the leg's start, possibly outside F_l",
+           batch=6),
+    Mutant(name="b6-primitives-spiral-curvature-direction", files=("planner/primitives.py",),
+           before="return self.direction * math.sin(self.alpha) / self.start_radius",
+           after="return math.sin(self.alpha) / self.start_radius",
+           tests=("tests/test_primitives.py",),
+           why="backward spirals report the yaw rate per metre with the wrong sign (and so the "
+               "optimal path's initial omega*)",
+           batch=6),
+    Mutant(name="b6-footprints-yaw-limit-ignored", files=("planner/footprints.py",),
+           before="following = max(current + 1, min(reach_length, reach_turn) - 1)",
+           after="following = max(current + 1, max(reach_length, reach_turn) - 1)",
+           tests=("tests/test_footprints.py",),
+           why="the greedy step takes the looser of the length and yaw limits: steps exceed "
+               "step_yaw_max while turning (or step_length_max on rotations)",
+           batch=6),
+    # -------------------------------------------------------------------- pg (10)
+    Mutant(name="b6-generator-fov-margin-sign", files=("pg/packing.py", "pg/generator.py"),
+           before="terms[1] = max(fov_half_angle - self._fov_margin, 0.0)",
+           after="terms[1] = max(fov_half_angle + self._fov_margin, 0.0)",
+           tests=("tests/test_pg_generator.py",),
+           why="the FOV rows widen by the margin instead of shrinking: the trunk may hold the "
+               "landmark up to phi + margin, outside the camera's view",
+           batch=6),
+    Mutant(name="b6-formulation-cop-across-sign", files=("pg/formulation.py",),
+           before="across = -sine * terms.offset_x + cosine * terms.offset_y",
+           after="across = sine * terms.offset_x + cosine * terms.offset_y",
+           tests=("tests/test_pg_formulation.py",),
+           why="the lateral CoP row is not expressed in the sole frame for a yawed support: "
+               "right at yaw 0, the CoP leaves turned soles",
+           batch=6),
+    Mutant(name="b6-qp-lower-offset-sign", files=("pg/qp.py",),
+           before="[hessian, gradient0, jacobian, lower - offset, upper - offset]",
+           after="[hessian, gradient0, jacobian, lower + offset, upper - offset]",
+           tests=("tests/test_pg_formulation.py",),
+           why="the constant part of the constraint rows is added to the lower bounds instead "
+               "of subtracted: every row with a state-dependent offset gets a wrong lower bound "
+               "(no test_pg_qp.py; closest: test_pg_formulation.py)",
+           batch=6),
+    Mutant(name="b6-feet-closing-half-separation", files=("pg/feet.py",),
+           before="[0.0, side_sign(side) * parameters.foot_separation])",
+           after="[0.0, side_sign(side) * parameters.foot_separation / 2.0])",
+           tests=("tests/test_pg_feet.py",),
+           why="the closing foot lands half the feet distance beside the support foot (soles "
+               "overlap in the final stance)",
+           batch=6),
+    Mutant(name="b6-orientation-double-support-union", files=("pg/orientation.py",),
+           before="return max(hip_min, -hip_max), min(hip_max, -hip_min)",
+           after="return min(hip_min, -hip_max), max(hip_max, -hip_min)",
+           tests=("tests/test_pg_orientation.py",),
+           why="the double-support hip window is the union of both legs' windows instead of "
+               "their intersection (+-45 deg instead of +-30 deg with the defaults)",
+           batch=6),
+    Mutant(name="b6-support-closing-liftoff-off-by-one", files=("pg/support.py",),
+           before='if self.closing_step is not None and step >= self.closing_step - 1:',
+           after='if self.closing_step is not None and step >= self.closing_step:',
+           tests=("tests/test_pg_generator.py", "tests/test_pg_walk.py"),
+           why="the foot beside the closing step is reported as lifting off when the closing step lands: the final stance's first foot gets a wrong t_end (no test_pg_support.py; closest: test_pg_generator.py, and test_pg_walk.py for the recorded footsteps)",
+           batch=6),
+    Mutant(name="b6-noise-slip-between-landings", files=("pg/noise.py",),
+           before='if not landed:',
+           after='if landed:',
+           tests=("tests/test_pg_noise.py",),
+           why='slip noise moves the robot at every tick except the landings, instead of only at the landings',
+           batch=6),
+    Mutant(name="b6-reference-dy-term-dropped", files=("pg/reference.py",),
+           before="d_y = speed * sine + a_y * x0 + b_y * y0",
+           after="d_y = speed * sine + a_y * x0",
+           tests=("tests/test_pg_reference.py",),
+           why="Eq. 6 loses the b_y y0 term of d_y: the linearised lateral velocity reference "
+               "is offset wherever the heading varies along y away from y = 0",
+           batch=6),
+    Mutant(name="b6-walk-first-support-lateral-swapped", files=("pg/walk.py",),
+           before='return "right" if lateral > 0.0 else "left"',
+           after='return "left" if lateral > 0.0 else "right"',
+           tests=("tests/test_pg_walk.py",),
+           why="a sideways walk starts by swinging the foot on the far side of the motion, "
+               "which cannot step towards it (the first step is wasted)",
+           batch=6),
+    Mutant(name="b6-lipm-cop-velocity-matrix", files=("pg/lipm.py",),
+           before='Pzs = Pps - ratio * Pas',
+           after='Pzs = Pps - ratio * Pvs',
+           tests=("tests/test_pg_lipm.py",),
+           why="the CoP prediction subtracts (h/g) times the velocity rows instead of the acceleration rows: predicted CoPs disagree with z = c - (h/g) c'' from the current state",
+           batch=6),
+    # --------------------------------------------------------------- metrics (6)
+    Mutant(name="b6-metrics-final-com-columns", files=("core/metrics.py",),
+           before='"final_com_error_m": float(math.dist(com[-1, 1:], (goal.x, goal.y))),',
+           after='"final_com_error_m": float(math.dist(com[-1, :2], (goal.x, goal.y))),',
+           tests=("tests/test_metrics.py",),
+           why="the final CoM error is computed from (t, x) instead of (x, y)",
+           batch=6),
+    Mutant(name="b6-metrics-swing-abs-dropped", files=("core/metrics.py",),
+           before="swings.append((abs(wrap_angle(step.pose.yaw - earlier.pose.yaw)), duration))",
+           after="swings.append((wrap_angle(step.pose.yaw - earlier.pose.yaw), duration))",
+           tests=("tests/test_metrics.py",),
+           why="swing yaw changes keep their sign: clockwise swings lower the peak rate, and "
+               "the foot yaw travel cancels out over a left-right turn",
+           batch=6),
+    Mutant(name="b6-claim-stride-travel-window", files=("core/claim_metrics.py",),
+           before="float(np.sum(travel[begin:end + lag]))",
+           after="float(np.sum(travel[begin:end]))",
+           tests=("tests/test_claim_metrics.py",),
+           why="an episode's yaw stops at its last window's start instead of its end (a "
+               "one-window episode counts 0 rad)",
+           batch=6),
+    Mutant(name="b6-claim-swing-cap-max", files=("core/claim_metrics.py",),
+           before="return float(parameters.feet_opening_max) + float(parameters.feet_crossing_max)",
+           after="return max(float(parameters.feet_opening_max), float(parameters.feet_crossing_max))",
+           tests=("tests/test_claim_metrics.py",),
+           why="the swing cap is the larger single-step limit instead of opening + crossing: "
+               "swings below the true cap are flagged as saturated",
+           batch=6),
+    Mutant(name="b6-verification-progress-axis", files=("core/verification.py",),
+           before="corresponding = distances <= distances.min(axis=1, keepdims=True) + PROGRESS_MATCH_M",
+           after="corresponding = distances <= distances.min(axis=0, keepdims=True) + PROGRESS_MATCH_M",
+           tests=("tests/test_verification.py",),
+           why="the corresponding plan rows are chosen per plan row over the samples (wrong "
+               "reduction axis) instead of per CoM sample: wrong view promise",
+           batch=6),
+    Mutant(name="b6-verification-position-one-sigma", files=("core/verification.py",),
+           before="return GOAL_POSITION_TOLERANCE_M + 2.0 * noise_xy",
+           after="return GOAL_POSITION_TOLERANCE_M + noise_xy",
+           tests=("tests/test_verification.py",),
+           why="the accepted final position error grows by 1 sigma instead of 2: noisy walks "
+               "that reach the goal are classified missed",
+           batch=6),
+]
+MUTANTS = (*MUTANTS, *BATCH6)
 
 
 def locate(mutant: Mutant) -> Path | None:
