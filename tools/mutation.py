@@ -1154,8 +1154,8 @@ MUTANTS: tuple[Mutant, ...] = (
 BATCH6 = [
     # ------------------------------------------------------------------ maps (8)
     Mutant(name="b6-types-sole-rotation-sign", files=("maps/types.py",),
-           before="corners_x = rows[:, None, 0] + cosines[:, None] * local[:, 0] - sines[:, None] * local[:, 1]",
-           after="corners_x = rows[:, None, 0] + cosines[:, None] * local[:, 0] + sines[:, None] * local[:, 1]",
+           before="corners_x = rows[:, None, 0] + cosines[:, None] * local[:, 0] - sines[:, None] * local[:, 1]",  # noqa: E501
+           after="corners_x = rows[:, None, 0] + cosines[:, None] * local[:, 0] + sines[:, None] * local[:, 1]",  # noqa: E501
            tests=("tests/test_maps_types.py",),
            why="sole corners use a wrong (non-rotation) matrix: right at yaw 0 and pi, "
                "skewed soles for every other yaw (collision tests, footprints, support regions)",
@@ -1164,7 +1164,7 @@ BATCH6 = [
            before='start_angle = np.arctan2(starts[:, 1] - landmark[1], starts[:, 0] - landmark[0])',
            after='start_angle = np.arctan2(starts[:, 1] - landmark[1], starts[:, 0] - landmark[1])',
            tests=("tests/test_maps_geometry.py",),
-           why="the polar angle of an edge start uses the landmark's y for its x: edges split into several pieces (sweep > 20 deg, obstacles near the landmark) get their intermediate split points at wrong places, so the shadow quads leave gaps (hidden points count as visible)",
+           why="the polar angle of an edge start uses the landmark's y for its x: edges split into several pieces (sweep > 20 deg, obstacles near the landmark) get their intermediate split points at wrong places, so the shadow quads leave gaps (hidden points count as visible)",  # noqa: E501
            batch=6),
     Mutant(name="b6-geometry-shadow-far-point", files=("maps/geometry.py",),
            before="far_b = landmark + far * _units(near_b - landmark)",
@@ -1192,7 +1192,7 @@ BATCH6 = [
            before='yaw = math.radians(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))',
            after='yaw = float(spec["yaw_deg"]) if "yaw_deg" in spec else float(spec.get("yaw", 0.0))',
            tests=("tests/test_maps_io.py",),
-           why="a rectangle's yaw_deg is used as radians: rectangles given in degrees are turned by the wrong angle",
+           why="a rectangle's yaw_deg is used as radians: rectangles given in degrees are turned by the wrong angle",  # noqa: E501
            batch=6),
     Mutant(name="b6-grid-rows-not-flipped", files=("maps/grid.py",),
            before="return np.ascontiguousarray(data[::-1].astype(np.int8))",
@@ -1205,7 +1205,7 @@ BATCH6 = [
            before='if math.isfinite(landmark.range_max) and landmark.range_max < reach:',
            after='if math.isfinite(landmark.range_max) and landmark.range_max > reach:',
            tests=("tests/test_maps_model.py",),
-           why="the sensing range is applied only when it exceeds the map (where it changes nothing): a landmark's range_max never limits its visibility and free space",
+           why="the sensing range is applied only when it exceeds the map (where it changes nothing): a landmark's range_max never limits its visibility and free space",  # noqa: E501
            batch=6),
     # --------------------------------------------------------------- planner (12)
     Mutant(name="b6-canonical-cusp-half-dropped", files=("planner/canonical.py",),
@@ -1250,7 +1250,7 @@ BATCH6 = [
            before='w = -np.abs(dy * cos_p - dx * sin_p)',
            after='w = np.abs(dy * cos_p - dx * sin_p)',
            tests=("tests/test_field.py", "tests/test_field_locus.py"),
-           why='points are folded onto the side opposite to the one the arc and spiral formulas describe: the exact locus distance (and so the lateral band) is wrong everywhere off the landmark-goal line',
+           why='points are folded onto the side opposite to the one the arc and spiral formulas describe: the exact locus distance (and so the lateral band) is wrong everywhere off the landmark-goal line',  # noqa: E501
            batch=6),
     Mutant(name="b6-field-central-difference-2x", files=("planner/field.py",),
            before="np.where(central, 0.5 * (d_forward + d_backward) / step, derivative)",
@@ -1335,13 +1335,13 @@ BATCH6 = [
            before='if self.closing_step is not None and step >= self.closing_step - 1:',
            after='if self.closing_step is not None and step >= self.closing_step:',
            tests=("tests/test_pg_generator.py", "tests/test_pg_walk.py"),
-           why="the foot beside the closing step is reported as lifting off when the closing step lands: the final stance's first foot gets a wrong t_end (no test_pg_support.py; closest: test_pg_generator.py, and test_pg_walk.py for the recorded footsteps)",
+           why="the foot beside the closing step is reported as lifting off when the closing step lands: the final stance's first foot gets a wrong t_end (no test_pg_support.py; closest: test_pg_generator.py, and test_pg_walk.py for the recorded footsteps)",  # noqa: E501
            batch=6),
     Mutant(name="b6-noise-slip-between-landings", files=("pg/noise.py",),
            before='if not landed:',
            after='if landed:',
            tests=("tests/test_pg_noise.py",),
-           why='slip noise moves the robot at every tick except the landings, instead of only at the landings',
+           why='slip noise moves the robot at every tick except the landings, instead of only at the landings',  # noqa: E501
            batch=6),
     Mutant(name="b6-reference-dy-term-dropped", files=("pg/reference.py",),
            before="d_y = speed * sine + a_y * x0 + b_y * y0",
@@ -1361,7 +1361,7 @@ BATCH6 = [
            before='Pzs = Pps - ratio * Pas',
            after='Pzs = Pps - ratio * Pvs',
            tests=("tests/test_pg_lipm.py",),
-           why="the CoP prediction subtracts (h/g) times the velocity rows instead of the acceleration rows: predicted CoPs disagree with z = c - (h/g) c'' from the current state",
+           why="the CoP prediction subtracts (h/g) times the velocity rows instead of the acceleration rows: predicted CoPs disagree with z = c - (h/g) c'' from the current state",  # noqa: E501
            batch=6),
     # --------------------------------------------------------------- metrics (6)
     Mutant(name="b6-metrics-final-com-columns", files=("core/metrics.py",),
