@@ -366,6 +366,29 @@ def compiled_orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT
     return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows)
 
 
+@functools.lru_cache(maxsize=32)
+def compiled_position_hard_rows_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
+                                   compiled: bool = True) -> CompiledQP:
+    """The position QP with obstacle regions, without its region rows (same parameter layout).
+
+    Its feasible set is the projection onto ``u`` of the feasible set of the
+    ``softened="regions"`` variant (whose region rows have free slacks), so
+    when it is infeasible that variant is infeasible too: the generator's
+    proof that the ``"regions"`` stage cannot succeed. It has the CoP,
+    capture and reachability rows only, so it costs about a regular solve.
+    """
+    problem = position_problem(parameters, True)
+    hard = SymbolicQP("position_hard_rows", problem.qp.variables, problem.qp.parameters, problem.qp.objective,
+                      tuple(block for block in problem.qp.blocks if block.name != "regions"))
+    return compile_qp(hard, solver, compiled=compiled)
+
+
+def position_hard_rows_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
+                          compiled: bool = True) -> ParametricQP:
+    """A new (stateful) :func:`compiled_position_hard_rows_qp` user."""
+    return ParametricQP(compiled_position_hard_rows_qp(parameters, solver, compiled))
+
+
 def position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
                 softened: bool | str = False, regions: bool = False) -> ParametricQP:
     """A new (stateful) position QP over the cached compiled functions."""

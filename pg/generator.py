@@ -68,6 +68,7 @@ class PatternGenerator:
         self.position_qp = formulation.position_qp(parameters, solver, compiled, **regions)
         self.orientation_qp = formulation.orientation_qp(parameters, solver, compiled)
         self._softened: dict[tuple[str, object], ParametricQP] = {}
+        self._hard_rows: ParametricQP | None = None  # built on the first "regions" re-solve
         self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
                                                    parameters.com_height, parameters.gravity)
         self.state_matrix, self.control_vector = transition_matrices(parameters.sampling_period)
@@ -335,6 +336,22 @@ class PatternGenerator:
                 self._softened[key] = build(self.parameters, self.solver, self.compiled, stage)
         return self._softened[key]
 
+    def _hard_rows_feasible(self, qp: ParametricQP) -> bool:
+        """Whether the position QP's rows other than the region rows have a solution (``qp``'s parameters).
+
+        The ``"regions"`` stage softens only the region rows (free slacks), so
+        it has a solution exactly when these rows do
+        (:func:`visiwalk.pg.formulation.compiled_position_hard_rows_qp`): a
+        solve of this QP (no slacks: about a regular solve) instead of the
+        softened one (a slack per region row). When it fails, the softened
+        solve is skipped and its warm start forgotten, as that failed solve
+        would have done (:meth:`visiwalk.pg.qp.ParametricQP.run`).
+        """
+        if self._hard_rows is None:
+            self._hard_rows = formulation.position_hard_rows_qp(self.parameters, self.solver, self.compiled)
+        self._hard_rows.parameters[:] = qp.parameters
+        return self._hard_rows.run()
+
     def _solve(self, qp: ParametricQP, label: str, stages: tuple):
         """Solve ``qp`` (the ``label`` QP); on failure re-solve with softened constraints, stage by stage.
 
@@ -349,7 +366,12 @@ class PatternGenerator:
         if qp.run():
             return qp, None
         failed = (qp.build_time, qp.solve_time, qp.status)
+        soft = qp
         for stage in stages:
+            if stage == "regions" and label == "position" and not self._hard_rows_feasible(qp):
+                if (label, stage) in self._softened:  # proved infeasible: do what its failure does
+                    self._softened[label, stage].reset_warm_start()
+                continue
             soft = self._softened_qp(label, stage)
             soft.parameters[:] = qp.parameters
             if soft.run():  # found implies a finite x (ParametricQP.run)
