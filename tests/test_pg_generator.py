@@ -7,10 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from visiwalk.maps.io import load_map
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation
 from visiwalk.pg.generator import PatternGenerator
+from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.qp import ParametricQP
 from visiwalk.pg.reference import ConstantReference, linearized_heading, linearized_velocity_reference
 
 PARAMETERS = WalkingParameters()
@@ -341,3 +344,95 @@ def test_a_walk_cut_by_its_duration_reports_times_within_it_and_wrapped_trunk_ya
     turned = np.unwrap(yaw)[-1] - yaw[0]
     assert yaw[0] + turned > np.pi + 1.0  # the trunk did cross the wrap-around
     np.testing.assert_allclose(np.cos(yaw), np.cos(np.unwrap(yaw)), atol=1e-12)
+
+
+# --- the position QP's softened stages with obstacle regions (pg/generator.py _solve) -----------
+
+def _region_walker():
+    """A generator on the paper's scene with its map's regions (borders), 20 iterations in."""
+    world = load_map("maps/examples/garcia2013.yaml")
+    walker = PatternGenerator(PARAMETERS, Pose2D(0.5, 2.5, -1.7), "daqp",
+                              obstacles=ObstacleAvoidance.for_map(world, PARAMETERS))
+    reference = ConstantReference(0.1, 0.0, 0.0, PARAMETERS)
+    for _ in range(20):
+        walker.step(reference)
+    assert not walker.log.record().position.softened  # a regular walk so far
+    return walker, reference
+
+
+def _watch_solves(walker, monkeypatch):
+    """Record every QP solve as (qp, found), and the QP each position ``_solve`` accepted."""
+    solves, accepted = [], []
+    run = ParametricQP.run
+
+    def watched(self):
+        found = run(self)
+        solves.append((self, found))
+        return found
+
+    solve = walker._solve
+
+    def watched_solve(qp, label, stages):
+        result = solve(qp, label, stages)
+        if label == "position":
+            accepted.append(result[0])
+        return result
+
+    monkeypatch.setattr(ParametricQP, "run", watched)
+    monkeypatch.setattr(walker, "_solve", watched_solve)
+    return solves, accepted
+
+
+def _hard_row_violation(walker, solution: ParametricQP) -> float:
+    """Largest violation (m) of the position QP's non-region rows by ``solution.x``, from the
+    unsoftened QP's own matrices (no slack columns): the rows the "regions" stage keeps hard."""
+    problem = formulation.position_problem(PARAMETERS, True)
+    data = walker.position_qp.matrices(solution.parameters)
+    regions = set(problem.qp.row_range("regions"))
+    hard = np.array([row not in regions for row in range(data.A.shape[0])])
+    assert hard.sum() > 0 and len(regions) > 0
+    rows = data.A[hard] @ solution.x[: walker.position_qp.variable_count]
+    return float(np.max(np.maximum(rows - data.uba[hard], data.lba[hard] - rows)))
+
+
+def test_infeasible_hard_rows_skip_the_regions_stage(monkeypatch):
+    """A CoM 1 m beside its feet: no CoP/capture/reachability solution, so the "regions" stage
+    (region rows softened only) cannot have one either; it is neither built nor solved, and the
+    walk takes the every-row softened solution."""
+    walker, reference = _region_walker()
+    walker.displace(1.0, 0.0)  # a push: the feet stay, the CoM is far outside their capture
+    solves, accepted = _watch_solves(walker, monkeypatch)
+    walker.step(reference)
+    position = [(qp, found) for qp, found in solves if qp.name.startswith("position")]
+    assert position[0] == (walker.position_qp, False)
+    assert position[1][0].name == "position_hard_rows" and not position[1][1]
+    assert ("position", "regions") not in walker._softened
+    every_row = walker._softened["position", True]
+    assert position[2:] == [(every_row, True)]
+    assert accepted == [every_row] and walker.log.record().position.softened
+    # the oracle can fail: the same state violates the hard rows by far more than the push's tolerance
+    assert _hard_row_violation(walker, every_row) > 0.1
+
+
+def test_feasible_hard_rows_keep_the_regions_stage(monkeypatch):
+    """Region rows no step can meet (the CoM region's offsets lowered by 10 m: empty), the other rows
+    feasible: the "regions" stage is solved and its solution taken, as before the check, and
+    it keeps its hard rows (independent check on the unsoftened QP's matrices)."""
+    walker, reference = _region_walker()
+    fill = walker.regions.fill
+
+    def shrunk(views, *args):
+        fill(views, *args)
+        views["com_region_b"][:] -= 10.0
+
+    walker.regions.fill = shrunk
+    solves, accepted = _watch_solves(walker, monkeypatch)
+    walker.step(reference)
+    position = [(qp, found) for qp, found in solves if qp.name.startswith("position")]
+    assert position[0] == (walker.position_qp, False)
+    assert position[1][0].name == "position_hard_rows" and position[1][1]
+    regions_stage = walker._softened["position", "regions"]
+    assert position[2:] == [(regions_stage, True)]
+    assert ("position", True) not in walker._softened
+    assert accepted == [regions_stage] and walker.log.record().position.softened
+    assert _hard_row_violation(walker, regions_stage) <= 1e-6
