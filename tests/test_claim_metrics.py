@@ -238,3 +238,11 @@ def test_swing_rates_and_increments_see_the_same_swings(rows):
             expected.append((abs(value), step.t_start - earlier.t_end))
     assert used == {side: len(values) for side, values in increments.items()}
     assert foot_swings(steps) == expected
+
+
+@pytest.mark.parametrize(("opening", "crossing"), [(0.3, 0.1), (0.1, 0.3), (0.25, 0.25), (0.4, 0.0)])
+def test_swing_cap_is_opening_plus_crossing(opening, crossing):
+    from types import SimpleNamespace
+
+    assert cm.swing_cap(SimpleNamespace(feet_opening_max=opening, feet_crossing_max=crossing)) == \
+        pytest.approx(opening + crossing, abs=1e-15)

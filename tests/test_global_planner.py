@@ -447,3 +447,26 @@ def test_footprints_alternate_and_respect_the_step_limits(start, goal, phi):
     final = steps[-2:]
     mid = ((final[0].pose.x + final[1].pose.x) / 2, (final[0].pose.y + final[1].pose.y) / 2)
     assert np.allclose(mid, goal, atol=1e-9)
+
+
+# ------------------------------------------------ direct step: the shortest landmark wins
+@pytest.mark.parametrize("ahead_first", [True, False])
+def test_direct_step_keeps_the_shortest_valid_path_among_landmarks(ahead_first):
+    # "ahead" lies on the start-goal line beyond the goal: the straight segment (length 4 m, the
+    # shortest of all paths) keeps it dead ahead. "beside" sits 1 m off the middle of that line:
+    # walking straight past it would put it at 90 deg, so its optimal path is strictly longer.
+    ahead = {"name": "ahead", "position": [4.5, 0.0]}
+    beside = {"name": "beside", "position": [0.0, -1.0]}
+    world = Map.from_dict({"schema_version": 1, "bounds": [-3, -3, 5, 3], "robot": {"radius": 0.2},
+                           "landmarks": [ahead, beside] if ahead_first else [beside, ahead]})
+    start, goal = Pose2D(-2.0, 0.0, 0.0), Pose2D(2.0, 0.0, 0.0)
+    assert optimal_path(start.xy, goal.xy, FOV.symmetric(world.sensor.fov_half_angle),
+                        (0.0, -1.0)).length > 4.0 + 1e-3
+    alone = Map.from_dict({"schema_version": 1, "bounds": [-3, -3, 5, 3], "robot": {"radius": 0.2},
+                           "landmarks": [beside]})
+    other = plan(alone, start, goal, roadmap_size=50)  # "beside" alone: a valid, longer direct path
+    assert other.roadmap is None and other.length > 4.0 + 1e-3
+    result = plan(world, start, goal, roadmap_size=50)
+    assert [segment.landmark for segment in result.subsegments] == ["ahead"]
+    assert result.length == pytest.approx(4.0, abs=1e-9)
+    assert result.roadmap is None

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+import shapely
 from conftest import EXAMPLES
 
 
@@ -106,3 +109,77 @@ def test_free_space_keeps_out_of_the_whole_keep_out_disk_and_the_border_band():
                                  np.column_stack([along, np.full(400, -4 + inset)]),
                                  np.column_stack([along, np.full(400, 5 - inset)])])
         assert (world.is_free(0, points) == expected).all(), inset
+
+
+# ------------------------------------------- range, visibility and free space vs brute force
+RANGE_SCENES = [
+    # (landmark position, range_min, range_max, obstacle rectangle [cx, cy, hx, hy], yaw_deg)
+    ((0.0, 0.0), 0.5, 3.0, (1.5, 0.5, 0.4, 0.3), 20.0),
+    ((-3.0, 2.0), 0.8, 4.5, (-1.0, 0.0, 0.6, 0.2), -50.0),
+    ((2.0, -2.0), 0.4, 20.0, (0.0, 0.0, 0.5, 0.5), 10.0),  # range beyond the map: changes nothing
+    ((4.0, 4.0), 0.3, 12.0, (1.0, 1.5, 0.3, 0.9), 0.0),  # range cuts off only the far corner
+]
+
+
+def _brute_force_sets(position, range_min, range_max, rect, yaw_deg, radius, bounds, points):
+    """(visible, free, decided) from raw geometry written here, away from every border.
+
+    visibility ignores range_min; sees does not (the caller adds it).
+    """
+    cx, cy, hx, hy = rect
+    c, s = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
+    obstacle = shapely.Polygon([(cx + c * u - s * v, cy + s * u + c * v)
+                                for u, v in [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]])
+    band = 0.02
+    distance = np.hypot(points[:, 0] - position[0], points[:, 1] - position[1])
+    sight = shapely.linestrings(np.stack([np.broadcast_to(position, points.shape), points], axis=1))
+    gap = shapely.distance(obstacle, sight)
+    blocked = shapely.intersects(obstacle, sight)
+    clearance = shapely.distance(obstacle, shapely.points(points))
+    xmin, ymin, xmax, ymax = bounds
+    to_border = np.minimum.reduce([points[:, 0] - xmin, xmax - points[:, 0], points[:, 1] - ymin,
+                                   ymax - points[:, 1]])
+    # the shadow edges: rays through the obstacle's corners (a point on one is undecided)
+    corners = np.asarray(obstacle.exterior.coords)[:4]
+    relative = points - np.asarray(position)
+    along = [np.abs((corner[0] - position[0]) * relative[:, 1] - (corner[1] - position[1]) * relative[:, 0])
+             / np.maximum(np.hypot(*(corner - np.asarray(position))), 1e-12) for corner in corners]
+    near_ray = np.min(along, axis=0) < band
+    visible = ~blocked & (distance <= range_max)
+    keep_out = max(range_min, radius)
+    free = visible & (distance >= keep_out) & (clearance >= radius) & (to_border >= radius)
+    decided = ((np.abs(distance - range_max) > band) & (np.abs(distance - keep_out) > band)
+               & (np.abs(clearance - radius) > band) & (np.abs(to_border - radius) > band)
+               & (blocked | (gap > band)) & ~near_ray & (to_border > band))
+    decided &= np.abs(distance - range_min) > band
+    return visible, free, decided
+
+
+@pytest.mark.parametrize("scene", range(len(RANGE_SCENES)))
+def test_range_max_visibility_and_free_space_against_brute_force(scene):
+    from visiwalk.maps import Map
+
+    position, range_min, range_max, rect, yaw_deg = RANGE_SCENES[scene]
+    bounds = (-5.0, -5.0, 5.0, 5.0)
+    radius = 0.25
+    world = Map.from_dict({
+        "schema_version": 1, "bounds": list(bounds), "robot": {"radius": radius},
+        "landmarks": [{"name": "L", "position": list(position), "range_min": range_min,
+                       "range_max": range_max}],
+        "obstacles": [{"type": "rectangle", "rect": list(rect), "yaw_deg": yaw_deg}]})
+    grid = np.linspace(-5.0, 5.0, 61)
+    points = np.array([[x, y] for x in grid for y in grid])
+    visible, free, decided = _brute_force_sets(position, range_min, range_max, rect, yaw_deg, radius,
+                                               bounds, points)
+    assert decided.mean() > 0.6 and free[decided].any() and (~visible[decided]).any()
+    if range_max < 14.2:  # the range cuts part of the map: points beyond it must be decided out
+        far = decided & (np.hypot(*(points - position).T) > range_max) & ~visible
+        assert far.any()
+    in_range = np.hypot(*(points - position).T) >= range_min
+    got_visible = shapely.contains_xy(world.visibility("L"), points[:, 0], points[:, 1])
+    got_sees = world.sees("L", points)
+    got_free = world.is_free("L", points)
+    for name, got, expected in [("visibility", got_visible, visible), ("sees", got_sees, visible & in_range),
+                                ("free", got_free, free)]:
+        wrong = np.flatnonzero(decided & (got != expected))
+        assert wrong.size == 0, (name, points[wrong[:5]].tolist())

@@ -326,3 +326,15 @@ def test_turn_faster_than_the_feet_turns_at_their_stride_rate(forward):
     assert np.all(np.abs(strides - expected) <= 0.05 * expected), strides
     assert_hip_window_at_contact(result)
     assert_feet_yaw_within_limit(result)
+
+
+@pytest.mark.parametrize(("lateral", "turn", "support"), [
+    (0.2, 0.0, "right"), (-0.2, 0.0, "left"),  # motion to the left (+y): the left foot swings first
+    (0.2, -1.0, "right"), (-0.2, 1.0, "left"),  # a sideways motion decides before the turn
+    (0.0, 0.5, "right"), (0.0, -0.5, "left"),  # turning left (counter-clockwise): left foot opens first
+    (0.0, 0.0, "left"), (5e-7, 0.0, "left"),
+])
+def test_the_first_swing_foot_is_on_the_side_of_the_motion(lateral, turn, support):
+    from visiwalk.pg.walk import _first_support
+
+    assert _first_support(lateral, turn) == support

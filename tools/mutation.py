@@ -1176,7 +1176,7 @@ BATCH6 = [
     Mutant(name="b6-collision-box-half-extents", files=("maps/collision.py",),
            before="self.foot_shape = fcl.Box(foot_length, foot_width, PRISM_HEIGHT)",
            after="self.foot_shape = fcl.Box(foot_length / 2.0, foot_width / 2.0, PRISM_HEIGHT)",
-           tests=("tests/test_maps_model.py",),
+           tests=("tests/test_maps_model.py", "tests/test_maps_collision.py"),
            why="fcl boxes take full sides, not half extents: the fcl backend tests a sole of "
                "half size and misses collisions near its border (no test_maps_collision.py; "
                "closest: test_maps_model.py, Map.feet_collide(backend='fcl'))",
@@ -1298,7 +1298,7 @@ BATCH6 = [
     Mutant(name="b6-generator-fov-margin-sign", files=("pg/packing.py", "pg/generator.py"),
            before="terms[1] = max(fov_half_angle - self._fov_margin, 0.0)",
            after="terms[1] = max(fov_half_angle + self._fov_margin, 0.0)",
-           tests=("tests/test_pg_generator.py",),
+           tests=("tests/test_pg_generator.py", "tests/test_pg_packing.py"),
            why="the FOV rows widen by the margin instead of shrinking: the trunk may hold the "
                "landmark up to phi + margin, outside the camera's view",
            batch=6),
