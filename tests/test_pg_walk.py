@@ -338,3 +338,18 @@ def test_the_first_swing_foot_is_on_the_side_of_the_motion(lateral, turn, suppor
     from visiwalk.pg.walk import _first_support
 
     assert _first_support(lateral, turn) == support
+
+
+@pytest.mark.parametrize("bearing_deg", [43.5, 46.5])
+def test_a_goal_yaw_holding_the_landmark_only_within_the_margin_releases_it_and_is_reached(bearing_deg):
+    # landmark (0, 0) seen from the goal (-3, 0) at bearing +bearing_deg: inside phi = 45 deg but
+    # outside phi - margin = 42 deg, so the trunk cannot keep it in its FOV rows and reach the goal yaw
+    from visiwalk.maps.types import FOV
+    from visiwalk.planner.field import HeadingField
+
+    goal_yaw = -math.radians(bearing_deg)
+    field = HeadingField.compute(goal=(-3.0, 0.0, goal_yaw), fov=FOV.symmetric(math.radians(45.0)),
+                                 landmark=(0.0, 0.0), extent=(-3.6, -0.6, -2.0, 0.6), resolution=0.04)
+    result = simulate([field], Pose2D(-2.4, 0.0, 0.0))
+    assert result.stats.reached
+    assert abs(result.trunk_yaw[-1, 1] - goal_yaw) <= SimulationSettings().goal_yaw_tolerance

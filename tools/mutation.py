@@ -1409,6 +1409,72 @@ BATCH6 = [
 MUTANTS = (*MUTANTS, *BATCH6)
 
 
+# ------------------------------------------------- batch 7b (not blind: after batch 6's survivors)
+# Written by the test author with the tests in view, to probe the areas batch 6's survivors showed
+# weak (collision backends, sensing range, landmark choice, FOV rows, walk start/goal turn, metric
+# thresholds); each one was run, and tests were added until it died.
+BATCH7B = [
+    Mutant("b7-collision-fcl-bounds-intersects", ("maps/model.py",),
+           "inside = shapely.within(feet, self.bounds_polygon)",
+           "inside = shapely.intersects(feet, self.bounds_polygon)",
+           ("tests/test_maps_collision.py",), "fcl backend: soles straddling the border count as inside", 7),
+    Mutant("b7-collision-prism-first-triangle", ("maps/collision.py",),
+           "for triangle in shapely.get_parts(shapely.constrained_delaunay_triangles(polygon)):",
+           "for triangle in shapely.get_parts(shapely.constrained_delaunay_triangles(polygon))[:1]:",
+           ("tests/test_maps_collision.py",), "only the first triangle of each obstacle becomes a prism", 7),
+    Mutant("b7-model-sees-range-min-dropped", ("maps/model.py",),
+           "in_range = (distance >= item.range_min) & (distance <= item.range_max)",
+           "in_range = distance <= item.range_max",
+           ("tests/test_maps_model.py",), "sees() ignores range_min", 7),
+    Mutant("b7-endpoints-strict-ignored", ("planner/endpoints.py",),
+           "seen = [index for index in free if views.sees(index, pose)]",
+           "seen = list(free)",
+           ("tests/test_global_planner.py", "tests/test_global_planner_validity.py"),
+           "strict_headings accepts endpoint yaws that see no landmark", 7),
+    Mutant("b7-walk-goal-visible-margin-sign", ("pg/walk.py",),
+           "visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle - self.parameters.fov_margin",
+           "visible = abs(bearing(goal.xy, goal.yaw, landmark)) <= half_angle + self.parameters.fov_margin",
+           ("tests/test_pg_walk.py",), "goal turn keeps a landmark seen only within the margin", 7),
+    Mutant("b7-walk-first-support-turn-swapped", ("pg/walk.py",),
+           'return "right" if turn > 0.0 else "left"',
+           'return "left" if turn > 0.0 else "right"',
+           ("tests/test_pg_walk.py",), "a walk starting with a turn swings the wrong foot first", 7),
+    Mutant("b7-claim-stride-radius-per-radian", ("core/claim_metrics.py",),
+           "rotating = inside & (turn >= min_turn) & (moved <= radius * turn)",
+           "rotating = inside & (turn >= min_turn) & (moved <= radius)",
+           ("tests/test_claim_metrics.py",), "in-place radius not scaled by the turn", 7),
+    Mutant("b7-claim-yaw-rate-high-inverted", ("core/claim_metrics.py",),
+           '"time_yaw_rate_high_s": float(np.sum(durations[rates > YAW_RATE_HIGH])),',
+           '"time_yaw_rate_high_s": float(np.sum(durations[rates < YAW_RATE_HIGH])),',
+           ("tests/test_claim_metrics.py",), "time below the high yaw rate reported", 7),
+    Mutant("b7-claim-rate-limit-tolerance-sign", ("core/claim_metrics.py",),
+           '"fraction_at_yaw_rate_limit": float(np.mean(rates >= rate_limit - RATE_LIMIT_TOLERANCE)),',
+           '"fraction_at_yaw_rate_limit": float(np.mean(rates >= rate_limit + RATE_LIMIT_TOLERANCE)),',
+           ("tests/test_claim_metrics.py",), "rates at the limit not counted", 7),
+    Mutant("b7-claim-locus-near-end-sample", ("core/claim_metrics.py",),
+           "is_near = np.asarray(locus_distance, dtype=float)[:-1, 1] <= near",
+           "is_near = np.asarray(locus_distance, dtype=float)[1:, 1] <= near",
+           ("tests/test_claim_metrics.py",), "near-locus judged at the interval's end", 7),
+    Mutant("b7-claim-cap-tolerance-dropped", ("core/claim_metrics.py",),
+           "at_cap = float(np.mean(swings >= swing_cap - CAP_TOLERANCE_RAD)) if len(swings) else 0.0",
+           "at_cap = float(np.mean(swings > swing_cap)) if len(swings) else 0.0",
+           ("tests/test_claim_metrics.py",), "swings at the cap not counted", 7),
+    Mutant("b7-metrics-rotation-clockwise-ignored", ("core/metrics.py",),
+           "rotating = (np.abs(yaw_rate) > ROTATION_RATE_MIN) & (speed < ROTATION_RADIUS_MAX * np.abs(yaw_rate))",  # noqa: E501
+           "rotating = (yaw_rate > ROTATION_RATE_MIN) & (speed < ROTATION_RADIUS_MAX * np.abs(yaw_rate))",
+           ("tests/test_metrics.py",), "clockwise in-place rotations not detected", 7),
+    Mutant("b7-metrics-rotation-duration-min", ("core/metrics.py",),
+           "ROTATION_DURATION_MIN = 0.3",
+           "ROTATION_DURATION_MIN = 0.5",
+           ("tests/test_metrics.py",), "rotation episodes of 0.3-0.5 s dropped", 7),
+    Mutant("b7-metrics-swing-zero-duration-kept", ("core/metrics.py",),
+           "        if duration > 1e-9:\n            swings.append(",
+           "        if duration >= 0.0:\n            swings.append(",
+           ("tests/test_metrics.py",), "zero-duration swings kept (infinite rates)", 7),
+]
+MUTANTS = (*MUTANTS, *BATCH7B)
+
+
 def locate(mutant: Mutant) -> Path | None:
     """The first candidate file that holds the mutant's text exactly once.
 
