@@ -1471,6 +1471,33 @@ BATCH7B = [
            "        if duration > 1e-9:\n            swings.append(",
            "        if duration >= 0.0:\n            swings.append(",
            ("tests/test_metrics.py",), "zero-duration swings kept (infinite rates)", 7),
+    Mutant("b7-coview-sees-abs-dropped", ("planner/coviewability.py",),
+           "return abs(self.bearing(landmark, pose)) <= self.phi + BEARING_TOLERANCE",
+           "return self.bearing(landmark, pose) <= self.phi + BEARING_TOLERANCE",
+           ("tests/test_global_planner.py", "tests/test_global_planner_validity.py"),
+           "a landmark far to the right counts as in view", 7),
+    Mutant("b7-coview-chain-begin-start", ("planner/coviewability.py",),
+           "            begin = end\n        return subsegments, blind",
+           "            begin = start\n        return subsegments, blind",
+           ("tests/test_global_planner.py", "tests/test_global_planner_validity.py"),
+           "every sub-segment starts at the plan's start", 7),
+    Mutant("b7-split-vertex-farthest", ("planner/path_split.py",),
+           "vertex = int(changes[np.argmin(np.abs(cumulative[changes] - total / 2.0))])",
+           "vertex = int(changes[np.argmax(np.abs(cumulative[changes] - total / 2.0))])",
+           ("tests/test_path_split.py", "tests/test_global_planner.py"),
+           "split at the label change farthest from the middle", 7),
+    # the two horizon mutants below survived when added (13:29 UTC, 2026-12-15) and are left open:
+    # known neighbour feet normally lie within the step limit already, so the clip rarely acts
+    Mutant("b7-horizon-previous-unclipped", ("pg/horizon.py",),
+           "                    previous = min(max(previous, -limit), limit)",
+           "                    previous = max(previous, -limit)",
+           ("tests/test_pg_generator.py", "tests/test_pg_orientation.py"),
+           "the known previous foot's relative yaw not clipped from above", 7),
+    Mutant("b7-horizon-following-unclipped", ("pg/horizon.py",),
+           "following = min(max(known[step + 1][2] - support, -limit), limit)",
+           "following = known[step + 1][2] - support",
+           ("tests/test_pg_generator.py", "tests/test_pg_orientation.py"),
+           "the known following foot's relative yaw not clipped", 7),
 ]
 MUTANTS = (*MUTANTS, *BATCH7B)
 
