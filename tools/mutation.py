@@ -1486,17 +1486,17 @@ BATCH7B = [
            "vertex = int(changes[np.argmax(np.abs(cumulative[changes] - total / 2.0))])",
            ("tests/test_path_split.py", "tests/test_global_planner.py"),
            "split at the label change farthest from the middle", 7),
-    # the two horizon mutants below survived when added (13:29 UTC, 2026-12-15) and are left open:
-    # known neighbour feet normally lie within the step limit already, so the clip rarely acts
+    # the two horizon mutants below survived the generator tests (walks keep neighbour feet within the
+    # step limit, so the clip rarely acts); tests/test_pg_horizon.py was written for them
     Mutant("b7-horizon-previous-unclipped", ("pg/horizon.py",),
            "                    previous = min(max(previous, -limit), limit)",
            "                    previous = max(previous, -limit)",
-           ("tests/test_pg_generator.py", "tests/test_pg_orientation.py"),
+           ("tests/test_pg_horizon.py", "tests/test_pg_generator.py"),
            "the known previous foot's relative yaw not clipped from above", 7),
     Mutant("b7-horizon-following-unclipped", ("pg/horizon.py",),
            "following = min(max(known[step + 1][2] - support, -limit), limit)",
            "following = known[step + 1][2] - support",
-           ("tests/test_pg_generator.py", "tests/test_pg_orientation.py"),
+           ("tests/test_pg_horizon.py", "tests/test_pg_generator.py"),
            "the known following foot's relative yaw not clipped", 7),
 ]
 MUTANTS = (*MUTANTS, *BATCH7B)
