@@ -58,7 +58,8 @@ class Mutant:
             survivors were closed; 6 is a second blind set written from the
             source alone by someone who had not read the tests, run once after
             batch 7's hardening (30/36 = 83 %, slowest kill 5.4 s), then its
-            survivors were closed; 7 is *not* blind: hardening mutants
+            survivors were closed; 8 is a third blind set of the same kind,
+            run once after that (29/36 = 81 %) and left as measured; 7 is *not* blind: hardening mutants
             written by the test author with the tests in view, to find and
             close holes module by module.
     """
@@ -1500,6 +1501,287 @@ BATCH7B = [
            "the known following foot's relative yaw not clipped", 7),
 ]
 MUTANTS = (*MUTANTS, *BATCH7B)
+
+
+# ------------------------------------------------- batch 8 (blind, issue #15 target)
+# A third blind set, written from the source alone by someone who had not read the tests, run once
+# at 13:39 UTC on 2026-12-15 after batch 6's survivors and batch 7b were closed: 29/36 killed (81 %),
+# slowest kill 7.9 s. Left as measured.
+BATCH8 = [
+    # ------------------------------------------------------------------ maps (8)
+    Mutant(name="b8-types-spiral-sweep-half", files=("maps/types.py",),
+           before="return -2.0 * math.tan(self.half_angle) * math.log(math.sin(self.half_angle))",
+           after="return -math.tan(self.half_angle) * math.log(math.sin(self.half_angle))",
+           tests=("tests/test_maps_types.py",),
+           why="FOV.spiral_sweep loses its factor 2: tau and max_sweep (2 phi + 2 tau) are too small, "
+               "so the locus and the reachable-sweep limit built on them are wrong",
+           batch=8),
+    Mutant(name="b8-geometry-outer-disk-true-radius", files=("maps/geometry.py",),
+           before="return shapely.Point(center).buffer(outward_radius(radius, quad_segments), "
+                  "quad_segs=quad_segments)",
+           after="return shapely.Point(center).buffer(radius, quad_segs=quad_segments)",
+           tests=("tests/test_maps_geometry.py",),
+           why="outer_disk puts its vertices on the circle, so its chords cut inside the disk: circle "
+               "obstacles and landmark keep-out disks no longer contain every point closer than the "
+               "radius (not conservative any more)",
+           batch=8),
+    Mutant(name="b8-collision-foot-x-for-y", files=("maps/collision.py",),
+           before="fcl.Transform(rotation, np.array([x, y, PRISM_HEIGHT / 2.0]))",
+           after="fcl.Transform(rotation, np.array([y, x, PRISM_HEIGHT / 2.0]))",
+           tests=("tests/test_maps_model.py", "tests/test_maps_geometry.py"),
+           why="the fcl foot box is placed at (y, x): feet_collide(backend='fcl') tests the wrong place "
+               "whenever x != y (no tests/test_maps_collision.py: the model's tests call feet_collide, "
+               "closest by name)",
+           batch=8),
+    Mutant(name="b8-regions-clip-one-way-crossing", files=("maps/regions.py",),
+           before="if (value < 0.0 < next_value) or (next_value < 0.0 < value):",
+           after="if value < 0.0 < next_value:",
+           tests=("tests/test_regions.py",),
+           why="clip_convex only adds the crossing point of edges leaving the half-plane, not of edges "
+               "coming back in: ConvexRegion.polygon() loses a corner and is smaller than the region",
+           batch=8),
+    Mutant(name="b8-io-rectangle-corner-typo", files=("maps/io.py",),
+           before="corners = np.array([[half_x, half_y], [-half_x, half_y], [-half_x, -half_y], "
+                  "[half_x, -half_y]])",
+           after="corners = np.array([[half_x, half_y], [-half_x, half_y], [-half_x, -half_y], "
+                 "[half_x, half_y]])",
+           tests=("tests/test_maps_io.py",),
+           why="the fourth corner of a rectangle obstacle repeats the first: rectangles load as "
+               "triangles, half their area becomes free space",
+           batch=8),
+    Mutant(name="b8-grid-rasterize-drops-far-margin", files=("maps/grid.py",),
+           before="width = math.ceil(round((xmax + margin - x0) / resolution, 9))",
+           after="width = math.ceil(round((xmax - x0) / resolution, 9))",
+           tests=("tests/test_maps_grid.py",),
+           why="a rasterised grid with a margin is one margin too narrow: the cells beyond xmax (and "
+               "the last columns of the map with them) are missing",
+           batch=8),
+    Mutant(name="b8-grid-polygons-merges-gapped-rows", files=("maps/grid_polygons.py",),
+           before="new[1:] = (key[1:] != key[:-1]) | (rows[1:] != rows[:-1] + 1)",
+           after="new[1:] = (key[1:] != key[:-1]) | (rows[1:] != rows[:-1])",
+           tests=("tests/test_maps_grid.py",),
+           why="equal column runs of non-adjacent rows are merged into one box: the free rows between "
+               "them become obstacle (no tests/test_maps_grid_polygons.py: grid tests are the closest)",
+           batch=8),
+    Mutant(name="b8-model-is-free-tuple-x-for-y", files=("maps/model.py",),
+           before="return bool(shapely.contains_xy(free, xy[0], xy[1]))",
+           after="return bool(shapely.contains_xy(free, xy[1], xy[0]))",
+           tests=("tests/test_maps_model.py",),
+           why="Map.is_free with an (x, y) tuple tests the point (y, x): the fast scalar path answers "
+               "for the mirrored point",
+           batch=8),
+    # --------------------------------------------------------------- planner (12)
+    Mutant(name="b8-canonical-cusp-length-single", files=("planner/canonical.py",),
+           before="best = ((a + b - 2.0 * cusp) / k.cos, ARM_T_IN, ARM_T_OUT, cusp / k.sin)",
+           after="best = ((a + b - cusp) / k.cos, ARM_T_IN, ARM_T_OUT, cusp / k.sin)",
+           tests=("tests/test_synthesis.py", "tests/test_synthesis_lattice.py"),
+           why="the T*T candidate length subtracts the cusp radius once instead of twice: T*T paths are "
+               "too long, the wrong word wins and reported lengths are wrong (no "
+               "tests/test_canonical.py: the synthesis tests exercise solve_canonical)",
+           batch=8),
+    Mutant(name="b8-optimal-path-junction-radius-times-sin", files=("planner/optimal_path.py",),
+           before="junction_radius = h / k.sin",
+           after="junction_radius = h * k.sin",
+           tests=("tests/test_synthesis.py", "tests/test_synthesis_lattice.py"),
+           why="the line/spiral junction is placed at the cusp radius h sin(phi) instead of h / sin(phi): "
+               "every S-T path built by optimal_path has its junction in the wrong place (no "
+               "tests/test_optimal_path.py: the synthesis tests are the closest)",
+           batch=8),
+    Mutant(name="b8-synthesis-first-line-heading-sign", files=("planner/synthesis.py",),
+           before="theta = np.where(first_line, psi_q + np.pi - sigma * gamma, theta)",
+           after="theta = np.where(first_line, psi_q + np.pi + sigma * gamma, theta)",
+           tests=("tests/test_synthesis.py", "tests/test_synthesis_lattice.py"),
+           why="the feedback heading where the optimal path starts with a line is mirrored about the "
+               "landmark direction: the heading field disagrees with optimal_path in S T / S T*T regions",
+           batch=8),
+    Mutant(name="b8-partition-locus-arc-radius", files=("planner/partition.py",),
+           before="radius = 0.5 * b * sin_phi",
+           after="radius = 0.5 * b",
+           tests=("tests/test_field_locus.py",),
+           why="the circular arc of the rotation locus uses the wide-FOV radius b/2 instead of "
+               "b sin(phi)/2: locus distances, hence the lateral band, are wrong for phi < pi/2 "
+               "(no tests/test_partition.py: the locus tests are the closest by name)",
+           batch=8),
+    Mutant(name="b8-field-dx-wrong-axis", files=("planner/field.py",),
+           before="dtheta_dx, valid = _blocked_derivative(theta, label, resolution, axis=1)",
+           after="dtheta_dx, valid = _blocked_derivative(theta, label, resolution, axis=0)",
+           tests=("tests/test_field.py",),
+           why="the x derivative of the heading field is taken along y (rows): dtheta_dx equals "
+               "dtheta_dy and the MPC's linearised heading is wrong",
+           batch=8),
+    Mutant(name="b8-roadmap-edge-all-landmarks", files=("planner/roadmap.py",),
+           before="valid = masks.any(axis=1)",
+           after="valid = masks.all(axis=1)",
+           tests=("tests/test_roadmap.py",),
+           why="a roadmap edge is kept only when it is free for every landmark instead of for at "
+               "least one: with several landmarks most edges vanish and queries fail or detour",
+           batch=8),
+    Mutant(name="b8-roadmap-query-label-previous-leg", files=("planner/roadmap_query.py",),
+           before="labels.append(int(inner_landmarks[position]))",
+           after="labels.append(int(inner_landmarks[position - 1]))",
+           tests=("tests/test_roadmap.py",),
+           why="after a vertex change the new leg is labelled with the previous node's landmark: at a "
+               "landmark switch the leg following it keeps the old landmark",
+           batch=8),
+    Mutant(name="b8-global-planner-blind-switch-looks-back", files=("planner/global_planner.py",),
+           before="viewed = labels_here[1:]",
+           after="viewed = labels_here[:1]",
+           tests=("tests/test_global_planner.py", "tests/test_global_planner_validity.py"),
+           why="at a blind switch the split heading looks back at the old landmark instead of ahead at "
+               "the new one: the next sub-path starts without the landmark it must track",
+           batch=8),
+    Mutant(name="b8-coviewability-switch-limit-swapped", files=("planner/coviewability.py",),
+           before='limit = self.coview_gap if self.switch == "fov" else math.inf',
+           after='limit = math.inf if self.switch == "fov" else self.coview_gap',
+           tests=("tests/test_landmark_switch.py", "tests/test_global_planner.py"),
+           why="the co-viewability limit on roadmap switches is applied under 'rotate' and dropped "
+               "under 'fov': fov plans may switch blind (no tests/test_coviewability.py: the "
+               "landmark-switch tests are the closest by name)",
+           batch=8),
+    Mutant(name="b8-path-check-polyline-intersects", files=("planner/path_check.py",),
+           before="elif not free.covers(shapely.linestrings(polyline)):",
+           after="elif not free.intersects(shapely.linestrings(polyline)):",
+           tests=("tests/test_global_planner_validity.py",),
+           why="a sampled path is accepted when it merely touches the free space instead of lying in it: "
+               "paths through obstacles or shadows pass the validity check (no "
+               "tests/test_path_check.py: the validity tests are the closest by name)",
+           batch=8),
+    Mutant(name="b8-primitives-spiral-heading-offset-sign", files=("planner/primitives.py",),
+           before="heading0 = psi0 + math.pi - self.alpha",
+           after="heading0 = psi0 + math.pi + self.alpha",
+           tests=("tests/test_primitives.py",),
+           why="the spiral's heading offset is computed with the wrong bearing sign: sampled headings "
+               "along every T segment are off by 2 alpha (the start heading is not the segment's yaw)",
+           batch=8),
+    Mutant(name="b8-footprints-end-time-extra-period", files=("planner/footprints.py",),
+           before="end_time = (count - 1) * step_period",
+           after="end_time = count * step_period",
+           tests=("tests/test_footprints.py",),
+           why="the plan's footstep timeline ends one step period late: the last two footsteps' "
+               "t_end (and the plan duration) are wrong",
+           batch=8),
+    # -------------------------------------------------------------------- pg (10)
+    Mutant(name="b8-lipm-ppu-lag-squared-coefficient", files=("pg/lipm.py",),
+           before="Ppu = np.where(lower, (1.0 + 3.0 * lag + 3.0 * lag**2) * period**3 / 6.0, 0.0)",
+           after="Ppu = np.where(lower, (1.0 + 3.0 * lag + lag**2) * period**3 / 6.0, 0.0)",
+           tests=("tests/test_pg_lipm.py",),
+           why="the position (and ZMP) prediction from future jerks is wrong beyond two samples: the "
+               "MPC plans with a model that disagrees with the integrated LIPM",
+           batch=8),
+    Mutant(name="b8-feet-initial-feet-swapped", files=("pg/feet.py",),
+           before='return {"left": center + lateral, "right": center - lateral}',
+           after='return {"left": center - lateral, "right": center + lateral}',
+           tests=("tests/test_pg_feet.py",),
+           why="the initial left foot is placed on the robot's right and vice versa: the walk starts "
+               "with crossed feet",
+           batch=8),
+    Mutant(name="b8-orientation-hip-blend-phase-off-by-one", files=("pg/orientation.py",),
+           before="phase = (offset + np.arange(end - begin)) / step_samples",
+           after="phase = (offset + np.arange(end - begin) + 1) / step_samples",
+           tests=("tests/test_pg_orientation.py",),
+           why="the single-support blend phase runs one sample ahead: the hip-yaw bound weights of "
+               "the previous and next foot are shifted in time",
+           batch=8),
+    Mutant(name="b8-support-initial-liftoff-zero", files=("pg/support.py",),
+           before="return self.double_support_samples",
+           after="return 0",
+           tests=("tests/test_pg_generator.py", "tests/test_pg_walk.py"),
+           why="the initial swing foot is reported lifting off at sample 0 instead of after the initial "
+               "double support: the first footstep's support interval is empty (no "
+               "tests/test_pg_support.py: generator and walk tests use the timeline)",
+           batch=8),
+    Mutant(name="b8-noise-y-uses-yaw-sigma", files=("pg/noise.py",),
+           before="return np.array([rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), "
+                  "rng.normal(0.0, sigma_yaw)])",
+           after="return np.array([rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw), "
+                 "rng.normal(0.0, sigma_yaw)])",
+           tests=("tests/test_pg_noise.py",),
+           why="the y error of every noise component is drawn with the yaw sigma (rad) instead of the "
+               "xy sigma (m): the y noise has the wrong size (zero when only sigma_xy is set)",
+           batch=8),
+    Mutant(name="b8-obstacles-closing-offset-side-sign", files=("pg/obstacles.py",),
+           before="return rotation(slot_yaw) @ np.array([0.0, side_sign(closing_side) * "
+                  "parameters.foot_separation])",
+           after="return rotation(slot_yaw) @ np.array([0.0, -side_sign(closing_side) * "
+                 "parameters.foot_separation])",
+           tests=("tests/test_pg_obstacles.py",),
+           why="the closing foot's offset used to tighten the foot region points to the wrong side: "
+               "the closing step can land on an obstacle while the other side is over-constrained",
+           batch=8),
+    Mutant(name="b8-reference-velocity-dx-x-for-y", files=("pg/reference.py",),
+           before="d_x = speed * cosine + a_x * x0 + b_x * y0",
+           after="d_x = speed * cosine + a_x * x0 + b_x * x0",
+           tests=("tests/test_pg_reference.py",),
+           why="the constant term of the linearised x velocity uses x0 for y0: the reference velocity "
+               "is wrong away from nodes with y0 = x0 whenever the field varies along y",
+           batch=8),
+    Mutant(name="b8-recorder-signed-max-bearing", files=("pg/recorder.py",),
+           before="max_bearing = float(np.max(np.abs(alpha)))",
+           after="max_bearing = float(np.max(alpha))",
+           tests=("tests/test_pg_walk.py",),
+           why="the walk's max |bearing| statistic ignores bearings to the right (negative): a walk "
+               "losing the landmark on its right reports a small value (no tests/test_pg_recorder.py: "
+               "the walk tests read the stats)",
+           batch=8),
+    Mutant(name="b8-walk-estimate-offset-sign", files=("pg/walk.py",),
+           before="estimate = generator.com_xy + self.offset[:2]",
+           after="estimate = generator.com_xy - self.offset[:2]",
+           tests=("tests/test_pg_walk.py",),
+           why="the field walk's position estimate subtracts the localisation error instead of adding "
+               "it: with noise, guidance and goal checks use a point mirrored about the true CoM",
+           batch=8),
+    Mutant(name="b8-generator-displace-yaw-sign", files=("pg/generator.py",),
+           before="self.trunk[0] += dyaw",
+           after="self.trunk[0] -= dyaw",
+           tests=("tests/test_pg_generator.py", "tests/test_pg_noise.py"),
+           why="a process disturbance rotates the trunk the opposite way to the feet and to the drawn "
+               "yaw: slips and drift in yaw are applied with the wrong sign",
+           batch=8),
+    # --------------------------------------------------------------- metrics (6)
+    Mutant(name="b8-metrics-goal-middle-axis", files=("core/metrics.py",),
+           before="middle = np.mean([[step.pose.x, step.pose.y] for step in last_two], axis=0)",
+           after="middle = np.mean([[step.pose.x, step.pose.y] for step in last_two], axis=1)",
+           tests=("tests/test_metrics.py",),
+           why="the final stance centre averages x with y of each foot instead of the two feet: the "
+               "final position error is meaningless",
+           batch=8),
+    Mutant(name="b8-metrics-peak-foot-yaw-rate-min", files=("core/metrics.py",),
+           before="return max((turn / duration for turn, duration in foot_swings(footsteps)), "
+                  "default=0.0)",
+           after="return min((turn / duration for turn, duration in foot_swings(footsteps)), "
+                 "default=0.0)",
+           tests=("tests/test_metrics.py",),
+           why="the peak foot yaw rate reports the slowest swing instead of the fastest",
+           batch=8),
+    Mutant(name="b8-claim-stride-radius-not-scaled", files=("core/claim_metrics.py",),
+           before="rotating = inside & (turn >= min_turn) & (moved <= radius * turn)",
+           after="rotating = inside & (turn >= min_turn) & (moved <= radius)",
+           tests=("tests/test_claim_metrics.py",),
+           why="a stride rotation is any window turning min_turn while moving <= radius metres, not "
+               "radius per radian: wide arcs with large turns are missed, small arcs over-counted",
+           batch=8),
+    Mutant(name="b8-claim-rate-limit-tolerance-sign", files=("core/claim_metrics.py",),
+           before="np.mean(rates >= rate_limit - RATE_LIMIT_TOLERANCE)",
+           after="np.mean(rates >= rate_limit + RATE_LIMIT_TOLERANCE)",
+           tests=("tests/test_claim_metrics.py",),
+           why="samples exactly at the trunk yaw-rate limit are not counted as at the limit",
+           batch=8),
+    Mutant(name="b8-verification-plan-view-signed-bearing", files=("core/verification.py",),
+           before="return float(np.mean(np.abs(alpha) <= fov_half_angle + 1e-9))",
+           after="return float(np.mean(alpha <= fov_half_angle + 1e-9))",
+           tests=("tests/test_verification.py",),
+           why="the plan's view fraction counts a landmark beyond the FOV on the right (negative "
+               "bearing) as seen",
+           batch=8),
+    Mutant(name="b8-verification-last-failed-outcome", files=("core/verification.py",),
+           before='outcome=failed[0] if failed else "reached",',
+           after='outcome=failed[-1] if failed else "reached",',
+           tests=("tests/test_verification.py",),
+           why="with several failures the least severe outcome is reported (e.g. lost_view instead "
+               "of collided)",
+           batch=8),
+]
+MUTANTS = (*MUTANTS, *BATCH8)
 
 
 def locate(mutant: Mutant) -> Path | None:
