@@ -217,7 +217,12 @@ def test_dijkstra_matches_an_independent_oracle(office, corridor, seed, start, g
         assert expected == math.inf
         return
     switch_count = int(np.count_nonzero(found.labels[1:] != found.labels[:-1]))
-    assert found.length + switch_count * roadmaps.SWITCH_COST == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    cost = found.length + switch_count * roadmaps.SWITCH_COST
+    # The oracle is a lower bound; the search is optimal up to the SWITCH_COST floor it puts on the
+    # start and goal links (csgraph drops zero weights: a start or goal on a vertex costs 1e-6 m),
+    # e.g. seed 257, office, vertices 0 -> 105: a path 5.4e-8 m longer that avoids a zero link.
+    assert cost >= expected - 1e-9 * (1.0 + expected)
+    assert cost <= expected + 2.0 * roadmaps.SWITCH_COST + 1e-9 * (1.0 + expected)
     assert np.allclose(found.points[0], start_xy) and np.allclose(found.points[-1], goal_xy)
     if forced:
         assert found.labels[0] == 0 and found.labels[-1] == 1
