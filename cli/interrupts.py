@@ -48,8 +48,20 @@ class Interrupted(KeyboardInterrupt):
         return 128 + self.signum
 
 
+#: Signals received so far: the exception a handler raises can be swallowed
+#: (raised inside a finaliser or a ``finally`` of logging's lock release, it
+#: becomes "Exception ignored"), so the command's end checks this as well.
+_received: list[int] = []
+
+
 def _raise(signum: int, frame) -> None:
+    _received.append(int(signum))
     raise Interrupted(signum)
+
+
+def received() -> Interrupted | None:
+    """The first signal received, as :class:`Interrupted`, or ``None`` (a swallowed one counts)."""
+    return Interrupted(_received[0]) if _received else None
 
 
 def install() -> None:

@@ -279,6 +279,9 @@ def run() -> None:
         code = main()
     except interrupts.Interrupted as interruption:
         interrupts.finish(interruption)
+    swallowed = interrupts.received()  # its exception was lost on the way (see interrupts._received)
+    if swallowed is not None:
+        interrupts.finish(swallowed)
     raise SystemExit(code)
 
 

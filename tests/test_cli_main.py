@@ -520,3 +520,22 @@ def test_ctrl_c_typed_in_a_terminal(tmp_path):
     leftovers = [path for path in cache.glob("*") if path.suffix != ".so" and path.name != "fields"] \
         + [path for path in cache.glob("fields/*") if path.suffix != ".npz"]
     assert leftovers == []
+
+
+def test_a_signal_whose_exception_was_swallowed_still_ends_the_command_with_its_code():
+    """A SIGTERM raised inside a finaliser is "Exception ignored"; run() must still exit 143."""
+    script = (
+        "import os, signal, sys\n"
+        "from visiwalk.cli import interrupts, main\n"
+        "class Swallow:\n"
+        "    def __del__(self):\n"
+        "        os.kill(os.getpid(), signal.SIGTERM)\n"
+        "def fake_main(argv=None):\n"
+        "    Swallow()\n"  # the handler's exception is raised in __del__ and ignored
+        "    return 0\n"
+        "main.main = fake_main\n"
+        "main.run()\n"
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 143, (result.returncode, result.stderr)
+    assert result.stderr.strip().splitlines()[-1] == "visiwalk: terminated (SIGTERM)"
