@@ -72,20 +72,8 @@ def shortest_roadmap_path(
         seed=seed,
         neighbors=neighbors,
     )
-    start_links = attach(built, start.xy, views.free_spaces, start_allowed)
-    if not len(start_links):
-        raise NoPathError(
-            "no roadmap connection",
-            f"no roadmap vertex ({built.size} milestones) is reachable from the start"
-            f" ({start.x:.3f}, {start.y:.3f}) by a free straight segment",
-        )
-    goal_links = attach(built, goal.xy, views.free_spaces, goal_allowed)
-    if not len(goal_links):
-        raise NoPathError(
-            "no roadmap connection",
-            f"no roadmap vertex ({built.size} milestones) is reachable from the goal"
-            f" ({goal.x:.3f}, {goal.y:.3f}) by a free straight segment",
-        )
+    start_links = _attached(built, start, "start", views.free_spaces, start_allowed)
+    goal_links = _attached(built, goal, "goal", views.free_spaces, goal_allowed)
     direct = [
         index
         for index in sorted(set(start_allowed) & set(goal_allowed))
@@ -108,3 +96,15 @@ def shortest_roadmap_path(
             f" '{views.switch}'",
         )
     return built, found
+
+
+def _attached(built, pose, name: str, free_spaces, allowed):
+    """``attach`` of ``pose`` (the ``name`` end of the query); NoPathError when nothing is reachable."""
+    links = attach(built, pose.xy, free_spaces, allowed)
+    if not len(links):
+        raise NoPathError(
+            "no roadmap connection",
+            f"no roadmap vertex ({built.size} milestones) is reachable from the {name}"
+            f" ({pose.x:.3f}, {pose.y:.3f}) by a free straight segment",
+        )
+    return links

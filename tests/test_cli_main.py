@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 from conftest import EXAMPLES, GARCIA, run_cli
+from processes import processes_mentioning
 
 import visiwalk
 from visiwalk.cli import main as cli_main
@@ -313,27 +314,6 @@ def test_a_signal_while_ompl_grows_the_roadmap(tmp_path, signum):
     assert list(tmp_path.iterdir()) == []
 
 
-def live_processes_mentioning(text: str) -> list[str]:
-    """Command lines of the processes that contain ``text`` and can still run (Linux ``/proc``).
-
-    Zombies and processes with SIGKILL pending (a killed compiler's ``cc1``
-    dies at its next scheduling) are not counted.
-    """
-    found = []
-    for entry in Path("/proc").iterdir():
-        try:
-            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            status = dict(line.split(":", 1) for line in (entry / "status").read_text().splitlines()
-                          if ":" in line)
-        except (OSError, NotADirectoryError):
-            continue
-        killed = any(int(status.get(name, "0").strip(), 16) >> (signal.SIGKILL - 1) & 1
-                     for name in ("SigPnd", "ShdPnd"))
-        if text in command and "zombie" not in status.get("State", "") and not killed:
-            found.append(command)
-    return found
-
-
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_while_casadi_compiles_leaves_no_scratch_files(tmp_path, signum):
     """The C compiler runs in the background while the walk goes on (long enough to be signalled)."""
@@ -345,15 +325,15 @@ def test_a_signal_while_casadi_compiles_leaves_no_scratch_files(tmp_path, signum
     wait_for(process, "compiling")
     time.sleep(0.2)
     deadline = time.monotonic() + 10.0
-    while not live_processes_mentioning(str(cache)) and time.monotonic() < deadline:
+    while not processes_mentioning(str(cache)) and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert live_processes_mentioning(str(cache)) != []  # the compiler is running
+    assert processes_mentioning(str(cache)) != []  # the compiler is running
     code, err = finish(process, signum)
     assert_clean_exit(code, err, signum)
     assert list(work.iterdir()) == []
     leftovers = [path.name for path in cache.iterdir() if not path.name.endswith(".so")]
     assert leftovers == []
-    assert live_processes_mentioning(str(cache)) == []  # the compile did not outlive the command
+    assert processes_mentioning(str(cache)) == []  # the compile did not outlive the command
 
 
 @pytest.mark.parametrize(("workers", "marker"), [("1", "stage fields"), ("2", "local workers started")])
