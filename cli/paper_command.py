@@ -29,11 +29,11 @@ from visiwalk.experiments import (
     SENSITIVITY_SETTINGS,
     PaperResults,
     paper_settings,
+    representative_seed,
     run_paper,
     sensitivity,
     sensitivity_table,
 )
-from visiwalk.experiments import representative_seed as median_seed
 from visiwalk.output import figure_bytes, json_bytes, write_files
 
 logger = logging.getLogger("visiwalk.cli.paper")
@@ -131,16 +131,11 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def representative_seed(results: PaperResults, metric: str = "stride_rotations") -> int:
-    """The seed whose (2) − (3) difference of ``metric`` is the median one (ties: the lowest seed)."""
-    return median_seed(results.runs, metric)
-
-
 def _figures(results: PaperResults) -> list:
     from visiwalk.cli.paper_plot import robot_frame_velocity_figure, top_view_figure
 
     chosen = {experiment.key: experiment for experiment in results.experiments()}
-    seed = representative_seed(results)
+    seed = representative_seed(results.runs)
     noiseless = results.walk(NOISELESS, 0)
     nonholonomic, lateral = results.walk(NONHOLONOMIC, seed), results.walk(LATERAL, seed)
     note = f"\nseed {seed} (median paired difference of in-place rotations)"
