@@ -355,13 +355,6 @@ def metric_caps(walked: Walk) -> dict[str, float]:
             "swing_rate_cap": swing_cap(parameters) / parameters.step_period}
 
 
-def document_caps(document: dict) -> dict[str, float]:
-    """:func:`metric_caps` from a walk JSON document (``claim_settings`` and ``parameters``)."""
-    limits = document["claim_settings"]
-    return {"trunk_yaw_rate_max": limits["trunk_yaw_rate_max"],
-            "swing_rate_cap": limits["swing_cap_rad"] / document["parameters"]["step_period"]}
-
-
 def compare(runs: dict[str, list[dict]], caps: dict[str, float]) -> dict:
     """Paired comparisons (2) → (3) of every claim metric, with saturation flags and the verdict.
 
