@@ -30,9 +30,9 @@ milestone count is fixed by ``growRoadmapPtc`` with a termination condition on
 neighbours (exact k-NN, so the graph does not depend on OMPL's internal
 randomness). The graph is copied out of ``PlannerData`` into numpy arrays at
 once, and all queries (attachment of off-roadmap points, Dijkstra) are done
-on that fixed graph in numpy/scipy (:mod:`visiwalk.planner.roadmap_query`,
-whose names this module also exports): OMPL's own ``solve`` would add the
-query points as milestones and grow the roadmap by a timing-dependent amount.
+on that fixed graph in numpy/scipy (:mod:`visiwalk.planner.roadmap_query`):
+OMPL's own ``solve`` would add the query points as milestones and grow the
+roadmap by a timing-dependent amount.
 
 This is the only module of visiwalk that imports OMPL. See
 ``docs/ompl.md`` for the binding's pitfalls this code avoids (exceptions in
@@ -397,16 +397,3 @@ def _make_list_sampler():
 
 def _ListSampler(information, supplier, errors):  # noqa: N802
     return _make_list_sampler()(information, supplier, errors)
-
-
-#: Names of :mod:`visiwalk.planner.roadmap_query` also importable from here.
-_QUERY_NAMES = ("SWITCH_COST", "Attachment", "LabelledPath", "attach", "shortest_labelled_path")
-
-
-def __getattr__(name: str):
-    """The query names of :mod:`visiwalk.planner.roadmap_query` (lazy: that module imports this one)."""
-    if name in _QUERY_NAMES:
-        from visiwalk.planner import roadmap_query
-
-        return getattr(roadmap_query, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from visiwalk.maps import load_map
 from visiwalk.planner import roadmap as roadmaps
+from visiwalk.planner import roadmap_query
 
 
 @pytest.fixture(scope="module")
@@ -146,7 +147,7 @@ def test_attachments_are_free_segments_to_nearby_vertices(office):
     spaces = free_spaces(office)
     built = roadmaps.build_roadmap(spaces, office.bounds, 400, seed=2)
     point = np.array([1.5, 4.0])
-    links = roadmaps.attach(built, point, spaces, [0, 1])
+    links = roadmap_query.attach(built, point, spaces, [0, 1])
     assert len(links) > 0
     for vertex, landmark in zip(links.vertices, links.landmarks, strict=True):
         assert office.segment_free(int(landmark), point, built.vertices[vertex])
@@ -167,7 +168,7 @@ def oracle_shortest(built, start_links, goal_links, switches):
         for landmark in np.flatnonzero(mask):
             link((int(i), int(landmark)), (int(j), int(landmark)), float(length))
     for vertex, a, b in switches:
-        link((int(vertex), int(a)), (int(vertex), int(b)), roadmaps.SWITCH_COST)
+        link((int(vertex), int(a)), (int(vertex), int(b)), roadmap_query.SWITCH_COST)
     for vertex, landmark, length in zip(start_links.vertices, start_links.landmarks, start_links.lengths,
                                         strict=True):
         link("start", (int(vertex), int(landmark)), float(length))
@@ -206,23 +207,23 @@ def test_dijkstra_matches_an_independent_oracle(office, corridor, seed, start, g
     start_xy = built.vertices[start % built.size]
     goal_xy = built.vertices[goal % built.size]
     # forced: leave with landmark 0 and arrive with landmark 1, so the path must switch.
-    start_links = roadmaps.attach(built, start_xy, spaces, [0] if forced else [0, 1])
-    goal_links = roadmaps.attach(built, goal_xy, spaces, [1] if forced else [0, 1])
+    start_links = roadmap_query.attach(built, start_xy, spaces, [0] if forced else [0, 1])
+    goal_links = roadmap_query.attach(built, goal_xy, spaces, [1] if forced else [0, 1])
     switches = np.array([(v, 0, 1) for v in range(built.size) if built.vertex_landmarks[v].all()],
                         dtype=np.int64).reshape(-1, 3)
-    found = roadmaps.shortest_labelled_path(built, start_xy, goal_xy, start_links, goal_links,
+    found = roadmap_query.shortest_labelled_path(built, start_xy, goal_xy, start_links, goal_links,
                                             switches=switches)
     expected = oracle_shortest(built, start_links, goal_links, switches)
     if found is None:
         assert expected == math.inf
         return
     switch_count = int(np.count_nonzero(found.labels[1:] != found.labels[:-1]))
-    cost = found.length + switch_count * roadmaps.SWITCH_COST
+    cost = found.length + switch_count * roadmap_query.SWITCH_COST
     # The oracle is a lower bound; the search is optimal up to the SWITCH_COST floor it puts on the
     # start and goal links (csgraph drops zero weights: a start or goal on a vertex costs 1e-6 m),
     # e.g. seed 257, office, vertices 0 -> 105: a path 5.4e-8 m longer that avoids a zero link.
     assert cost >= expected - 1e-9 * (1.0 + expected)
-    assert cost <= expected + 2.0 * roadmaps.SWITCH_COST + 1e-9 * (1.0 + expected)
+    assert cost <= expected + 2.0 * roadmap_query.SWITCH_COST + 1e-9 * (1.0 + expected)
     assert np.allclose(found.points[0], start_xy) and np.allclose(found.points[-1], goal_xy)
     if forced:
         assert found.labels[0] == 0 and found.labels[-1] == 1
@@ -243,7 +244,7 @@ def test_attach_falls_back_to_every_vertex_when_the_nearest_are_hidden():
         vertices=vertices, edges=np.zeros((0, 2), dtype=np.int64), edge_lengths=np.zeros(0),
         edge_landmarks=np.zeros((0, 1), dtype=bool), vertex_landmarks=np.ones((count, 1), dtype=bool),
         components=np.arange(count), seed=0, build_time=0.0, checked_motions=0, milestones=count)
-    links = roadmaps.attach(roadmap, (0.0, 0.0), [free], [0], nearest=15)
+    links = roadmap_query.attach(roadmap, (0.0, 0.0), [free], [0], nearest=15)
     assert sorted(links.vertices.tolist()) == [16, 17, 18, 19]
     assert np.allclose(links.lengths, np.hypot(*vertices[links.vertices].T))
-    assert roadmaps.attach(roadmap, (0.0, 0.0), [free], [], nearest=15).vertices.size == 0
+    assert roadmap_query.attach(roadmap, (0.0, 0.0), [free], [], nearest=15).vertices.size == 0
