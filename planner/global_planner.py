@@ -61,8 +61,8 @@ recursion never executes legs directly but replaces them by optimal paths,
 which bend around that band, on pieces short enough to fit in ``F_l``.
 
 This module holds the recursion and :func:`plan`; it re-exports the public
-names of the modules above (``GlobalPlan``, ``path_is_valid``,
-``heading_offset``, ``build_map_roadmap``, the constants), so
+names of the modules above that callers use (``GlobalPlan``, ``path_is_valid``,
+``heading_offset``, ``build_map_roadmap``, the roadmap size constants), so
 ``visiwalk.planner.global_planner`` stays the one import for users.
 """
 
@@ -77,7 +77,7 @@ from visiwalk.errors import NoPathError
 from visiwalk.maps.io import as_map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner import roadmap as roadmaps
-from visiwalk.planner.coviewability import HEADING_MARGIN, SWITCH_POLICIES, LandmarkViews
+from visiwalk.planner.coviewability import SWITCH_POLICIES, LandmarkViews
 from visiwalk.planner.endpoints import allowed_at_endpoint
 from visiwalk.planner.footprints import (
     STEP_YAW_MAX,
@@ -86,16 +86,10 @@ from visiwalk.planner.footprints import (
     footsteps_along,
 )
 from visiwalk.planner.optimal_path import OptimalPath, optimal_path
-from visiwalk.planner.path_check import (
-    BEARING_TOLERANCE,
-    CHECK_STEP,
-    CHORD_TOLERANCE,
-    PathChecker,
-    path_is_valid,
-)
+from visiwalk.planner.path_check import PathChecker, path_is_valid
 from visiwalk.planner.path_split import split_piece
-from visiwalk.planner.plan_path import PATH_ANGLE_STEP, PATH_STEP, heading_offset, sample_plan
-from visiwalk.planner.plan_result import GlobalPlan, PlanStats, SubSegment
+from visiwalk.planner.plan_path import heading_offset, sample_plan
+from visiwalk.planner.plan_result import GlobalPlan, PlanStats
 from visiwalk.planner.roadmap_query import LabelledPath
 from visiwalk.planner.roadmap_search import (
     DEFAULT_ROADMAP_SIZE,
@@ -105,20 +99,13 @@ from visiwalk.planner.roadmap_search import (
 )
 
 __all__ = [
-    "BEARING_TOLERANCE",
-    "CHECK_STEP",
-    "CHORD_TOLERANCE",
     "DEFAULT_ROADMAP_SIZE",
-    "HEADING_MARGIN",
     "MAX_DEPTH",
     "MAX_SUBPROBLEMS",
     "MIN_SPLIT_LENGTH",
-    "PATH_ANGLE_STEP",
-    "PATH_STEP",
     "ROADMAP_SIZE_MAX",
     "GlobalPlan",
     "PlanStats",
-    "SubSegment",
     "build_map_roadmap",
     "heading_offset",
     "path_is_valid",
