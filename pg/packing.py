@@ -161,7 +161,6 @@ class QPPacker:
         self.position["half_length"][:] = p.cop_half_length
         self._fov_margin = p.fov_margin
         self._fov_points = np.zeros((n, 2))
-        self._wrapped = np.zeros(n, dtype=bool)
         self._heading_part = np.zeros(n)
 
     def _bind_angle_functions(self) -> None:
