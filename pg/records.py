@@ -56,8 +56,6 @@ ROW_FIELDS = ("iteration", "time", "mode",
               "position_build", "position_solve", "position_status", "position_found", "position_softened",
               "reference_time", "total_time", "heading_reference")
 
-_TOTAL_TIME = ROW_FIELDS.index("total_time")
-
 
 def record_from_row(row: tuple) -> IterationRecord:
     """The :class:`IterationRecord` of one log row (fields as :data:`ROW_FIELDS`)."""
@@ -81,7 +79,3 @@ class IterationLog:
     def records(self, start: int = 0, stop: int | None = None) -> tuple[IterationRecord, ...]:
         """The records of rows ``start .. stop − 1``."""
         return tuple(record_from_row(row) for row in self.rows[start:stop])
-
-    def total_times(self, start: int = 0, stop: int | None = None) -> list[float]:
-        """Wall time (s) of the iterations ``start .. stop − 1``."""
-        return [row[_TOTAL_TIME] for row in self.rows[start:stop]]
