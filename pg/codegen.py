@@ -405,10 +405,6 @@ def abandon_compilations() -> None:
         compilation.abandon()
 
 
-def wait_for_compilations() -> None:
-    """Block until every compilation of this process has finished (benchmarks: time compiled code)."""
-    for compilation in list(_PENDING):
-        compilation.wait()
 @contextlib.contextmanager
 def quiet_stdout(active: bool = True):
     """Discard what C code prints to stdout inside the block.
