@@ -21,56 +21,28 @@ confused half/full widths, across maps, planner, pg and the metrics.
 
 The source files are modified in place (the package is installed editable)
 and always restored, also on Ctrl-C; do not run it while editing those files.
+Run it with the interpreter that has this checkout installed (e.g. the
+virtual environment's ``python``): each set of test files is first run on the
+unmodified code, and the run stops with exit code 2 when that fails.
+
+A mutant's tests are its listed files plus the test files named after the
+mutated module (``own_tests``); further batches live in ``tools/mutants/``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
+from mutant import Mutant
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-@dataclass(frozen=True)
-class Mutant:
-    """One plausible bug.
-
-    Attributes:
-        name: Short unique name, prefixed by the package.
-        files: Candidate source paths (relative to the repo); the first one
-            holding ``before`` is mutated.
-        before: Exact text replaced (must occur once).
-        after: The bug.
-        tests: The module's own test files (those that exist are run).
-        why: What the bug would do.
-        batch: 1 for the first set (the tests were completed against its
-            survivors), 2 for a held-out set written afterwards (run blind
-            once: 5/12, then its holes were closed), 3 and 4 for further
-            held-out sets, each run blind once and reported as it came out
-            (3: 7/12, then closed); 5 is a blind set chosen from the source
-            alone for issue #15's target, run once (18/21, 2 stale), then its
-            survivors were closed; 6 is a second blind set written from the
-            source alone by someone who had not read the tests, run once after
-            batch 7's hardening (30/36 = 83 %, slowest kill 5.4 s), then its
-            survivors were closed; 8 is a third blind set of the same kind,
-            run once after that (29/36 = 81 %) and left as measured; 7 is *not* blind: hardening mutants
-            written by the test author with the tests in view, to find and
-            close holes module by module.
-    """
-
-    name: str
-    files: tuple[str, ...]
-    before: str
-    after: str
-    tests: tuple[str, ...]
-    why: str
-    batch: int = 1
 
 
 MAPS_TESTS = ("tests/test_maps_geometry.py",)
@@ -1784,6 +1756,42 @@ BATCH8 = [
 MUTANTS = (*MUTANTS, *BATCH8)
 
 
+def load_batch_files(folder: Path = ROOT / "tools" / "mutants") -> tuple[Mutant, ...]:
+    """The mutants of every ``tools/mutants/*.py`` file (each defines a ``MUTANTS`` list).
+
+    One file per hardening batch, so that several authors can add batches
+    without editing this runner.
+    """
+    loaded: list[Mutant] = []
+    for path in sorted(folder.glob("*.py")):
+        spec = importlib.util.spec_from_file_location(f"mutants_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        loaded.extend(module.MUTANTS)
+    return tuple(loaded)
+
+
+MUTANTS = (*MUTANTS, *load_batch_files())
+
+
+def own_tests(source: Path, listed: tuple[str, ...]) -> list[str]:
+    """The module's own test files: the listed ones plus those named after the module.
+
+    For ``PACKAGE/STEM.py`` the files named after it are ``tests/test_STEM.py``,
+    ``tests/test_PACKAGE_STEM.py`` and their ``_*`` extensions (e.g.
+    ``tests/test_maps_grid_polygons.py`` for ``maps/grid_polygons.py``), so a
+    test file written for a module counts for it whoever chose the mutant.
+    """
+    stem, package = source.stem, source.parent.name
+    named: set[Path] = set()
+    for prefix in (f"test_{stem}", f"test_{package}_{stem}"):
+        named.update(ROOT.glob(f"tests/{prefix}.py"))
+        named.update(ROOT.glob(f"tests/{prefix}_*.py"))
+    files = [test for test in listed if (ROOT / test).is_file()]
+    files += sorted(str(path.relative_to(ROOT)) for path in named if str(path.relative_to(ROOT)) not in files)
+    return files
+
+
 def locate(mutant: Mutant) -> Path | None:
     """The first candidate file that holds the mutant's text exactly once.
 
@@ -1834,13 +1842,20 @@ def main() -> int:
                   f"{mutant.why}")
         return 0
     results = []
+    baselines: dict[tuple[str, ...], str] = {}
     for mutant in chosen:
         path = locate(mutant)
-        tests = [test for test in mutant.tests if (ROOT / test).is_file()]
+        tests = own_tests(path, mutant.tests) if path is not None else []
         if path is None or not tests:
             results.append((mutant, "stale", 0.0))
             print(f"{mutant.name:<36} stale (text or tests not found)", flush=True)
             continue
+        if tuple(tests) not in baselines:
+            baselines[tuple(tests)] = run_tests(tests, 10.0 * args.timeout)[0]
+        if baselines[tuple(tests)] != "survived":
+            print(f"the unmutated code fails {' '.join(tests)} (is visiwalk importable by {sys.executable}?)",
+                  file=sys.stderr)
+            return 2
         original = path.read_text()
         try:
             path.write_text(original.replace(mutant.before, mutant.after))
