@@ -75,6 +75,7 @@ from visiwalk.pg.qp import (
     SymbolicQP,
     compile_qp,
 )
+from visiwalk.pg.soft import DaqpSoftenedQP
 
 
 def position_layout(horizon: int, regions: bool = False) -> BlockLayout:
@@ -399,3 +400,28 @@ def orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, 
                    softened: bool | str = False) -> ParametricQP:
     """A new (stateful) orientation QP over the cached compiled functions."""
     return ParametricQP(compiled_orientation_qp(parameters, solver, compiled, softened))
+
+
+def softened_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
+                         softened: bool | str = True, regions: bool = False,
+                         native: bool = True) -> ParametricQP | DaqpSoftenedQP:
+    """A new (stateful) softened position QP: the re-solve after a failure.
+
+    ``softened`` as :func:`compiled_position_qp` (``True``: every row,
+    ``"regions"``: the obstacle-region rows only), the slack penalty
+    ``softening_weight × objective_scale`` in both forms. With the daqp
+    solver and ``native`` (the default) the softened rows are daqp soft rows
+    over the QP without slacks (:class:`visiwalk.pg.soft.DaqpSoftenedQP`, the
+    same minimiser at a fraction of the cost, ``docs/mpc.md``); otherwise
+    (another plugin, or ``native=False``) the slacks are decision variables
+    of a compiled QP (:func:`compiled_position_qp`).
+    """
+    if not softened:
+        raise ValueError("softened_position_qp needs softened=True or 'regions'")
+    if solver != "daqp" or not native:
+        return position_qp(parameters, solver, compiled, softened, regions)
+    problem = position_problem(parameters, regions)
+    soft_rows = tuple(problem.qp.row_range("regions")) if softened == "regions" else None
+    weight = parameters.softening_weight * parameters.objective_scale
+    unsoftened = compiled_position_qp(parameters, solver, compiled, False, regions)
+    return DaqpSoftenedQP(unsoftened, soft_rows, weight)

@@ -28,6 +28,7 @@ from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import DEFAULT_SOLVER, ParametricQP
 from visiwalk.pg.records import IterationLog, IterationRecord, SolveRecord
 from visiwalk.pg.reference import ReferenceSource
+from visiwalk.pg.soft import DaqpSoftenedQP
 from visiwalk.pg.support import NO_STEP, SupportTimeline
 
 __all__ = ["IterationRecord", "PatternGenerator", "SolveRecord"]
@@ -67,7 +68,7 @@ class PatternGenerator:
         regions = {} if self.regions is None else {"regions": True}  # no keyword without regions
         self.position_qp = formulation.position_qp(parameters, solver, compiled, **regions)
         self.orientation_qp = formulation.orientation_qp(parameters, solver, compiled)
-        self._softened: dict[tuple[str, object], ParametricQP] = {}
+        self._softened: dict[tuple[str, object], ParametricQP | DaqpSoftenedQP] = {}
         self._hard_rows: ParametricQP | None = None  # built on the first "regions" re-solve
         self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
                                                    parameters.com_height, parameters.gravity)
@@ -324,16 +325,22 @@ class PatternGenerator:
         self.advance(reference, estimate_offset, preparation_time)
         return self.log.record()
 
-    def _softened_qp(self, label: str, stage) -> ParametricQP:
-        """This generator's softened variant ``stage`` of the ``label`` QP (built on first use)."""
+    def _softened_qp(self, label: str, stage) -> ParametricQP | DaqpSoftenedQP:
+        """This generator's softened variant ``stage`` of the ``label`` QP (built on first use).
+
+        The position QP's variants are solved with daqp's soft rows when the
+        solver is daqp (:func:`visiwalk.pg.formulation.softened_position_qp`),
+        the orientation QP's with slack variables (small: 18 variables and 16
+        field-of-view rows, already about a regular solve).
+        """
         key = (label, stage)
         if key not in self._softened:
-            if label == "position" and self.regions is not None:
-                self._softened[key] = formulation.position_qp(
-                    self.parameters, self.solver, self.compiled, stage, regions=True)
+            if label == "position":
+                self._softened[key] = formulation.softened_position_qp(
+                    self.parameters, self.solver, self.compiled, stage, regions=self.regions is not None)
             else:
-                build = formulation.position_qp if label == "position" else formulation.orientation_qp
-                self._softened[key] = build(self.parameters, self.solver, self.compiled, stage)
+                self._softened[key] = formulation.orientation_qp(self.parameters, self.solver, self.compiled,
+                                                                 stage)
         return self._softened[key]
 
     def _hard_rows_feasible(self, qp: ParametricQP) -> bool:

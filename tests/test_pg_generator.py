@@ -15,6 +15,7 @@ from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import ParametricQP
 from visiwalk.pg.reference import ConstantReference, linearized_heading, linearized_velocity_reference
+from visiwalk.pg.soft import DaqpSoftenedQP
 
 PARAMETERS = WalkingParameters()
 
@@ -363,12 +364,13 @@ def _region_walker():
 def _watch_solves(walker, monkeypatch):
     """Record every QP solve as (qp, found), and the QP each position ``_solve`` accepted."""
     solves, accepted = [], []
-    run = ParametricQP.run
 
-    def watched(self):
-        found = run(self)
-        solves.append((self, found))
-        return found
+    def watching(run):
+        def watched(self):
+            found = run(self)
+            solves.append((self, found))
+            return found
+        return watched
 
     solve = walker._solve
 
@@ -378,7 +380,9 @@ def _watch_solves(walker, monkeypatch):
             accepted.append(result[0])
         return result
 
-    monkeypatch.setattr(ParametricQP, "run", watched)
+    # the position QP's softened stages are daqp soft-row solves (pg/soft.py), the rest ParametricQPs
+    monkeypatch.setattr(ParametricQP, "run", watching(ParametricQP.run))
+    monkeypatch.setattr(DaqpSoftenedQP, "run", watching(DaqpSoftenedQP.run))
     monkeypatch.setattr(walker, "_solve", watched_solve)
     return solves, accepted
 

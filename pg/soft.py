@@ -1,0 +1,224 @@
+"""The softened re-solve of a failed QP with daqp's own soft constraints (no slack variables).
+
+A QP ``min ½ uᵀHu + gᵀu`` s.t. ``l ≤ A u ≤ r`` that has no solution is
+re-solved with a subset ``S`` of its rows softened: a free slack ``ξᵢ`` per
+softened row, penalised by ``w/2 ‖ξ‖²``::
+
+    min_{u, ξ}  ½ uᵀHu + gᵀu + w/2 Σ_{i∈S} ξᵢ²
+    s.t.        lᵢ ≤ aᵢu − ξᵢ ≤ rᵢ  (i ∈ S),      lᵢ ≤ aᵢu ≤ rᵢ  (i ∉ S).
+
+:func:`visiwalk.pg.qp.compile_qp` (``soften_weight``) writes exactly this
+problem with the slacks as extra decision variables: on the position QP 36
+variables become 228, the Hessian gets a ``w = 10⁹`` diagonal block and the
+dense solve costs about forty regular ones. Here the slacks never become
+variables: the rows of ``S`` are handed to daqp flagged *soft*, with the
+per-row reciprocal weight ``ρᵢ = 1/w`` on both bounds, and daqp solves the
+same problem in the 36 original variables. Why it is the same problem (the
+dual of the slack problem is the dual of the hard one with ``ρ I`` added on
+the softened rows), and why daqp's single global ``rho_soft`` setting is not
+(it weighs each row by its own normalisation), is derived in ``docs/mpc.md``.
+
+What a :class:`DaqpSoftenedQP` promises:
+
+* the rows outside ``S`` stay hard: a solution daqp reports is accepted only
+  when its violation of those rows, recomputed here from ``A`` and the
+  bounds, is at most :data:`HARD_ROW_TOLERANCE`;
+* a failure (daqp's exit flag ``< 0``, a non-finite solution, a hard row
+  violated) is reported with a status naming it, ``found`` False and ``x``
+  zero, as :meth:`visiwalk.pg.qp.ParametricQP.run` does.
+
+It has the interface of a :class:`~visiwalk.pg.qp.ParametricQP` the pattern
+generator uses (``parameters``, :meth:`run`, ``x``, ``status``, ``found``,
+``softened``, times): each solve is cold (a new daqp workspace), so the result
+depends on the QP alone.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from ctypes import c_int
+
+import casadi as ca
+import daqp
+import numpy as np
+
+from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP, QPMatrices
+
+__all__ = ["DAQP_EXIT_FLAGS", "DAQP_SOFT", "HARD_ROW_TOLERANCE", "DaqpSoftenedQP", "hard_row_violation"]
+
+#: daqp's ``sense`` bit of a soft constraint.
+DAQP_SOFT = 8
+
+#: Largest violation of a hard row (in the row's own unit, m for the position
+#: QP) accepted in a solution daqp reports as found.
+HARD_ROW_TOLERANCE = 1e-6
+
+#: daqp's bound magnitude meaning "no bound".
+_DAQP_INFINITY = 1e30
+
+#: daqp's exit flags, for the status of a solve.
+DAQP_EXIT_FLAGS: dict[int, str] = {
+    2: "soft optimal", 1: "optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+    -4: "iteration limit", -5: "nonconvex", -6: "initial working set overdetermined",
+    -7: "time limit", -8: "unsupported problem",
+}
+
+
+def hard_row_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                       hard: np.ndarray) -> float:
+    """Largest violation ``max(aᵢu − rᵢ, lᵢ − aᵢu, 0)`` over the rows where ``hard`` is True.
+
+    Args:
+        rows: Row values ``A u``.
+        lower: Lower bounds ``l``.
+        upper: Upper bounds ``r``.
+        hard: Boolean mask of the hard rows.
+    """
+    if not hard.any():
+        return 0.0
+    values = rows[hard]
+    return float(max(0.0, np.max(values - upper[hard]), np.max(lower[hard] - values)))
+
+
+class _DenseScatter:
+    """Writes the nonzeros of a CasADi output (column-major order) into a dense numpy array."""
+
+    def __init__(self, sparsity: ca.Sparsity):
+        rows, columns = sparsity.get_triplet()
+        self.shape = (sparsity.size1(), sparsity.size2())
+        self.dense = np.zeros(self.shape)
+        self._flat = np.asarray(rows, dtype=np.intp) * self.shape[1] + np.asarray(columns, dtype=np.intp)
+
+    def fill(self, nonzeros: np.ndarray) -> np.ndarray:
+        """The dense array holding ``nonzeros`` (structural zeros stay zero)."""
+        self.dense.flat[self._flat] = nonzeros
+        return self.dense
+
+
+class DaqpSoftenedQP:
+    """A softened variant of a compiled QP, solved by daqp with soft rows (see the module docstring).
+
+    Stateful like a :class:`~visiwalk.pg.qp.ParametricQP` (own parameter and
+    evaluation buffers): one per pattern generator.
+
+    Args:
+        compiled_qp: The QP *without* slacks (its data function is shared).
+        soft_rows: Indices of the softened rows (None: every row).
+        weight: Slack penalty ``w`` (the ``soften_weight`` of :func:`visiwalk.pg.qp.compile_qp`).
+        settings: Extra daqp settings (e.g. ``{"primal_tol": 1e-8}``).
+    """
+
+    softened = True
+
+    def __init__(self, compiled_qp: CompiledQP, soft_rows: tuple[int, ...] | None, weight: float,
+                 settings: dict | None = None):
+        if not weight > 0.0 or not math.isfinite(weight):
+            raise ValueError(f"the slack weight must be positive and finite, got {weight}")
+        self.compiled_qp = compiled_qp
+        self.name = compiled_qp.name
+        self.solver_name = "daqp"
+        self.weight = float(weight)
+        self.variable_count = compiled_qp.variable_count
+        self.size = compiled_qp.size
+        self.rows = compiled_qp.rows
+        soft = np.zeros(self.rows, dtype=bool)
+        soft[list(range(self.rows)) if soft_rows is None else list(soft_rows)] = True
+        self.soft = soft
+        self.hard = ~soft
+        self._sense = np.where(soft, DAQP_SOFT, 0).astype(c_int)
+        self._rho = np.full(self.rows, 1.0 / self.weight)
+        self.settings = dict(settings or {})
+        data = compiled_qp.current_data()
+        self.parameters = np.zeros(compiled_qp.parameter_count)
+        self._data_out = [np.zeros(data.sparsity_out(i).nnz()) for i in range(5)]
+        self._scatter = [_DenseScatter(data.sparsity_out(i)) for i in range(5)]
+        self._bind_data(data)
+        self._pending = compiled_qp.compilation if data is compiled_qp.data else None
+        self._x = np.zeros(self.size)
+        #: Primal solution of the last solve (zero after a failure).
+        self.x = self._x
+        #: Row values ``A u − clip(A u, l, r)`` of the last solution: the slacks ``ξ``
+        #: (zero on the rows the solution satisfies).
+        self.slack = np.zeros(self.rows)
+        #: daqp's exit flag of the last solve (0: not solved).
+        self.exitflag = 0
+        self.build_time = 0.0
+        self.solve_time = 0.0
+        self.status = "not solved"
+        self.found = False
+
+    def _bind_data(self, data: ca.Function) -> None:
+        self._data_buffer, self._data_eval = data.buffer()
+        self._data_buffer.set_arg(0, memoryview(self.parameters))
+        for index, array in enumerate(self._data_out):
+            self._data_buffer.set_res(index, memoryview(array))
+
+    def _switch_when_compiled(self) -> None:
+        data = self._pending.poll()
+        if data is not None:
+            self._pending = None
+            if data is not self.compiled_qp.data:
+                self._bind_data(data)
+
+    def matrices(self, parameters: np.ndarray) -> QPMatrices:
+        """Numeric data of the QP without slacks for ``parameters`` (dense numpy)."""
+        return self.compiled_qp.matrices(parameters)
+
+    def reset_warm_start(self) -> None:
+        """Nothing to forget: every solve starts cold."""
+
+    def run(self) -> bool:
+        """Solve for the parameters already in :attr:`parameters` (see the module docstring).
+
+        Returns:
+            Whether daqp reported a solution that is finite and keeps the hard rows.
+        """
+        clock = time.perf_counter
+        started = clock()
+        if self._pending is not None:
+            self._switch_when_compiled()
+        try:
+            self._data_eval()
+        except RuntimeError as error:
+            self.build_time, self.solve_time = clock() - started, 0.0
+            return self._fail(f"QP data evaluation failed: {error}")
+        hessian, gradient, jacobian, lower, upper = (
+            scatter.fill(values) for scatter, values in zip(self._scatter, self._data_out, strict=True))
+        gradient, lower, upper = gradient.ravel(), lower.ravel(), upper.ravel()
+        daqp_upper = np.where(upper >= INFINITY, _DAQP_INFINITY, upper)
+        daqp_lower = np.where(lower <= -INFINITY, -_DAQP_INFINITY, lower)
+        built = clock()
+        model = daqp.Model()
+        if self.settings:
+            model.settings = self.settings
+        setup_flag, _ = model.setup(hessian, gradient, jacobian, daqp_upper, daqp_lower, self._sense)
+        if setup_flag < 0:
+            exitflag, x = setup_flag, self._x
+        else:
+            model.soft_weights(rho_l=self._rho, rho_u=self._rho)
+            x, _, exitflag, _ = model.solve()
+        solved = clock()
+        self.exitflag = int(exitflag)
+        self.build_time = built - started
+        self.solve_time = solved - built
+        if exitflag < 0:
+            return self._fail(f"daqp exit flag {exitflag} ({DAQP_EXIT_FLAGS.get(exitflag, 'unknown')})")
+        if not math.isfinite(float(np.sum(x))):
+            return self._fail("non-finite solution")
+        rows = jacobian @ x
+        violation = hard_row_violation(rows, lower, upper, self.hard)
+        if violation > HARD_ROW_TOLERANCE:
+            return self._fail(f"daqp exit flag {exitflag} but hard rows violated by {violation:.3g}")
+        self._x[:] = x
+        np.subtract(rows, np.clip(rows, lower, upper), out=self.slack)
+        self.status = SUCCESS_STATUS
+        self.found = True
+        return True
+
+    def _fail(self, status: str) -> bool:
+        self._x[:] = 0.0
+        self.slack[:] = 0.0
+        self.status = status
+        self.found = False
+        return False
