@@ -60,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from visiwalk.campaign import finish_closing, finished_rows, load_campaign, open_cluster, run_campaign
+    from visiwalk.campaign_engine import default_workers, prepare_local_workers
     from visiwalk.cli.progress import progress_bar
 
     if args.workers is not None and args.workers < 1:
@@ -71,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"-o {output}: exists and is not a folder")
     if not output.parent.is_dir():
         raise InputError(f"-o {output}: folder {output.parent} does not exist")
+    if args.scheduler is None and (args.workers or default_workers()) > 1:
+        prepare_local_workers()  # the workers' fork server imports while the campaign file is read
     campaign = load_campaign(args.spec)
     quiet_cluster_logs(args)
     pending = len(campaign.tasks) - len(finished_rows(output, campaign.tasks))

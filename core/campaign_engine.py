@@ -273,6 +273,28 @@ def _start_forkserver() -> None:
     forkserver.ensure_running()
 
 
+def prepare_local_workers() -> str:
+    """Get ready to start local worker processes; their start method (``forkserver`` or ``spawn``).
+
+    Sets one BLAS thread per process, starts the resource tracker and, where
+    available, the fork server that imports visiwalk once for every worker
+    (:func:`_start_forkserver`). Idempotent: a command calls it as early as it
+    knows it will start a local cluster, so that the server's imports overlap
+    the command's own work (reading the campaign file, importing Dask), and
+    :class:`Cluster` calls it again on entry.
+    """
+    # One thread per worker process, and no BLAS thread pools inside them.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("MKL_NUM_THREADS", "1")
+    _quiet_resource_tracker()
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    if method == "forkserver":
+        with _sigint_blocked():
+            _start_forkserver()
+    return method
+
+
 def _quiet_resource_tracker() -> None:
     """Start multiprocessing's resource tracker without its leaked-semaphore warning.
 
@@ -374,17 +396,8 @@ class Cluster:
         count = self.workers if self.workers is not None else default_workers()
         if self.jobs is not None:
             count = min(count, self.jobs)
-        # One thread per worker process, and no BLAS thread pools inside them.
-        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-        os.environ.setdefault("OMP_NUM_THREADS", "1")
-        os.environ.setdefault("MKL_NUM_THREADS", "1")
-        _quiet_resource_tracker()
-        # Workers forked from a server that has imported visiwalk once (see _start_forkserver);
-        # it starts first, so it imports while this process imports Dask.
-        method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+        method = prepare_local_workers()
         with _sigint_blocked():
-            if method == "forkserver":
-                _start_forkserver()
             import dask
             from dask.distributed import Client, LocalCluster
 
@@ -459,5 +472,5 @@ class Cluster:
 
 
 __all__ = ["TASK_WALL", "WALK_ENTRY", "Cluster", "InProcess", "RunReport", "default_workers",
-           "finish_closing", "finished_rows", "open_cluster", "row_path", "run_tasks", "worker_address",
-           "worker_map"]
+           "finish_closing", "finished_rows", "open_cluster", "prepare_local_workers", "row_path",
+           "run_tasks", "worker_address", "worker_map"]
