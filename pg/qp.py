@@ -16,6 +16,8 @@ solution (*solve*); both times and the solver status are recorded in a
 
 Softened variant: a free slack per softened row, penalised by
 ``w/2 ‖ξ‖²``, so that ``lower ≤ rows − ξ ≤ upper`` always has a solution.
+The pattern generator's position QP solves the same problem without slack
+variables when its solver is daqp (:mod:`visiwalk.pg.soft`).
 """
 
 from __future__ import annotations
