@@ -43,6 +43,8 @@ logger = logging.getLogger(__name__)
 FIELD_MODULES = (
     "visiwalk.planner.field",
     "visiwalk.planner.synthesis",
+    "visiwalk.planner.canonical",
+    "visiwalk.planner.partition",
     "visiwalk.planner.primitives",
     "visiwalk.maps.types",
 )

@@ -6,6 +6,7 @@ import math
 import multiprocessing
 import os
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,6 +28,58 @@ def assert_same_field(first: HeadingField, second: HeadingField) -> None:
         assert np.array_equal(getattr(first, name), getattr(second, name)), name
     for name in ("goal", "landmark", "fov", "resolution", "lateral_width"):
         assert getattr(first, name) == getattr(second, name), name
+
+
+def _size(request: FieldRequest) -> int:
+    field = request.compute()
+    return sum(getattr(field, name).nbytes for name in GRIDS)
+
+
+def test_a_memory_hit_makes_the_field_the_most_recently_used(tmp_path):
+    """LRU order by use, not by insertion: A, B, A (hit), C evicts B and keeps A."""
+    small = replace(REQUEST, extent=(-3.0, -2.0, -1.5, -0.5))  # 21 x 21 nodes: fast
+    size = _size(small)
+    cache = FieldCache(tmp_path, disk=False, memory_limit=2 * size + 1)
+    a, b, c = (replace(small, lateral_width=width) for width in (0.1, 0.2, 0.3))
+    first = cache.get(a)
+    cache.get(b)
+    assert cache.get(a) is first and cache.stats.memory_hits == 1
+    cache.get(c)  # over the bound: the least recently used is b
+    assert cache.get(a) is first and cache.stats.memory_hits == 2
+    cache.get(b)
+    assert cache.stats.misses == 4
+
+
+def test_a_field_larger_than_the_memory_bound_is_not_kept_and_evicts_nothing(tmp_path):
+    small = replace(REQUEST, extent=(-3.0, -2.0, -1.5, -0.5))  # 21 x 21 nodes
+    large = replace(REQUEST, extent=(-3.0, -1.0, -1.5, 0.5))  # 41 x 41 nodes
+    cache = FieldCache(tmp_path, disk=False, memory_limit=_size(small) + 1)
+    kept = cache.get(small)
+    cache.get(large)
+    cache.get(large)
+    assert cache.stats.misses == 3  # the large field is never remembered
+    assert cache.get(small) is kept and cache.stats.memory_hits == 1
+
+
+def test_the_code_version_hashes_every_module_the_field_values_come_from():
+    """Static import closure of the field module: each module that computes part of a field is in
+    FIELD_MODULES (only error types, the atomic writer and signal handling are exempt)."""
+    import ast
+    import importlib.util
+
+    seen, todo = set(), ["visiwalk.planner.field"]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        tree = ast.parse(Path(importlib.util.find_spec(name).origin).read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("visiwalk."):
+                todo.append(node.module)
+    exempt = {"visiwalk.errors", "visiwalk.output", "visiwalk.signals"}
+    assert {"visiwalk.planner.synthesis", "visiwalk.planner.canonical"} <= seen
+    assert seen - exempt <= set(field_cache.FIELD_MODULES)
 
 
 def test_miss_then_memory_hit_then_disk_hit_in_a_new_cache(tmp_path):
