@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from oracle_lattice import lattice_distances
 from shapely.geometry import LineString, Point
 
-from visiwalk.maps.types import FOV, Pose2D, bearing
+from visiwalk.maps.types import FOV, Pose2D, bearing, wrap_angles
 from visiwalk.planner.canonical import UNDEFINED_REGION, WORDS, as_point, constants, solve_canonical
 from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 from visiwalk.planner.partition import rotation_locus, special_points
@@ -45,6 +45,231 @@ def _straight_line_admissible(start, goal, landmark, phi: float) -> int:
             return None
         verdicts.append(worst < phi)
     return 1 if verdicts[0] else -1 if verdicts[1] else 0
+
+
+# The canonical curve of docs/synthesis.md, straight from its table (an oracle that does not use
+# planner.canonical): polar angle psi(rho, h) and arc length s(rho, h) of each arm, cusp at psi = 0.
+
+
+def _table_arm(arm: str, rho: float, h: float, phi: float) -> tuple[float, float]:
+    sin, cos, tan = math.sin(phi), math.cos(phi), math.tan(phi)
+    tau = -2.0 * tan * math.log(sin)
+    if arm in ("S_in", "S_out"):
+        psi = tau + (math.acos(min(h / rho, 1.0)) - (math.pi / 2 - phi))
+        s = math.sqrt(max(rho * rho - h * h, 0.0))
+    else:
+        psi = tan * math.log(rho / (h * sin))
+        s = (rho - h * sin) / cos
+    return (-psi, -s) if arm.endswith("_in") else (psi, s)
+
+
+def _table_h_range(arm: str, rho: float, phi: float) -> tuple[float, float]:
+    """Heights h for which the arm reaches radius rho (lines: rho >= h / sin; spirals between)."""
+    sin = math.sin(phi)
+    return (1e-12, rho * sin) if arm.startswith("S") else (rho * sin, rho / sin)
+
+
+#: First and last arm of each word with both ends on the canonical curve.
+_TABLE_WORDS = {"T*T": ("T_in", "T_out"), "S T*T S": ("S_in", "S_out"), "S T": ("S_in", "T_in"),
+                "S T*T": ("S_in", "T_out"), "T*T S": ("T_in", "S_out"), "T S": ("T_out", "S_out")}
+
+
+def _table_word(word: str, a: float, b: float, delta: float, phi: float):
+    """``(length, h)`` of ``word`` from radius a to radius b sweeping delta, or None (no such arc)."""
+    from scipy.optimize import brentq
+
+    arm_q, arm_p = _TABLE_WORDS[word]
+    low_q, high_q = _table_h_range(arm_q, a, phi)
+    low_p, high_p = _table_h_range(arm_p, b, phi)
+    low, high = max(low_q, low_p), min(high_q, high_p)
+    if not low < high:
+        return None
+
+    def sweep(h):
+        return _table_arm(arm_p, b, h, phi)[0] - _table_arm(arm_q, a, h, phi)[0] - delta
+
+    if sweep(low) * sweep(high) > 0.0:
+        return None
+    h = brentq(sweep, low, high, xtol=1e-15, rtol=1e-15, maxiter=200)
+    return _table_arm(arm_p, b, h, phi)[1] - _table_arm(arm_q, a, h, phi)[1], h
+
+
+def _table_optimum(start, goal, landmark, phi: float):
+    """``(word, length, (theta, v, omega), arrival heading)`` of the shortest admissible word,
+    re-derived here: the straight segment when its dense bearing check passes, S(O)S behind
+    (delta >= 2 phi + 2 tau), else the shortest canonical arc. Headings from the kinematics of the
+    primitives' docstring: v = +1 on the incoming arms, -1 on the outgoing ones, |bearing| =
+    asin(h / rho) on a line and phi on a spiral, its sign making the polar angle sweep towards the
+    goal (sign sigma v), heading psi + pi - bearing, yaw rate v sin(bearing) / rho on spirals."""
+    (qx, qy), (gx, gy), (lx, ly) = start, goal, landmark
+    a, b = math.hypot(qx - lx, qy - ly), math.hypot(gx - lx, gy - ly)
+    psi_q, psi_p = math.atan2(qy - ly, qx - lx), math.atan2(gy - ly, gx - lx)
+    swept = math.remainder(psi_q - psi_p, 2 * math.pi)
+    sigma, delta = (1, -swept) if swept <= 0.0 else (-1, swept)
+    verdict = _straight_line_admissible(start, goal, landmark, phi)
+    assert verdict is not None, "too close to the straight segment's border to call"
+    if verdict:
+        heading = math.atan2(verdict * (gy - qy), verdict * (gx - qx))
+        return "S", math.hypot(gx - qx, gy - qy), (heading, verdict, 0.0), heading
+    tau = -2.0 * math.tan(phi) * math.log(math.sin(phi))
+    if delta >= 2 * phi + 2 * tau:
+        return "S(O)S", a + b, (math.atan2(ly - qy, lx - qx), 1, 0.0), psi_p + math.pi
+    found = {word: _table_word(word, a, b, delta, phi) for word in _TABLE_WORDS}
+    word = min((word for word in found if found[word] is not None), key=lambda word: found[word][0])
+    length, h = found[word]
+
+    def motion(arm: str, rho: float, psi: float):
+        v = 1 if arm.endswith("_in") else -1
+        alpha = sigma * v * (math.asin(min(h / rho, 1.0)) if arm.startswith("S") else phi)
+        omega = v * math.sin(alpha) / rho if arm.startswith("T") else 0.0
+        return math.remainder(psi + math.pi - alpha, 2 * math.pi), v, omega
+
+    first, last = _TABLE_WORDS[word]
+    return word, length, motion(first, a, psi_q), motion(last, b, psi_p)[0]
+
+
+#: An asymmetric scene: landmark off the origin, goal at polar angle 2.3 rad, phi = 40 deg.
+_SCENE_LANDMARK = (0.4, -0.7)
+_SCENE_GOAL = (0.4 + 2.5 * math.cos(2.3), -0.7 + 2.5 * math.sin(2.3))
+#: (word, rho_Q, delta) well inside each word's region at phi = 40 deg (stable under +-0.1 m, +-0.05 rad).
+_SCENE_POINTS = [("S", 4.25, 0.1), ("S", 1.0, 0.1), ("S T", 5.75, 0.5), ("S T*T", 5.0, 1.5),
+                 ("S T*T S", 3.25, 1.9), ("T*T", 2.75, 1.1), ("T*T S", 1.0, 1.5), ("T S", 0.75, 0.6),
+                 ("S(O)S", 3.25, 3.0)]
+
+
+def _scene_start(rho: float, delta: float, sigma: int):
+    psi = 2.3 - sigma * delta
+    return (_SCENE_LANDMARK[0] + rho * math.cos(psi), _SCENE_LANDMARK[1] + rho * math.sin(psi))
+
+
+@pytest.mark.parametrize("sigma", [1, -1])
+def test_every_word_matches_the_table_of_the_canonical_curve_on_both_sides(sigma):
+    """Length, word, side and feedback of both solvers at one start inside each word's region, against
+    the re-derivation above; the scalar path is also sampled and checked (exact ends, FOV, length)."""
+    phi = math.radians(40.0)
+    fov = FOV(phi)
+    starts = np.array([_scene_start(rho, delta, sigma) for _, rho, delta in _SCENE_POINTS])
+    many = synthesize(starts, _SCENE_GOAL, fov, _SCENE_LANDMARK)
+    crossings = []
+    for index, ((word, _, _), start) in enumerate(zip(_SCENE_POINTS, starts, strict=True)):
+        expected_word, length, (theta, v, omega), arrival = _table_optimum(
+            start, _SCENE_GOAL, _SCENE_LANDMARK, phi)
+        assert expected_word == word  # the scene is what it claims to be
+        assert WORDS[many.region[index]] == word
+        assert many.length[index] == pytest.approx(length, rel=1e-10), word
+        assert many.side[index] == sigma
+        assert math.remainder(many.theta[index] - theta, 2 * math.pi) == pytest.approx(0.0, abs=1e-9), word
+        assert (many.v[index], many.omega[index]) == (v, pytest.approx(omega, abs=1e-12)), word
+        path = optimal_path(tuple(start), _SCENE_GOAL, fov, _SCENE_LANDMARK)
+        assert path.word == word and path.length == pytest.approx(length, rel=1e-10), word
+        assert path.side == (0 if word == "S(O)S" else sigma)
+        control = path.initial_control
+        assert math.remainder(control[0] - theta, 2 * math.pi) == pytest.approx(0.0, abs=1e-9), word
+        assert control[1:] == (v, pytest.approx(omega, abs=1e-12)), word
+        _check_path(path, tuple(start), _SCENE_GOAL, _SCENE_LANDMARK, phi)
+        assert math.remainder(path.goal_heading - arrival, 2 * math.pi) == pytest.approx(0.0, abs=1e-9), word
+        rows = path.sample(0.05, angle_step=0.1)
+        moves = np.abs(np.diff(rows, axis=0))
+        assert (moves.max(axis=1) > 1e-9).all(), word  # junction rows are not repeated
+        assert moves[:, 2].max() <= 0.1 + 1e-9, word  # the heading column is continuous
+        crossings.append(np.abs(np.diff(wrap_angles(rows[:, 2]))).max() > math.pi)
+    if sigma == 1:  # S T*T S and S(O)S cross +-pi here: wrapped, their headings would jump by 2 pi
+        assert crossings[4] and crossings[8]
+
+
+@pytest.mark.parametrize("degrees", [25.0, 40.0, 65.0])
+def test_random_starts_match_the_table_of_the_canonical_curve(degrees):
+    """Seeded random starts around the asymmetric scene: the vectorised length, word and feedback equal
+    the re-derivation from the table (starts on a region border, where two words tie, are skipped)."""
+    phi = math.radians(degrees)
+    rng = np.random.default_rng(int(degrees))
+    radius, angle = rng.uniform(0.3, 7.0, 120), rng.uniform(-math.pi, math.pi, 120)
+    starts = np.stack([_SCENE_LANDMARK[0] + radius * np.cos(angle),
+                       _SCENE_LANDMARK[1] + radius * np.sin(angle)], axis=-1)
+    many = synthesize(starts, _SCENE_GOAL, FOV(phi), _SCENE_LANDMARK)
+    words = set()
+    for index, start in enumerate(starts):
+        if _straight_line_admissible(start, _SCENE_GOAL, _SCENE_LANDMARK, phi) is None:
+            continue
+        word, length, (theta, v, omega), _ = _table_optimum(start, _SCENE_GOAL, _SCENE_LANDMARK, phi)
+        a = math.dist(start, _SCENE_LANDMARK)
+        delta = abs(math.remainder(math.atan2(start[1] - _SCENE_LANDMARK[1], start[0] - _SCENE_LANDMARK[0])
+                                   - 2.3, 2 * math.pi))
+        others = [found[0] for other in _TABLE_WORDS if other != word
+                  and (found := _table_word(other, a, 2.5, delta, phi)) is not None]
+        if word != "S" and min(others, default=math.inf) < length * (1 + 1e-6):
+            continue
+        words.add(word)
+        assert many.length[index] == pytest.approx(length, rel=1e-9), (word, start)
+        assert WORDS[many.region[index]] == word, start
+        assert math.remainder(many.theta[index] - theta, 2 * math.pi) == pytest.approx(0.0, abs=1e-8)
+        assert many.v[index] == v and many.omega[index] == pytest.approx(omega, abs=1e-12)
+    assert len(words) >= 5, words
+
+
+@pytest.mark.parametrize("phi", [math.pi / 2, math.radians(100.0)])
+def test_wide_fov_feedback_is_the_straight_segment_and_undefined_points_face_the_landmark(phi):
+    """phi >= pi/2 (pi/2 included): the chord; forward when the perpendicular foot of the landmark lies
+    strictly ahead of the start, backward when it does not; S(O)S with
+    rho_Q + rho_P facing the landmark only through it. The goal faces the landmark, the landmark
+    itself gets heading 0 and the goal's radius; both are undefined (region -1, v = omega = 0)."""
+    landmark, goal = (0.5, -0.25), (-1.5, 1.25)  # goal at polar angle atan2(1.5, -2)
+    starts = np.array([
+        [2.5, 2.25],  # foot inside the segment: forward first, length = chord
+        [-0.2, 0.9],  # moving away from the landmark (foot behind the start): backward
+        [3.7, -2.65],  # the landmark on the segment: S(O)S
+        [-3.2, 3.15],  # foot past the goal end: forward
+        goal, landmark,
+    ])
+    many = synthesize(starts, goal, FOV(phi), landmark)
+    chord = np.hypot(*(np.asarray(goal) - starts).T)
+    towards = np.arctan2(goal[1] - starts[:, 1], goal[0] - starts[:, 0])
+    facing = np.arctan2(landmark[1] - starts[:, 1], landmark[0] - starts[:, 0])
+    assert many.length[[0, 1, 3]] == pytest.approx(chord[[0, 1, 3]], rel=1e-12)
+    assert many.v.tolist() == [1.0, -1.0, 1.0, 1.0, 0.0, 0.0]
+    assert many.omega.tolist() == [0.0] * 6
+    assert [int(value) for value in many.region] == [0, 0, WORDS.index("S(O)S"), 0, -1, -1]
+    for index, expected in ((0, towards[0]), (1, towards[1] + math.pi), (2, facing[2]), (3, towards[3]),
+                            (4, facing[4]), (5, 0.0)):
+        assert math.remainder(many.theta[index] - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    assert many.length[2] == pytest.approx(math.dist(starts[2], landmark) + 2.5, rel=1e-12)
+    assert many.length[4] == 0.0 and many.length[5] == pytest.approx(2.5, rel=1e-12)
+    path = optimal_path(tuple(starts[0]), goal, FOV(phi), landmark)
+    assert path.word == "S" and [type(segment) for segment in path.segments] == [Line, Rotation, Line]
+    cross = (goal[0] - 2.5) * (landmark[1] - 2.25) - (goal[1] - 2.25) * (landmark[0] - 2.5)
+    assert cross > 0.0 and path.side == 1  # the landmark is left of the direction of travel
+    inbound, turn, outbound = path.segments
+    ahead = float(np.dot(np.subtract(landmark, starts[0]), np.subtract(goal, starts[0]))) / chord[0]
+    assert (inbound.length, outbound.length) == pytest.approx((ahead, chord[0] - ahead), rel=1e-12)
+    assert turn.angle == pytest.approx(math.pi) and outbound.direction == -1
+    backward = optimal_path(tuple(starts[1]), goal, FOV(phi), landmark)
+    assert backward.initial_control == (pytest.approx(float(wrap_angles(towards[1] + math.pi))), -1.0, 0.0)
+    assert path.initial_control == (pytest.approx(towards[0]), 1.0, 0.0)
+
+
+@pytest.mark.parametrize("sign", [-1.0, 1.0])
+@pytest.mark.parametrize("end", ["low", "high"])
+def test_mixed_word_roots_at_an_end_of_the_bracket_are_that_end(sign, end):
+    """The sweep equation offset + sign tan(phi) ln(R_T / (h sin phi)) + acos(h / R_S) = delta
+    (docs/synthesis.md) with delta set 1e-12 past its value at one end of the admissible heights
+    [R_T sin(phi), min(R_S sin(phi), R_T / sin(phi))]: within the solvers' tolerance, the root is
+    that end, for the scalar and the vectorised solver alike."""
+    from visiwalk.planner.canonical import mixed_root
+    from visiwalk.planner.synthesis import _mixed_roots
+
+    phi, radius_s, radius_t = math.radians(40.0), 3.0, 1.7
+    k = constants(phi)
+    sin, tan = math.sin(phi), math.tan(phi)
+    tau = -2.0 * tan * math.log(sin)
+    bracket = {"low": radius_t * sin, "high": min(radius_s * sin, radius_t / sin)}
+    h = bracket[end]
+    value = tau - math.pi / 2 + phi + sign * tan * math.log(radius_t / (h * sin)) + math.acos(h / radius_s)
+    # The residual increases with h for sign -1: just inside the tolerance on the side of the end.
+    push = 1e-12 if (sign < 0.0) == (end == "high") else -1e-12
+    delta = value + push
+    assert mixed_root(k, radius_s, radius_t, sign, delta) == pytest.approx(h, rel=1e-12, abs=0.0)
+    valid, roots = _mixed_roots(k, np.array([radius_s]), np.array([radius_t]), sign, np.array([delta]))
+    assert valid.tolist() == [True] and roots[0] == pytest.approx(h, rel=1e-12, abs=0.0)
 
 
 def test_the_straight_line_is_chosen_exactly_where_it_keeps_the_landmark_in_view():

@@ -6,6 +6,15 @@ and its cache, path splitting.
 Written by the test author with the source in view (not blind), function by
 function, to find the semantics no test pinned; every survivor was closed by
 a test in the module's own test file.
+
+Deleted as equivalent (checked numerically, see the batch-12 report): the wide
+FOV behind-the-landmark length ``a + b`` vs the distance (collinear there, so
+equal); the S T*T S height limit ``min(a, b) sin(phi)`` loosened (wherever the
+looser limit admits the unfolded chord, another word is already at most 1e-14
+longer); ``length > best[0]`` in the S T*T S comparison (T*T and S T*T S are
+never admissible at the same start, so the comparison is never made); the
+direct-line tie tolerance (only changes starts within 1e-9 of the border
+where the canonical arc degenerates into the same segment).
 """
 
 from mutant import Mutant
@@ -64,10 +73,6 @@ MUTANTS = [
        "behind = (p.delta >= math.pi - 1e-12) & (p.foot > 1e-12)",
        "behind = (p.delta >= math.pi - 1e-12) | (p.foot > 1e-12)", SYN,
        "wide FOV: every line past the foot reported as behind the landmark"),
-    _m("syn-wide-behind-length", "synthesis.py",
-       "length[behind] = (p.a + p.b)[behind]",
-       "length[behind] = p.distance[behind]", SYN,
-       "behind the landmark: straight-line length instead of rho_Q + rho_P"),
     _m("syn-cos-goal-sign", "synthesis.py",
        "cos_at_goal = -(p.px * p.dx + p.py * p.dy) / (distance * b)",
        "cos_at_goal = (p.px * p.dx + p.py * p.dy) / (distance * b)", SYN,
@@ -84,10 +89,6 @@ MUTANTS = [
        "& (np.maximum(a, b) * k.sin * k.sin <= cusp * (1 + TOLERANCE)))",
        "& (np.maximum(a, b) * k.sin <= cusp * (1 + TOLERANCE)))", SYN,
        "T*T admissibility: farther end compared with h sin instead of h sin^2"),
-    _m("syn-stts-h-sin", "synthesis.py",
-       "& (h <= np.minimum(a, b) * k.sin * (1 + TOLERANCE)) & (np.abs(split - angle) < 1e-9))",
-       "& (h <= np.minimum(a, b) * (1 + TOLERANCE)) & (np.abs(split - angle) < 1e-9))", SYN,
-       "S T*T S accepted with lines longer than the junction allows"),
     _m("syn-rows-ts-tts-swap", "synthesis.py",
        "((a, b, -1.0), (a, b, 1.0), (b, a, 1.0), (b, a, -1.0))",
        "((a, b, -1.0), (a, b, 1.0), (b, a, -1.0), (b, a, 1.0))", SYN,
@@ -186,18 +187,10 @@ MUTANTS = [
        "best = ((a + b - 2.0 * cusp) / k.cos, ARM_T_IN, ARM_T_OUT, cusp / k.sin)",
        "best = ((a + b - 2.0 * cusp) / k.cos, ARM_T_IN, ARM_T_OUT, cusp * k.sin)", SYN,
        "T*T height h = cusp sin instead of cusp / sin"),
-    _m("can-stts-min-max", "canonical.py",
-       "if h <= min(a, b) * k.sin * (1 + TOLERANCE):",
-       "if h <= max(a, b) * k.sin * (1 + TOLERANCE):", SYN,
-       "scalar S T*T S with the farther end's junction limit"),
     _m("can-stts-split-a", "canonical.py",
        "split = math.acos(min(h / a, 1.0)) + math.acos(min(h / b, 1.0))",
        "split = math.acos(min(h / a, 1.0)) + math.acos(min(h / a, 1.0))", SYN,
        "unfolded angle check uses rho_Q twice"),
-    _m("can-stts-longer", "canonical.py",
-       "if abs(split - angle) < 1e-9 and (best is None or length < best[0]):",
-       "if abs(split - angle) < 1e-9 and (best is None or length > best[0]):", SYN,
-       "S T*T S replaces a shorter T*T"),
     _m("can-mixed-arm", "canonical.py",
        "(b, a, 1.0, ARM_T_IN, ARM_S_OUT),",
        "(b, a, 1.0, ARM_T_OUT, ARM_S_OUT),", SYN,
@@ -259,10 +252,6 @@ MUTANTS = [
        "sigma, delta = (1, -swept) if swept <= 0.0 else (-1, swept)",
        "sigma, delta = (-1, -swept) if swept <= 0.0 else (1, swept)", SYN,
        "scalar turning side mirrored"),
-    _m("opt-direct-tie", "optimal_path.py",
-       "if best is None or length <= best[0] * (1 + 1e-12):",
-       "if best is None or length < best[0] * (1 - 1e-9):", SYN,
-       "direct line dropped when it ties the canonical sub-arc"),
     _m("opt-cusp-angle-sign", "optimal_path.py",
        "cusp_angle = -_arm_angle(k, arm_p, b, h)",
        "cusp_angle = _arm_angle(k, arm_p, b, h)", SYN,
