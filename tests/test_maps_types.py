@@ -103,3 +103,29 @@ def test_fov_contains_a_bearing_on_both_sides_of_the_axis_alike(bearing_value):
     folded = abs(math.remainder(bearing_value, 2 * math.pi))
     assert fov.contains(bearing_value) is (folded <= 0.7 + 1e-12)
     assert fov.contains(bearing_value) == fov.contains(-bearing_value)
+
+
+@pytest.mark.parametrize(("phi", "tau"), [
+    (math.pi / 4, math.log(2.0)),                                 # tan 1, sin 1/sqrt 2
+    (math.pi / 6, 2.0 / math.sqrt(3.0) * math.log(2.0)),          # tan 1/sqrt 3, sin 1/2
+    (math.pi / 3, math.sqrt(3.0) * math.log(4.0 / 3.0)),          # tan sqrt 3, sin sqrt 3 / 2
+])
+def test_fov_spiral_sweep_and_max_sweep_are_the_hand_computed_values(phi, tau):
+    """tau = -2 tan(phi) ln(sin(phi)) worked out by hand; Psi_max = 2 phi + 2 tau."""
+    from visiwalk.maps.types import FOV
+
+    fov = FOV(phi)
+    assert fov.spiral_sweep == pytest.approx(tau, rel=1e-12)
+    assert fov.max_sweep == pytest.approx(2.0 * phi + 2.0 * tau, rel=1e-12)
+
+
+def test_fov_sweeps_at_and_beyond_a_right_angle():
+    """From phi = pi/2 on, no spiral (tau = 0) and Psi_max = pi; just below, both tend to that."""
+    from visiwalk.maps.types import FOV
+
+    for phi in (math.pi / 2, 2.0, 3.0):
+        assert FOV(phi).spiral_sweep == 0.0 and FOV(phi).max_sweep == math.pi
+    almost = FOV(math.pi / 2 - 1e-6)
+    assert 0.0 < almost.spiral_sweep < 2e-6
+    assert almost.max_sweep == pytest.approx(math.pi, abs=1e-5)
+    assert FOV(0.4).spiral_sweep > FOV(0.8).spiral_sweep  # narrower FOVs sweep more per arm
