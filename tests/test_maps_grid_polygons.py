@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pytest
 import shapely
 
 from visiwalk.maps.grid_polygons import cell_union
@@ -48,3 +51,76 @@ def test_runs_of_different_columns_in_adjacent_rows_stay_apart():
         assert union.contains(shapely.Point(x, y))
     for x, y in ((0.5, 1.5), (2.5, 1.5), (1.5, 2.5)):
         assert not union.intersects(shapely.Point(x, y))
+
+
+def _grid(data, resolution=0.1, origin=(0.0, 0.0, 0.0)):
+    from visiwalk.maps.grid import OccupancyGrid
+    from visiwalk.maps.types import Pose2D
+
+    return OccupancyGrid(data=np.asarray(data, dtype=np.int8), resolution=resolution, origin=Pose2D(*origin))
+
+
+def _grown_cell_area(side: float, grow: float) -> float:
+    """A square of side ``side`` grown by ``grow`` with mitre limit 1: the square of side
+    side + 2 grow with its four corners bevelled at ``grow`` from the cell's corners (each cut-off
+    triangle: height grow (sqrt 2 - 1) over its hypotenuse, area that height squared)."""
+    return (side + 2.0 * grow) ** 2 - 4.0 * (grow * (math.sqrt(2.0) - 1.0)) ** 2
+
+
+def test_one_cell_grows_by_half_a_cell_and_the_margin_by_default():
+    """Default eps half a cell, margin a thousandth of a cell: grown by 0.501 r on every side."""
+    from visiwalk.maps.grid_polygons import grid_obstacles
+
+    data = np.zeros((3, 4))
+    data[1, 2] = 100
+    for resolution in (0.1, 0.04):
+        grown = grid_obstacles(_grid(data, resolution))
+        grow = 0.501 * resolution
+        assert grown.area == pytest.approx(_grown_cell_area(resolution, grow), rel=1e-9)
+        np.testing.assert_allclose(grown.bounds, [2 * resolution - grow, resolution - grow,
+                                                  3 * resolution + grow, 2 * resolution + grow], atol=1e-12)
+
+
+def test_a_tolerance_just_above_the_cut_off_grows_the_cells():
+    """1e-7 m is 2e-6 cells at r = 0.05 m: above MIN_TOLERANCE_CELLS, so the cell is simplified
+    and grown (by eps + margin = 1e-7 + 5e-5 m), not returned exact; below it, exact."""
+    from visiwalk.maps.grid_polygons import grid_obstacles
+
+    data = np.zeros((2, 2))
+    data[0, 1] = 100
+    grid = _grid(data, 0.05)
+    grown = grid_obstacles(grid, tolerance=1e-7)
+    assert grown.area == pytest.approx(_grown_cell_area(0.05, 1e-7 + 5e-5), rel=1e-9)
+    exact = grid_obstacles(grid, tolerance=1e-8)
+    assert exact.area == pytest.approx(0.05**2, rel=1e-12)
+
+
+def test_cells_of_a_turned_grid_land_where_the_origin_yaw_puts_them():
+    """Oracle: the cell centre (column 6.5, row 1.5) in cells, turned by +yaw and moved by the origin."""
+    from visiwalk.maps.grid_polygons import grid_obstacles
+
+    data = np.zeros((4, 8))
+    data[1, 6] = 100
+    yaw = 0.7
+    cells = grid_obstacles(_grid(data, 0.1, (1.5, -2.0, yaw)), tolerance=0.0)
+    centre = (1.5 + 0.1 * (math.cos(yaw) * 6.5 - math.sin(yaw) * 1.5),
+              -2.0 + 0.1 * (math.sin(yaw) * 6.5 + math.cos(yaw) * 1.5))
+    assert cells.area == pytest.approx(0.01, rel=1e-9)
+    assert cells.centroid.distance(shapely.Point(centre)) < 1e-9
+    grown = grid_obstacles(_grid(data, 0.1, (1.5, -2.0, yaw)))
+    assert grown.centroid.distance(shapely.Point(centre)) < 1e-9
+
+
+def test_a_free_pocket_inside_obstacle_cells_stays_free_after_simplifying():
+    """A 7 x 7 ring of cells around a 3 x 3 free pocket: the pocket shrinks by eps + margin on every
+    side (tolerance 0.2 cells), it does not fill."""
+    from visiwalk.maps.grid_polygons import grid_obstacles
+
+    data = np.zeros((9, 10))
+    data[1:8, 2:9] = 100
+    data[3:6, 4:7] = 0
+    grown = grid_obstacles(_grid(data, 0.1), tolerance=0.02)
+    assert len(grown.interiors) == 1
+    side = 0.3 - 2 * (0.02 + 1e-4)
+    assert shapely.Polygon(grown.interiors[0]).area == pytest.approx(side**2, rel=1e-9)
+    assert not grown.contains(shapely.Point(0.55, 0.45))

@@ -183,3 +183,70 @@ def test_range_max_visibility_and_free_space_against_brute_force(scene):
                                 ("free", got_free, free)]:
         wrong = np.flatnonzero(decided & (got != expected))
         assert wrong.size == 0, (name, points[wrong[:5]].tolist())
+
+
+# ------------------------------------------------ queries, points, segments and soles (hand cases)
+def _box_world(**robot):
+    """Bounds [-5, 6] x [-4, 5] (not square), one box [0.5, 1.5] x [-0.5, 0.5], landmark at (-4, 3)."""
+    from visiwalk.maps import Map
+
+    return Map.from_dict({
+        "schema_version": 1, "bounds": [-5, -4, 6, 5], "robot": {"radius": 0.3, **robot},
+        "landmarks": [{"name": "L", "position": [-4.0, 3.0]}, {"name": "M", "position": [5.0, -3.0]}],
+        "obstacles": [{"type": "rectangle", "rect": [1.0, 0.0, 0.5, 0.5]}],
+        "queries": [{"name": "first", "start": [-3, 0, 0], "goal": [3, 0, 0]},
+                    {"name": "second", "start": [-2, 2, 1.0], "goal": [4, -2, -1.0]}]})
+
+
+def test_every_query_is_found_by_its_name():
+    world = _box_world()
+    assert world.query("second").goal == world.queries[1].goal
+    assert world.query("first").start.x == -3.0
+    with pytest.raises(KeyError, match="first, second"):
+        world.query("third")
+
+
+def test_one_point_as_an_array_is_tested_at_x_y_not_y_x():
+    """(-2.0, 3.5) is free for L; its mirror (3.5, -2.0) lies behind the box seen from L."""
+    world = _box_world()
+    point = np.array([-2.0, 3.5])
+    mirrored = (3.5, -2.0)  # behind the box seen from L: in its shadow
+    assert world.is_free("L", (-2.0, 3.5)) is True
+    assert world.is_free("L", mirrored) is False
+    assert world.is_free("L", point) is True
+    assert world.is_free("L", np.array(mirrored)) is False
+
+
+def test_a_segment_is_free_only_when_all_of_it_is():
+    world = _box_world()
+    assert world.segment_free("L", (-3.0, 1.5), (-1.0, 2.5))
+    # both ends free, the middle on the box (and its inflation)
+    assert world.is_free("M", (1.0, 1.2)) and world.is_free("M", (1.0, -1.2))
+    assert not world.segment_free("M", (1.0, 1.2), (1.0, -1.2))
+    # one end free, the other in the inflated band
+    assert not world.segment_free("L", (-2.0, 0.0), (0.3, 0.0))
+
+
+def test_is_free_any_takes_every_landmark_not_only_the_last():
+    world = _box_world()
+    points = np.array([[-3.0, 2.0], [4.5, -2.0], [1.0, 0.0]])
+    assert world.is_free("L", points).tolist() == [True, False, False]  # (4.5, -2) hidden from L
+    assert world.is_free("M", points).tolist() == [False, True, False]  # (-3, 2) hidden from M
+    assert world.is_free_any(points).tolist() == [True, True, False]
+    assert world.is_free_any(np.array([-3.0, 2.0])) is True
+
+
+@pytest.mark.parametrize("backend", ["shapely", "fcl"])
+def test_soles_collide_on_the_box_or_across_the_border_and_nowhere_else(backend):
+    """Sole 0.3 x 0.1 m. Hand cases: clear of everything; its tip 1 mm into the box; 1 mm short;
+    entirely inside the box; its side 1 mm across the top border (y = 5), turned to the left."""
+    world = _box_world(foot_length=0.3, foot_width=0.1)
+    poses = np.array([[-2.0, 2.0, 0.3],
+                      [0.5 - 0.15 + 1e-3, 0.2, 0.0],
+                      [0.5 - 0.15 - 1e-3, 0.2, 0.0],
+                      [1.0, 0.1, 0.7],
+                      [3.0, 5.0 - 0.15 + 1e-3, math.pi / 2],
+                      [3.0, 5.0 - 0.15 - 1e-3, math.pi / 2],
+                      [-5.0 + 0.05 - 1e-3, 0.0, math.pi / 2]])
+    expected = [False, True, False, True, True, False, True]
+    assert world.feet_collide(poses, backend=backend).tolist() == expected

@@ -129,3 +129,58 @@ def test_fov_sweeps_at_and_beyond_a_right_angle():
     assert 0.0 < almost.spiral_sweep < 2e-6
     assert almost.max_sweep == pytest.approx(math.pi, abs=1e-5)
     assert FOV(0.4).spiral_sweep > FOV(0.8).spiral_sweep  # narrower FOVs sweep more per arm
+
+
+def test_pose2d_wraps_its_yaw_and_gives_x_before_y():
+    pose = Pose2D(1.5, -2.0, 4.0)
+    assert pose.yaw == pytest.approx(4.0 - 2.0 * math.pi, abs=1e-15)
+    assert Pose2D(0.0, 0.0, -3.5).yaw == pytest.approx(2.0 * math.pi - 3.5, abs=1e-15)
+    assert Pose2D(0.0, 0.0, 0.25).yaw == 0.25
+    assert pose.xy == (1.5, -2.0)
+    assert pose.as_array().tolist() == [1.5, -2.0, pytest.approx(4.0 - 2.0 * math.pi)]
+
+
+def test_pose2d_from_sequence_takes_two_or_three_numbers():
+    assert Pose2D.from_sequence([1.0, -2.0]) == Pose2D(1.0, -2.0, 0.0)
+    assert Pose2D.from_sequence((1.0, -2.0, 0.5)) == Pose2D(1.0, -2.0, 0.5)
+    for values in ([1.0], [1.0, 2.0, 3.0, 4.0], []):
+        with pytest.raises(ValueError, match="2 or 3 numbers"):
+            Pose2D.from_sequence(values)
+
+
+@pytest.mark.parametrize("half_angle", [0.0, -0.1, math.pi, 3.5])
+def test_fov_refuses_half_angles_outside_the_open_interval(half_angle):
+    from visiwalk.maps.types import FOV
+
+    with pytest.raises(ValueError, match=r"\(0, pi\)"):
+        FOV(half_angle)
+
+
+def test_fov_from_limits_takes_minus_phi_plus_phi_only():
+    from visiwalk.maps.types import FOV
+
+    assert FOV.from_limits(-0.5, 0.5).half_angle == 0.5
+    assert FOV.symmetric(0.3) == FOV(0.3)
+    for lower, upper in ((0.5, 0.5), (-0.3, 0.5), (-0.5, 0.3)):
+        with pytest.raises(ValueError, match="asymmetric"):
+            FOV.from_limits(lower, upper)
+
+
+@pytest.mark.parametrize("side", ["up", "Left", "", "both"])
+def test_footstep_side_is_left_or_right(side):
+    from visiwalk.maps.types import Footstep
+
+    with pytest.raises(ValueError, match="side"):
+        Footstep(2, side, Pose2D(0.0, 0.0), 0.0, 0.8)
+    assert Footstep(2, "right", Pose2D(0.0, 0.0), 0.0, 0.8).side == "right"
+
+
+def test_sole_corners_keep_the_leading_axis_of_a_single_row():
+    from visiwalk.maps.types import sole_corners
+
+    one_row = sole_corners(np.array([[0.5, -1.0, -0.4]]), 0.3, 0.1)
+    assert one_row.shape == (1, 4, 2)
+    # hand values for yaw -0.4 (a right turn): front-left corner = p + 0.15 (cos, sin) + 0.05 (-sin, cos)
+    c, s = math.cos(-0.4), math.sin(-0.4)
+    np.testing.assert_allclose(one_row[0, 0], [0.5 + 0.15 * c - 0.05 * s, -1.0 + 0.15 * s + 0.05 * c],
+                               atol=1e-15)
