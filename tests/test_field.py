@@ -32,6 +32,103 @@ def test_nearest_index_rounds_to_the_nearest_node_and_clips_to_the_grid():
     assert field.theta_at(x0 + 0.06, y0 + 0.04) == field.theta[0, 1]
 
 
+def _stencil_oracle(theta: np.ndarray, label: np.ndarray, step: float, axis: int):
+    """The derivative rules of planner/field.py's docstring, node by node: a link joins two
+    neighbours of one piece (equal label >= 0) whose wrapped heading difference is at most pi / 3;
+    central where both links exist, else second-order one-sided (two links on one side, forward
+    first), else first-order one-sided, else invalid."""
+    from visiwalk.planner.field import MAX_HEADING_JUMP
+
+    theta, label = np.moveaxis(theta, axis, -1), np.moveaxis(label, axis, -1)
+    derivative, valid = np.zeros(theta.shape), np.zeros(theta.shape, dtype=bool)
+    count = theta.shape[-1]
+    for line in np.ndindex(theta.shape[:-1]):
+        t, c = theta[line], label[line]
+
+        def diff(i, t=t):  # wrapped theta[i + 1] - theta[i]
+            return math.remainder(t[i + 1] - t[i], 2 * math.pi)
+
+        def link(i, c=c):  # link i -> i + 1
+            return 0 <= i < count - 1 and c[i] == c[i + 1] >= 0 and abs(diff(i)) <= MAX_HEADING_JUMP
+
+        for i in range(count):
+            if link(i) and link(i - 1):
+                value = 0.5 * (diff(i) + diff(i - 1)) / step
+            elif link(i) and link(i + 1):
+                value = (1.5 * diff(i) - 0.5 * diff(i + 1)) / step
+            elif link(i - 1) and link(i - 2):
+                value = (1.5 * diff(i - 1) - 0.5 * diff(i - 2)) / step
+            elif link(i):
+                value = diff(i) / step
+            elif link(i - 1):
+                value = diff(i - 1) / step
+            else:
+                continue
+            derivative[line + (i,)], valid[line + (i,)] = value, True
+    return np.moveaxis(derivative, -1, axis), np.moveaxis(valid, -1, axis)
+
+
+def test_small_field_nodes_and_derivatives_equal_an_independent_stencil(monkeypatch):
+    """A small non-square field off the origin: node coordinates, the synthesis at every node, and
+    the derivatives of the documented rules (pieces = word and v; nodes closer than two steps to
+    the landmark carry none); evaluating it in tiny blocks changes nothing."""
+    from visiwalk.planner import field as field_module
+
+    goal, landmark, fov, step = (-2.0, 0.8, 0.0), (0.3, -0.4), FOV(math.radians(15.0)), 0.1
+    extent = (-5.0, 2.4, -2.6, 3.1)
+    field = HeadingField.compute(goal=goal, fov=fov, landmark=landmark, extent=extent, resolution=step,
+                                 lateral_width=0.3)
+    assert field.x.size == 75 and field.y.size == 58 and field.shape == (58, 75)
+    np.testing.assert_allclose(field.x, -5.0 + 0.1 * np.arange(75), atol=1e-12)
+    np.testing.assert_allclose(field.y, -2.6 + 0.1 * np.arange(58), atol=1e-12)
+    grid_x, grid_y = np.meshgrid(field.x, field.y)
+    many = synthesize(np.stack([grid_x, grid_y], axis=-1), goal[:2], fov, landmark)
+    for name in ("theta", "v", "omega", "length", "region", "side"):
+        np.testing.assert_array_equal(getattr(field, name), getattr(many, name), err_msg=name)
+    singular = np.hypot(grid_x - landmark[0], grid_y - landmark[1]) < 2 * step
+    label = np.where((many.region >= 0) & ~singular, many.region * 3 + many.v.astype(int) + 1, -1)
+    dx, valid_x = _stencil_oracle(many.theta, label, step, axis=1)
+    dy, valid_y = _stencil_oracle(many.theta, label, step, axis=0)
+    valid = valid_x & valid_y
+    np.testing.assert_array_equal(field.derivative_valid, valid)
+    np.testing.assert_allclose(field.dtheta_dx, np.where(valid, dx, 0.0), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(field.dtheta_dy, np.where(valid, dy, 0.0), rtol=1e-12, atol=1e-12)
+    # The scene has every smooth piece the derivatives must keep apart, T*T S next to T S included.
+    assert {WORDS.index(word) for word in ("S", "S T", "T*T", "T*T S", "T S")} <= set(np.unique(many.region))
+    # ... and T*T S (forward) next to T S (backward) with a heading step below the jump limit: only
+    # the labels keep them apart there.
+    forward_tts = (many.region == WORDS.index("T*T S")) & (many.v == 1)
+    backward_ts = (many.region == WORDS.index("T S")) & (many.v == -1)
+    touching = 0
+    for axis in (0, 1):
+        first, second = (np.moveaxis(mask, axis, 0) for mask in (forward_tts, backward_ts))
+        small = np.abs(wrap_angles(np.diff(np.moveaxis(many.theta, axis, 0), axis=0))) <= math.pi / 3
+        touching += ((first[1:] & second[:-1] | second[1:] & first[:-1]) & small).sum()
+    assert touching >= 1
+    assert valid_x.sum() != valid.sum() != valid_y.sum()  # each axis invalidates its own nodes
+    monkeypatch.setattr(field_module, "_BLOCK_NODES", 37)  # 1 row, 37-node column blocks
+    blocked = HeadingField.compute(goal=goal, fov=fov, landmark=landmark, extent=extent, resolution=step,
+                                   lateral_width=0.3)
+    for name in ("theta", "dtheta_dx", "dtheta_dy", "derivative_valid", "locus_distance", "lateral"):
+        np.testing.assert_array_equal(getattr(blocked, name), getattr(field, name), err_msg=name)
+    # Lateral mode: yaw rate eps / rho at the node.
+    band_iy, band_ix = np.argwhere(field.lateral)[0]
+    lateral = field.linearization(field.x[band_ix], field.y[band_iy])
+    rho = math.hypot(field.x[band_ix] - landmark[0], field.y[band_iy] - landmark[1])
+    assert lateral.mode == "lateral" and lateral.omega == pytest.approx(lateral.lateral_sign / rho)
+    assert lateral.lateral_sign == field.side[band_iy, band_ix]
+
+
+def test_wide_fov_lateral_band_lies_along_the_locus_in_the_straight_line_region():
+    """phi >= pi/2: the band is the straight-line region's cells within half the width of the locus."""
+    field = HeadingField.compute(goal=(-2.0, 0.8), fov=FOV(math.radians(100.0)), landmark=(0.3, -0.4),
+                                 extent=(-3.0, 1.5, -1.5, 1.9), resolution=0.1, lateral_width=0.4)
+    expected = (field.region == WORDS.index("S")) & (field.locus_distance <= 0.2)
+    assert expected.sum() > 20
+    np.testing.assert_array_equal(field.lateral, expected)
+    np.testing.assert_array_equal(field.lateral_sign, np.where(expected, field.side, 0))
+
+
 @pytest.fixture(scope="module", params=[30.0, 45.0, 60.0], ids=lambda deg: f"phi{deg:g}")
 def field(request) -> HeadingField:
     return HeadingField.compute(goal=GOAL, fov=FOV(math.radians(request.param)),

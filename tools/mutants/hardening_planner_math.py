@@ -14,7 +14,8 @@ looser limit admits the unfolded chord, another word is already at most 1e-14
 longer); ``length > best[0]`` in the S T*T S comparison (T*T and S T*T S are
 never admissible at the same start, so the comparison is never made); the
 direct-line tie tolerance (only changes starts within 1e-9 of the border
-where the canonical arc degenerates into the same segment).
+where the canonical arc degenerates into the same segment); the field's
+``valid &= label >= 0`` loosened (a node with any link already has a label >= 0).
 """
 
 from mutant import Mutant
@@ -460,10 +461,6 @@ MUTANTS = [
        "(1.5 * d_backward - 0.5 * d_backward2) / step",
        "(1.5 * d_backward + 0.5 * d_backward2) / step", FIELD,
        "second-order backward difference with the wrong sign"),
-    _m("field-valid-label", "field.py",
-       "valid &= label >= 0",
-       "valid &= label >= -1", FIELD,
-       "nodes without a piece marked valid"),
     # ----------------------------------------------------------- field_cache.py
     _m("cache-key-width", "field_cache.py",
        "self.resolution, self.lateral_width]",
