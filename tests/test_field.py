@@ -129,6 +129,40 @@ def test_wide_fov_lateral_band_lies_along_the_locus_in_the_straight_line_region(
     np.testing.assert_array_equal(field.lateral_sign, np.where(expected, field.side, 0))
 
 
+@pytest.mark.parametrize(("arguments", "message"), [
+    ({"extent": (0.0, 1.0, 1.0, 0.0)}, "ymin < ymax"),
+    ({"extent": (0.0, 1.0, 0.5, 0.5)}, "ymin < ymax"),
+    ({"extent": (0.0, 0.0, 0.0, 1.0)}, "xmin < xmax"),
+    ({"extent": (0.0, 1.0, math.nan, 1.0)}, "finite"),
+    ({"resolution": math.inf}, "resolution"),
+    ({"resolution": -0.1}, "resolution"),
+    ({"lateral_width": -0.01}, "lateral width"),
+    ({"lateral_width": math.nan}, "lateral width"),
+])
+def test_compute_rejects_each_bad_argument(arguments, message):
+    values = {"goal": (-2.0, 0.8), "fov": FOV(0.5), "extent": (-3.0, -1.0, 0.0, 1.0), "resolution": 0.5,
+              **arguments}
+    with pytest.raises(ValueError, match=message):
+        HeadingField.compute(**values)
+
+
+def test_load_rejects_another_format_version_and_mismatched_grids(tmp_path):
+    field = HeadingField.compute(goal=(-2.0, 0.8), fov=FOV(0.5), extent=(-3.0, -1.0, 0.0, 1.5),
+                                 resolution=0.5)
+    assert field.shape == (4, 5)
+    arrays = field._arrays()
+    np.savez(tmp_path / "version.npz", **{**arrays, "format_version": np.array(2)})
+    with pytest.raises(InputError, match="version.npz: heading field format 2 is not supported"):
+        HeadingField.load(tmp_path / "version.npz")
+    np.savez(tmp_path / "shape.npz", **{**arrays, "lateral": arrays["lateral"].T})
+    with pytest.raises(InputError, match=r"shape.npz: grid lateral has shape \(5, 4\), expected \(4, 5\)"):
+        HeadingField.load(tmp_path / "shape.npz")
+    np.savez(tmp_path / "good.npz", **arrays)
+    loaded = HeadingField.load(tmp_path / "good.npz")
+    assert loaded.goal == field.goal and loaded.landmark == field.landmark and loaded.fov == field.fov
+    assert loaded.extent == field.extent == (-3.0, -1.0, 0.0, 1.5)
+
+
 @pytest.fixture(scope="module", params=[30.0, 45.0, 60.0], ids=lambda deg: f"phi{deg:g}")
 def field(request) -> HeadingField:
     return HeadingField.compute(goal=GOAL, fov=FOV(math.radians(request.param)),

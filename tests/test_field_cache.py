@@ -198,3 +198,33 @@ def test_two_processes_share_one_folder(tmp_path):
     assert_same_field(cache.get(REQUEST), field)
     assert cache.stats.disk_hits == 1
 
+
+
+SMALL = replace(REQUEST, extent=(-3.0, -2.0, -1.5, -0.5))  # 21 x 21 nodes: fast
+
+
+def test_every_shared_array_is_read_only_and_clearing_memory_falls_back_to_disk(tmp_path):
+    cache = FieldCache(tmp_path)
+    field = cache.get(SMALL)
+    for name in GRIDS:
+        assert not getattr(field, name).flags.writeable, name
+    cache.clear_memory()
+    again = cache.get(SMALL)
+    assert (cache.stats.misses, cache.stats.memory_hits, cache.stats.disk_hits) == (1, 0, 1)
+    assert again is not field
+    assert_same_field(again, field)
+    assert cache.get(SMALL) is again and cache.stats.memory_hits == 1
+
+
+def test_an_unwritable_cache_folder_does_not_fail_and_the_home_folder_is_the_default(tmp_path, monkeypatch):
+    blocker = tmp_path / "a file"
+    blocker.write_text("not a folder")
+    cache = FieldCache(blocker / "fields")  # mkdir fails: the field is still returned
+    field = cache.get(SMALL)
+    assert cache.stats.misses == 1 and field.x.size == 21 and blocker.read_text() == "not a folder"
+    monkeypatch.delenv("VISIWALK_CACHE_DIR", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert field_cache.default_directory() == tmp_path / "home" / ".cache" / "visiwalk" / "fields"
+    monkeypatch.setenv("VISIWALK_CACHE_DIR", str(tmp_path / "elsewhere"))
+    assert FieldCache().directory == tmp_path / "elsewhere" / "fields"
+    assert FieldCache().path(SMALL) == tmp_path / "elsewhere" / "fields" / f"{SMALL.key()}.npz"

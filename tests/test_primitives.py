@@ -127,3 +127,12 @@ def test_rotation_curvature_is_infinite_with_the_sign_of_the_turn():
     assert Rotation(Pose2D(0.0, 0.0, 0.0), 0.7).curvature == math.inf
     assert Rotation(Pose2D(0.0, 0.0, 0.0), -0.7).curvature == -math.inf
     assert Line(Pose2D(0.0, 0.0, 0.0), 1.0, -1).curvature == 0.0
+
+
+def test_line_end_uses_its_exact_end_position_and_a_zero_length_samples_both_ends():
+    line = Line(Pose2D(1.0, -2.0, 0.25), 1.5, -1, end_xy=(-0.45, -2.37))
+    assert (line.end.x, line.end.y, line.end.yaw) == (-0.45, -2.37, 0.25)
+    assert line.sample(0.4)[-1, :2].tolist() == [-0.45, -2.37]
+    assert line.sample(0.4).shape == (5, 3)  # ceil(1.5 / 0.4) = 4 intervals
+    still = Line(Pose2D(1.0, -2.0, 0.25), 0.0, 1).sample(0.1)
+    assert still.tolist() == [[1.0, -2.0, 0.25], [1.0, -2.0, 0.25]]

@@ -164,6 +164,7 @@ def test_every_word_matches_the_table_of_the_canonical_curve_on_both_sides(sigma
         assert path.word == word and path.length == pytest.approx(length, rel=1e-10), word
         assert path.side == (0 if word == "S(O)S" else sigma)
         control = path.initial_control
+        assert path.start_heading == control[0]
         assert math.remainder(control[0] - theta, 2 * math.pi) == pytest.approx(0.0, abs=1e-9), word
         assert control[1:] == (v, pytest.approx(omega, abs=1e-12)), word
         _check_path(path, tuple(start), _SCENE_GOAL, _SCENE_LANDMARK, phi)
@@ -270,6 +271,19 @@ def test_mixed_word_roots_at_an_end_of_the_bracket_are_that_end(sign, end):
     assert mixed_root(k, radius_s, radius_t, sign, delta) == pytest.approx(h, rel=1e-12, abs=0.0)
     valid, roots = _mixed_roots(k, np.array([radius_s]), np.array([radius_t]), sign, np.array([delta]))
     assert valid.tolist() == [True] and roots[0] == pytest.approx(h, rel=1e-12, abs=0.0)
+
+
+def test_the_empty_path_faces_the_landmark_and_sampling_needs_a_positive_step():
+    landmark, here = (0.4, -0.7), (-1.1, 1.3)
+    path = optimal_path(here, (*here, 2.0), FOV(math.radians(40.0)), landmark)
+    facing = math.atan2(landmark[1] - here[1], landmark[0] - here[0])
+    assert path.segments == () and path.length == 0.0 and path.side == 0
+    assert path.initial_control == (pytest.approx(facing), 0.0, 0.0)
+    assert path.goal_heading == path.start_heading == pytest.approx(facing)
+    assert path.sample(0.1).tolist() == [[*here, path.start_heading]] * 2
+    for step in (0.0, -0.1, math.nan):
+        with pytest.raises(ValueError, match="positive"):
+            path.sample(step)
 
 
 def test_the_straight_line_is_chosen_exactly_where_it_keeps_the_landmark_in_view():
