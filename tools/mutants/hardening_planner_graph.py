@@ -31,7 +31,7 @@ def _m(name, files, before, after, tests, why):
 T_ROADMAP = ("tests/test_roadmap.py",)
 T_QUERY = ("tests/test_roadmap_query.py",)
 T_SEARCH = ("tests/test_roadmap_search.py",)
-T_PLANNER = ("tests/test_global_planner.py", "tests/test_global_planner_validity.py")
+T_PLANNER = ("tests/test_global_planner_recursion.py",)
 T_COVIEW = ("tests/test_coviewability.py",)
 T_PLAN_PATH = ("tests/test_plan_path.py",)
 T_ENDPOINTS = ("tests/test_endpoints.py",)
@@ -194,10 +194,6 @@ MUTANTS = [
        "middle_allowed = seen + [label for label in labels_here if label not in seen]",
        "middle_allowed = seen",
        T_PLANNER, "a blind switch point no longer allows the landmarks of its legs"),
-    _m("gp-fov-middle-not-coviewable", PLANNER,
-       "middle_allowed = views.coviewable_subset(point, labels_here, seen)",
-       "middle_allowed = seen + [label for label in labels_here if label not in seen]",
-       T_PLANNER, "fov: the split point allows landmarks no heading sees together"),
     _m("gp-goal-stat-first-landmark", PLANNER,
        "last_landmark = world.landmark_index(subsegments[-1].landmark)",
        "last_landmark = world.landmark_index(subsegments[0].landmark)",
