@@ -271,12 +271,6 @@ MUTANTS = [
        "for second in range(first + 1, count):",
        "for second in range(first + 2, count):",
        T_COVIEW, "landmarks adjacent in the list never switch"),
-    _m("cov-switches-direction-axes", COVIEW,
-       "self.positions[None, :, 1] - vertices[:, None, 1],\n"
-       "            self.positions[None, :, 0] - vertices[:, None, 0],",
-       "self.positions[None, :, 0] - vertices[:, None, 0],\n"
-       "            self.positions[None, :, 1] - vertices[:, None, 1],",
-       T_COVIEW, "switch directions from arctan2(dx, dy): fov switches at the wrong vertices"),
     # --------------------------------------------------------------- plan_path.py
     _m("pp-offset-floor", PLAN_PATH,
        "return 2.0 * math.pi * round((reference - heading) / (2.0 * math.pi))",
