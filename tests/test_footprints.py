@@ -61,3 +61,48 @@ def test_footsteps_alternate_and_sit_half_the_separation_beside_the_path():
 
 def test_footprint_reach_is_half_the_separation_plus_half_the_sole_diagonal():
     assert footprint_reach(0.2, 0.1, 0.3) == pytest.approx(0.15 + 0.5 * math.hypot(0.2, 0.1))
+
+
+def straight(count: int = 5, spacing: float = 0.25, y: float = 0.0) -> np.ndarray:
+    """Rows [x, y, 0] every ``spacing`` m along x (0.25 m: the distances are exact in binary)."""
+    return np.column_stack([np.arange(count) * spacing, np.full(count, y), np.zeros(count)])
+
+
+def test_a_step_of_exactly_the_length_limit_is_allowed():
+    assert step_centres(straight(9), 0.5, 1.0).tolist() == [0, 2, 4, 6, 8]
+    assert step_centres(straight(9), 0.49, 1.0).tolist() == list(range(9))
+    assert step_centres(straight(9), 0.75, 1.0).tolist() == [0, 3, 6, 8]
+
+
+def test_heading_changes_count_in_absolute_value_when_they_zigzag():
+    """Heading +0.1, -0.1, +0.1, ... along x: 0.2 rad of turning per sample, 0.25 rad per step
+    allowed: one sample per step (the signed sum would stay within 0.2 rad and allow any length)."""
+    path = straight(7)
+    path[:, 2] = 0.1 * (-1.0) ** np.arange(7)
+    assert step_centres(path, 10.0, 0.25).tolist() == [0, 1, 2, 3, 4, 5, 6]
+    assert step_centres(path, 10.0, 0.45).tolist() == [0, 2, 4, 6]
+
+
+def test_footsteps_along_a_straight_line_by_hand():
+    """0 to 1 m along y = 0.3, steps of 0.5 m, feet 0.2 m apart, period 0.8 s."""
+    steps = footsteps_along(straight(5, y=0.3), 0.2, 0.5, 0.8)
+    rows = [(step.index, step.side, step.pose.x, step.pose.y, step.pose.yaw, step.t_start, step.t_end)
+            for step in steps]
+    expected = [(0, "right", 0.0, 0.2, 0.0, 0.0, 0.0), (1, "left", 0.0, 0.4, 0.0, 0.0, 0.8),
+                (2, "right", 0.5, 0.2, 0.0, 0.8, 1.6), (3, "left", 1.0, 0.4, 0.0, 1.6, 3.2),
+                (4, "right", 1.0, 0.2, 0.0, 2.4, 3.2)]
+    assert [row[:2] for row in rows] == [row[:2] for row in expected]
+    assert np.allclose([row[2:] for row in rows], [row[2:] for row in expected], atol=1e-12)
+
+
+def test_the_initial_feet_take_the_start_yaw():
+    """Start yaw 1.0 rad on a path heading 0: both initial feet turned to 1.0 rad, 0.1 m either side
+    of (0, 0.3) across that yaw; the later ones follow the path heading."""
+    steps = footsteps_along(straight(5, y=0.3), 0.2, 0.5, 0.8, start_yaw=1.0)
+    right, left = steps[0], steps[1]
+    assert right.pose.yaw == left.pose.yaw == 1.0
+    assert right.pose.xy == pytest.approx((0.1 * math.sin(1.0), 0.3 - 0.1 * math.cos(1.0)), abs=1e-12)
+    assert left.pose.xy == pytest.approx((-0.1 * math.sin(1.0), 0.3 + 0.1 * math.cos(1.0)), abs=1e-12)
+    assert [step.pose.yaw for step in steps[2:]] == [0.0, 0.0, 0.0]
+    default = footsteps_along(straight(5, y=0.3), 0.2, 0.5, 0.8)
+    assert default[0].pose.yaw == default[1].pose.yaw == 0.0

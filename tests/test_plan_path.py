@@ -116,3 +116,21 @@ def test_rotations_turn_the_short_way_round():
     leave_again = rows[(owners == 1) & np.all(np.abs(rows[:, :2] - [-2.0, 0.3]) < 1e-12, axis=1)]
     assert leave_again[0, 2] == at_goal[-1, 2] or abs(leave_again[0, 2] - at_goal[-1, 2]) <= PATH_ANGLE_STEP
     assert abs(leave_again[-1, 2] - at_goal[-1, 2]) <= math.pi
+
+
+@pytest.mark.parametrize(("heading_from", "heading_to", "end"), [
+    (3.0, -3.0, 2.0 * math.pi - 3.0),
+    (-2.9, 2.9, -2.9 - (2.0 * math.pi - 5.8)),
+    (0.5, -0.25, -0.25),
+    (10.0, 10.0 + 2.0 * math.pi - 0.1, 9.9),
+])
+def test_a_rotation_in_place_ends_at_the_target_direction_the_short_way(heading_from, heading_to, end):
+    """(3 -> -3: +0.283 rad to 3.283; -2.9 -> 2.9: -0.483 rad; 10 -> 16.18: -0.1 rad.)"""
+    from visiwalk.planner.plan_path import _rotation_rows
+
+    rows = _rotation_rows((1.5, -0.5), heading_from, heading_to)
+    assert rows[0, 2] == heading_from and rows[-1, 2] == pytest.approx(end, abs=1e-12)
+    assert np.all(rows[:, :2] == [1.5, -0.5])
+    steps = np.diff(rows[:, 2])
+    assert np.all(np.abs(steps) <= PATH_ANGLE_STEP + 1e-12)
+    assert len(rows) == max(2, math.ceil(abs(end - heading_from) / PATH_ANGLE_STEP - 1e-9) + 1)
