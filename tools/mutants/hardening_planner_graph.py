@@ -28,7 +28,7 @@ def _m(name, files, before, after, tests, why):
                   batch=11)
 
 
-T_ROADMAP = ("tests/test_roadmap.py",)
+T_ROADMAP = ("tests/test_roadmap_build.py", "tests/test_roadmap.py")
 T_QUERY = ("tests/test_roadmap_query.py",)
 T_SEARCH = ("tests/test_roadmap_search.py",)
 T_PLANNER = ("tests/test_global_planner_recursion.py",)
