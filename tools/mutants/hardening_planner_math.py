@@ -15,7 +15,11 @@ longer); ``length > best[0]`` in the S T*T S comparison (T*T and S T*T S are
 never admissible at the same start, so the comparison is never made); the
 direct-line tie tolerance (only changes starts within 1e-9 of the border
 where the canonical arc degenerates into the same segment); the field's
-``valid &= label >= 0`` loosened (a node with any link already has a label >= 0).
+``valid &= label >= 0`` loosened (a node with any link already has a label >= 0);
+the vectorised backward-line bearing normalised by rho_P (only stricter, as
+rho_Q <= rho_P on a backward line, and wherever the backward line is
+admissible no other word is, so the all-inadmissible fallback to the line
+gives the same result: 0 counter-examples in 600 000 random starts).
 """
 
 from mutant import Mutant
@@ -494,4 +498,29 @@ MUTANTS = [
        "return cls(goal_pose, (float(landmark[0]), float(landmark[1])), fov,",
        "return cls(goal_pose, (float(landmark[1]), float(landmark[0])), fov,", CACHE,
        "landmark normalised as (y, x)"),
+    # ----------------------------------------------- second pass (after the first run)
+    _m("syn-heights-stts", "synthesis.py",
+       "heights[2] = h\n",
+       "heights[2] = chord\n", SYN,
+       "S T*T S first line aimed with the chord as its height"),
+    _m("opt-cusp-radius-point", "optimal_path.py",
+       "radii.append(cusp_radius)",
+       "radii.append(junction_radius)", SYN,
+       "spiral lengths to the cusp from the junction radius"),
+    _m("opt-line-extent-sign", "optimal_path.py",
+       "            - math.sqrt(max(rho1 * rho1 - h * h, 0.0)))",
+       "            + math.sqrt(max(rho1 * rho1 - h * h, 0.0)))", SYN,
+       "line length = sum of the two tangent lengths"),
+    _m("field-lateral-gradient-swap", "field.py",
+       "x0, y0, theta0, dpsi_dx, dpsi_dy, 0.0,",
+       "x0, y0, theta0, dpsi_dy, dpsi_dx, 0.0,", FIELD,
+       "lateral heading derivatives swapped"),
+    _m("cache-read-only-grids-only", "field_cache.py",
+       "for name in (*_GRID_NAMES, \"x\", \"y\"):\n        getattr(field, name).setflags(write=False)",
+       "for name in _GRID_NAMES:\n        getattr(field, name).setflags(write=False)", CACHE,
+       "shared fields keep writable node coordinates"),
+    _m("split-change-nearest-total", "path_split.py",
+       "np.abs(cumulative[changes] - total / 2.0)",
+       "np.abs(cumulative[changes] - total)", SPLIT,
+       "landmark change nearest the end instead of the middle"),
 ]
