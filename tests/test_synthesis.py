@@ -160,6 +160,11 @@ def test_every_word_matches_the_table_of_the_canonical_curve_on_both_sides(sigma
         assert many.side[index] == sigma
         assert math.remainder(many.theta[index] - theta, 2 * math.pi) == pytest.approx(0.0, abs=1e-9), word
         assert (many.v[index], many.omega[index]) == (v, pytest.approx(omega, abs=1e-12)), word
+        if word in _TABLE_WORDS:  # the scalar canonical solver picks the same arc
+            a, delta = _SCENE_POINTS[index][1:]
+            solved = solve_canonical(constants(phi), a, 2.5, delta)
+            assert solved[0] == pytest.approx(length, rel=1e-10), word
+            assert solved[3] == pytest.approx(_table_word(word, a, 2.5, delta, phi)[1], rel=1e-9), word
         path = optimal_path(tuple(start), _SCENE_GOAL, fov, _SCENE_LANDMARK)
         assert path.word == word and path.length == pytest.approx(length, rel=1e-10), word
         assert path.side == (0 if word == "S(O)S" else sigma)
@@ -284,6 +289,22 @@ def test_the_empty_path_faces_the_landmark_and_sampling_needs_a_positive_step():
     for step in (0.0, -0.1, math.nan):
         with pytest.raises(ValueError, match="positive"):
             path.sample(step)
+    with pytest.raises(ValueError, match="start coincides with the landmark"):
+        optimal_path(landmark, here, FOV(math.radians(40.0)), landmark)
+    assert as_point(Pose2D(-1.1, 1.3, 2.0), "goal") == (-1.1, 1.3) == as_point((-1.1, 1.3, 2.0), "goal")
+
+
+@pytest.mark.parametrize("sigma", [1, -1])
+def test_a_start_on_the_spiral_into_the_goal_is_one_spiral_without_a_final_rotation(sigma):
+    """rho = rho_P exp(delta cot(phi)) at polar angle psi_P - sigma delta: the inbound spiral reaches
+    the goal with the landmark on the FOV border; the cusp rotation after it is free and dropped."""
+    phi, delta = math.radians(40.0), 0.3
+    rho = 2.5 * math.exp(delta / math.tan(phi))
+    start = _scene_start(rho, delta, sigma)
+    path = optimal_path(start, _SCENE_GOAL, FOV(phi), _SCENE_LANDMARK)
+    assert path.word == "T" and [type(segment) for segment in path.segments] == [Spiral]
+    assert path.length == pytest.approx((rho - 2.5) / math.cos(phi), rel=1e-12)
+    assert path.side == sigma and path.initial_control[1] == 1.0
 
 
 def test_the_straight_line_is_chosen_exactly_where_it_keeps_the_landmark_in_view():
