@@ -13,6 +13,51 @@ from visiwalk.maps.types import Pose2D, bearing
 from visiwalk.planner.primitives import Line, Rotation, Spiral
 
 
+@pytest.mark.parametrize("turns", [-1e-9, 1e-9, 2 * math.pi - 1e-9, -2 * math.pi + 1e-9, -4 * math.pi - 1e-9])
+def test_spiral_headings_continue_from_the_given_start_yaw_on_any_branch(turns):
+    """The start yaw may be any representative of psi + pi - alpha (mod 2 pi), off by a rounding
+    error: sampled headings start at psi0 + pi - alpha plus that error (the representative nearest
+    the polar angle's branch, whichever side of it the error lies) and turn by -tan(alpha) ln(rho / rho0)."""
+    landmark, rho0, psi0, alpha = (0.4, -0.9), 2.0, -2.5, -0.6
+    heading = psi0 + math.pi - alpha + turns
+    start = Pose2D(landmark[0] + rho0 * math.cos(psi0), landmark[1] + rho0 * math.sin(psi0), heading)
+    spiral = Spiral(start, 1.0, 1, alpha, landmark)
+    rows = spiral.at(np.array([0.0, 1.0]))
+    assert rows[0, 2] == pytest.approx(psi0 + math.pi - alpha + math.remainder(turns, 2 * math.pi), abs=1e-12)
+    rho1 = rho0 - math.cos(alpha)
+    assert rows[1, 2] - rows[0, 2] == pytest.approx(-math.tan(alpha) * math.log(rho1 / rho0), abs=1e-12)
+    # Position from the class docstring: rho = rho0 - v s cos(alpha), psi = psi0 - tan(alpha) ln(rho / rho0).
+    psi1 = psi0 - math.tan(alpha) * math.log(rho1 / rho0)
+    assert rows[1, :2].tolist() == pytest.approx(
+        [landmark[0] + rho1 * math.cos(psi1), landmark[1] + rho1 * math.sin(psi1)], abs=1e-12)
+    assert (spiral.start_radius, spiral.start_polar_angle) == pytest.approx((rho0, psi0), abs=1e-12)
+    assert spiral.curvature == pytest.approx(math.sin(alpha) / rho0, abs=1e-15)
+
+
+def test_spiral_end_uses_its_exact_end_position():
+    start = Pose2D(2.0, 0.0, math.pi - 0.5)
+    spiral = Spiral(start, 0.8, 1, 0.5, (0.0, 0.0), end_xy=(1.25, 0.75))
+    end = spiral.end
+    assert (end.x, end.y) == (1.25, 0.75)
+    assert end.yaw == pytest.approx(spiral.at(np.array([0.8]))[0, 2])
+    assert spiral.sample(0.3)[-1, :2].tolist() == [1.25, 0.75]
+
+
+def test_rotation_curvature_is_infinite_with_the_sign_of_the_turn():
+    assert Rotation(Pose2D(0.0, 0.0, 0.0), 0.7).curvature == math.inf
+    assert Rotation(Pose2D(0.0, 0.0, 0.0), -0.7).curvature == -math.inf
+    assert Line(Pose2D(0.0, 0.0, 0.0), 1.0, -1).curvature == 0.0
+
+
+def test_line_end_uses_its_exact_end_position_and_a_zero_length_samples_both_ends():
+    line = Line(Pose2D(1.0, -2.0, 0.25), 1.5, -1, end_xy=(-0.45, -2.37))
+    assert (line.end.x, line.end.y, line.end.yaw) == (-0.45, -2.37, 0.25)
+    assert line.sample(0.4)[-1, :2].tolist() == [-0.45, -2.37]
+    assert line.sample(0.4).shape == (5, 3)  # ceil(1.5 / 0.4) = 4 intervals
+    still = Line(Pose2D(1.0, -2.0, 0.25), 0.0, 1).sample(0.1)
+    assert still.tolist() == [[1.0, -2.0, 0.25], [1.0, -2.0, 0.25]]
+
+
 def test_line_moves_along_its_heading_forward_and_backward():
     forward = Line(Pose2D(1.0, 2.0, math.pi / 6), 2.0, 1)
     backward = Line(Pose2D(1.0, 2.0, math.pi / 6), 2.0, -1)
@@ -97,42 +142,3 @@ def test_rotation_samples_every_angle_step_in_both_directions(angle):
     assert np.all(np.abs(np.diff(rows[:, 2])) <= step + 1e-12)
     assert math.isclose(rows[0, 2], 0.3) and math.isclose(rows[-1, 2], 0.3 + angle)
     assert np.all(rows[:, :2] == [1.0, 2.0])
-
-
-@pytest.mark.parametrize("turns", [-1e-9, 1e-9, 2 * math.pi - 1e-9, -2 * math.pi + 1e-9, -4 * math.pi - 1e-9])
-def test_spiral_headings_continue_from_the_given_start_yaw_on_any_branch(turns):
-    """The start yaw may be any representative of psi + pi - alpha (mod 2 pi), off by a rounding
-    error: sampled headings start at psi0 + pi - alpha plus that error (the representative nearest
-    the polar angle's branch, whichever side of it the error lies) and turn by -tan(alpha) ln(rho / rho0)."""
-    landmark, rho0, psi0, alpha = (0.4, -0.9), 2.0, -2.5, -0.6
-    heading = psi0 + math.pi - alpha + turns
-    start = Pose2D(landmark[0] + rho0 * math.cos(psi0), landmark[1] + rho0 * math.sin(psi0), heading)
-    spiral = Spiral(start, 1.0, 1, alpha, landmark)
-    rows = spiral.at(np.array([0.0, 1.0]))
-    assert rows[0, 2] == pytest.approx(psi0 + math.pi - alpha + math.remainder(turns, 2 * math.pi), abs=1e-12)
-    rho1 = rho0 - math.cos(alpha)
-    assert rows[1, 2] - rows[0, 2] == pytest.approx(-math.tan(alpha) * math.log(rho1 / rho0), abs=1e-12)
-
-
-def test_spiral_end_uses_its_exact_end_position():
-    start = Pose2D(2.0, 0.0, math.pi - 0.5)
-    spiral = Spiral(start, 0.8, 1, 0.5, (0.0, 0.0), end_xy=(1.25, 0.75))
-    end = spiral.end
-    assert (end.x, end.y) == (1.25, 0.75)
-    assert end.yaw == pytest.approx(spiral.at(np.array([0.8]))[0, 2])
-    assert spiral.sample(0.3)[-1, :2].tolist() == [1.25, 0.75]
-
-
-def test_rotation_curvature_is_infinite_with_the_sign_of_the_turn():
-    assert Rotation(Pose2D(0.0, 0.0, 0.0), 0.7).curvature == math.inf
-    assert Rotation(Pose2D(0.0, 0.0, 0.0), -0.7).curvature == -math.inf
-    assert Line(Pose2D(0.0, 0.0, 0.0), 1.0, -1).curvature == 0.0
-
-
-def test_line_end_uses_its_exact_end_position_and_a_zero_length_samples_both_ends():
-    line = Line(Pose2D(1.0, -2.0, 0.25), 1.5, -1, end_xy=(-0.45, -2.37))
-    assert (line.end.x, line.end.y, line.end.yaw) == (-0.45, -2.37, 0.25)
-    assert line.sample(0.4)[-1, :2].tolist() == [-0.45, -2.37]
-    assert line.sample(0.4).shape == (5, 3)  # ceil(1.5 / 0.4) = 4 intervals
-    still = Line(Pose2D(1.0, -2.0, 0.25), 0.0, 1).sample(0.1)
-    assert still.tolist() == [[1.0, -2.0, 0.25], [1.0, -2.0, 0.25]]
