@@ -124,3 +124,26 @@ def test_a_free_pocket_inside_obstacle_cells_stays_free_after_simplifying():
     side = 0.3 - 2 * (0.02 + 1e-4)
     assert shapely.Polygon(grown.interiors[0]).area == pytest.approx(side**2, rel=1e-9)
     assert not grown.contains(shapely.Point(0.55, 0.45))
+
+
+@pytest.mark.parametrize("tolerance_cells", [0.8, 1.5, 2.5])
+def test_a_one_cell_pocket_that_simplifying_collapses_keeps_the_part_exact(tolerance_cells):
+    """A 7 x 7 block with a one-cell hole: at 0.8 cells Douglas-Peucker turns the hole into a
+    back-and-forth of 3 points, from 1.5 cells (above the cell's diagonal) into 2; the part is then
+    grown exact: the result still covers every cell corner, is valid, and the pocket is filled by
+    the growth (eps + margin >= half a cell)."""
+    from visiwalk.maps.grid_polygons import grid_obstacles
+
+    data = np.zeros((9, 9))
+    data[1:8, 1:8] = 100
+    data[4, 4] = 0
+    resolution = 0.1
+    grid = _grid(data, resolution, (0.2, -0.3, 0.0))
+    eps = tolerance_cells * resolution
+    grown = grid_obstacles(grid, tolerance=eps)
+    assert grown.is_valid and grown.geom_type == "Polygon" and len(grown.interiors) == 0
+    corners = np.array([[0.2 + resolution * column, -0.3 + resolution * row]
+                        for row in range(1, 9) for column in range(1, 9)])
+    assert shapely.covers(grown, shapely.points(corners)).all()
+    # the block grown by eps + margin with bevelled corners (the exact part is what is grown)
+    assert grown.area == pytest.approx(_grown_cell_area(0.7, eps + resolution * 1e-3), rel=1e-9)
