@@ -73,6 +73,31 @@ def disjoint_obstacles(obstacles, landmark):
     return kept
 
 
+# Hand cases first: a mutation run (pytest -x) stops at the first failure.
+def test_outward_radius_is_the_hand_computed_vertex_radius():
+    """R = r / cos(pi / (4 q)): the edge midpoints of the 4q-gon at distance exactly r."""
+    from visiwalk.maps.geometry import outward_radius
+
+    assert outward_radius(1.0, 4) == pytest.approx(1.0 / math.cos(math.pi / 16), rel=1e-15)
+    assert outward_radius(0.3) == pytest.approx(0.3 / math.cos(math.pi / 64), rel=1e-15)
+    disk = outer_disk((0.5, -1.0), 0.3, 4)
+    vertices = np.asarray(disk.exterior.coords)[:-1]
+    assert len(vertices) == 16
+    midpoints = 0.5 * (vertices + np.roll(vertices, -1, axis=0))
+    np.testing.assert_allclose(np.hypot(midpoints[:, 0] - 0.5, midpoints[:, 1] + 1.0), 0.3, rtol=1e-9)
+
+
+@pytest.mark.parametrize("point", [(1.0, 0.5), (5.0, 2.5), (0.5, 2.9), (5.9, 0.1), (3.0, 1.5)])
+def test_farthest_corner_distance_is_the_largest_of_the_four(point):
+    """Bounds [0, 6] x [0, 3]; the oracle is the largest of the four corner distances, each written out."""
+    from visiwalk.maps.geometry import farthest_corner_distance
+
+    x, y = point
+    expected = max(math.hypot(x - 0, y - 0), math.hypot(x - 6, y - 0), math.hypot(x - 0, y - 3),
+                   math.hypot(x - 6, y - 3))
+    assert farthest_corner_distance(point, (0.0, 0.0, 6.0, 3.0)) == pytest.approx(expected, rel=1e-15)
+
+
 def test_sees_and_shadow_agree_with_line_of_sight_on_a_fixed_scene():
     """A fast deterministic twin of the random test below: a grid of points around two boxes."""
     boxes = [Polygon([(1, -1), (2, -1), (2, 1), (1, 1)]), Polygon([(-3, 2), (-2, 2), (-2, 3), (-3, 3)])]
@@ -426,27 +451,3 @@ def test_conservative_buffer_never_loses_the_geometry_even_for_a_vanishing_radiu
 
     builder = RegionBuilder([shapes[0]], (-4.0, -3.0, 4.0, 3.0), radius)
     assert builder.clearance((0.0, 1.0)) <= 0.75 - radius + 1e-9
-
-
-def test_outward_radius_is_the_hand_computed_vertex_radius():
-    """R = r / cos(pi / (4 q)): the edge midpoints of the 4q-gon at distance exactly r."""
-    from visiwalk.maps.geometry import outward_radius
-
-    assert outward_radius(1.0, 4) == pytest.approx(1.0 / math.cos(math.pi / 16), rel=1e-15)
-    assert outward_radius(0.3) == pytest.approx(0.3 / math.cos(math.pi / 64), rel=1e-15)
-    disk = outer_disk((0.5, -1.0), 0.3, 4)
-    vertices = np.asarray(disk.exterior.coords)[:-1]
-    assert len(vertices) == 16
-    midpoints = 0.5 * (vertices + np.roll(vertices, -1, axis=0))
-    np.testing.assert_allclose(np.hypot(midpoints[:, 0] - 0.5, midpoints[:, 1] + 1.0), 0.3, rtol=1e-9)
-
-
-@pytest.mark.parametrize("point", [(1.0, 0.5), (5.0, 2.5), (0.5, 2.9), (5.9, 0.1), (3.0, 1.5)])
-def test_farthest_corner_distance_is_the_largest_of_the_four(point):
-    """Bounds [0, 6] x [0, 3]; the oracle is the largest of the four corner distances, each written out."""
-    from visiwalk.maps.geometry import farthest_corner_distance
-
-    x, y = point
-    expected = max(math.hypot(x - 0, y - 0), math.hypot(x - 6, y - 0), math.hypot(x - 0, y - 3),
-                   math.hypot(x - 6, y - 3))
-    assert farthest_corner_distance(point, (0.0, 0.0, 6.0, 3.0)) == pytest.approx(expected, rel=1e-15)

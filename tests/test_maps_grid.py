@@ -56,6 +56,70 @@ def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
     return str(path)
 
 
+# Hand cases first: a mutation run (pytest -x) stops at the first failure.
+def test_raw_thresholds_are_strict_on_both_sides():
+    """Raw values exactly at 100 occupied_thresh / 100 free_thresh (50 and 25, exact) are neither
+    occupied nor free; one above / below is."""
+    data = np.array([[49, 50, 51, 24, 25, 26]], dtype=np.int8)
+    grid = OccupancyGrid(data=data, resolution=0.1, origin=Pose2D(0.0, 0.0, 0.0), mode="raw",
+                         occupied_thresh=0.5, free_thresh=0.25)
+    occupied_only = grid.obstacle_mask(unknown_is_obstacle=False)
+    assert occupied_only.tolist() == [[False, False, True, False, False, False]]
+    assert grid.obstacle_mask(unknown_is_obstacle=True).tolist() == [[True, True, True, False, True, True]]
+
+
+def test_equal_thresholds_are_refused_and_a_zero_free_threshold_is_not(tmp_path):
+    path = write_grid(tmp_path, np.full((2, 3), 255), occupied_thresh=0.4, free_thresh=0.4)
+    with pytest.raises(MapError) as error:
+        load_occupancy_grid(path)
+    assert error.value.field == "$.occupied_thresh"
+    pixels = np.array([[0, 255, 128]])
+    grid = load_occupancy_grid(write_grid(tmp_path, pixels, free_thresh=0.0))
+    assert grid.free_thresh == 0.0
+    assert grid.data.tolist() == [[100, -1, -1]]  # occupancy 0 is not below 0: nothing is free
+
+
+def test_a_partly_transparent_pixel_is_unknown_in_scale_mode(tmp_path):
+    rgba = np.zeros((1, 4, 4), dtype=np.uint8)
+    rgba[0, :, :3] = 128
+    rgba[0, :, 3] = (255, 254, 200, 0)
+    Image.fromarray(rgba, mode="RGBA").save(tmp_path / "grid.png")
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
+        {"image": "grid.png", "resolution": 1.0, "origin": [0, 0, 0], "negate": 0, "occupied_thresh": 0.65,
+         "free_thresh": 0.25, "mode": "scale"}))
+    between = round(100 * ((1 - 128 / 255) - 0.25) / 0.4)
+    assert load_occupancy_grid(tmp_path / "grid.yaml").data.tolist() == [[between, -1, -1, -1]]
+
+
+def test_grid_to_world_and_extent_of_a_turned_non_square_grid():
+    """Oracle: origin + R(yaw) (column, row) r, written out; 3 rows x 5 columns, yaw 0.5."""
+    grid = OccupancyGrid(data=np.zeros((3, 5), dtype=np.int8), resolution=0.2, origin=Pose2D(1.0, -2.0, 0.5))
+    assert (grid.height, grid.width) == (3, 5)
+    c, s = math.cos(0.5), math.sin(0.5)
+    points = np.array([[5.0, 0.0], [0.0, 3.0], [2.5, 1.5]])
+    expected = [[1.0 + 0.2 * (c * u - s * v), -2.0 + 0.2 * (s * u + c * v)] for u, v in points]
+    np.testing.assert_allclose(grid.grid_to_world(points), expected, atol=1e-15)
+    corners = np.array([[1.0 + 0.2 * (c * u - s * v), -2.0 + 0.2 * (s * u + c * v)]
+                        for u, v in ((0, 0), (5, 0), (5, 3), (0, 3))])
+    np.testing.assert_allclose(grid.extent(), [*corners.min(axis=0), *corners.max(axis=0)], atol=1e-15)
+
+
+def test_rasterize_marks_touched_cells_and_the_unknown_margin():
+    """Bounds [0, 0.52] x [0, 0.3] m at 0.1 m with a 0.1 m margin: 8 columns (7.2 rounded up) and
+    5 rows from (-0.1, -0.1); a box obstacle [0.22, 0.28] x [0.02, 0.05] touches cell (row 1,
+    column 3) only. Known cells have their centre strictly inside the bounds."""
+    from visiwalk.maps.grid import rasterize
+
+    shade, origin = rasterize(shapely.box(0.22, 0.02, 0.28, 0.05), (0.0, 0.0, 0.52, 0.3), 0.1, margin=0.1)
+    assert origin == Pose2D(-0.1, -0.1, 0.0)
+    assert shade.shape == (5, 8)
+    unknown = 205.0 / 255.0
+    expected = np.full((5, 8), unknown)
+    expected[1:4, 1:6] = 1.0           # centres 0.05 .. 0.25 (y), 0.05 .. 0.45 (x)
+    expected[1, 3] = 0.0               # the obstacle's cell (row 1 from the bottom)
+    np.testing.assert_array_equal(shade[::-1], expected)
+
+
 @pytest.mark.parametrize("mode", ["trinary", "scale"])
 def test_a_pixel_exactly_at_a_threshold_is_neither_occupied_nor_free(mode):
     """map_server: occupied only above occupied_thresh, free only below free_thresh (exact binary
@@ -190,6 +254,7 @@ def test_cell_union_merges_runs_into_exact_shapes():
     ({"mode": "fancy"}, "$.mode", "trinary"),
     ({"resolution": 0}, "$.resolution", "positive"),
     ({"resolution": "fine"}, "$.resolution", "finite number"),
+    ({"resolution": True}, "$.resolution", "finite number"),
     ({"origin": [0, 0]}, "$.origin", "[x, y, yaw]"),
     ({"origin": [0, float("nan"), 0]}, "$.origin[1]", "finite"),
     ({"free_thresh": 0.7}, "$.occupied_thresh", "free_thresh"),
@@ -298,66 +363,3 @@ def test_import_of_a_rotated_png_grid(tmp_path):
     assert world.obstacle_geometry.covers(shapely.Point(centre))
     # 0.4 x 0.2 m of cells, grown by the default half-cell tolerance on every side: at most 0.5 x 0.3 m.
     assert 0.08 < world.obstacle_geometry.area <= 0.5 * 0.3 + 1e-6
-
-
-def test_raw_thresholds_are_strict_on_both_sides():
-    """Raw values exactly at 100 occupied_thresh / 100 free_thresh (50 and 25, exact) are neither
-    occupied nor free; one above / below is."""
-    data = np.array([[49, 50, 51, 24, 25, 26]], dtype=np.int8)
-    grid = OccupancyGrid(data=data, resolution=0.1, origin=Pose2D(0.0, 0.0, 0.0), mode="raw",
-                         occupied_thresh=0.5, free_thresh=0.25)
-    occupied_only = grid.obstacle_mask(unknown_is_obstacle=False)
-    assert occupied_only.tolist() == [[False, False, True, False, False, False]]
-    assert grid.obstacle_mask(unknown_is_obstacle=True).tolist() == [[True, True, True, False, True, True]]
-
-
-def test_equal_thresholds_are_refused_and_a_zero_free_threshold_is_not(tmp_path):
-    path = write_grid(tmp_path, np.full((2, 3), 255), occupied_thresh=0.4, free_thresh=0.4)
-    with pytest.raises(MapError) as error:
-        load_occupancy_grid(path)
-    assert error.value.field == "$.occupied_thresh"
-    pixels = np.array([[0, 255, 128]])
-    grid = load_occupancy_grid(write_grid(tmp_path, pixels, free_thresh=0.0))
-    assert grid.free_thresh == 0.0
-    assert grid.data.tolist() == [[100, -1, -1]]  # occupancy 0 is not below 0: nothing is free
-
-
-def test_a_partly_transparent_pixel_is_unknown_in_scale_mode(tmp_path):
-    rgba = np.zeros((1, 4, 4), dtype=np.uint8)
-    rgba[0, :, :3] = 128
-    rgba[0, :, 3] = (255, 254, 200, 0)
-    Image.fromarray(rgba, mode="RGBA").save(tmp_path / "grid.png")
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
-        {"image": "grid.png", "resolution": 1.0, "origin": [0, 0, 0], "negate": 0, "occupied_thresh": 0.65,
-         "free_thresh": 0.25, "mode": "scale"}))
-    between = round(100 * ((1 - 128 / 255) - 0.25) / 0.4)
-    assert load_occupancy_grid(tmp_path / "grid.yaml").data.tolist() == [[between, -1, -1, -1]]
-
-
-def test_grid_to_world_and_extent_of_a_turned_non_square_grid():
-    """Oracle: origin + R(yaw) (column, row) r, written out; 3 rows x 5 columns, yaw 0.5."""
-    grid = OccupancyGrid(data=np.zeros((3, 5), dtype=np.int8), resolution=0.2, origin=Pose2D(1.0, -2.0, 0.5))
-    assert (grid.height, grid.width) == (3, 5)
-    c, s = math.cos(0.5), math.sin(0.5)
-    points = np.array([[5.0, 0.0], [0.0, 3.0], [2.5, 1.5]])
-    expected = [[1.0 + 0.2 * (c * u - s * v), -2.0 + 0.2 * (s * u + c * v)] for u, v in points]
-    np.testing.assert_allclose(grid.grid_to_world(points), expected, atol=1e-15)
-    corners = np.array([[1.0 + 0.2 * (c * u - s * v), -2.0 + 0.2 * (s * u + c * v)]
-                        for u, v in ((0, 0), (5, 0), (5, 3), (0, 3))])
-    np.testing.assert_allclose(grid.extent(), [*corners.min(axis=0), *corners.max(axis=0)], atol=1e-15)
-
-
-def test_rasterize_marks_touched_cells_and_the_unknown_margin():
-    """Bounds [0, 0.52] x [0, 0.3] m at 0.1 m with a 0.1 m margin: 8 columns (7.2 rounded up) and
-    5 rows from (-0.1, -0.1); a box obstacle [0.22, 0.28] x [0.02, 0.05] touches cell (row 1,
-    column 3) only. Known cells have their centre strictly inside the bounds."""
-    from visiwalk.maps.grid import rasterize
-
-    shade, origin = rasterize(shapely.box(0.22, 0.02, 0.28, 0.05), (0.0, 0.0, 0.52, 0.3), 0.1, margin=0.1)
-    assert origin == Pose2D(-0.1, -0.1, 0.0)
-    assert shade.shape == (5, 8)
-    unknown = 205.0 / 255.0
-    expected = np.full((5, 8), unknown)
-    expected[1:4, 1:6] = 1.0           # centres 0.05 .. 0.25 (y), 0.05 .. 0.45 (x)
-    expected[1, 3] = 0.0               # the obstacle's cell (row 1 from the bottom)
-    np.testing.assert_array_equal(shade[::-1], expected)

@@ -20,6 +20,139 @@ from visiwalk.errors import MapError
 from visiwalk.maps import Map, load_map, map_schema
 
 
+# Hand cases first: a mutation run (pytest -x) stops at the first failure, and the shipped-map
+# tests below take most of this file's time.
+def _edge_documents() -> dict:
+    """Bad documents just beyond a limit (built on call: ``variant`` is defined further down)."""
+    return {
+        "inverted y bounds": (variant(bounds=[0, 10, 10, 0]), "$.bounds", "ymin < ymax"),
+        "inverted x bounds": (variant(bounds=[10, 0, 0, 10]), "$.bounds", "xmin < xmax"),
+        "too wide": (variant(bounds=[-60000, 0, 60000, 10]), "$.bounds", "extent"),
+        "too tall": (variant(bounds=[0, -60000, 10, 60000]), "$.bounds", "extent"),
+        "hip min half turn": (variant(robot={"hip_yaw_min": -math.pi}), "$.robot.hip_yaw_min", "(-pi, 0)"),
+        "hip max half turn": (variant(robot={"hip_yaw_max": math.pi}), "$.robot.hip_yaw_max", "(0, pi)"),
+        "huge negative coordinate": (variant(landmarks=[{"name": "L", "position": [-2e5, 1]}]),
+                                     "$.landmarks[0].position[0]", "largest supported magnitude"),
+        "infinite landmark position": (variant(landmarks=[{"name": "L", "position": [1, math.inf]}]),
+                                       "$.landmarks[0].position[1]", "finite"),
+        "huge range_min": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 2e5}]),
+                           "$.landmarks[0].range_min", "largest supported magnitude"),
+    }
+
+
+EDGE_CASES = ["inverted y bounds", "inverted x bounds", "too wide", "too tall", "hip min half turn",
+              "hip max half turn", "huge negative coordinate", "infinite landmark position", "huge range_min"]
+
+
+@pytest.mark.parametrize("case", EDGE_CASES)
+def test_documents_just_beyond_a_limit_name_file_field_and_problem(case, tmp_path, capsys):
+    document, field, problem = _edge_documents()[case]
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(document))
+    with pytest.raises(MapError) as caught:
+        load_map(path)
+    assert caught.value.field == field
+    assert problem in caught.value.problem
+    assert main(["map", "validate", str(path)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and field in lines[0] and problem in lines[0]
+
+
+def test_a_query_on_the_border_of_the_map_loads():
+    """covers, not contains: x = xmin and y = ymax are inside the bounds."""
+    world = Map.from_dict(variant(queries=[{"name": "q", "start": [0, 5, 0], "goal": [7, 10, 1]}]))
+    assert (world.queries[0].start.x, world.queries[0].goal.y) == (0.0, 10.0)
+
+
+def test_a_circle_obstacle_holds_the_whole_true_disk():
+    """Oracle: points on the true circle (between the polygon's vertices too) are covered, and the
+    polygon reaches at most 0.5 % beyond the radius."""
+    world = Map.from_dict(variant(obstacles=[{"type": "circle", "center": [6.5, 4.0], "radius": 0.8}]))
+    polygon = world.obstacles[0].polygon
+    angles = np.linspace(0.0, 2.0 * math.pi, 3601)
+    ring = np.column_stack([6.5 + 0.8 * np.cos(angles), 4.0 + 0.8 * np.sin(angles)])
+    assert shapely.covers(polygon, shapely.points(ring)).all()
+    vertices = np.asarray(polygon.exterior.coords)
+    assert np.hypot(vertices[:, 0] - 6.5, vertices[:, 1] - 4.0).max() < 0.8 * 1.005
+
+
+def test_robot_values_set_in_code_are_written():
+    from visiwalk.maps import Landmark, RobotSpec
+
+    world = Map(bounds=(0.0, 0.0, 4.0, 3.0), obstacles=(), landmarks=(Landmark("L", (1.0, 2.0)),),
+                robot=RobotSpec(radius=0.4, step_period=0.7))
+    document = world.to_dict()
+    assert document["robot"] == {"radius": 0.4, "step_period": 0.7}
+    assert Map.from_dict(document).robot == world.robot
+    plain = Map(bounds=(0.0, 0.0, 4.0, 3.0), obstacles=(), landmarks=(Landmark("L", (1.0, 2.0)),))
+    assert "robot" not in plain.to_dict()
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_an_unlimited_range_and_an_unreachable_query_survive_a_round_trip(suffix, tmp_path):
+    document = variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 0.5}],
+                       queries=[{"name": "open", "start": [2, 2, 0], "goal": [8, 8, 0]},
+                                {"name": "shut", "start": [2, 8, 0], "goal": [8, 2, 0], "reachable": False}])
+    world = Map.from_dict(document)
+    written = world.to_dict()
+    assert "range_max" not in written["landmarks"][0]
+    assert [query.get("reachable", True) for query in written["queries"]] == [True, False]
+    assert "reachable" not in written["queries"][0]
+    world.to_file(tmp_path / f"copy{suffix}")
+    again = load_map(tmp_path / f"copy{suffix}")
+    assert again.landmarks == world.landmarks and again.landmarks[0].range_max == math.inf
+    assert [query.reachable for query in again.queries] == [True, False]
+
+
+def test_grid_obstacles_grown_past_the_bounds_are_clipped_to_them(tmp_path):
+    """A grid whose occupied cells touch its edge: the default growth (half a cell) reaches past
+    the map bounds (the grid's extent), and the obstacle is cut back to the bounds, not refused."""
+    from visiwalk.maps.grid import write_pgm
+
+    shade = np.ones((4, 6))
+    shade[:, 0] = 0.0  # the left column occupied, touching the border x = 0
+    (tmp_path / "grid.pgm").write_bytes(write_pgm(shade))
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
+        {"image": "grid.pgm", "resolution": 0.5, "origin": [0.0, 0.0, 0.0], "negate": 0,
+         "occupied_thresh": 0.65, "free_thresh": 0.25}))
+    document = {"schema_version": 1, "bounds": [0, 0, 3, 2],
+                "landmarks": [{"name": "L", "position": [2.5, 1.0]}],
+                "obstacles": [{"type": "occupancy_grid", "file": "grid.yaml"}]}
+    world = Map.from_dict(document, base_dir=tmp_path)
+    polygon = world.obstacles[0].polygon
+    assert polygon.bounds == pytest.approx((0.0, 0.0, 0.5 + 0.5 * 0.501, 2.0), abs=1e-9)
+    assert shapely.box(0, 0, 3, 2).covers(polygon)
+
+
+def test_a_yaml_syntax_error_names_its_line_and_column_counted_from_one(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("schema_version: 1\nname: x\nbounds: [0, 0, 1, 1\nlandmarks: []\n")
+    with pytest.raises(MapError) as caught:
+        load_map(path)
+    import yaml as pyyaml
+
+    try:
+        pyyaml.safe_load(path.read_text())
+    except pyyaml.MarkedYAMLError as error:
+        mark = error.problem_mark or error.context_mark
+    assert f"at line {mark.line + 1}, column {mark.column + 1}" in caught.value.problem
+    assert mark.line + 1 >= 3  # the bracket opened on line 3 is never closed
+
+
+def test_an_obstacle_with_a_hole_built_in_code_keeps_the_hole_when_written(tmp_path):
+    from visiwalk.maps import Landmark, Obstacle
+
+    ring = shapely.Polygon([(2, 2), (7, 2), (7, 6), (2, 6)], [[(3, 3), (5, 3), (5, 4.5), (3, 4.5)]])
+    world = Map(bounds=(0.0, 0.0, 10.0, 8.0), obstacles=(Obstacle(ring, "polygon"),),
+                landmarks=(Landmark("L", (1.0, 1.0)),))
+    document = world.to_dict()
+    assert len(document["obstacles"][0]["holes"]) == 1
+    world.to_file(tmp_path / "holed.yaml")
+    again = load_map(tmp_path / "holed.yaml")
+    assert again.obstacles[0].polygon.symmetric_difference(ring).area < 1e-12
+    assert not again.obstacle_geometry.covers(shapely.Point(4.0, 3.5))  # inside the hole
+
+
 @pytest.mark.parametrize("path", SHIPPED_MAPS, ids=lambda p: p.stem)
 def test_shipped_maps_validate_against_schema_and_load(path):
     document = yaml.safe_load(path.read_text())
@@ -164,18 +297,6 @@ BAD_DOCUMENTS = {
         "$.sensor.fov_vertical_half_angle_deg", "(0, 90)"),
     "negative height": (variant(landmarks=[{"name": "L", "position": [1, 1], "height": -0.1}]),
                         "$.landmarks[0].height", ">= 0"),
-    "inverted y bounds": (variant(bounds=[0, 10, 10, 0]), "$.bounds", "ymin < ymax"),
-    "inverted x bounds": (variant(bounds=[10, 0, 0, 10]), "$.bounds", "xmin < xmax"),
-    "too wide": (variant(bounds=[-60000, 0, 60000, 10]), "$.bounds", "extent"),
-    "too tall": (variant(bounds=[0, -60000, 10, 60000]), "$.bounds", "extent"),
-    "hip min half turn": (variant(robot={"hip_yaw_min": -math.pi}), "$.robot.hip_yaw_min", "(-pi, 0)"),
-    "hip max half turn": (variant(robot={"hip_yaw_max": math.pi}), "$.robot.hip_yaw_max", "(0, pi)"),
-    "huge negative coordinate": (variant(landmarks=[{"name": "L", "position": [-2e5, 1]}]),
-                                 "$.landmarks[0].position[0]", "largest supported magnitude"),
-    "infinite landmark position": (variant(landmarks=[{"name": "L", "position": [1, math.inf]}]),
-                                   "$.landmarks[0].position[1]", "finite"),
-    "huge range_min": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 2e5}]),
-                       "$.landmarks[0].range_min", "largest supported magnitude"),
 }
 
 
@@ -339,69 +460,3 @@ def test_rectangle_corners_are_the_rotated_half_extents(cx, cy, half_x, half_y, 
     # A point just inside the tip of the long body axis is inside; the mirror turn (-yaw) would miss it.
     along = np.array([cx, cy]) + 0.95 * half_x * axis_x + 0.9 * half_y * axis_y
     assert shapely.contains_xy(polygon, *along)
-
-
-def test_a_query_on_the_border_of_the_map_loads():
-    """covers, not contains: x = xmin and y = ymax are inside the bounds."""
-    world = Map.from_dict(variant(queries=[{"name": "q", "start": [0, 5, 0], "goal": [7, 10, 1]}]))
-    assert (world.queries[0].start.x, world.queries[0].goal.y) == (0.0, 10.0)
-
-
-def test_a_circle_obstacle_holds_the_whole_true_disk():
-    """Oracle: points on the true circle (between the polygon's vertices too) are covered, and the
-    polygon reaches at most 0.5 % beyond the radius."""
-    world = Map.from_dict(variant(obstacles=[{"type": "circle", "center": [6.5, 4.0], "radius": 0.8}]))
-    polygon = world.obstacles[0].polygon
-    angles = np.linspace(0.0, 2.0 * math.pi, 3601)
-    ring = np.column_stack([6.5 + 0.8 * np.cos(angles), 4.0 + 0.8 * np.sin(angles)])
-    assert shapely.covers(polygon, shapely.points(ring)).all()
-    vertices = np.asarray(polygon.exterior.coords)
-    assert np.hypot(vertices[:, 0] - 6.5, vertices[:, 1] - 4.0).max() < 0.8 * 1.005
-
-
-def test_robot_values_set_in_code_are_written():
-    from visiwalk.maps import Landmark, RobotSpec
-
-    world = Map(bounds=(0.0, 0.0, 4.0, 3.0), obstacles=(), landmarks=(Landmark("L", (1.0, 2.0)),),
-                robot=RobotSpec(radius=0.4, step_period=0.7))
-    document = world.to_dict()
-    assert document["robot"] == {"radius": 0.4, "step_period": 0.7}
-    assert Map.from_dict(document).robot == world.robot
-    plain = Map(bounds=(0.0, 0.0, 4.0, 3.0), obstacles=(), landmarks=(Landmark("L", (1.0, 2.0)),))
-    assert "robot" not in plain.to_dict()
-
-
-@pytest.mark.parametrize("suffix", [".json", ".yaml"])
-def test_an_unlimited_range_and_an_unreachable_query_survive_a_round_trip(suffix, tmp_path):
-    document = variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 0.5}],
-                       queries=[{"name": "open", "start": [2, 2, 0], "goal": [8, 8, 0]},
-                                {"name": "shut", "start": [2, 8, 0], "goal": [8, 2, 0], "reachable": False}])
-    world = Map.from_dict(document)
-    written = world.to_dict()
-    assert "range_max" not in written["landmarks"][0]
-    assert [query.get("reachable", True) for query in written["queries"]] == [True, False]
-    assert "reachable" not in written["queries"][0]
-    world.to_file(tmp_path / f"copy{suffix}")
-    again = load_map(tmp_path / f"copy{suffix}")
-    assert again.landmarks == world.landmarks and again.landmarks[0].range_max == math.inf
-    assert [query.reachable for query in again.queries] == [True, False]
-
-
-def test_grid_obstacles_grown_past_the_bounds_are_clipped_to_them(tmp_path):
-    """A grid whose occupied cells touch its edge: the default growth (half a cell) reaches past
-    the map bounds (the grid's extent), and the obstacle is cut back to the bounds, not refused."""
-    from visiwalk.maps.grid import write_pgm
-
-    shade = np.ones((4, 6))
-    shade[:, 0] = 0.0  # the left column occupied, touching the border x = 0
-    (tmp_path / "grid.pgm").write_bytes(write_pgm(shade))
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
-        {"image": "grid.pgm", "resolution": 0.5, "origin": [0.0, 0.0, 0.0], "negate": 0,
-         "occupied_thresh": 0.65, "free_thresh": 0.25}))
-    document = {"schema_version": 1, "bounds": [0, 0, 3, 2],
-                "landmarks": [{"name": "L", "position": [2.5, 1.0]}],
-                "obstacles": [{"type": "occupancy_grid", "file": "grid.yaml"}]}
-    world = Map.from_dict(document, base_dir=tmp_path)
-    polygon = world.obstacles[0].polygon
-    assert polygon.bounds == pytest.approx((0.0, 0.0, 0.5 + 0.5 * 0.501, 2.0), abs=1e-9)
-    assert shapely.box(0, 0, 3, 2).covers(polygon)

@@ -250,3 +250,15 @@ def test_soles_collide_on_the_box_or_across_the_border_and_nowhere_else(backend)
                       [-5.0 + 0.05 - 1e-3, 0.0, math.pi / 2]])
     expected = [False, True, False, True, True, False, True]
     assert world.feet_collide(poses, backend=backend).tolist() == expected
+
+
+def test_a_map_without_obstacles_sees_every_point_in_range():
+    from visiwalk.maps import Map
+
+    world = Map.from_dict({"schema_version": 1, "bounds": [-5, -4, 6, 5],
+                           "landmarks": [{"name": "L", "position": [1.0, -2.0], "range_min": 0.5,
+                                          "range_max": 4.0}]})
+    points = np.array([[1.0, -1.0], [4.0, 0.0], [1.2, -2.1], [5.5, 4.5], [-2.9, -2.0]])
+    # distances 1, sqrt 13, 0.22, 7.9, 3.9
+    assert world.sees("L", points).tolist() == [True, True, False, False, True]
+    assert world.sees("L", np.array([4.0, 0.0])) is True

@@ -76,6 +76,84 @@ def check_region(builder, obstacles, seed, inflation, reach):
     return polygon, clearance
 
 
+# ---------------------------------------------------------------------------
+# Hand cases off the axes of symmetry (batch-10 hardening).
+# ---------------------------------------------------------------------------
+
+
+def test_open_region_around_an_off_centre_seed_is_the_reach_box_clipped_to_the_bounds():
+    """Seed (1.0, -0.5), reach 1.0, inflation 0.2 in [-4, 4] x [-3, 3]: [0, 2] x [-1.5, 0.5];
+    seed (3.5, 2.6): clipped to the eroded bounds [2.5, 3.8] x [1.6, 2.8]."""
+    builder = RegionBuilder([], BOUNDS, 0.2, rows=6, reach=1.0)
+    assert builder.region((1.0, -0.5)).polygon().equals(box(0.0, -1.5, 2.0, 0.5))
+    near_corner = builder.region((3.5, 2.6)).polygon()
+    np.testing.assert_allclose(near_corner.bounds, [2.5, 1.6, 3.8, 2.8], atol=1e-12)
+
+
+def test_a_map_narrower_than_the_inflation_gives_an_empty_region():
+    """Bounds 1 m wide, inflation 0.6: the eroded bounds are empty along x only."""
+    builder = RegionBuilder([], (0.0, 0.0, 1.0, 5.0), 0.6, rows=5, reach=1.0)
+    region = builder.region((0.5, 2.5))
+    assert region.polygon().is_empty
+    assert not region.contains(np.array([0.5, 2.5]))
+
+
+def test_regions_keep_the_strict_separation_from_the_inflated_obstacles():
+    """Every obstacle row sits SEPARATION short of the inflated set, so the region never touches it."""
+    from visiwalk.maps.regions import SEPARATION
+
+    obstacles = [box(1.0, -0.6, 1.3, 0.9), Point(-0.8, 1.1).buffer(0.25), box(-1.5, -2.0, 0.5, -1.6)]
+    builder = RegionBuilder(obstacles, BOUNDS, 0.2, rows=10, reach=2.5)
+    for seed in ((0.1, 0.2), (-0.5, -0.3), (2.0, 0.5)):
+        region = builder.region(seed)
+        assert region.used > 4
+        gap = builder.inflated.distance(region.polygon())
+        assert SEPARATION * (1 - 1e-3) <= gap, (seed, gap)
+
+
+def test_the_row_budget_is_used_in_full_before_the_box_shrinks():
+    """Twelve disks around the seed need more rows than 5 - 4 = 1: one obstacle row is added, then
+    the box shrinks to half-size d / sqrt 2 (d the distance to the next nearest inflated disk)."""
+    ring = [Point(1.0 * math.cos(a), 1.0 * math.sin(a)).buffer(0.1)
+            for a in np.linspace(0, 2 * math.pi, 12, endpoint=False)]
+    builder = RegionBuilder(ring, BOUNDS, 0.1, rows=5, reach=2.0)
+    region = builder.region((0.0, 0.0))
+    assert region.used == 5
+    np.testing.assert_allclose(np.linalg.norm(region.normals[4]), 1.0)
+    half = region.offsets[1]  # the box's -x row: -x <= half
+    assert half == pytest.approx(region.offsets[0]) and half == pytest.approx(region.offsets[2])
+    assert 0.75 / math.sqrt(2.0) < half < 0.8 / math.sqrt(2.0)
+
+
+def test_free_seed_moves_to_the_nearest_free_point():
+    """A seed inside the wall [1, 1.2] x [-3, 3], 0.05 m from its left face: the nearest point at
+    SEED_PUSH = 1 mm from the wall is (1 - 1e-3, y)."""
+    builder = RegionBuilder([box(1.0, -3.0, 1.2, 3.0)], BOUNDS, 0.0)
+    np.testing.assert_allclose(builder.free_seed((1.05, 0.3)), [1.0 - 1e-3, 0.3], atol=1e-6)
+    np.testing.assert_allclose(builder.free_seed((1.17, -0.4)), [1.2 + 1e-3, -0.4], atol=1e-6)
+
+
+@pytest.mark.parametrize(("offset", "expected"), [(0.3, box(0.0, 0.0, 0.3, 1.0)),
+                                                  (0.8, box(0.0, 0.0, 0.8, 1.0))])
+def test_clip_convex_cuts_where_the_line_is_not_at_the_middle(offset, expected):
+    from visiwalk.maps.regions import clip_convex
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    clipped = clip_convex(square, np.array([1.0, 0.0]), offset)
+    assert Polygon(clipped).symmetric_difference(expected).area < 1e-12
+    # the other direction: -x <= -offset keeps [offset, 1]
+    other = clip_convex(square, np.array([-1.0, 0.0]), -offset)
+    assert Polygon(other).symmetric_difference(box(offset, 0.0, 1.0, 1.0)).area < 1e-12
+
+
+def test_free_seed_clips_each_coordinate_to_its_own_range():
+    """Eroded bounds [-3.8, 3.8] x [-2.8, 2.8] (inflation 0.2, no obstacle): x and y clipped apart."""
+    builder = RegionBuilder([], BOUNDS, 0.2)
+    np.testing.assert_allclose(builder.free_seed((9.0, 0.5)), [3.8, 0.5])
+    np.testing.assert_allclose(builder.free_seed((0.5, 9.0)), [0.5, 2.8])
+    np.testing.assert_allclose(builder.free_seed((-9.0, -9.0)), [-3.8, -2.8])
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(obstacles_strategy, st.floats(-3.6, 3.6), st.floats(-2.6, 2.6), st.floats(0.0, 0.4),
        st.sampled_from([5, 6, 8, 10]))
@@ -249,73 +327,3 @@ def test_free_seed_leaves_free_points_alone_and_pushes_near_ones_out():
         assert math.hypot(seed[0] - start[0], seed[1] - start[1]) < 0.2
     # outside the bounds: clipped into them
     np.testing.assert_allclose(builder.free_seed((-9.0, 0.0)), [-4.0, 0.0])
-
-
-# ---------------------------------------------------------------------------
-# Hand cases off the axes of symmetry (batch-10 hardening).
-# ---------------------------------------------------------------------------
-
-
-def test_open_region_around_an_off_centre_seed_is_the_reach_box_clipped_to_the_bounds():
-    """Seed (1.0, -0.5), reach 1.0, inflation 0.2 in [-4, 4] x [-3, 3]: [0, 2] x [-1.5, 0.5];
-    seed (3.5, 2.6): clipped to the eroded bounds [2.5, 3.8] x [1.6, 2.8]."""
-    builder = RegionBuilder([], BOUNDS, 0.2, rows=6, reach=1.0)
-    assert builder.region((1.0, -0.5)).polygon().equals(box(0.0, -1.5, 2.0, 0.5))
-    near_corner = builder.region((3.5, 2.6)).polygon()
-    np.testing.assert_allclose(near_corner.bounds, [2.5, 1.6, 3.8, 2.8], atol=1e-12)
-
-
-def test_a_map_narrower_than_the_inflation_gives_an_empty_region():
-    """Bounds 1 m wide, inflation 0.6: the eroded bounds are empty along x only."""
-    builder = RegionBuilder([], (0.0, 0.0, 1.0, 5.0), 0.6, rows=5, reach=1.0)
-    region = builder.region((0.5, 2.5))
-    assert region.polygon().is_empty
-    assert not region.contains(np.array([0.5, 2.5]))
-
-
-def test_regions_keep_the_strict_separation_from_the_inflated_obstacles():
-    """Every obstacle row sits SEPARATION short of the inflated set, so the region never touches it."""
-    from visiwalk.maps.regions import SEPARATION
-
-    obstacles = [box(1.0, -0.6, 1.3, 0.9), Point(-0.8, 1.1).buffer(0.25), box(-1.5, -2.0, 0.5, -1.6)]
-    builder = RegionBuilder(obstacles, BOUNDS, 0.2, rows=10, reach=2.5)
-    for seed in ((0.1, 0.2), (-0.5, -0.3), (2.0, 0.5)):
-        region = builder.region(seed)
-        assert region.used > 4
-        gap = builder.inflated.distance(region.polygon())
-        assert SEPARATION * (1 - 1e-3) <= gap, (seed, gap)
-
-
-def test_the_row_budget_is_used_in_full_before_the_box_shrinks():
-    """Twelve disks around the seed need more rows than 5 - 4 = 1: one obstacle row is added, then
-    the box shrinks to half-size d / sqrt 2 (d the distance to the next nearest inflated disk)."""
-    ring = [Point(1.0 * math.cos(a), 1.0 * math.sin(a)).buffer(0.1)
-            for a in np.linspace(0, 2 * math.pi, 12, endpoint=False)]
-    builder = RegionBuilder(ring, BOUNDS, 0.1, rows=5, reach=2.0)
-    region = builder.region((0.0, 0.0))
-    assert region.used == 5
-    np.testing.assert_allclose(np.linalg.norm(region.normals[4]), 1.0)
-    half = region.offsets[1]  # the box's -x row: -x <= half
-    assert half == pytest.approx(region.offsets[0]) and half == pytest.approx(region.offsets[2])
-    assert 0.75 / math.sqrt(2.0) < half < 0.8 / math.sqrt(2.0)
-
-
-def test_free_seed_moves_to_the_nearest_free_point():
-    """A seed inside the wall [1, 1.2] x [-3, 3], 0.05 m from its left face: the nearest point at
-    SEED_PUSH = 1 mm from the wall is (1 - 1e-3, y)."""
-    builder = RegionBuilder([box(1.0, -3.0, 1.2, 3.0)], BOUNDS, 0.0)
-    np.testing.assert_allclose(builder.free_seed((1.05, 0.3)), [1.0 - 1e-3, 0.3], atol=1e-6)
-    np.testing.assert_allclose(builder.free_seed((1.17, -0.4)), [1.2 + 1e-3, -0.4], atol=1e-6)
-
-
-@pytest.mark.parametrize(("offset", "expected"), [(0.3, box(0.0, 0.0, 0.3, 1.0)),
-                                                  (0.8, box(0.0, 0.0, 0.8, 1.0))])
-def test_clip_convex_cuts_where_the_line_is_not_at_the_middle(offset, expected):
-    from visiwalk.maps.regions import clip_convex
-
-    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    clipped = clip_convex(square, np.array([1.0, 0.0]), offset)
-    assert Polygon(clipped).symmetric_difference(expected).area < 1e-12
-    # the other direction: -x <= -offset keeps [offset, 1]
-    other = clip_convex(square, np.array([-1.0, 0.0]), -offset)
-    assert Polygon(other).symmetric_difference(box(offset, 0.0, 1.0, 1.0)).area < 1e-12
