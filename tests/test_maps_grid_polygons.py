@@ -147,3 +147,18 @@ def test_a_one_cell_pocket_that_simplifying_collapses_keeps_the_part_exact(toler
     assert shapely.covers(grown, shapely.points(corners)).all()
     # the block grown by eps + margin with bevelled corners (the exact part is what is grown)
     assert grown.area == pytest.approx(_grown_cell_area(0.7, eps + resolution * 1e-3), rel=1e-9)
+
+
+def test_simplify_part_keeps_a_part_exact_when_its_simplified_rings_would_cross():
+    """A 10 x 10 square with a bump 1 deep on top, and a triangular hole whose tip reaches into the
+    bump. At eps 1.2 Douglas-Peucker flattens the bump (1 < 1.2) but keeps the triangle (its height
+    above the chord from its first corner to its tip is 3.2 / |(0.8, 2)| = 1.49 > 1.2): the tip
+    would stick out of the flattened shell, so the part stays exact. Without the hole it is the box."""
+    from visiwalk.maps.grid_polygons import _simplify_part
+
+    shell = [(0, 0), (10, 0), (10, 10), (6, 10), (6, 11), (4, 11), (4, 10), (0, 10)]
+    holed = shapely.Polygon(shell, [[(4.2, 8.5), (5.8, 8.5), (5.0, 10.5)]])
+    assert holed.is_valid
+    kept = _simplify_part(holed, 1.2)
+    assert kept.is_valid and kept.equals(holed)
+    assert _simplify_part(shapely.Polygon(shell), 1.2).equals(shapely.box(0, 0, 10, 10))
