@@ -130,3 +130,42 @@ def test_feet_are_inflated_by_the_half_diagonal_of_the_larger_sole(robot, half_d
     assert (parameters.foot_length, parameters.foot_width) == (0.2172, 0.138)
     avoidance = ObstacleAvoidance.for_map(Map.from_dict(document), parameters)
     assert avoidance.feet.radius == pytest.approx(half_diagonal, abs=1e-6)
+
+
+def test_region_rows_act_on_each_footstep_and_each_predicted_com_position():
+    """The rows of :func:`region_rows` evaluated numerically against ``a · p`` written out in numpy."""
+    from types import SimpleNamespace
+
+    import casadi as ca
+    import numpy as np
+
+    from visiwalk.pg.obstacles import region_blocks, region_rows
+    from visiwalk.pg.qp import INFINITY
+
+    parameters = SimulationSettings().parameters
+    n = parameters.horizon
+    block = {name: ca.SX.sym(name, size) for name, size in region_blocks(n)}
+    foot_x, foot_y = ca.SX.sym("fx", 2), ca.SX.sym("fy", 2)
+    com_x, com_y = ca.SX.sym("cx", n), ca.SX.sym("cy", n)
+    terms = SimpleNamespace(block=block, foot_x=[foot_x[0], foot_x[1]], foot_y=[foot_y[0], foot_y[1]],
+                            position_x=[com_x[i] for i in range(n)], position_y=[com_y[i] for i in range(n)])
+    rows = region_rows(terms, parameters)
+    symbols = [*block.values(), foot_x, foot_y, com_x, com_y]
+    function = ca.Function("rows", symbols, [rows.rows, rows.lower, rows.upper])
+    rng = np.random.default_rng(3)
+    values = {name: rng.normal(size=size) for name, size in region_blocks(n)}
+    feet = rng.normal(size=(2, 2))
+    com = rng.normal(size=(2, n))
+    out, lower, upper = (np.array(value).ravel() for value in function(
+        *values.values(), feet[0], feet[1], com[0], com[1]))
+    expected = []
+    for slot in range(2):
+        part = slice(slot * FOOT_ROWS, (slot + 1) * FOOT_ROWS)
+        expected.append(values["foot_region_ax"][part] * feet[0, slot]
+                        + values["foot_region_ay"][part] * feet[1, slot])
+    for i in range(n):
+        expected.append(values["com_region_ax"] * com[0, i] + values["com_region_ay"] * com[1, i])
+    np.testing.assert_allclose(out, np.concatenate(expected), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(lower, np.full(out.size, -INFINITY))
+    bounds = [values["foot_region_b"], *[values["com_region_b"]] * n]
+    np.testing.assert_array_equal(upper, np.concatenate(bounds))
