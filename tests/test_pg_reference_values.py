@@ -168,6 +168,10 @@ def test_the_packed_heading_terms_and_velocity_writes_of_a_field_reference():
     # node in the true frame, gradient, node heading unwrapped near the estimated trunk yaw, yaw error
     terms = reference.heading_terms(-3.0)
     assert terms == pytest.approx((0.9, -1.8, 0.7, -0.2, 3.0 - 2 * math.pi, 0.15))
+    # a heading 0.05 rad short of pi from a true trunk at 0: the estimated trunk at +0.1 reaches it
+    # turning left (3.09 rad), where the mirrored estimate (-0.1) would turn right (3.19 > pi)
+    near_pi = FieldReference(_guidance(heading=math.pi - 0.05), np.array([0.0, 0.0, 0.1]), N)
+    assert near_pi.heading_terms(0.0)[4] == pytest.approx(math.pi - 0.05)
     linearization, reference_x, reference_y = np.zeros(4), np.zeros(N), np.zeros(N)
     reference.write_velocity(linearization, reference_x, reference_y)
     velocity = reference.velocity()
