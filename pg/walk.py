@@ -114,8 +114,8 @@ class SimulationSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"{name} must be a finite number >= 0 m, got {value}")
-        if not self.max_duration > 0.0:
-            raise InputError(f"max_duration must be > 0 s, got {self.max_duration}")
+        if not (math.isfinite(self.max_duration) and self.max_duration > 0.0):
+            raise InputError(f"max_duration must be a finite number > 0 s, got {self.max_duration}")
         if not (math.isfinite(self.goal_yaw_tolerance) and self.goal_yaw_tolerance > 0.0):
             raise InputError(f"goal_yaw_tolerance must be > 0 rad, got {self.goal_yaw_tolerance}")
         if not 0.0 <= self.full_speed_error < self.turn_in_place_error:

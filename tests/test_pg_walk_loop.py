@@ -436,6 +436,9 @@ def test_bad_inputs_are_input_errors():
         simulate_constant((0.1, 0.0, 0.0), 0.0)
     with pytest.raises(InputError, match="speed"):
         SimulationSettings(speed=0.0)
+    for duration in (0.0, math.inf, math.nan):  # an infinite limit used to fail in round() at the start
+        with pytest.raises(InputError, match="max_duration"):
+            SimulationSettings(max_duration=duration)
     with pytest.raises(InputError, match="goal_tolerance"):
         SimulationSettings(goal_tolerance=-0.01)
     SimulationSettings(approach_radius=0.0, goal_tolerance=0.0, subgoal_tolerance=0.0)  # 0 is allowed

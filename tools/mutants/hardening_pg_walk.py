@@ -640,4 +640,8 @@ MUTANTS = [
        "angles = np.arctan2(vertices[:, 1] - centroid[1], vertices[:, 0] - centroid[0])",
        "angles = np.arctan2(vertices[:, 0] - centroid[0], vertices[:, 1] - centroid[1])",
        "reachability vertices sorted clockwise"),
+    _m("walk-max-duration-infinite", WALK,
+       "if not (math.isfinite(self.max_duration) and self.max_duration > 0.0):",
+       "if not self.max_duration > 0.0:",
+       "an infinite max_duration passes the check and fails in round() when the walk starts"),
 ]
