@@ -48,3 +48,25 @@ def test_prediction_is_lower_triangular():
     matrices = PredictionMatrices.build(0.1, 16, 0.814)
     for name in ("Ppu", "Pvu", "Pau", "Pzu"):
         assert np.allclose(np.triu(getattr(matrices, name), 1), 0.0)
+
+
+def test_center_of_pressure_is_the_cart_table_formula_by_hand():
+    """z = c - (h/g) c'': h = 0.8 m, g = 10 m/s^2, so 0.08 s^2 per m/s^2 of acceleration."""
+    from visiwalk.pg.lipm import center_of_pressure
+
+    positions, accelerations = np.array([0.3, -0.2, 1.0]), np.array([1.0, -2.5, 0.0])
+    np.testing.assert_allclose(center_of_pressure(positions, accelerations, 0.8, 10.0),
+                               [0.3 - 0.08, -0.2 + 0.2, 1.0], atol=1e-15)
+
+
+def test_build_refuses_an_empty_horizon_or_a_non_positive_period_and_keeps_its_inputs():
+    import pytest
+
+    for period, horizon in ((0.0, 4), (-0.1, 4), (0.1, 0)):
+        with pytest.raises(ValueError):
+            PredictionMatrices.build(period, horizon, 0.814)
+    matrices = PredictionMatrices.build(0.05, 1, 0.7, 9.0)
+    stored = (matrices.sampling_period, matrices.horizon, matrices.com_height, matrices.gravity)
+    assert stored == (0.05, 1, 0.7, 9.0)
+    assert matrices.Pps.shape == (1, 3) and matrices.Ppu.shape == (1, 1)
+    np.testing.assert_allclose(matrices.Pzs, [[1.0, 0.05, 0.05**2 / 2 - 0.7 / 9.0]], atol=1e-15)
