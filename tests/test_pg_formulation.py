@@ -271,3 +271,90 @@ def test_reachability_rows_hold_exactly_where_the_slot_is_in_the_reachable_polyg
             assert holds == inside, (slot, u)
             seen[inside] += 1
     assert min(seen.values()) > 20, seen
+
+
+@pytest.mark.parametrize("which", ["position", "orientation"])
+@pytest.mark.parametrize("seed", [3, 8])
+def test_qp_objective_and_rows_match_the_model_for_any_parameter_vector(which, seed):
+    """The same comparison on random parameter vectors: every block (slot weights and nominals
+    of both slots, both linearisation couplings, per-sample CoP weights, asymmetric x/y) takes
+    values a generator's state may leave at zero or equal."""
+    import herdt_model
+
+    n = PARAMETERS.horizon
+    if which == "position":
+        qp, problem, model = formulation.position_qp(PARAMETERS), formulation.position_problem(PARAMETERS), \
+            herdt_model.position_model
+        layout, variables = formulation.position_layout(n), formulation.position_variables(n)
+    else:
+        qp, problem, model = formulation.orientation_qp(PARAMETERS), \
+            formulation.orientation_problem(PARAMETERS), herdt_model.orientation_model
+        layout, variables = formulation.orientation_layout(n), formulation.orientation_variables(n)
+    rng = np.random.default_rng(seed)
+    p = rng.normal(0.0, 1.0, layout.size)
+    views = layout.views(p)
+    for name in ("slot_weight", "cop_weight", "half_length", "half_width"):
+        if name in views:
+            views[name][:] = rng.uniform(0.2, 2.0, views[name].shape)
+    matrices = qp.matrices(p)
+    zero = np.zeros(variables.size)
+    base, base_rows = model(PARAMETERS, layout, variables, p, zero)
+    for name, (constant, lower, upper) in base_rows.items():
+        index = list(problem.qp.row_range(name))
+        np.testing.assert_allclose(matrices.lba[index], lower - constant, rtol=1e-9, atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(matrices.uba[index], upper - constant, rtol=1e-9, atol=1e-9, err_msg=name)
+    for u in _random_decisions(rng, variables, 4):
+        objective, rows = model(PARAMETERS, layout, variables, p, u)
+        quadratic = 0.5 * u @ matrices.H @ u + matrices.g @ u
+        assert quadratic == pytest.approx(objective - base, rel=1e-9, abs=1e-9)
+        for name, (values, _, _) in rows.items():
+            index = list(problem.qp.row_range(name))
+            np.testing.assert_allclose(matrices.A[index] @ u, values - base_rows[name][0], rtol=1e-9,
+                                       atol=1e-9, err_msg=name)
+
+
+def test_reachability_rows_of_an_asymmetric_polygon_against_shapely():
+    """A reachable polygon that reaches further forward than back (the default one is symmetric in
+    x, which hides a mirror of the wrong axis): for random previous yaws, both mirrors and both
+    slots, the rows hold exactly where the slot lies in the polygon (shapely, right foot as given,
+    left foot mirrored in y), in the frame of the foot before it."""
+    from shapely.geometry import Point, Polygon
+
+    xs, ys = (-0.1, -0.05, 0.1, 0.3, 0.35), (-0.2, -0.3, -0.4, -0.3, -0.2)
+    parameters = WalkingParameters(reachability_x=xs, reachability_y=ys)
+    polygon = Polygon(list(zip(xs, ys, strict=True)))
+    n = parameters.horizon
+    qp = formulation.position_qp(parameters, compiled=False)
+    layout, variables = formulation.position_layout(n), formulation.position_variables(n)
+    index = list(formulation.position_problem(parameters).qp.row_range("reachability"))
+    rng = np.random.default_rng(12)
+    seen = {(slot, inside): 0 for slot in range(2) for inside in (True, False)}
+    for _ in range(25):
+        p = np.zeros(layout.size)
+        views = layout.views(p)
+        views["previous_xy"][:] = rng.uniform(-1.0, 1.0, 2)
+        yaws = rng.uniform(-math.pi, math.pi, 2)
+        views["kin_cos"][:], views["kin_sin"][:] = np.cos(yaws), np.sin(yaws)
+        views["kin_mirror"][:] = rng.choice([-1.0, 1.0], 2)
+        views["kin_enable"][:] = 1.0
+        matrices = qp.matrices(p)
+        rows, bound = matrices.A[index], matrices.uba[index]
+        for _ in range(20):
+            u = np.zeros(variables.size)
+            x = variables.views(u)
+            x["foot_x"][:] = views["previous_xy"][0] + rng.uniform(-0.6, 0.6, 2)
+            x["foot_y"][:] = views["previous_xy"][1] + rng.uniform(-0.6, 0.6, 2)
+            previous = (views["previous_xy"], np.array([x["foot_x"][0], x["foot_y"][0]]))
+            values = rows @ u
+            for slot in range(2):
+                delta = np.array([x["foot_x"][slot], x["foot_y"][slot]]) - previous[slot]
+                c, s = math.cos(yaws[slot]), math.sin(yaws[slot])
+                mirror = views["kin_mirror"][slot]
+                local = (c * delta[0] + s * delta[1], mirror * (-s * delta[0] + c * delta[1]))
+                part = slice(5 * slot, 5 * slot + 5)
+                if abs(np.max(values[part] - bound[part])) < 1e-9:
+                    continue  # on the border
+                inside = polygon.covers(Point(*local))
+                assert bool(np.all(values[part] <= bound[part])) == inside, (slot, local)
+                seen[slot, inside] += 1
+    assert min(seen.values()) >= 5, seen
