@@ -64,6 +64,18 @@ def cache(tmp_path, monkeypatch):
     codegen.abandon_compilations()
 
 
+def test_library_names_are_the_function_name_and_a_20_digit_hash_of_its_serialisation(cache):
+    import re
+
+    first = codegen.library_path(small_function("named"))
+    assert first.parent == cache
+    assert re.fullmatch(r"named_[0-9a-f]{20}\.so", first.name), first.name
+    assert codegen.library_path(small_function("named")) == first  # the same function, rebuilt
+    p = ca.SX.sym("p", 4)
+    other = ca.Function("named", [p], [p[0] * p[1] - p[2], p[3]])  # same name, other operations
+    assert codegen.library_path(other) != first
+
+
 @needs_compiler
 def test_a_cache_miss_compiles_in_the_background_and_gives_the_interpreters_results(cache):
     function = small_function()
