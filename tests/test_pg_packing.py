@@ -205,7 +205,7 @@ def test_the_fov_rows_of_an_estimate_are_fov_bounds_shifted_back_into_the_true_f
     estimate's yaw error."""
     from visiwalk.pg.orientation import fov_bounds
 
-    landmark = np.array([3.0, -1.0])
+    landmark = np.array([4.0, 3.0])  # in view from the start (bearing 0.32 rad, trunk 0.3)
     walker, reference = _walker(6, landmark=landmark, fov_half_angle=PHI)
     offset = np.array([0.05, -0.03, 0.02])
     walker.packer.fill_orientation(walker.support, walker.trunk, walker.predicted_xy, reference,

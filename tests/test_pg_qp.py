@@ -185,11 +185,17 @@ def test_a_user_switches_to_the_finished_compile(compiled, pending):
     """The 'compiled' function here is the data of the QP whose target of ``a`` is 1 lower (same
     sparsity): once the compilation gives it, solves use it (still unconstrained: a = 0.5 − 1)."""
     shifted = compile_qp(tiny_problem(shift=-1.0), "daqp", compiled=False).data
-    waiting = dataclasses.replace(compiled, compilation=FakeCompilation(shifted, pending))
-    assert (waiting.current_data() is compiled.data) is (pending == 1)
-    qp = ParametricQP(waiting)
+    probe = dataclasses.replace(compiled, compilation=FakeCompilation(shifted, pending))
+    assert (probe.current_data() is compiled.data) is (pending == 1)
+    # pending 1: the user starts on the interpreter and switches at its first solve
+    compilation = FakeCompilation(shifted, pending)
+    qp = ParametricQP(dataclasses.replace(compiled, compilation=compilation))
+    assert compilation.polls == 1
     solution = qp.solve(UNCONSTRAINED)
     np.testing.assert_allclose(solution.x, [-0.5, 0.2], atol=1e-9)
+    assert compilation.polls == 1 + pending  # polled again only while it was not ready
+    qp.solve(UNCONSTRAINED)
+    assert compilation.polls == 1 + pending  # and never after the switch
     assert dataclasses.replace(compiled, compilation=FakeCompilation(shifted, 0)).current_data() is shifted
     assert dataclasses.replace(compiled, compilation=None).current_data() is compiled.data
 
