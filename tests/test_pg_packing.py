@@ -200,20 +200,29 @@ def test_the_final_stance_centre_is_offset_across_the_free_slots_yaw():
         np.testing.assert_allclose(v["fixed_y"][begin:end], math.cos(slot_yaw[slot]) * lateral, atol=1e-15)
 
 
-def test_the_fov_rows_of_an_estimate_are_fov_bounds_shifted_back_into_the_true_frame():
+@pytest.mark.parametrize("behind", [False, True])
+def test_the_fov_rows_of_an_estimate_are_fov_bounds_shifted_back_into_the_true_frame(behind):
     """Oracle: pg.orientation.fov_bounds (numpy) at the estimated positions and trunk yaw, minus the
-    estimate's yaw error."""
+    estimate's yaw error. Behind: the landmark 0.3 rad short of pi from the estimated trunk yaw, so
+    the directions are unwrapped near the estimated yaw (trunk + 0.2), not the true one (or trunk - 0.2)."""
     from visiwalk.pg.orientation import fov_bounds
 
-    landmark = np.array([4.0, 3.0])  # in view from the start (bearing 0.32 rad, trunk 0.3)
-    walker, reference = _walker(6, landmark=landmark, fov_half_angle=PHI)
-    offset = np.array([0.05, -0.03, 0.02])
+    walker, reference = _walker(6)
+    offset = np.array([0.05, -0.03, 0.2])
+    if behind:
+        direction = walker.trunk[0] + offset[2] + math.pi - 0.3
+        centre = walker.predicted_xy.mean(axis=0) + offset[:2]
+        landmark = centre + 3.0 * np.array([math.cos(direction), math.sin(direction)])
+    else:
+        landmark = np.array([4.0, 3.0])  # in view from the start (bearing 0.32 rad, trunk 0.3)
     walker.packer.fill_orientation(walker.support, walker.trunk, walker.predicted_xy, reference,
                                    walker.last_slots, landmark, PHI, offset)
     low, high = fov_bounds(walker.predicted_xy + offset[:2], landmark, PHI, walker.parameters.fov_margin,
                            walker.trunk[0] + offset[2])
     np.testing.assert_allclose(walker.packer.orientation["fov_low"], low - offset[2], atol=1e-12)
     np.testing.assert_allclose(walker.packer.orientation["fov_high"], high - offset[2], atol=1e-12)
+    centre = (low + high) / 2.0
+    assert np.all(np.abs(centre - (walker.trunk[0] + offset[2])) < math.pi)
 
 
 def test_fill_regions_moves_the_known_foot_and_the_com_into_the_estimate():

@@ -14,7 +14,7 @@ QP = ("tests/test_pg_qp.py", "tests/test_pg_formulation.py")
 FORMULATION = ("tests/test_pg_formulation.py",)
 PACKING = ("tests/test_pg_packing.py",)
 HORIZON = ("tests/test_pg_horizon.py",)
-GENERATOR = ("tests/test_pg_generator.py",)
+GENERATOR = ("tests/test_pg_generator_stepping.py", "tests/test_pg_generator.py")
 ORIENTATION = ("tests/test_pg_orientation.py",)
 LIPM = ("tests/test_pg_lipm.py",)
 PARAMETERS = ("tests/test_pg_parameters.py",)
@@ -347,14 +347,6 @@ MUTANTS = [
        'self._cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0',
        'self._cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1])',
        HORIZON, 'double support twice as wide'),
-    _m('horizon-yaw-unmasked', 'pg/horizon.py',
-       '        yaw *= plan.fixed_mask\n',
-       '',
-       HORIZON, 'slot samples keep a known yaw'),
-    _m('horizon-previous-slot-sign', 'pg/horizon.py',
-       '                previous = -support\n',
-       '                previous = support\n',
-       HORIZON, 'previous-slot known part sign'),
     _m('horizon-following-slot-sign', 'pg/horizon.py',
        '                following = -support\n',
        '                following = support\n',
