@@ -74,6 +74,19 @@ def disjoint_obstacles(obstacles, landmark):
 
 
 # Hand cases first: a mutation run (pytest -x) stops at the first failure.
+def test_inner_disk_has_its_vertices_on_the_circle_and_a_vanishing_buffer_keeps_the_shape():
+    """Hand cases: the 16-gon of inner_disk has every vertex at exactly r; a box buffered by 1e-18 m
+    (which GEOS turns into an empty polygon) is kept whole."""
+    from visiwalk.maps.geometry import inner_disk
+
+    vertices = np.asarray(inner_disk((0.5, -1.0), 0.3, 4).exterior.coords)[:-1]
+    assert len(vertices) == 16
+    np.testing.assert_allclose(np.hypot(vertices[:, 0] - 0.5, vertices[:, 1] + 1.0), 0.3, rtol=1e-12)
+    block = shapely.box(-0.5, -0.25, 1.0, 0.5)
+    kept = conservative_buffer(block, 1e-18)
+    assert kept.covers(block) and kept.area == pytest.approx(block.area, rel=1e-12)
+
+
 def test_outward_radius_is_the_hand_computed_vertex_radius():
     """R = r / cos(pi / (4 q)): the edge midpoints of the 4q-gon at distance exactly r."""
     from visiwalk.maps.geometry import outward_radius

@@ -162,3 +162,13 @@ def test_simplify_part_keeps_a_part_exact_when_its_simplified_rings_would_cross(
     kept = _simplify_part(holed, 1.2)
     assert kept.is_valid and kept.equals(holed)
     assert _simplify_part(shapely.Polygon(shell), 1.2).equals(shapely.box(0, 0, 10, 10))
+
+
+def test_two_separate_blocks_are_both_kept():
+    mask = np.zeros((4, 7), dtype=bool)
+    mask[0:2, 0:2] = True
+    mask[1:4, 4:7] = True
+    union = cell_union(mask)
+    assert union.area == mask.sum() == 4 + 9
+    first, second = _parts(union)
+    assert first.equals(shapely.box(0, 0, 2, 2)) and second.equals(shapely.box(4, 1, 7, 4))

@@ -37,11 +37,19 @@ def _edge_documents() -> dict:
                                        "$.landmarks[0].position[1]", "finite"),
         "huge range_min": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 2e5}]),
                            "$.landmarks[0].range_min", "largest supported magnitude"),
+        "third landmark repeats the first": (
+            variant(landmarks=[{"name": "L", "position": [1, 1]}, {"name": "M", "position": [2, 1]},
+                               {"name": "L", "position": [3, 1]}]),
+            "$.landmarks[2].name", "duplicate landmark name"),
+        "duplicate query": (variant(queries=[{"name": "q", "start": [2, 2, 0], "goal": [8, 8, 0]},
+                                             {"name": "q", "start": [8, 2, 0], "goal": [2, 8, 0]}]),
+                            "$.queries[1].name", "duplicate query name"),
     }
 
 
 EDGE_CASES = ["inverted y bounds", "inverted x bounds", "too wide", "too tall", "hip min half turn",
-              "hip max half turn", "huge negative coordinate", "infinite landmark position", "huge range_min"]
+              "hip max half turn", "huge negative coordinate", "infinite landmark position", "huge range_min",
+              "third landmark repeats the first", "duplicate query"]
 
 
 @pytest.mark.parametrize("case", EDGE_CASES)
@@ -56,6 +64,15 @@ def test_documents_just_beyond_a_limit_name_file_field_and_problem(case, tmp_pat
     assert main(["map", "validate", str(path)]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and field in lines[0] and problem in lines[0]
+
+
+def test_a_rectangle_turned_by_yaw_deg_90_stands_along_y():
+    """rect [5, 5, 2, 0.5] turned by 90 degrees: 1 m wide along x, 4 m long along y."""
+    world = Map.from_dict(variant(obstacles=[{"type": "rectangle", "rect": [5, 5, 2, 0.5], "yaw_deg": 90}]))
+    np.testing.assert_allclose(world.obstacles[0].polygon.bounds, [4.5, 3.0, 5.5, 7.0], atol=1e-12)
+    turned = Map.from_dict(variant(obstacles=[{"type": "rectangle", "rect": [5, 5, 2, 0.5], "yaw": -0.5}]))
+    tip = (5 + 1.8 * math.cos(-0.5), 5 + 1.8 * math.sin(-0.5))  # along the long axis, turned clockwise
+    assert shapely.contains_xy(turned.obstacles[0].polygon, *tip)
 
 
 def test_a_query_on_the_border_of_the_map_loads():
