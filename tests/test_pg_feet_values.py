@@ -73,3 +73,11 @@ def test_double_support_needs_the_feet_side_by_side():
     assert region.half_width == pytest.approx(PARAMETERS.cop_half_width + 0.1)
     with pytest.raises(ValueError, match="side by side"):
         double_support_region(PARAMETERS, (0.1, 0.0), (-0.1, 0.0), 0.0)
+
+
+def test_double_support_of_turned_feet_measures_their_offset_in_the_feet_frame():
+    yaw = 0.7
+    lateral = rotation(yaw) @ np.array([0.0, 0.1])
+    region = double_support_region(PARAMETERS, lateral, -lateral, yaw)
+    assert region.center == pytest.approx((0.0, 0.0)) and region.yaw == yaw
+    assert region.half_width == pytest.approx(PARAMETERS.cop_half_width + 0.1)

@@ -106,3 +106,7 @@ def test_negative_localisation_levels_are_rejected():
     for sigma_xy, sigma_yaw in ((-0.1, 0.1), (0.1, -0.1)):
         with pytest.raises(InputError):
             LocalizationNoise(sigma_xy, sigma_yaw)
+
+
+def test_the_tick_model_keeps_its_levels_apart():
+    assert NoiseModel.tick(0.3, 0.1, 2) == NoiseModel((TickNoise(0.3, 0.1),), seed=2)

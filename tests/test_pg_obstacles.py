@@ -169,3 +169,14 @@ def test_region_rows_act_on_each_footstep_and_each_predicted_com_position():
     np.testing.assert_array_equal(lower, np.full(out.size, -INFINITY))
     bounds = [values["foot_region_b"], *[values["com_region_b"]] * n]
     np.testing.assert_array_equal(upper, np.concatenate(bounds))
+
+
+def test_the_foot_region_grows_from_the_support_foot_and_the_com_region_from_the_com():
+    import numpy as np
+
+    from visiwalk.maps import Map
+
+    tracker = ObstacleAvoidance.for_map(Map.from_dict(WALL_DOCUMENT), SimulationSettings().parameters).start()
+    tracker.update(1, (0.6, -0.3), (0.5, 0.2))
+    np.testing.assert_array_equal(tracker.foot_region.seed, [0.6, -0.3])
+    np.testing.assert_array_equal(tracker.com_region.seed, [0.5, 0.2])

@@ -202,3 +202,16 @@ def test_the_goal_turn_holds_the_goal_position_and_heads_to_the_goal_yaw():
     assert turn.mode == "turn" and turn.heading == -2.5
     np.testing.assert_allclose(turn.goal_true, [0.9, -2.2])
     np.testing.assert_allclose(turn.orientation(np.zeros((N, 2)), -2.0), np.full(N, -2.5 - 0.05))
+
+
+def test_the_stop_defaults_settle_with_gain_one_on_half_the_stance():
+    hold = StopReference(0.0, PARAMETERS, (5.0, -7.0))
+    hold.settle_inside(SupportRegion((1.0, 2.0), 0.0, 0.2, 0.4))  # core: 0.1 along, 0.2 across
+    velocity = hold.velocity(np.zeros(N))
+    assert velocity.linearization.tolist() == [1.0, 0.0, 0.0, 1.0]
+    np.testing.assert_allclose([velocity.reference_x[0], velocity.reference_y[0]], [1.1, 1.8])
+
+
+def test_a_field_lookup_may_turn_around_another_landmark():
+    assert FieldLookup(_grid_field()).landmark == (3.0, 3.0)
+    assert FieldLookup(_grid_field(), landmark_xy=(1.0, -2.0)).landmark == (1.0, -2.0)

@@ -499,3 +499,24 @@ def test_the_goal_turn_holds_until_the_goal_yaw_is_reached():
     assert modes[first:].index("stop") > 5
     assert result.stats.goal_turn_start_s == pytest.approx(first * T)
     assert abs(result.trunk_yaw[-1, 1] - 1.0) <= SimulationSettings().goal_yaw_tolerance
+
+
+@pytest.mark.parametrize(("settings", "speed"), [
+    (SimulationSettings(), 0.2 * (0.6 - 0.5) / (0.6 - 0.25)),
+    (SimulationSettings(speed=0.3, full_speed_error=0.1, turn_in_place_error=0.9), 0.3 * (0.9 - 0.5) / 0.8),
+])
+def test_the_field_speed_is_slowed_by_the_heading_error_with_the_settings_thresholds(monkeypatch, settings,
+                                                                                     speed):
+    speeds = []
+    original = walk_module.FieldReference
+
+    def spy(guidance, offset, horizon):
+        speeds.append(guidance.speed)
+        return original(guidance, offset, horizon)
+
+    monkeypatch.setattr(walk_module, "FieldReference", spy)
+    # field heading 0, trunk at -0.5 rad: heading error 0.5 rad at the first iteration
+    simulate([_forward_field()], Pose2D(0.0, 0.0, -0.5), SimulationSettings(
+        speed=settings.speed, full_speed_error=settings.full_speed_error,
+        turn_in_place_error=settings.turn_in_place_error, max_duration=0.1))
+    assert speeds[0] == pytest.approx(speed)
