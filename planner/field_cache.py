@@ -24,6 +24,7 @@ import hashlib
 import importlib.util
 import json
 import logging
+import math
 import os
 import tempfile
 import threading
@@ -118,11 +119,14 @@ class FieldRequest:
                                     lateral_width=self.lateral_width)
 
     def matches(self, field: HeadingField) -> bool:
-        """Whether a field read from disk was computed for this request."""
+        """Whether a field read from disk was computed for this request (inputs and node counts)."""
+        xmin, xmax, ymin, ymax = self.extent
+        count_x = math.floor((xmax - xmin) / self.resolution + 1e-9) + 1  # as HeadingField.compute
+        count_y = math.floor((ymax - ymin) / self.resolution + 1e-9) + 1
         return (field.goal == self.goal and field.landmark == self.landmark and field.fov == self.fov
                 and field.resolution == self.resolution and field.lateral_width == self.lateral_width
-                and field.x.size > 0 and field.y.size > 0
-                and float(field.x[0]) == self.extent[0] and float(field.y[0]) == self.extent[2])
+                and field.x.size == count_x and field.y.size == count_y
+                and float(field.x[0]) == xmin and float(field.y[0]) == ymin)
 
 
 @dataclass

@@ -211,6 +211,7 @@ def test_every_shared_array_is_read_only_and_clearing_memory_falls_back_to_disk(
     cache.clear_memory()
     again = cache.get(SMALL)
     assert (cache.stats.misses, cache.stats.memory_hits, cache.stats.disk_hits) == (1, 0, 1)
+    assert cache.stats.corrupt == 0  # neither the first miss nor the disk hit found a bad file
     assert again is not field
     assert_same_field(again, field)
     assert cache.get(SMALL) is again and cache.stats.memory_hits == 1
@@ -228,3 +229,24 @@ def test_an_unwritable_cache_folder_does_not_fail_and_the_home_folder_is_the_def
     monkeypatch.setenv("VISIWALK_CACHE_DIR", str(tmp_path / "elsewhere"))
     assert FieldCache().directory == tmp_path / "elsewhere" / "fields"
     assert FieldCache().path(SMALL) == tmp_path / "elsewhere" / "fields" / f"{SMALL.key()}.npz"
+
+
+@pytest.mark.parametrize("change", [
+    {"goal": Pose2D(-2.0, 0.5, 0.4)},
+    {"landmark": (0.1, -0.3)},
+    {"fov": FOV(math.radians(50.0))},
+    {"extent": (-3.1, -2.1, -1.5, -0.5)},
+    {"extent": (-3.0, -2.0, -1.4, -0.4)},
+    {"extent": (-3.0, -1.5, -1.5, -0.5)},
+    {"extent": (-3.0, -2.0, -1.5, -0.3)},
+    {"resolution": 0.1},
+    {"lateral_width": 0.5},
+])
+def test_a_file_computed_for_any_other_input_is_not_taken_for_the_request(tmp_path, change):
+    other = replace(SMALL, **change)
+    FieldCache(tmp_path).get(other)
+    os.replace(FieldCache(tmp_path).path(other), FieldCache(tmp_path).path(SMALL))
+    cache = FieldCache(tmp_path)
+    field = cache.get(SMALL)
+    assert (cache.stats.corrupt, cache.stats.misses, cache.stats.disk_hits) == (1, 1, 0)
+    assert_same_field(field, SMALL.compute())
