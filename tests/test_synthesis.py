@@ -248,6 +248,7 @@ def test_wide_fov_feedback_is_the_straight_segment_and_undefined_points_face_the
     ahead = float(np.dot(np.subtract(landmark, starts[0]), np.subtract(goal, starts[0]))) / chord[0]
     assert (inbound.length, outbound.length) == pytest.approx((ahead, chord[0] - ahead), rel=1e-12)
     assert turn.angle == pytest.approx(math.pi) and outbound.direction == -1
+    _check_path(path, tuple(starts[0]), goal, landmark, phi)
     backward = optimal_path(tuple(starts[1]), goal, FOV(phi), landmark)
     assert backward.initial_control == (pytest.approx(float(wrap_angles(towards[1] + math.pi))), -1.0, 0.0)
     assert path.initial_control == (pytest.approx(towards[0]), 1.0, 0.0)

@@ -523,4 +523,8 @@ MUTANTS = [
        "np.abs(cumulative[changes] - total / 2.0)",
        "np.abs(cumulative[changes] - total)", SPLIT,
        "landmark change nearest the end instead of the middle"),
+    _m("cache-matches-node-count", "field_cache.py",
+       "and field.x.size == count_x and field.y.size == count_y",
+       "and field.x.size > 0 and field.y.size > 0", CACHE,
+       "a disk entry with another node range under the key accepted"),
 ]
