@@ -100,7 +100,9 @@ def rotation_locus(goal, fov: FOV, landmark=(0.0, 0.0), spacing: float = 0.01) -
         arc_count = max(8, math.ceil(b * k.sin * phi / spacing))
         spiral_count = max(8, math.ceil(b * k.cos / spacing))
         beta = np.linspace(0.0, phi, arc_count + 1)
-        spiral_angle = np.linspace(-k.tau, 0.0, spiral_count + 1)[1:]
+        # The spiral's arc length grows linearly with its radius (ds = drho / cos(phi)), so equal
+        # radius steps are equal arc-length steps b cos(phi) / spiral_count <= spacing.
+        spiral_angle = k.tan * np.log(np.linspace(k.sin**2, 1.0, spiral_count + 1)[1:])
         radius = np.concatenate([b * k.sin * np.sin(beta), b * np.exp(spiral_angle * k.cot)])
         angle = np.concatenate([beta - k.tau - phi, spiral_angle])
     return tuple(_to_world(goal, landmark, side, radius, angle) for side in (1, -1))
