@@ -67,3 +67,16 @@ def test_vertices_and_edges_are_numbered_as_ompl_lists_them():
     assert np.allclose(built.edge_lengths, np.hypot(*(built.vertices[built.edges[:, 1]]
                                                       - built.vertices[built.edges[:, 0]]).T), rtol=0,
                        atol=1e-15)
+
+
+def test_vertex_and_edge_landmark_masks_are_the_exact_memberships():
+    world = load_map(EXAMPLES / "office.yaml").build_geometry()
+    spaces = [world.free_space(index) for index in range(len(world.landmarks))]
+    built = roadmaps.build_roadmap(spaces, world.bounds, 120, seed=3, neighbors=6)
+    segments = [shapely.LineString([built.vertices[i], built.vertices[j]]) for i, j in built.edges]
+    for landmark, space in enumerate(spaces):
+        inside = [space.contains(shapely.Point(*vertex)) for vertex in built.vertices]
+        assert built.vertex_landmarks[:, landmark].tolist() == inside
+        assert built.edge_landmarks[:, landmark].tolist() == [space.covers(item) for item in segments]
+    assert built.vertex_landmarks.any(axis=1).all() and not built.vertex_landmarks.all()
+    assert not built.edge_landmarks.all()

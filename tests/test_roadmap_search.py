@@ -53,7 +53,7 @@ def test_the_path_leaves_and_arrives_with_the_landmarks_each_end_allows():
     assert_legs_free(world, found)
     both = shortest_roadmap_path(world, views, start, [0, 1], goal, [1], size=60, seed=4, neighbors=8)[1]
     assert both.points.tolist() == [[-0.5, 0.5], [0.5, 0.5]] and both.labels.tolist() == [1]
-    assert built.size == 60 or built.size <= built.milestones
+    assert built.milestones == 60 and built.size <= 60
 
 
 def test_the_direct_segment_is_not_offered_across_a_wall():
