@@ -216,8 +216,8 @@ def test_random_starts_match_the_table_of_the_canonical_curve(degrees):
 @pytest.mark.parametrize("phi", [math.pi / 2, math.radians(100.0)])
 def test_wide_fov_feedback_is_the_straight_segment_and_undefined_points_face_the_landmark(phi):
     """phi >= pi/2 (pi/2 included): the chord; forward when the perpendicular foot of the landmark lies
-    strictly ahead of the start, backward when it does not; S(O)S with
-    rho_Q + rho_P facing the landmark only through it. The goal faces the landmark, the landmark
+    strictly ahead of the start, backward when it does not; S(O)S (length rho_Q + rho_P, facing the
+    landmark) only when the landmark lies on the segment. The goal faces the landmark, the landmark
     itself gets heading 0 and the goal's radius; both are undefined (region -1, v = omega = 0)."""
     landmark, goal = (0.5, -0.25), (-1.5, 1.25)  # goal at polar angle atan2(1.5, -2)
     starts = np.array([
