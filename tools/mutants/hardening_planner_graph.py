@@ -4,6 +4,25 @@ Written by the test author with the tests in view, module by module (roadmap,
 roadmap_query, roadmap_search, global_planner, coviewability, plan_path,
 endpoints, path_check, partition, footprints, plan_result), to find and close
 the holes of the tests named after each module.
+
+Equivalent mutants (no test can kill them, so they are not listed):
+
+* ``b8-roadmap-query-label-previous-leg`` (batch 8, ``inner_landmarks[position - 1]``):
+  consecutive nodes of the Dijkstra chain at different vertices are joined by
+  a roadmap edge, and edges join nodes of the same landmark, so
+  ``inner_landmarks[position] == inner_landmarks[position - 1]`` wherever the
+  label is read (a switch changes the landmark at the same vertex, which is
+  skipped). Checked on 1683 random labelled graphs (layered and not): the
+  mutated and the original search return identical paths.
+* ``gp-fov-middle-not-coviewable`` (``middle_allowed = seen + labels`` under
+  ``"fov"``): the split heading sees the split point's labels with the margin
+  ``HEADING_MARGIN`` and every landmark in ``seen`` within ``phi``, so ``seen``
+  is pairwise coviewable with the labels except within ``phi * 1e-6`` of the
+  FOV border; the order of ``middle_allowed`` is never used (``try_direct``
+  takes a set).
+* ``cov-switches-direction-axes`` (``arctan2(dx, dy)`` in ``switches``):
+  ``arctan2(dx, dy) = pi/2 - arctan2(dy, dx)`` (mod 2 pi), so pairwise gaps
+  only change sign and their absolute values are equal.
 """
 
 from __future__ import annotations
