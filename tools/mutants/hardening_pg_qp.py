@@ -5,6 +5,17 @@ generator.py (outside its softened re-solve), formulation.py, orientation.py,
 lipm.py, parameters.py and codegen.py in view, function by function, to find the
 semantics no test pinned; each survivor was then closed by a test in the
 module's own test file.
+
+Measured on 2026-12-15 (``python tools/mutation.py --batch 14 --timeout 60``,
+load average ~10 on 2 cores): against the tests as they were, 32 of the first
+116 were killed (13 more, on pg/parameters.py, had no test file at all); after
+the new tests, 135/135 killed, slowest kill 18.0 s. Removed as equivalent:
+dropping ``yaw *= plan.fixed_mask`` in ``HorizonSupport._geometry`` (yaws are
+only written on known samples), the sign of ``previous = -support`` for a
+previous slot (the support is then a slot too: its known part is 0), the
+final stance's left/right order (``double_support_region`` is symmetric) and
+``step >= closing`` -> ``>`` in ``_freeze`` (the closing step is pinned as
+soon as the step before it is known, always before the loop reaches it).
 """
 
 from mutant import Mutant
