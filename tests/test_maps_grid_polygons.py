@@ -124,3 +124,51 @@ def test_a_free_pocket_inside_obstacle_cells_stays_free_after_simplifying():
     side = 0.3 - 2 * (0.02 + 1e-4)
     assert shapely.Polygon(grown.interiors[0]).area == pytest.approx(side**2, rel=1e-9)
     assert not grown.contains(shapely.Point(0.55, 0.45))
+
+
+@pytest.mark.parametrize("tolerance_cells", [0.8, 1.5, 2.5])
+def test_a_one_cell_pocket_that_simplifying_collapses_keeps_the_part_exact(tolerance_cells):
+    """A 7 x 7 block with a one-cell hole: at 0.8 cells Douglas-Peucker turns the hole into a
+    back-and-forth of 3 points, from 1.5 cells (above the cell's diagonal) into 2; the part is then
+    grown exact: the result still covers every cell corner, is valid, and the pocket is filled by
+    the growth (eps + margin >= half a cell)."""
+    from visiwalk.maps.grid_polygons import grid_obstacles
+
+    data = np.zeros((9, 9))
+    data[1:8, 1:8] = 100
+    data[4, 4] = 0
+    resolution = 0.1
+    grid = _grid(data, resolution, (0.2, -0.3, 0.0))
+    eps = tolerance_cells * resolution
+    grown = grid_obstacles(grid, tolerance=eps)
+    assert grown.is_valid and grown.geom_type == "Polygon" and len(grown.interiors) == 0
+    corners = np.array([[0.2 + resolution * column, -0.3 + resolution * row]
+                        for row in range(1, 9) for column in range(1, 9)])
+    assert shapely.covers(grown, shapely.points(corners)).all()
+    # the block grown by eps + margin with bevelled corners (the exact part is what is grown)
+    assert grown.area == pytest.approx(_grown_cell_area(0.7, eps + resolution * 1e-3), rel=1e-9)
+
+
+def test_simplify_part_keeps_a_part_exact_when_its_simplified_rings_would_cross():
+    """A 10 x 10 square with a bump 1 deep on top, and a triangular hole whose tip reaches into the
+    bump. At eps 1.2 Douglas-Peucker flattens the bump (1 < 1.2) but keeps the triangle (its height
+    above the chord from its first corner to its tip is 3.2 / |(0.8, 2)| = 1.49 > 1.2): the tip
+    would stick out of the flattened shell, so the part stays exact. Without the hole it is the box."""
+    from visiwalk.maps.grid_polygons import _simplify_part
+
+    shell = [(0, 0), (10, 0), (10, 10), (6, 10), (6, 11), (4, 11), (4, 10), (0, 10)]
+    holed = shapely.Polygon(shell, [[(4.2, 8.5), (5.8, 8.5), (5.0, 10.5)]])
+    assert holed.is_valid
+    kept = _simplify_part(holed, 1.2)
+    assert kept.is_valid and kept.equals(holed)
+    assert _simplify_part(shapely.Polygon(shell), 1.2).equals(shapely.box(0, 0, 10, 10))
+
+
+def test_two_separate_blocks_are_both_kept():
+    mask = np.zeros((4, 7), dtype=bool)
+    mask[0:2, 0:2] = True
+    mask[1:4, 4:7] = True
+    union = cell_union(mask)
+    assert union.area == mask.sum() == 4 + 9
+    first, second = _parts(union)
+    assert first.equals(shapely.box(0, 0, 2, 2)) and second.equals(shapely.box(4, 1, 7, 4))
