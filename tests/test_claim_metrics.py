@@ -246,3 +246,113 @@ def test_swing_cap_is_opening_plus_crossing(opening, crossing):
 
     assert cm.swing_cap(SimpleNamespace(feet_opening_max=opening, feet_crossing_max=crossing)) == \
         pytest.approx(opening + crossing, abs=1e-15)
+
+
+def test_true_runs_by_hand():
+    assert cm.true_runs(np.array([False, True, True, False, True])) == [(1, 2), (4, 4)]
+    assert cm.true_runs(np.array([True])) == [(0, 0)]
+    assert cm.true_runs(np.array([False, False])) == []
+    assert cm.true_runs(np.array([True, True, True])) == [(0, 2)]
+
+
+def turn_on_the_spot(rate):
+    """Walk, stop and turn ``rate`` rad/s for 4 s (10 s to 14 s), walk again; no sway (mirror-exact)."""
+    return walk(speed=lambda t: 0.0 if 10.0 <= t < 14.0 else 0.2,
+                yaw_rate=lambda t: rate if 10.0 <= t < 14.0 else 0.0, sway=0.0, yaw_sway=0.0)
+
+
+def test_a_clockwise_turn_on_the_spot_counts_like_a_counter_clockwise_one():
+    left = cm.stride_rotations(*turn_on_the_spot(0.3))
+    right = cm.stride_rotations(*turn_on_the_spot(-0.3))
+    assert left[0] == right[0] == 1
+    assert left[1] == pytest.approx(1.2) and right[1] == pytest.approx(1.2)
+
+
+def test_a_wide_arc_along_y_is_walking_too():
+    """The arc of test_a_wide_arc_is_walking_a_tight_one_is_turning rotated by 90°: x and y swapped."""
+    for speed, expected in ((0.2, 0), (0.05, 1)):
+        com, trunk = walk(speed=speed, yaw_rate=lambda t: 0.2 if 5.0 <= t < 15.0 else 0.0, sway=0.0)
+        along_y = com[:, [0, 2, 1]]
+        assert cm.stride_rotations(along_y, trunk)[0] == cm.stride_rotations(com, trunk)[0] == expected
+
+
+@pytest.mark.parametrize("span", [(0.0, 12.0), (11.0, 30.0), (10.5, 13.0)])
+def test_only_windows_inside_the_span_count(span):
+    """Oracle: the same walk cut to the span, with no span."""
+    com, trunk = turn_on_the_spot(0.3)
+    inside = (com[:, 0] >= span[0] - 1e-9) & (com[:, 0] <= span[1] + 1e-9)
+    episodes, yaw = cm.stride_rotations(com, trunk, span)
+    expected = cm.stride_rotations(com[inside], trunk[inside])
+    assert episodes == expected[0] and yaw == pytest.approx(expected[1], abs=1e-12)
+    assert episodes == 1
+
+
+def test_yaw_rates_of_a_steady_turn_across_pi():
+    t = np.arange(0.0, 10.0 + T / 2, T)
+    trunk = np.column_stack([t, (3.0 + 0.2 * t + math.pi) % (2 * math.pi) - math.pi])
+    assert np.count_nonzero(np.abs(np.diff(trunk[:, 1])) > math.pi) == 1  # the samples do wrap
+    _, rates = cm.yaw_rates(trunk)
+    assert rates == pytest.approx(np.full(100, 0.2))
+    stats = cm.yaw_rate_statistics(trunk, 0.5)
+    assert stats["yaw_rate_p99_rad_s"] == pytest.approx(0.2) and stats["time_yaw_rate_high_s"] == 0.0
+
+
+def test_yaw_rate_percentiles_time_high_and_fraction_at_the_limit_by_hand():
+    """100 intervals of rates 0.005 + 0.01 k (k = 0..99), clockwise: p95 = 0.9455, p99 = 0.9851 (linear),
+    70 intervals above 0.3 rad/s (7 s), 11 within 0.01 of the limit 0.9 rad/s."""
+    rates = 0.005 + 0.01 * np.arange(100)
+    t = np.arange(101) * T
+    trunk = np.column_stack([t, np.concatenate([[0.0], -np.cumsum(rates * T)])])
+    stats = cm.yaw_rate_statistics(trunk, 0.9)
+    assert stats["yaw_rate_p95_rad_s"] == pytest.approx(0.9455)
+    assert stats["yaw_rate_p99_rad_s"] == pytest.approx(0.9851)
+    assert stats["time_yaw_rate_high_s"] == pytest.approx(7.0)
+    assert stats["fraction_at_yaw_rate_limit"] == pytest.approx(0.11)
+
+
+def test_an_interval_ending_after_the_span_is_left_out():
+    t = np.arange(0.0, 10.0 + T / 2, T)
+    trunk = np.column_stack([t, np.where(t <= 5.0 + 1e-9, 0.0, 0.5 * (t - 5.0))])  # turns from t = 5 s on
+    assert cm.yaw_rate_statistics(trunk, 0.5, span=(0.0, 5.0))["time_yaw_rate_high_s"] == 0.0
+    assert cm.yaw_rate_statistics(trunk, 0.5, span=(0.0, 5.1))["time_yaw_rate_high_s"] == pytest.approx(0.1)
+
+
+def test_reference_jumps_and_heading_errors_outside_the_span_are_left_out():
+    t = np.arange(0.0, 5.0 + T / 2, T)
+    trunk = np.column_stack([t, np.zeros_like(t)])
+    # the reference jumps by 1.5 rad (86°) between t = 0.9 s and 1 s, with 0.6 rad (34°) of error before
+    reference = np.column_stack([t, np.where(t < 1.0 - 1e-9, 0.6, -0.9)])
+    whole = cm.reference_statistics(reference, trunk)
+    assert whole["reference_jumps"] == 1 and whole["time_heading_error_high_s"] == pytest.approx(5.0)
+    late = cm.reference_statistics(reference, trunk, span=(1.0, 5.0))
+    assert late["reference_jumps"] == 0  # the jump starts before the span
+    assert late["time_heading_error_high_s"] == pytest.approx(4.0)  # 0.9 rad > 30° on rows 1.0 .. 4.9 s
+    assert late["mean_heading_error_rad"] == pytest.approx(0.9)
+    quiet = np.column_stack([t, np.where(t < 1.0 - 1e-9, 0.6, 0.0)])
+    assert cm.reference_statistics(quiet, trunk, span=(1.0, 5.0))["time_heading_error_high_s"] == 0.0
+
+
+def test_each_foot_counts_its_own_swings():
+    stats = cm.feet_statistics(steps_from([0.2, 0.2, 0.2, 0.2], [0.05, 0.05, 0.05, 0.05]), swing_cap=0.2)
+    assert stats["swings_large"] == 4 and stats["fraction_swings_large"] == 0.5
+    assert stats["fraction_swings_at_cap"] == 0.5
+    assert cm.swing_increments(steps_from([0.2, -0.1], [0.05, 0.0])) == {
+        "left": [pytest.approx(0.2), pytest.approx(-0.1)], "right": [pytest.approx(0.05), 0.0]}
+
+
+def test_claim_metrics_leave_the_standing_alignment_turn_out():
+    """A turn on the spot from 0 to 4 s standing (first lift-off at 4 s), then a straight walk to 20 s."""
+    com, trunk = walk(duration=20.0, speed=lambda t: 0.0 if t < 4.0 else 0.2,
+                      yaw_rate=lambda t: 0.3 if t < 4.0 else 0.0, sway=0.0, yaw_sway=0.0)
+    footsteps = [{"side": "left", "yaw": 0.0, "t_start": 0.0, "t_end": 4.8},
+                 {"side": "right", "yaw": 0.0, "t_start": 0.0, "t_end": 4.0},
+                 {"side": "right", "yaw": 0.0, "t_start": 4.8, "t_end": 20.0},
+                 {"side": "left", "yaw": 0.0, "t_start": 5.6, "t_end": 20.0}]
+    assert cm.stride_rotations(com, trunk)[0] == 1  # the turn is there when the whole walk is counted
+    heading = np.column_stack([trunk[:-1, 0], trunk[1:, 1]])
+    distance = np.column_stack([com[:, 0], np.full(len(com), 0.2)])
+    metrics = cm.claim_metrics(com, trunk, footsteps, heading_reference=heading, locus_distance=distance,
+                               rate_limit=0.5, swing_cap=0.18)
+    assert metrics["stride_rotations"] == 0 and metrics["stride_rotation_yaw_rad"] == 0.0
+    assert metrics["yaw_travel_near_locus_rad"] == 0.0 and metrics["yaw_travel_away_rad"] == 0.0
+    assert metrics["time_yaw_rate_high_s"] == 0.0

@@ -34,6 +34,117 @@ def recompute_script():
     return module
 
 
+# ---------------------------------------------------------------- fast checks of the pieces (no walk)
+
+
+def test_the_three_experiments_of_a_setting():
+    from visiwalk.experiments import PAPER_DRIFT_XY, experiments
+
+    setting = paper_settings()
+    assert setting.noise == ("tick", "drift") and setting.noise_xy == 0.2
+    assert setting.noise_yaw == pytest.approx(math.radians(10.0))
+    assert setting.drift_xy == PAPER_DRIFT_XY == 0.01
+    assert setting.recovery is False and paper_settings(recovery=True).recovery is True
+    first, second, third = experiments(setting)
+    assert (first.key, second.key, third.key) == (NOISELESS, NONHOLONOMIC, LATERAL)
+    assert (first.noisy, second.noisy, third.noisy) == (False, True, True)
+    assert first.settings.noise == () and not first.settings.noisy and first.settings.lateral is False
+    assert second.settings.lateral is False and third.settings.lateral is True
+    assert second.settings.noise == third.settings.noise == ("tick", "drift")
+    assert second.title == "(2) noise tick 0.2 m / 10° + drift 0.01 m, non-holonomic"
+    assert third.title == "(3) noise tick 0.2 m / 10° + drift 0.01 m, lateral band 0.8 m"
+
+
+def test_the_jobs_run_every_seed_of_the_noisy_experiments_and_one_noiseless_walk():
+    from visiwalk.experiments import _jobs
+
+    jobs = [(experiment.key, seed) for experiment, seed in _jobs(3, None)]
+    assert jobs == [(NOISELESS, 0), (NONHOLONOMIC, 0), (NONHOLONOMIC, 1), (NONHOLONOMIC, 2),
+                    (LATERAL, 0), (LATERAL, 1), (LATERAL, 2)]
+
+
+def test_the_representative_seed_has_the_median_difference():
+    from visiwalk.experiments import figure_runs, representative_seed
+
+    # (2) - (3) per seed: 5, 1, 1, 0, 6 -> median 1, first reached at seed 11 (the sums would pick seed 10)
+    runs = {NONHOLONOMIC: [{"seed": 10 + i, "stride_rotations": v} for i, v in enumerate([5, 3, 8, 2, 6])],
+            LATERAL: [{"seed": 10 + i, "stride_rotations": v} for i, v in enumerate([0, 2, 7, 2, 0])]}
+    assert representative_seed(runs) == 11
+    assert figure_runs(runs) == [(NOISELESS, 0), (NONHOLONOMIC, 11), (LATERAL, 11)]
+
+
+def test_the_metric_caps_of_a_walk():
+    from types import SimpleNamespace
+
+    from visiwalk.experiments import metric_caps
+
+    parameters = SimpleNamespace(trunk_yaw_rate_max=0.5, feet_opening_max=0.1, feet_crossing_max=0.08,
+                                 step_period=0.8)
+    caps = metric_caps(SimpleNamespace(result=SimpleNamespace(parameters=parameters)))
+    assert caps == {"trunk_yaw_rate_max": 0.5, "swing_rate_cap": pytest.approx(0.18 / 0.8)}
+
+
+def synthetic_runs():
+    """Six seeds: (3) removes every in-place rotation and large swing; (2)'s peak foot rate is at its cap."""
+    before, after = [], []
+    for index in range(6):
+        common = {m.key: 1.0 for m in CLAIM_METRICS}
+        before.append(dict(common, stride_rotations=3 + index, swings_large=10 + index,
+                           peak_foot_yaw_rate_rad_s=0.225, yaw_rate_p95_rad_s=0.2 + 0.01 * index))
+        after.append(dict(common, stride_rotations=0, swings_large=1,
+                          peak_foot_yaw_rate_rad_s=0.1 + 0.01 * index,
+                          yaw_rate_p95_rad_s=0.1 + 0.01 * index))
+    after[2]["in_place_rotations_en_route"] = None  # undefined in one run: not compared
+    return {NONHOLONOMIC: before, LATERAL: after}
+
+
+def test_the_claim_compares_two_to_three_and_flags_a_cap_reached_on_one_side():
+    from visiwalk.experiments import compare
+
+    claim = compare(synthetic_runs(), {"trunk_yaw_rate_max": 0.5, "swing_rate_cap": 0.225})
+    rotations = claim["comparisons"]["stride_rotations"]
+    assert (rotations["wins"], rotations["losses"], rotations["ties"]) == (6, 0, 0)
+    assert rotations["mean_before"] == 5.5 and rotations["mean_after"] == 0.0
+    assert rotations["p_value"] == pytest.approx(2 / 64)  # exact: both all-one-sign assignments of 6 ranks
+    assert claim["primary"] == ["stride_rotations", "swings_large"]
+    assert claim["saturated"] == ["peak_foot_yaw_rate_rad_s"]
+    assert "in_place_rotations_en_route" not in claim["comparisons"]
+    assert claim["verdict"] == "holds"
+
+
+def test_table_cells_and_labels():
+    from visiwalk.experiments import _cell, _label
+
+    summary = {"mean": 2.0, "std": 0.5}
+    assert _cell(summary, "", False) == "2" and _cell(summary, "", True) == "2.00 ± 0.50"
+    assert _cell(summary, "s", False) == "2.000" and _cell(summary, "s", True) == "2.000 ± 0.500"
+    assert _cell({"mean": None, "std": None}, "s", True) == "n/a"
+    assert _label("walking time", "s") == "walking time (s)"
+    assert _label("landmark in FOV", "fraction") == "landmark in FOV" and _label("steps", "") == "steps"
+
+
+def test_the_whole_body_rows_only_for_checked_walks():
+    from types import SimpleNamespace
+
+    from visiwalk.experiments import WHOLEBODY_METRICS, table_metrics, wholebody_metrics
+
+    assert table_metrics(WalkSettings()) == TABLE_METRICS
+    assert table_metrics(WalkSettings(wholebody=True)) == TABLE_METRICS + WHOLEBODY_METRICS
+    assert wholebody_metrics(SimpleNamespace(wholebody=None)) == {}
+    report = SimpleNamespace(infeasible_samples=2, camera=SimpleNamespace(in_view_fraction=0.75))
+    assert wholebody_metrics(SimpleNamespace(wholebody=report)) == {"wholebody_infeasible_samples": 2,
+                                                                    "camera_in_fov_fraction": 0.75}
+
+
+def test_a_kept_walk_is_handed_out_once():
+    from visiwalk import experiments as module
+
+    marker = object()
+    module._KEPT["h15-test"] = marker
+    assert module.take_walk("h15-test") is marker
+    assert module.take_walk("h15-test") is None and "h15-test" not in module._KEPT
+
+
 @pytest.fixture(scope="module")
 def paper_folder(tmp_path_factory):
     """``visiwalk paper`` on the Dask engine (2 workers), as a command: its outputs are checked below."""

@@ -224,3 +224,22 @@ def test_each_swing_is_measured_from_the_previous_placement_of_that_foot():
     # left: 0.1 then 0.2 rad; right: 0.1 then 0.2 rad; each swing lasts 0.8 s.
     assert math.isclose(metrics["foot_yaw_travel_rad"], 0.6, rel_tol=1e-9)
     assert math.isclose(metrics["peak_foot_yaw_rate_rad_s"], 0.2 / 0.8, rel_tol=1e-9)
+
+
+def test_the_view_fraction_needs_both_a_landmark_and_a_half_angle():
+    com, yaw = trajectory([(1.0, 0.2, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.0)]
+    walked = Walked(steps, com, yaw)
+    assert walk_metrics(walked, landmark_xy=(5.0, 0.0))["landmark_in_fov_fraction"] is None
+    assert walk_metrics(walked, fov_half_angle=math.radians(30))["landmark_in_fov_fraction"] is None
+
+
+@pytest.mark.parametrize(("landmark", "fraction"), [((3.0, -2.0), 1.0), ((3.0, -3.5), 0.0),
+                                                   ((3.0, 2.0), 1.0), ((3.0, 3.5), 0.0)])
+def test_landmark_in_fov_on_the_right_counts_by_the_size_of_its_bearing(landmark, fraction):
+    """Standing at the origin facing +x: the landmark at atan2(∓2, 3) = ∓33.7° is inside a 40° half-angle,
+    at atan2(∓3.5, 3) = ∓49.4° outside, on either side."""
+    com, yaw = trajectory([(1.0, 0.0, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.0)]
+    metrics = walk_metrics(Walked(steps, com, yaw), landmark_xy=landmark, fov_half_angle=math.radians(40))
+    assert metrics["landmark_in_fov_fraction"] == fraction

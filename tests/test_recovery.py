@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import jsonschema
 import numpy as np
@@ -21,6 +22,7 @@ from visiwalk.recovery import (
     OUTSIDE_S,
     VIEW_GRACE_S,
     RecoveryMonitor,
+    Replan,
     blind_allowance,
     longest_rotation,
     turning_rate,
@@ -127,6 +129,71 @@ def test_replans_are_bounded(room, room_plan):
     assert len(hook.replans) == MAX_REPLANS
 
 
+def test_a_replanning_as_json():
+    done = Replan(1.2345678901234, Pose2D(1.0, 2.0, 0.5), "no progress", plan=object(), fields=("f",))
+    assert done.as_dict() == {"t": 1.23456789, "pose": {"x": 1.0, "y": 2.0, "yaw": 0.5},
+                              "reason": "no progress"}
+    failed = Replan(2.0, Pose2D(1.0, 2.0, 0.5), "left free space", error="start invalid")
+    assert failed.as_dict()["error"] == "start invalid"
+
+
+def blind_plan():
+    """A hand-made plan towards a landmark at (10, 0): turn on the spot to yaw 1 (the landmark at -1 rad,
+    beyond a 45° FOV on the right), walk 0.5 m blind, turn back to yaw -0.2, walk 1 m, turn +0.6 on the
+    spot."""
+    world = SimpleNamespace(landmark=lambda name: SimpleNamespace(position=(10.0, 0.0)))
+    rows = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.5], [0.0, 0.0, 1.0], [0.5, 0.0, 1.0], [0.5, 0.0, -0.2],
+                     [1.5, 0.0, -0.2], [1.5, 0.0, 0.1], [1.5, 0.0, 0.4]])
+    plan_ = SimpleNamespace(path=rows, path_segment=np.zeros(len(rows), dtype=int),
+                            subsegments=(SimpleNamespace(landmark="L"),))
+    return world, plan_
+
+
+def test_the_longest_rotation_is_the_largest_single_turn_on_the_spot():
+    _, plan_ = blind_plan()
+    # the turn back, 1.2 rad clockwise (not the 1 rad before it, nor 1 + 1.2 + 0.6 for the whole plan)
+    assert longest_rotation(plan_) == pytest.approx(1.2)
+    mirror = SimpleNamespace(path=plan_.path * np.array([1.0, 1.0, -1.0]))
+    assert longest_rotation(mirror) == pytest.approx(1.2)
+
+
+def test_the_blind_allowance_by_hand():
+    """Rows 2 and 3 are blind (bearing -1 rad; row 1 at -0.5 rad is in view): the steps 1->2 (0.5 rad),
+    2->3 (0.5 m) and 3->4 (1.2 rad, out of the blind stretch) take 0.5/0.5 + 0.5/0.2 + 1.2/0.5 = 5.9 s."""
+    world, plan_ = blind_plan()
+    assert blind_allowance(world, plan_, math.radians(45), 0.2, 0.5) == pytest.approx(5.9)
+    mirror_world = SimpleNamespace(landmark=lambda name: SimpleNamespace(position=(10.0, 0.0)))
+    mirror = SimpleNamespace(path=plan_.path * np.array([1.0, -1.0, -1.0]), path_segment=plan_.path_segment,
+                             subsegments=plan_.subsegments)
+    assert blind_allowance(mirror_world, mirror, math.radians(45), 0.2, 0.5) == pytest.approx(5.9)
+
+
+def test_the_monitor_windows_follow_the_plan():
+    world, plan_ = blind_plan()
+    hook = RecoveryMonitor(world, Pose2D(1.5, 0.0, 0.4), plan_, FakeReplanner(),
+                           fov_half_angle=math.radians(45), speed=0.2, yaw_rate=0.5, approach_radius=0.5)
+    assert hook.window == pytest.approx(NO_PROGRESS_S + 1.2 / 0.5)
+    assert hook.allowance == pytest.approx(5.9 + VIEW_GRACE_S)
+
+
+def test_a_landmark_hidden_on_the_right_replans_too(room, room_plan):
+    """The mirror of test_a_hidden_landmark_replans_after_the_plans_blind_time: the landmark at -100°."""
+    replanner = FakeReplanner(room_plan)
+    hook = monitor(room, room_plan, replanner)
+    answers = []
+    for k in range(round((VIEW_GRACE_S + 1.0) / T)):
+        x = 3.0 + 0.02 * k
+        answers.append(hook(k * T, Pose2D(x, 3.0, facing(x, 3.0).yaw + math.radians(100)), 0))
+    first = next(k for k, answer in enumerate(answers) if answer is not None)
+    assert first * T > VIEW_GRACE_S - 1e-9 and first * T <= VIEW_GRACE_S + T + 1e-9
+    assert hook.replans[0].reason == "landmark out of view"
+    # at -30° the landmark is in view: no replanning
+    calm = monitor(room, room_plan, FakeReplanner(room_plan))
+    for k in range(round((VIEW_GRACE_S + 1.0) / T)):
+        x = 3.0 + 0.02 * k
+        assert calm(k * T, Pose2D(x, 3.0, facing(x, 3.0).yaw + math.radians(30)), 0) is None
+
+
 @pytest.fixture(scope="module")
 def grid_across():
     """office_from_grid 'across': its CoM leaves the grid map's free space, so it replans noiselessly."""
@@ -175,3 +242,4 @@ def test_a_walk_that_replans_records_it(grid_across):
     assert np.all(segment[times < replan.t - 0.2] < first)
     # the new plan starts at the estimated pose of the trigger
     assert recovered.replans[0].plan.start.xy == pytest.approx(replan.pose.xy)
+

@@ -24,6 +24,7 @@ from visiwalk.verification import (
     GOAL_YAW_TOLERANCE_RAD,
     VIEW_NOISE_SCALE,
     VIEW_TOLERANCE,
+    plan_view_fraction,
     position_tolerance,
     verify,
     view_promise,
@@ -258,6 +259,145 @@ def test_the_view_tolerance_grows_with_the_yaw_noise_relative_to_the_fov():
         VIEW_TOLERANCE + VIEW_NOISE_SCALE * 10 / 45)
     sigma = math.radians(10)
     assert view_tolerance(sigma, math.radians(30)) > view_tolerance(sigma, math.radians(45))
+
+
+def mirrored(world, plan, walked):
+    """The handover case mirrored in the x axis: every y and yaw negated (the turn goes clockwise)."""
+    positions = {"A": (20.0, 0.0), "B": (5.0, -20.0)}
+    mirror_world = SimpleNamespace(landmark=lambda name: SimpleNamespace(position=positions[name]))
+    path = plan.path * np.array([1.0, -1.0, -1.0])
+    mirror_plan = SimpleNamespace(subsegments=plan.subsegments, path=path, path_segment=plan.path_segment,
+                                  goal=Pose2D(plan.goal.x, -plan.goal.y, -plan.goal.yaw))
+    mirror_walked = SimpleNamespace(com=walked.com * np.array([1.0, 1.0, -1.0]),
+                                    trunk_yaw=walked.trunk_yaw * np.array([1.0, -1.0]),
+                                    sample_subsegment=walked.sample_subsegment, stats=walked.stats)
+    return mirror_world, mirror_plan, mirror_walked
+
+
+@pytest.mark.parametrize("turn_at", [0.0, 0.5])
+def test_a_clockwise_handover_is_judged_like_its_mirror_image(turn_at):
+    """Bearings on the right (negative) count by their size: the mirrored walk has the same promise."""
+    fov = math.radians(45)
+    world, plan, walked = handover_case(turn_at)
+    expected_promised, expected_in_view = view_promise(world, [plan], walked, fov)
+    mirror = mirrored(world, plan, walked)
+    promised, in_view = view_promise(mirror[0], [mirror[1]], mirror[2], fov)
+    # oracle: B is straight south of (5, -y) in the mirror; the trunk sees it within 45° of yaw -pi/2
+    oracle_in_view = np.ones(len(in_view), dtype=bool)
+    oracle_in_view[50:70] = np.abs(-np.pi / 2 - mirror[2].trunk_yaw[50:70, 1]) <= fov + 1e-9
+    assert np.array_equal(in_view, oracle_in_view) and np.array_equal(in_view, expected_in_view)
+    assert np.array_equal(promised, expected_promised)
+    if turn_at == 0.0:
+        assert not promised[50:70].any()  # the plan's own blind turn, clockwise
+    else:
+        assert promised[50:70].all()
+
+
+def test_the_plans_view_fraction_counts_a_landmark_beyond_the_fov_on_either_side():
+    """Hand count: the 19 turn rows of yaw k·pi/36 (k = 0..18) see B for k >= 9: 9 of 121 rows are blind."""
+    fov = math.radians(45)
+    world, plan, _ = handover_case(0.0)
+    assert plan_view_fraction(world, plan, fov) == pytest.approx(112 / 121, abs=1e-12)
+    mirror_world, mirror_plan, _ = mirrored(*handover_case(0.0))
+    assert plan_view_fraction(mirror_world, mirror_plan, fov) == pytest.approx(112 / 121, abs=1e-12)
+
+
+def two_landmark_goal_turn():
+    """The handover case with a goal turn from t = 11 s on: the goal yaw pi/2 at (5, 5) sees B, not A."""
+    world, plan, walked = handover_case(0.0)
+    walked = SimpleNamespace(com=walked.com, trunk_yaw=walked.trunk_yaw,
+                             sample_subsegment=walked.sample_subsegment, stats=Stats(goal_turn_start_s=11.0))
+    return world, plan, walked
+
+
+def test_the_goal_turn_is_judged_on_the_last_landmark_of_the_last_plan():
+    fov = math.radians(45)
+    world, plan, walked = two_landmark_goal_turn()
+    promised, _ = view_promise(world, [plan], walked, fov)
+    assert promised[110:].all()  # the goal yaw faces B (bearing 0): the final turn stays promised
+    # A at (20, 0) from the goal (5, 5) at yaw pi/2 is at -108°: a plan ending with A is blind there
+    ending_with_a = SimpleNamespace(subsegments=(SimpleNamespace(landmark="B"),
+                                                 SimpleNamespace(landmark="A")),
+                                    path=plan.path, path_segment=plan.path_segment, goal=plan.goal)
+    promised, _ = view_promise(world, [ending_with_a], walked, fov)
+    assert not promised[110:].any()
+    # two plans (a replanning after sample 50): the goal turn belongs to the second one's last landmark
+    first = SimpleNamespace(subsegments=(SimpleNamespace(landmark="A"),), path=plan.path[:51],
+                            path_segment=np.zeros(51, dtype=int), goal=plan.goal)
+    second = SimpleNamespace(subsegments=(SimpleNamespace(landmark="B"),), path=plan.path[51:],
+                             path_segment=np.zeros(70, dtype=int), goal=plan.goal)
+    promised, _ = view_promise(world, [first, second], walked, fov)
+    assert promised[110:].all()
+
+
+def test_the_collision_reason_names_the_depth_and_the_time_of_the_deepest_sample(room, room_plan):
+    """The CoM line y = 1.75 first comes 0.25 m from the box (x in [4.5, 5.5]) at sample 21 (x = 4.571 m,
+    t = 2.1 s)."""
+    walked = Walked(stance(8.0, 3.0, 0.0), line_of_com((2.0, 1.75), (8.0, 1.75)))
+    verdict = check(room, room_plan, walked, metrics(0.02))
+    assert verdict.reasons == ("CoM 0.050 m inside the robot radius 0.3 m at t = 2.1 s",)
+    assert verdict.robot_radius_m == 0.3
+
+
+@pytest.mark.parametrize(("count", "suffix"), [(5, ")"), (6, ", ...)")])
+def test_the_sole_reason_names_the_footsteps_own_indices(room, room_plan, count, suffix):
+    """Footsteps numbered from 10 (a walk's tail): the reason names their index, at most five."""
+    on_box = tuple(Footstep(10 + i, "left" if i % 2 == 0 else "right", Pose2D(4.7 + 0.1 * i, 1.0, 0.0),
+                            0.0, 1.0)
+                   for i in range(count))
+    walked = Walked(on_box + stance(8.0, 3.0, 0.0), line_of_com((2.0, 3.0), (8.0, 3.0)))
+    verdict = check(room, room_plan, walked, metrics())
+    assert verdict.soles_on_obstacles == count
+    assert verdict.reasons[0] == (f"{count} sole(s) on an obstacle or outside the map "
+                                  f"(footstep 10, 11, 12, 13, 14{suffix}")
+
+
+def test_a_failed_replanning_owns_no_field(room, room_plan):
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))
+    failed = SimpleNamespace(plan=None, fields=(), t=1.0, reason="no progress")
+    plain = check(room, room_plan, walked.turned_away([50, 51, 52, 53, 54]), metrics())
+    with_failure = check(room, room_plan, walked.turned_away([50, 51, 52, 53, 54]), metrics(),
+                         replans=(failed,))
+    assert with_failure == plain and plain.outcome == "lost_view"
+
+
+def test_a_walk_that_never_sees_the_landmark_promised_nothing_and_keeps_it(room, room_plan):
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))
+    blind = walked.turned_away(range(200), math.radians(120))
+    verdict = check(room, room_plan, blind, metrics(in_view=0.0))
+    assert verdict.view_promised_fraction == 0.0 and verdict.landmark_in_fov_promised_fraction == 1.0
+    assert verdict.outcome == "reached"
+
+
+def test_exactly_98_percent_in_view_where_promised_is_kept(room, room_plan):
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))
+    verdict = check(room, room_plan, walked.turned_away([50, 51, 52, 53]), metrics())
+    assert verdict.landmark_in_fov_promised_fraction == 196 / 200
+    assert verdict.outcome == "reached"
+
+
+def test_the_view_tolerance_follows_the_yaw_noise_not_the_position_noise(room, room_plan):
+    """5 of 200 out of view (97.5 %) are lost with sigma_xy = 0.2 m alone, kept with sigma_yaw = 10°."""
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))
+    walked = walked.turned_away(range(50, 55))
+    position_noise = check(room, room_plan, walked, metrics(), noise_xy=0.2)
+    assert position_noise.view_tolerance == VIEW_TOLERANCE and position_noise.outcome == "lost_view"
+    yaw_noise = check(room, room_plan, walked, metrics(), noise_yaw=math.radians(10))
+    assert yaw_noise.view_tolerance == pytest.approx(0.02 + 0.5 * 10 / 45) and yaw_noise.outcome == "reached"
+
+
+def test_only_an_infeasible_whole_body_check_makes_the_walk_infeasible(room, room_plan):
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0)))
+    first = SimpleNamespace(describe=lambda: "t = 1.5 s (left knee)")
+    feasible = SimpleNamespace(feasible=True, infeasible_samples=0, robot="talos", first_infeasible=None)
+    infeasible = SimpleNamespace(feasible=False, infeasible_samples=3, robot="talos", first_infeasible=first)
+    assert check(room, room_plan, walked, metrics(), wholebody=feasible).outcome == "reached"
+    verdict = check(room, room_plan, walked, metrics(), wholebody=infeasible)
+    assert verdict.outcome == "infeasible"
+    assert verdict.reasons == ("3 whole-body sample(s) infeasible for talos, first at t = 1.5 s (left knee)",)
+    # below a miss in precedence: the miss is the outcome, both reasons are kept, the miss first
+    missed = check(room, room_plan, walked, metrics(0.5), wholebody=infeasible)
+    assert missed.outcome == "missed" and "whole-body" in missed.reasons[1]
 
 
 def oracle_sole_hits(world, poses) -> int:
