@@ -243,3 +243,22 @@ def test_landmark_in_fov_on_the_right_counts_by_the_size_of_its_bearing(landmark
     steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.8), Step("right", Pose2D(0, -0.1, 0), 0, 1.0)]
     metrics = walk_metrics(Walked(steps, com, yaw), landmark_xy=landmark, fov_half_angle=math.radians(40))
     assert metrics["landmark_in_fov_fraction"] == fraction
+
+
+@pytest.mark.parametrize(("rate", "limit", "fraction"),
+                         [(0.45, None, 0.0), (0.495, None, 0.5), (0.45, 0.45, 0.5)])
+def test_the_rate_limit_is_the_trunk_yaw_rate_limit_of_the_walks_parameters(rate, limit, fraction):
+    """Half of the 40 intervals turn at ``rate``; a result without parameters has the defaults' 0.5 rad/s
+    (not the hip's 0.4 rad/s); within 0.01 rad/s of the limit is at it."""
+    from types import SimpleNamespace
+
+    from visiwalk.pg.parameters import WalkingParameters
+
+    com, yaw = trajectory([(1.0, 0.2, 0.0), (2.0, 0.2, rate), (1.0, 0.2, 0.0)])
+    steps = [Step("left", Pose2D(0, 0.1, 0), 0, 0.0), Step("right", Pose2D(0, -0.1, 0), 0, 0.0),
+             Step("left", Pose2D(0.8, 0.1, 0), 4.0, 4.0), Step("right", Pose2D(0.8, -0.1, 0), 4.0, 4.0)]
+    walked = Walked(steps, com, yaw)
+    if limit is not None:
+        walked = SimpleNamespace(footsteps=steps, com=com, trunk_yaw=yaw, stats=stats(),
+                                 parameters=WalkingParameters(trunk_yaw_rate_max=limit))
+    assert walk_metrics(walked)["fraction_at_yaw_rate_limit"] == pytest.approx(fraction)

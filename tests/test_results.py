@@ -111,3 +111,38 @@ def test_a_non_finite_number_anywhere_is_rejected():
         _reject_non_finite({"a": [1.0, float("nan")]})
     with pytest.raises(ValueError, match=r"non-finite number at \$\.a\[0\]\.b"):
         _reject_non_finite({"a": [{"b": float("inf")}]})
+
+
+def test_a_pipeline_walk_document_by_hand():
+    """A hand-made Walk: its poses, the yaw rate of a trunk turning 0.5 rad/s across pi, the claim limits."""
+    from types import SimpleNamespace
+
+    from visiwalk.maps.types import Pose2D
+    from visiwalk.pg.parameters import WalkingParameters
+    from visiwalk.results import walk_document
+    from visiwalk.walk_result import Walk
+    from visiwalk.walk_settings import WalkSettings
+
+    t = np.arange(11) * 0.1
+    rows = np.column_stack([t, 0.2 * t, np.zeros(11)])
+    trunk = np.column_stack([t, (3.0 + 0.5 * t + math.pi) % (2 * math.pi) - math.pi])
+    result = SimpleNamespace(footsteps=(), iterations=(), parameters=WalkingParameters(), solver="qp",
+                             com=rows, cop=rows, trunk_yaw=trunk,
+                             com_velocity=np.column_stack([t, np.full(11, 0.2), np.zeros(11)]))
+    plan = SimpleNamespace(start=Pose2D(1.0, 2.0, 0.5), goal=Pose2D(3.0, 4.0, -0.5), subgoals=(),
+                           subsegments=())
+    walked = Walk(map=SimpleNamespace(name="room", source="room.yaml"), settings=WalkSettings(), plan=plan,
+                  fields=(), result=result, metrics={"steps": 0}, active_segment=np.zeros(11, dtype=int),
+                  stage_times={"plan": 0.1})
+    document = walk_document(walked)
+    assert document["start"] == {"x": 1.0, "y": 2.0, "yaw": 0.5}
+    assert document["goal"] == {"x": 3.0, "y": 4.0, "yaw": -0.5}
+    velocities = np.array(document["velocities"])
+    assert velocities[:, :3].tolist() == document["com_velocity"]
+    assert velocities[:, 3] == pytest.approx(np.full(11, 0.5))
+    # HRP-2 defaults: a foot turns at most opening 0.32 rad + crossing 0.09 rad per swing
+    assert document["claim_settings"] == {"trunk_yaw_rate_max": 0.5, "swing_cap_rad": pytest.approx(0.41)}
+    assert document["outcome"] == "reached" and document["outcome_reasons"] == []
+    assert "verification" not in document and "wholebody" not in document
+    assert document["noise"] == {"label": "none", "model": None}
+    assert document["stage_times"] == {"plan": 0.1} and document["com_segment"] == [0] * 11

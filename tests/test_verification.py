@@ -361,6 +361,18 @@ def test_a_failed_replanning_owns_no_field(room, room_plan):
     assert with_failure == plain and plain.outcome == "lost_view"
 
 
+def test_a_replanning_without_fields_does_not_own_the_goal_turn(room, room_plan):
+    """The goal turn belongs to the last plan that drives fields: a plan with no field is not it."""
+    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200),
+                    stats=Stats(goal_turn_start_s=0.1 * 180))
+    blind_end = walked.turned_away(range(180, 200), math.radians(120))
+    looking_away = replace(room_plan, goal=Pose2D(8.0, 3.0, -math.pi / 2))  # its goal yaw cannot see L
+    unused = SimpleNamespace(plan=looking_away, fields=(), t=5.0, reason="no progress")
+    assert check(room, room_plan, blind_end, metrics(), replans=(unused,)).outcome == "lost_view"
+    used = SimpleNamespace(plan=looking_away, fields=("field",), t=5.0, reason="no progress")
+    assert check(room, room_plan, blind_end, metrics(), replans=(used,)).outcome == "reached"
+
+
 def test_a_walk_that_never_sees_the_landmark_promised_nothing_and_keeps_it(room, room_plan):
     walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200))
     blind = walked.turned_away(range(200), math.radians(120))

@@ -65,3 +65,9 @@ def test_the_summary_line_by_hand():
     assert plain == ("reached: 12 steps, 20.0 s, CoM path 3.46 m (plan 3.20 m, 2 sub-segments), final error "
                      "0.012 m / 0.046 rad, no obstacles, landmark in FOV 98.8 % of 20.0 s, in-place "
                      "rotations 1, peak foot yaw rate 11.5 °/s")
+
+
+def test_the_noise_is_named_only_for_a_noisy_walk():
+    assert made(WalkSettings(lateral=False)).title() == "room: non-holonomic field"
+    yaw_noise = made(WalkSettings(noise_yaw=math.radians(10)))
+    assert yaw_noise.title() == "room: lateral field, noise tick 0 m / 10°"

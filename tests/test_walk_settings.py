@@ -89,3 +89,18 @@ def test_the_walking_overrides_apply_without_a_robot():
     assert parameters.describe()["walking"] == {"trunk_yaw_rate_max": 0.6, "feet_crossing_max": 0.05}
     with pytest.raises(InputError, match="unknown generator parameter 'no_such'"):
         WalkSettings(walking=(("no_such", 1.0),))
+
+
+def test_zero_is_a_valid_approach_radius_band_width_and_margin_but_not_a_duration_or_resolution():
+    assert WalkSettings(approach_radius=0.0).approach_radius == 0.0  # 0 disables the approach
+    assert WalkSettings(lateral_width=0.0).band_width() == 0.0
+    assert WalkSettings(obstacle_margin_sigmas=0.0).obstacle_margin_sigmas == 0.0
+    for name, message in (("approach_radius", "approach_radius must be"),
+                          ("lateral_width", "lateral_width must"),
+                          ("obstacle_margin_sigmas", "obstacle_margin_sigmas must")):
+        with pytest.raises(InputError, match=message):
+            WalkSettings(**{name: -0.01})
+    for name in ("max_duration", "resolution"):
+        with pytest.raises(InputError, match=f"{name} must be > 0"):
+            WalkSettings(**{name: 0.0})
+        assert getattr(WalkSettings(**{name: 1e-3}), name) == 1e-3
