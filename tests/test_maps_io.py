@@ -477,3 +477,31 @@ def test_rectangle_corners_are_the_rotated_half_extents(cx, cy, half_x, half_y, 
     # A point just inside the tip of the long body axis is inside; the mirror turn (-yaw) would miss it.
     along = np.array([cx, cy]) + 0.95 * half_x * axis_x + 0.9 * half_y * axis_y
     assert shapely.contains_xy(polygon, *along)
+
+
+def test_unknown_grid_cells_are_obstacles_unless_the_map_says_free(tmp_path):
+    """The documented default of an occupancy_grid obstacle's ``unknown`` key is ``obstacle``:
+    a grid whose middle column is unknown (occupancy 0.5, between the thresholds) and whose
+    other cells are free loads with an obstacle over that column; with ``unknown: free`` the grid
+    has no obstacle cell, which the loader refuses."""
+    from visiwalk.maps.grid import write_pgm
+
+    shade = np.ones((4, 6))
+    shade[:, 3] = 0.5  # x in [1.5, 2.0]: unknown
+    (tmp_path / "grid.pgm").write_bytes(write_pgm(shade))
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
+        {"image": "grid.pgm", "resolution": 0.5, "origin": [0.0, 0.0, 0.0], "negate": 0,
+         "occupied_thresh": 0.65, "free_thresh": 0.25}))
+
+    def load(**unknown):
+        document = {"schema_version": 1, "bounds": [0, 0, 3, 2],
+                    "landmarks": [{"name": "L", "position": [0.5, 1.0]}],
+                    "obstacles": [{"type": "occupancy_grid", "file": "grid.yaml", **unknown}]}
+        return Map.from_dict(document, base_dir=tmp_path)
+
+    for world in (load(), load(unknown="obstacle")):
+        covered = shapely.union_all([obstacle.polygon for obstacle in world.obstacles])
+        assert covered.covers(shapely.box(1.5, 0.0, 2.0, 2.0))
+        assert not covered.intersects(shapely.box(0.0, 0.0, 1.2, 2.0))
+    with pytest.raises(MapError, match="no obstacle cell"):
+        load(unknown="free")

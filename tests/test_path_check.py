@@ -61,3 +61,18 @@ def test_a_path_without_segments_is_valid_exactly_where_its_point_is_free():
         assert not path.segments
         assert checker.valid(0, path) is free, xy
         assert path_is_valid(world, 0, path) is free
+
+
+def test_a_path_with_spirals_is_valid_in_open_space_and_not_through_a_post_on_a_spiral():
+    """S T*T S from (3, 1) to (-1, 2.5) around the landmark at the origin (phi = 45 deg): in an
+    open map every sample is free and in view, so the path is valid; a post of radius 0.05 m at
+    the middle sample of its first spiral (the robot disk of radius 0.2 m covers it) invalidates it."""
+    path = optimal_path((3.0, 1.0), (-1.0, 2.5), FOV(PHI), (0.0, 0.0))
+    kinds = [type(segment).__name__ for segment in path.segments]
+    assert kinds == ["Line", "Spiral", "Rotation", "Spiral", "Line"]
+    assert path_is_valid(open_map(), 0, path)
+    assert PathChecker(open_map()).valid(0, path)
+    spiral = path.segments[1].sample(0.01)
+    x, y = spiral[len(spiral) // 2, :2]
+    post = open_map([{"type": "circle", "center": [float(x), float(y)], "radius": 0.05}])
+    assert not path_is_valid(post, 0, path)

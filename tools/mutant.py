@@ -31,9 +31,12 @@ class Mutant:
             source alone by someone who had not read the tests, run once after
             batch 7's hardening (30/36 = 83 %, slowest kill 5.4 s), then its
             survivors were closed; 8 is a third blind set of the same kind,
-            run once after that (29/36 = 81 %) and left as measured; 7 is *not* blind: hardening mutants
-            written by the test author with the tests in view, to find and
-            close holes module by module.
+            run once after that (29/36 = 81 %), its survivors closed
+            afterwards; 9 (``tools/mutants/blind_batch9.py``) is a fourth,
+            written after batches 10-15, run once (37/40 = 92.5 %). 7 and
+            10-15 (``tools/mutants/hardening_*.py``) are *not* blind:
+            hardening mutants written by the test authors with the tests in
+            view, to find and close holes module by module.
     """
 
     name: str
