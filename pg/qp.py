@@ -330,7 +330,38 @@ def _failure_status(buffer, error: Exception) -> str:
     return lines[-1] if lines else type(error).__name__
 
 
-class ParametricQP:
+class QPDataUser:
+    """The QP-data half of a QP user: evaluates a compiled QP's data into its own numpy buffers.
+
+    Shared by :class:`ParametricQP` and :class:`visiwalk.pg.soft.DaqpSoftenedQP`,
+    which set ``compiled_qp``, ``parameters`` (the parameter buffer),
+    ``_data_out`` (the output buffers) and ``_pending`` (the background compile,
+    or None) before calling :meth:`_bind_data`.
+    """
+
+    compiled_qp: CompiledQP
+
+    def _bind_data(self, data: ca.Function) -> None:
+        """Evaluate the QP data with ``data``, reading and writing the same numpy buffers."""
+        self._data_buffer, self._data_eval = data.buffer()
+        self._data_buffer.set_arg(0, memoryview(self.parameters))
+        for index, array in enumerate(self._data_out):
+            self._data_buffer.set_res(index, memoryview(array))
+
+    def _switch_when_compiled(self) -> None:
+        """Bind the compiled data function once the background compile has finished."""
+        data = self._pending.poll()
+        if data is not None:
+            self._pending = None
+            if data is not self.compiled_qp.data:
+                self._bind_data(data)
+
+    def matrices(self, parameters: np.ndarray) -> QPMatrices:
+        """Numeric data of the QP (without slacks) for ``parameters`` (dense numpy, for oracles)."""
+        return self.compiled_qp.matrices(parameters)
+
+
+class ParametricQP(QPDataUser):
     """One user of a :class:`CompiledQP`: its own solver, parameter and evaluation buffers, warm start.
 
     Stateful: create one per pattern generator (construction takes about a
@@ -374,25 +405,6 @@ class ParametricQP:
         self.solve_time = 0.0
         self.status = "not solved"
         self.found = False
-
-    def _bind_data(self, data: ca.Function) -> None:
-        """Evaluate the QP data with ``data``, reading and writing the same numpy buffers."""
-        self._data_buffer, self._data_eval = data.buffer()
-        self._data_buffer.set_arg(0, memoryview(self.parameters))
-        for index, array in enumerate(self._data_out):
-            self._data_buffer.set_res(index, memoryview(array))
-
-    def _switch_when_compiled(self) -> None:
-        """Bind the compiled data function once the background compile has finished."""
-        data = self._pending.poll()
-        if data is not None:
-            self._pending = None
-            if data is not self.compiled_qp.data:
-                self._bind_data(data)
-
-    def matrices(self, parameters: np.ndarray) -> QPMatrices:
-        """Numeric QP data for ``parameters`` (dense numpy, for oracles and benchmarks)."""
-        return self.compiled_qp.matrices(parameters)
 
     def reset_warm_start(self) -> None:
         """Forget the previous solution."""

@@ -43,7 +43,7 @@ import casadi as ca
 import daqp
 import numpy as np
 
-from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP, QPMatrices
+from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP, QPDataUser
 
 __all__ = ["DAQP_EXIT_FLAGS", "DAQP_SOFT", "HARD_ROW_TOLERANCE", "DaqpSoftenedQP", "hard_row_violation"]
 
@@ -96,7 +96,7 @@ class _DenseScatter:
         return self.dense
 
 
-class DaqpSoftenedQP:
+class DaqpSoftenedQP(QPDataUser):
     """A softened variant of a compiled QP, solved by daqp with soft rows (see the module docstring).
 
     Stateful like a :class:`~visiwalk.pg.qp.ParametricQP` (own parameter and
@@ -147,23 +147,6 @@ class DaqpSoftenedQP:
         self.solve_time = 0.0
         self.status = "not solved"
         self.found = False
-
-    def _bind_data(self, data: ca.Function) -> None:
-        self._data_buffer, self._data_eval = data.buffer()
-        self._data_buffer.set_arg(0, memoryview(self.parameters))
-        for index, array in enumerate(self._data_out):
-            self._data_buffer.set_res(index, memoryview(array))
-
-    def _switch_when_compiled(self) -> None:
-        data = self._pending.poll()
-        if data is not None:
-            self._pending = None
-            if data is not self.compiled_qp.data:
-                self._bind_data(data)
-
-    def matrices(self, parameters: np.ndarray) -> QPMatrices:
-        """Numeric data of the QP without slacks for ``parameters`` (dense numpy)."""
-        return self.compiled_qp.matrices(parameters)
 
     def reset_warm_start(self) -> None:
         """Nothing to forget: every solve starts cold."""
