@@ -214,7 +214,10 @@ def test_every_plan_of_a_walk_matches_the_rederived_support(parameters, first_su
         np.testing.assert_array_equal(plan.fixed_mask, rows["mask"], err_msg=where)
         np.testing.assert_array_equal(plan.cop_weight, rows["weight"], err_msg=where)
         shifted = [(begin, end, slot, lateral) for begin, end, slot, lateral in plan.closing]
-        assert shifted == pytest.approx(_runs(closing_runs)), where
+        expected_runs = _runs(closing_runs)
+        # pytest >= 9.2 refuses approx() of nested tuples: the indices exactly, the offsets approximately
+        assert [run[:3] for run in shifted] == [run[:3] for run in expected_runs], where
+        assert [run[3] for run in shifted] == pytest.approx([run[3] for run in expected_runs]), where
         assert support.slot_steps == (first_free, first_free + 1), where
         assert support.previous == slots["previous"], where
         assert plan.slot_used.tolist() == slots["used"], where
