@@ -206,6 +206,17 @@ def _random_decisions(rng, variables, count, around=(0.0, 0.0)):
     return draws
 
 
+def _assert_matches_model(model, layout, variables, problem, matrices, p, u, base, base_rows):
+    """At decision ``u``: the QP objective and rows equal the model's, less their values at u = 0."""
+    objective, rows = model(PARAMETERS, layout, variables, p, u)
+    quadratic = 0.5 * u @ matrices.H @ u + matrices.g @ u
+    assert quadratic == pytest.approx(objective - base, rel=1e-9, abs=1e-9)
+    for name, (values, _, _) in rows.items():
+        index = list(problem.qp.row_range(name))
+        np.testing.assert_allclose(matrices.A[index] @ u, values - base_rows[name][0], rtol=1e-9,
+                                   atol=1e-9, err_msg=name)
+
+
 @pytest.mark.parametrize("which", ["position", "orientation"])
 def test_qp_objective_and_rows_match_the_independent_model(generator, which):
     import herdt_model
@@ -235,13 +246,7 @@ def test_qp_objective_and_rows_match_the_independent_model(generator, which):
             assert np.all(np.abs(bound[~finite]) >= 1e19), name
     support = generator.known[max(generator.known)][:2]
     for u in _random_decisions(rng, variables, 6, around=support):
-        objective, rows = model(PARAMETERS, layout, variables, p, u)
-        quadratic = 0.5 * u @ matrices.H @ u + matrices.g @ u
-        assert quadratic == pytest.approx(objective - base, rel=1e-9, abs=1e-9)
-        for name, (values, _, _) in rows.items():
-            index = list(problem.qp.row_range(name))
-            np.testing.assert_allclose(matrices.A[index] @ u, values - base_rows[name][0], rtol=1e-9,
-                                       atol=1e-9, err_msg=name)
+        _assert_matches_model(model, layout, variables, problem, matrices, p, u, base, base_rows)
 
 
 def test_reachability_rows_hold_exactly_where_the_slot_is_in_the_reachable_polygon(generator):
@@ -304,13 +309,7 @@ def test_qp_objective_and_rows_match_the_model_for_any_parameter_vector(which, s
         np.testing.assert_allclose(matrices.lba[index], lower - constant, rtol=1e-9, atol=1e-9, err_msg=name)
         np.testing.assert_allclose(matrices.uba[index], upper - constant, rtol=1e-9, atol=1e-9, err_msg=name)
     for u in _random_decisions(rng, variables, 4):
-        objective, rows = model(PARAMETERS, layout, variables, p, u)
-        quadratic = 0.5 * u @ matrices.H @ u + matrices.g @ u
-        assert quadratic == pytest.approx(objective - base, rel=1e-9, abs=1e-9)
-        for name, (values, _, _) in rows.items():
-            index = list(problem.qp.row_range(name))
-            np.testing.assert_allclose(matrices.A[index] @ u, values - base_rows[name][0], rtol=1e-9,
-                                       atol=1e-9, err_msg=name)
+        _assert_matches_model(model, layout, variables, problem, matrices, p, u, base, base_rows)
 
 
 def test_reachability_rows_of_an_asymmetric_polygon_against_shapely():
