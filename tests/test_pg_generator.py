@@ -6,12 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from pg_scenes import region_walker
 
-from visiwalk.maps.io import load_map
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation
 from visiwalk.pg.generator import PatternGenerator
-from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import ParametricQP
 from visiwalk.pg.reference import ConstantReference, linearized_heading, linearized_velocity_reference
@@ -349,18 +348,6 @@ def test_a_walk_cut_by_its_duration_reports_times_within_it_and_wrapped_trunk_ya
 
 # --- the position QP's softened stages with obstacle regions (pg/generator.py _solve) -----------
 
-def _region_walker():
-    """A generator on the paper's scene with its map's regions (borders), 20 iterations in."""
-    world = load_map("maps/examples/garcia2013.yaml")
-    walker = PatternGenerator(PARAMETERS, Pose2D(0.5, 2.5, -1.7), "daqp",
-                              obstacles=ObstacleAvoidance.for_map(world, PARAMETERS))
-    reference = ConstantReference(0.1, 0.0, 0.0, PARAMETERS)
-    for _ in range(20):
-        walker.step(reference)
-    assert not walker.log.record().position.softened  # a regular walk so far
-    return walker, reference
-
-
 def _watch_solves(walker, monkeypatch):
     """Record every QP solve as (qp, found), and the QP each position ``_solve`` accepted."""
     solves, accepted = [], []
@@ -403,7 +390,7 @@ def test_infeasible_hard_rows_skip_the_regions_stage(monkeypatch):
     """A CoM 1 m beside its feet: no CoP/capture/reachability solution, so the "regions" stage
     (region rows softened only) cannot have one either; it is neither built nor solved, and the
     walk takes the every-row softened solution."""
-    walker, reference = _region_walker()
+    walker, reference = region_walker(PARAMETERS)
     walker.displace(1.0, 0.0)  # a push: the feet stay, the CoM is far outside their capture
     solves, accepted = _watch_solves(walker, monkeypatch)
     walker.step(reference)
@@ -422,7 +409,7 @@ def test_feasible_hard_rows_keep_the_regions_stage(monkeypatch):
     """Region rows no step can meet (the CoM region's offsets lowered by 10 m: empty), the other rows
     feasible: the "regions" stage is solved and its solution taken, as before the check, and
     it keeps its hard rows (independent check on the unsoftened QP's matrices)."""
-    walker, reference = _region_walker()
+    walker, reference = region_walker(PARAMETERS)
     fill = walker.regions.fill
 
     def shrunk(views, *args):

@@ -16,16 +16,12 @@ import pytest
 import quadprog
 from hypothesis import given
 from hypothesis import strategies as st
+from pg_scenes import region_walker
 from scipy.optimize import linprog
 
-from visiwalk.maps.io import load_map
-from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation, soft
-from visiwalk.pg.generator import PatternGenerator
-from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import INFINITY, ConstraintBlock, ParametricQP, SymbolicQP, compile_qp
-from visiwalk.pg.reference import ConstantReference
 from visiwalk.pg.soft import DaqpSoftenedQP, hard_row_violation
 
 PARAMETERS = WalkingParameters()
@@ -177,12 +173,7 @@ def _exact_penalised_minimiser(H, g, A, lower, upper, weight, start):
 
 def _pushed_walker():
     """A generator on the paper's scene (obstacle regions), pushed 1 m: its position QP is infeasible."""
-    world = load_map("maps/examples/garcia2013.yaml")
-    walker = PatternGenerator(PARAMETERS, Pose2D(0.5, 2.5, -1.7), "daqp",
-                              obstacles=ObstacleAvoidance.for_map(world, PARAMETERS))
-    reference = ConstantReference(0.1, 0.0, 0.0, PARAMETERS)
-    for _ in range(20):
-        walker.step(reference)
+    walker, reference = region_walker(PARAMETERS)
     walker.displace(1.0, 0.0)
     walker.step(reference)
     assert walker.log.record().position.softened
