@@ -99,7 +99,10 @@ class PatternGenerator:
         self._predicted_x = np.zeros(n)
         self._jerk_part = np.zeros(n)
         self._state_part = np.zeros(3)
-        self._input_part = np.zeros(3)
+        self._control = tuple(self.control_vector.tolist())
+        self._pps, self._ppu = self.prediction.Pps, self.prediction.Ppu
+        self._predicted_tail, self._jerk_tail = self._predicted_x[1:], self._jerk_part[1:]
+        self._predicted_columns = (self.predicted_xy[:-1, 0], self.predicted_xy[:-1, 1])
 
     # ------------------------------------------------------------------ state
 
@@ -237,32 +240,47 @@ class PatternGenerator:
         n = self.horizon
         support = self.support
         jerk_x, jerk_y = float(position[0]), float(position[n + 2])
-        used = support.plan.slot_used
+        used = support.plan.slots_used
         last_slots = self.last_slots
         for slot, step_index in enumerate(support.slot_steps):
             if used[slot] or step_index not in last_slots:
                 last_slots[step_index] = (float(position[n + slot]), float(position[2 * n + 2 + slot]),
                                           float(slot_yaw[slot]))
-        prediction = self.prediction
-        predicted = self.predicted_xy
-        along, jerk_part = self._predicted_x, self._jerk_part
-        np.dot(prediction.Pps, self.com_x, out=along)
-        np.dot(prediction.Ppu, position[:n], out=jerk_part)
-        along += jerk_part
-        predicted[:-1, 0] = along[1:]
-        np.dot(prediction.Pps, self.com_y, out=along)
-        np.dot(prediction.Ppu, position[n + 2:2 * n + 2], out=jerk_part)
-        along += jerk_part
-        predicted[:-1, 1] = along[1:]
-        predicted[-1] = predicted[-2]
-        state_matrix, control_vector = self.state_matrix, self.control_vector
-        state_part, input_part = self._state_part, self._input_part
-        for state, jerk in ((self.com_x, jerk_x), (self.com_y, jerk_y), (self.trunk, yaw_jerk)):
-            np.dot(state_matrix, state, out=state_part)
-            np.multiply(control_vector, jerk, out=input_part)
-            np.add(state_part, input_part, out=state)
+        self._predict(position)
+        self._integrate(self.com_x, jerk_x)
+        self._integrate(self.com_y, jerk_y)
+        self._integrate(self.trunk, yaw_jerk)
         last = self.last_jerk
         last[0], last[1], last[2] = jerk_x, jerk_y, yaw_jerk
+
+    def _predict(self, position: np.ndarray) -> None:
+        """:attr:`predicted_xy` row ``l``: the CoM ``Pps ĉ + Ppu c⃛`` at sample ``l + 1`` (the last repeated).
+
+        Two matrix-vector products per axis (numpy's, as ever: the same bits),
+        their sum written straight into the column of ``predicted_xy``.
+        """
+        n = self.horizon
+        pps, ppu = self._pps, self._ppu
+        along, jerk_part = self._predicted_x, self._jerk_part
+        along_tail, jerk_tail = self._predicted_tail, self._jerk_tail
+        pps.dot(self.com_x, along)
+        ppu.dot(position[:n], jerk_part)
+        np.add(along_tail, jerk_tail, out=self._predicted_columns[0])
+        pps.dot(self.com_y, along)
+        ppu.dot(position[n + 2:2 * n + 2], jerk_part)
+        np.add(along_tail, jerk_tail, out=self._predicted_columns[1])
+        predicted = self.predicted_xy
+        predicted[-1] = predicted[-2]
+
+    def _integrate(self, state: np.ndarray, jerk: float) -> None:
+        """``state ← A state + B jerk`` in place (``A state`` numpy's product, the sum per element)."""
+        part = self._state_part
+        self.state_matrix.dot(state, part)
+        first, second, third = part.tolist()
+        b0, b1, b2 = self._control
+        state[0] = first + b0 * jerk
+        state[1] = second + b1 * jerk
+        state[2] = third + b2 * jerk
 
     def advance(self, reference: ReferenceSource, estimate_offset=_ZERO_OFFSET,
                 preparation_time: float = 0.0) -> None:

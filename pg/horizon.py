@@ -53,6 +53,7 @@ class HorizonPlan:
         select_flat: ``slot_select`` flattened column by column (the QPs' ``select``).
         fixed_mask: (N,) 1 where the support is known.
         slot_used: (2,) whether each slot supports a predicted sample.
+        slots_used: ``slot_used`` as two Python bools (cheaper to test in the loop).
         slot_weight: (2,) 1.0 for an unused slot (held at its nominal), else 0.0.
         slot_step: Relative step index of slot 0.
         half_width: (N,) CoP half width where it does not depend on the feet (m).
@@ -78,6 +79,7 @@ class HorizonPlan:
     select_flat: np.ndarray
     fixed_mask: np.ndarray
     slot_used: np.ndarray
+    slots_used: tuple[bool, bool]
     slot_weight: np.ndarray
     slot_step: int
     half_width: np.ndarray
@@ -176,8 +178,8 @@ def build_plan(parameters: WalkingParameters, timeline: SupportTimeline, iterati
                           for slot in (0, 1))
     select_flat = layout.slot_select.T.ravel().copy()
     plan = HorizonPlan(
-        layout.slot_select, select_flat, layout.fixed_mask, slot_used, (~slot_used).astype(float),
-        first_slot, half_width, hip_low,
+        layout.slot_select, select_flat, layout.fixed_mask, slot_used,
+        (bool(slot_used[0]), bool(slot_used[1])), (~slot_used).astype(float), first_slot, half_width, hip_low,
         hip_high, tuple(closing_runs), tuple(single), tuple(double), blend, tuple(blend_values), sides,
         np.array([low for low, _ in bounds]), np.array([high for _, high in bounds]),
         np.array([-side_sign(side) for side in sides]),
