@@ -91,9 +91,9 @@ class PatternGenerator:
         self.stop_sample: int | None = None
         self.last_jerk = np.zeros(3)
         self.log = IterationLog()
-        self.support = HorizonSupport(parameters, n)
         self.packer = QPPacker(parameters, self.orientation_qp, self.position_qp, self.regions is not None,
-                               self.predicted_xy, self.support, compiled)
+                               self.predicted_xy, compiled)
+        self.support: HorizonSupport = self.packer.support
         self._first_free = 1  # no step below it is unknown (known steps are only ever added)
         self._freeze_threshold = max(parameters.freeze_samples, 1)
         self._predicted_x = np.zeros(n)

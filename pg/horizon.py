@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from visiwalk.pg.feet import side_sign
+from visiwalk.pg.feet import other_side, side_sign
 from visiwalk.pg.orientation import hip_blend_matrices, hip_bounds
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import INFINITY
@@ -191,6 +191,10 @@ def build_plan(parameters: WalkingParameters, timeline: SupportTimeline, iterati
     return plan
 
 
+#: A plan, the views of a support's buffers over its known runs and its ``q`` buffer.
+_PlanEntry = tuple[HorizonPlan, tuple, tuple, np.ndarray]
+
+
 class HorizonSupport:
     """Support of the predicted samples of one generator (buffers reused every iteration).
 
@@ -207,20 +211,25 @@ class HorizonSupport:
     Args:
         parameters: Walking parameters.
         horizon: ``N``.
+        fixed_yaw: (N,) buffer to write the known yaws into (e.g. the
+            orientation QP's parameter block), default a new one.
+        half_width: (N,) buffer for the half widths (e.g. the position QP's block).
     """
 
-    def __init__(self, parameters: WalkingParameters, horizon: int):
+    def __init__(self, parameters: WalkingParameters, horizon: int, fixed_yaw: np.ndarray | None = None,
+                 half_width: np.ndarray | None = None):
         self.parameters = parameters
         self.horizon = horizon
         self.center = np.zeros((horizon, 2))
-        self.fixed_yaw = np.zeros(horizon)
-        self.half_width = np.zeros(horizon)
+        self.fixed_yaw = np.zeros(horizon) if fixed_yaw is None else fixed_yaw
+        self.half_width = np.zeros(horizon) if half_width is None else half_width
         self.plan: HorizonPlan | None = None
         self.shift = 0
         self.slot_steps = (1, 2)
         self.previous = (0.0, 0.0, 0.0)
         self.blend_q: np.ndarray | None = None
-        self._plans: dict[tuple, HorizonPlan] = {}
+        #: per structure key: the plan and the views of the buffers over its known runs
+        self._plans: dict[tuple, _PlanEntry] = {}
         self._cop_half_width = parameters.cop_half_width
         self._step_limit = parameters.feet_yaw_step_max
 
@@ -235,65 +244,96 @@ class HorizonSupport:
         """
         first_sample = iteration + 1
         start = timeline.double_support_samples
+        step_samples = timeline.step_samples
         shift = 0
         if first_sample >= start:
-            shift = min((first_sample - start) // timeline.step_samples, first_free - 1)
+            shift = min((first_sample - start) // step_samples, first_free - 1)
         closing = timeline.closing_step
-        key = (timeline.side(shift), iteration - timeline.step_samples * shift, first_free - shift,
+        # the side of step m is fixed by the first support and the parity of m
+        key = (timeline.first_support, shift % 2, iteration - step_samples * shift, first_free - shift,
                None if closing is None else closing - shift)
-        plan = self._plans.get(key)
-        if plan is None:
-            shifted = SupportTimeline(start, timeline.step_samples, key[0], key[3])
-            plan = build_plan(self.parameters, shifted, key[1], key[2], self.horizon)
-            self._plans[key] = plan
+        entry = self._plans.get(key)
+        if entry is None:
+            entry = self._plans[key] = self._new_plan(timeline, key)
+        plan, single, double, blend_q = entry
         self.plan = plan
         self.shift = shift
         first_slot = plan.slot_step + shift
         self.slot_steps = (first_slot, first_slot + 1)
         self.previous = known[first_slot - 1]
-        self._geometry(plan, known, shift)
-        self.blend_q = self._blend_values(plan, known, shift)
+        self._geometry(plan, single, double, known, shift)
+        self.blend_q = self._blend_values(plan, known, shift, blend_q)
 
-    def _geometry(self, plan: HorizonPlan, known: dict, shift: int) -> None:
-        """Per-sample known CoP centre, yaw and half width (the plan has the rest)."""
-        center, yaw, half_width = self.center, self.fixed_yaw, self.half_width
-        center.fill(0.0)
-        yaw.fill(0.0)
-        half_width[:] = plan.half_width
-        for begin, end, first in plan.single:
-            foot = known[first + shift]
-            center[begin:end] = foot[:2]
-            yaw[begin:end] = foot[2]
-        for begin, end, first, second in plan.double:
+    def _new_plan(self, timeline: SupportTimeline, key: tuple) -> _PlanEntry:
+        """The plan of a structure key, the views of the buffers over its known runs, its ``q`` buffer.
+
+        ``single``: ``(centre x, centre y, yaw, step)`` per run on one known
+        foot; ``double``: ``(centre x, centre y, yaw, half width, first,
+        second)`` per run on two.
+        """
+        first_support, parity, iteration, first_free, closing = key
+        side = first_support if parity == 0 else other_side(first_support)
+        shifted = SupportTimeline(timeline.double_support_samples, timeline.step_samples, side, closing)
+        plan = build_plan(self.parameters, shifted, iteration, first_free, self.horizon)
+        center_x, center_y = self.center[:, 0], self.center[:, 1]
+        yaw, half_width = self.fixed_yaw, self.half_width
+        single = tuple((center_x[begin:end], center_y[begin:end], yaw[begin:end], step)
+                       for begin, end, step in plan.single)
+        double = tuple((center_x[begin:end], center_y[begin:end], yaw[begin:end], half_width[begin:end],
+                        first, second) for begin, end, first, second in plan.double)
+        return plan, single, double, np.zeros(3 * len(plan.blend_values))
+
+    def _geometry(self, plan: HorizonPlan, single: tuple, double: tuple, known: dict, shift: int) -> None:
+        """Per-sample known CoP centre, yaw and half width (the plan has the rest).
+
+        A run on one known foot has its centre and yaw; on two, the middle of
+        their centres, the first one's yaw and the half width widened by half
+        their distance. Zero elsewhere (the runs cover the known samples).
+        """
+        self.center.fill(0.0)
+        self.fixed_yaw.fill(0.0)
+        self.half_width[:] = plan.half_width
+        for center_x, center_y, yaw, step in single:
+            x, y, foot_yaw = known[step + shift]
+            center_x.fill(x)
+            center_y.fill(y)
+            yaw.fill(foot_yaw)
+        for center_x, center_y, yaw, half_width, first, second in double:
             a, b = known[first + shift], known[second + shift]
-            center[begin:end] = ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0)
-            yaw[begin:end] = a[2]
-            half_width[begin:end] = self._cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0
-        yaw *= plan.fixed_mask
+            center_x.fill((a[0] + b[0]) / 2.0)
+            center_y.fill((a[1] + b[1]) / 2.0)
+            yaw.fill(a[2])
+            half_width.fill(self._cop_half_width + math.hypot(a[0] - b[0], a[1] - b[1]) / 2.0)
 
-    def _blend_values(self, plan: HorizonPlan, known: dict, shift: int) -> np.ndarray:
-        """The known values ``q = (y_j, d_p, d_n)`` per segment of the hip blend."""
+    def _blend_values(self, plan: HorizonPlan, known: dict, shift: int, values: np.ndarray) -> np.ndarray:
+        """The known values ``q = (y_j, d_p, d_n)`` per segment of the hip blend, written into ``values``.
+
+        Neighbour differences of two known yaws are clipped to ±``feet_yaw_step_max``.
+        """
         limit = self._step_limit
-        values = []
+        low = -limit
+        q = []
         for single, first, support_known, previous_kind, following_kind in plan.blend_values:
             step = first + shift
             support = known[step][2] if support_known else 0.0
             if not single:
-                values += (support, 0.0, 0.0)
+                q += (support, 0.0, 0.0)
                 continue
             if previous_kind == _PREVIOUS_SLOT:
                 previous = -support
             else:
                 previous = known[step - 1][2] - support
                 if previous_kind == _PREVIOUS_CLIPPED:
-                    previous = min(max(previous, -limit), limit)
+                    previous = low if previous < low else limit if previous > limit else previous
             if following_kind == _FOLLOWING_ZERO:
                 following = 0.0
             elif following_kind == _FOLLOWING_KNOWN:
-                following = min(max(known[step + 1][2] - support, -limit), limit)
+                following = known[step + 1][2] - support
+                following = low if following < low else limit if following > limit else following
             elif following_kind == _FOLLOWING_SLOT:
                 following = -support
             else:
                 following = -previous
-            values += (support, previous, following)
-        return np.array(values)
+            q += (support, previous, following)
+        values[:] = q
+        return values

@@ -122,20 +122,24 @@ class QPPacker:
         position_qp: The generator's position QP.
         regions: Whether the position QP has the obstacle-region blocks.
         predicted_xy: The generator's (N, 2) predicted CoM positions (updated in place).
-        support: The generator's horizon support (its arrays are read in place).
         compiled: Compile the heading-target and FOV functions (:func:`angle_functions`).
+
+    Attributes:
+        support: The generator's horizon support; it writes its known yaws and
+            half widths straight into the QPs' ``fixed_yaw`` and ``half_width`` blocks.
     """
 
     def __init__(self, parameters: WalkingParameters, orientation_qp: ParametricQP,
-                 position_qp: ParametricQP, regions: bool, predicted_xy: np.ndarray,
-                 support: HorizonSupport, compiled: bool = True):
+                 position_qp: ParametricQP, regions: bool, predicted_xy: np.ndarray, compiled: bool = True):
         p = parameters
-        self._support = support
         n = p.horizon
         self.parameters = p
         self.horizon = n
         self.orientation = formulation.orientation_layout(n).views(orientation_qp.parameters)
         self.position = formulation.position_layout(n, regions).views(position_qp.parameters)
+        self._fixed_yaw_block = self.orientation["fixed_yaw"]
+        self._half_width_block = self.position["half_width"]
+        self.support = HorizonSupport(p, n, self._fixed_yaw_block, self._half_width_block)
         slices = formulation.orientation_layout(n).slices
         if slices["fov_high"].start != slices["fov_low"].stop:
             raise ValueError("the orientation layout must keep fov_low and fov_high adjacent")
@@ -177,8 +181,8 @@ class QPPacker:
         self._window_buffer.set_arg(1, memoryview(self._window_terms))
         self._window_buffer.set_res(0, memoryview(self._fov.reshape(-1)))
         self._trig_buffer, self._trig_eval = trig.buffer()
-        self._trig_buffer.set_arg(0, memoryview(self._support.fixed_yaw))
-        self._trig_buffer.set_arg(3, memoryview(self._support.center.reshape(-1)))
+        self._trig_buffer.set_arg(0, memoryview(self.support.fixed_yaw))
+        self._trig_buffer.set_arg(3, memoryview(self.support.center.reshape(-1)))
         self._trig_buffer.set_res(0, memoryview(self._trig_run))
 
     def _plan_runs(self, plan) -> tuple[np.ndarray, ...]:
@@ -218,7 +222,8 @@ class QPPacker:
             else:
                 o["reference"][:] = reference.orientation(predicted_xy, trunk_yaw)
         o["select"][:] = plan.select_flat
-        o["fixed_yaw"][:] = support.fixed_yaw
+        if support.fixed_yaw is not self._fixed_yaw_block:  # another support than the packer's own
+            o["fixed_yaw"][:] = support.fixed_yaw
         np.dot(plan.blend[0], support.blend_q, out=o["hip_fixed"])
         runs = self._runs.get(plan)
         if runs is None:
@@ -289,7 +294,8 @@ class QPPacker:
         for begin, end, slot, lateral in plan.closing:
             fixed_x[begin:end] = -math.sin(slot_yaw[slot]) * lateral
             fixed_y[begin:end] = math.cos(slot_yaw[slot]) * lateral
-        v["half_width"][:] = support.half_width
+        if support.half_width is not self._half_width_block:
+            v["half_width"][:] = support.half_width
         previous_xy = v["previous_xy"]
         previous_xy[0], previous_xy[1] = previous[0], previous[1]
         yaw0, yaw1 = previous[2], float(slot_yaw[0])
