@@ -98,11 +98,43 @@ def support_function(horizon: int, compiled: bool = True, wait: bool = False):
     return compile_function(function, wait) if compiled else function
 
 
+@functools.lru_cache(maxsize=8)
+def direction_function(horizon: int, compiled: bool = True, wait: bool = False):
+    """Compiled ``(P, s) ↦ [d_x; d_y]``, the landmark seen from each estimated predicted CoM (pure).
+
+    ``d = l − (c + o)`` per predicted position ``c`` (``P``, N × 2 row-major),
+    ``s = (l_x, l_y, o_x, o_y)``: the landmark and the estimate's position
+    error; the arguments of the FOV rows' ``arctan2`` (numpy's, see
+    :func:`angle_functions`), as contiguous x and y runs. One addition and one
+    subtraction per element, as numpy does them: the same bits. A function or a
+    :class:`~visiwalk.pg.codegen.Compilation`, as in :func:`angle_functions`.
+    """
+    positions = ca.SX.sym("P", 2 * horizon)
+    terms = ca.SX.sym("s", 4)
+    function = ca.Function("visiwalk_fov_direction", [positions, terms],
+                           [ca.vertcat(terms[0] - (positions[0::2] + terms[2]),
+                                       terms[1] - (positions[1::2] + terms[3]))])
+    return compile_function(function, wait) if compiled else function
+
+
 def current(function) -> ca.Function:
     """The function to evaluate now for an entry of :func:`angle_functions`."""
     if isinstance(function, Compilation):
         return function.poll() or function.function
     return function
+
+
+def _bind(function: ca.Function, arguments: tuple[np.ndarray, ...], result: np.ndarray):
+    """``(buffer, evaluate)``: ``function`` on memory bound once.
+
+    ``evaluate()`` reads ``arguments`` and writes ``result``; keep ``buffer``
+    alive as long as ``evaluate`` is used.
+    """
+    buffer, evaluate = function.buffer()
+    for index, argument in enumerate(arguments):
+        buffer.set_arg(index, memoryview(argument))
+    buffer.set_res(0, memoryview(result))
+    return buffer, evaluate
 
 
 def _run(vector: np.ndarray, slices: dict, names: tuple[str, ...]) -> np.ndarray:
@@ -135,29 +167,35 @@ class QPPacker:
         n = p.horizon
         self.parameters = p
         self.horizon = n
-        self.orientation = formulation.orientation_layout(n).views(orientation_qp.parameters)
-        self.position = formulation.position_layout(n, regions).views(position_qp.parameters)
+        orientation_slices = formulation.orientation_layout(n).slices
+        position_slices = formulation.position_layout(n, regions).slices
+        orientation_vector, position_vector = orientation_qp.parameters, position_qp.parameters
+        self.orientation = formulation.orientation_layout(n).views(orientation_vector)
+        self.position = formulation.position_layout(n, regions).views(position_vector)
         self._fixed_yaw_block = self.orientation["fixed_yaw"]
         self._half_width_block = self.position["half_width"]
         self.support = HorizonSupport(p, n, self._fixed_yaw_block, self._half_width_block)
-        slices = formulation.orientation_layout(n).slices
-        if slices["fov_high"].start != slices["fov_low"].stop:
-            raise ValueError("the orientation layout must keep fov_low and fov_high adjacent")
         #: (2, N) view of the FOV bounds: row 0 ``fov_low``, row 1 ``fov_high``.
-        self._fov = orientation_qp.parameters[slices["fov_low"].start:slices["fov_high"].stop].reshape(2, n)
+        self._fov = _run(orientation_vector, orientation_slices, ("fov_low", "fov_high")).reshape(2, n)
         # blocks that only depend on the horizon plan, adjacent in the layouts: one copy per run
-        self._hip_run = _run(orientation_qp.parameters, slices, ("hip_select", "hip_low", "hip_high"))
-        self._feet_run = _run(orientation_qp.parameters, slices, ("feet_low", "feet_high", "slot_weight"))
-        self._kin_run = _run(position_qp.parameters, formulation.position_layout(n, regions).slices,
-                             ("kin_mirror", "kin_enable", "slot_weight"))
+        self._hip_run = _run(orientation_vector, orientation_slices, ("hip_select", "hip_low", "hip_high"))
+        self._feet_run = _run(orientation_vector, orientation_slices,
+                              ("feet_low", "feet_high", "slot_weight"))
+        self._kin_run = _run(position_vector, position_slices, ("kin_mirror", "kin_enable", "slot_weight"))
         self._runs: dict = {}
-        # heading target and FOV window: compiled functions on buffers bound once
-        self._angle_functions = (*angle_functions(n, compiled), support_function(n, compiled))
-        self._trig_run = _run(position_qp.parameters, formulation.position_layout(n, regions).slices,
-                              ("fixed_x", "fixed_y", "cos", "sin"))
+        # heading target, FOV window and directions, support trigonometry: compiled
+        # functions on buffers bound once
+        self._angle_functions = (*angle_functions(n, compiled), support_function(n, compiled),
+                                 direction_function(n, compiled))
+        self._trig_run = _run(position_vector, position_slices, ("fixed_x", "fixed_y", "cos", "sin"))
         self._heading_terms = np.zeros(6)
         self._window_terms = np.zeros(3)
+        self._direction_terms = np.zeros(4)
+        self._directions = np.zeros(2 * n)
+        self._direction_x, self._direction_y = self._directions[:n], self._directions[n:]
         self._fov_angle = np.zeros(n)
+        self._structure = np.zeros(3 * n)
+        self._slot_yaw = np.zeros(2)
         self._predicted_flat = predicted_xy.reshape(-1)
         self._bind_angle_functions()
         self._predicted_xy = predicted_xy
@@ -168,22 +206,19 @@ class QPPacker:
         self._heading_part = np.zeros(n)
 
     def _bind_angle_functions(self) -> None:
-        """Bind the heading and FOV functions (compiled, or the interpreter until they are) to the buffers."""
-        heading, window, trig = (current(function) for function in self._angle_functions)
+        """Bind the element functions (compiled, or the interpreter until they are) to the buffers."""
+        heading, window, trig, direction = (current(function) for function in self._angle_functions)
         self._angles_pending = any(isinstance(function, Compilation) and not function.done
                                    for function in self._angle_functions)
-        self._heading_buffer, self._heading_eval = heading.buffer()
-        self._heading_buffer.set_arg(0, memoryview(self._predicted_flat))
-        self._heading_buffer.set_arg(1, memoryview(self._heading_terms))
-        self._heading_buffer.set_res(0, memoryview(self.orientation["reference"]))
-        self._window_buffer, self._window_eval = window.buffer()
-        self._window_buffer.set_arg(0, memoryview(self._fov_angle))
-        self._window_buffer.set_arg(1, memoryview(self._window_terms))
-        self._window_buffer.set_res(0, memoryview(self._fov.reshape(-1)))
-        self._trig_buffer, self._trig_eval = trig.buffer()
-        self._trig_buffer.set_arg(0, memoryview(self.support.fixed_yaw))
-        self._trig_buffer.set_arg(3, memoryview(self.support.center.reshape(-1)))
-        self._trig_buffer.set_res(0, memoryview(self._trig_run))
+        self._heading_buffer, self._heading_eval = _bind(heading, (self._predicted_flat, self._heading_terms),
+                                                         self.orientation["reference"])
+        self._window_buffer, self._window_eval = _bind(window, (self._fov_angle, self._window_terms),
+                                                       self._fov.reshape(-1))
+        support = self.support
+        trig_arguments = (support.fixed_yaw, self._structure, self._slot_yaw, support.center.reshape(-1))
+        self._trig_buffer, self._trig_eval = _bind(trig, trig_arguments, self._trig_run)
+        self._direction_buffer, self._direction_eval = _bind(
+            direction, (self._predicted_flat, self._direction_terms), self._directions)
 
     def _plan_runs(self, plan) -> tuple[np.ndarray, ...]:
         """The values of the plan-only runs of blocks (computed once per plan)."""
@@ -210,27 +245,27 @@ class QPPacker:
                        if isinstance(function, Compilation)]
             if not any(waiting):
                 self._bind_angle_functions()  # the background compiles finished: switch to the libraries
-        o["state"][:] = trunk
+        o["state"][...] = trunk
         heading_terms = getattr(reference, "heading_terms", None)
         if heading_terms is not None and predicted_xy is self._predicted_xy:
-            self._heading_terms[:] = heading_terms(trunk_yaw)
+            self._heading_terms[...] = heading_terms(trunk_yaw)
             self._heading_eval()
         else:
             write = getattr(reference, "write_orientation", None)
             if write is not None:
                 write(o["reference"], predicted_xy, trunk_yaw, self._heading_part)
             else:
-                o["reference"][:] = reference.orientation(predicted_xy, trunk_yaw)
-        o["select"][:] = plan.select_flat
+                o["reference"][...] = reference.orientation(predicted_xy, trunk_yaw)
+        o["select"][...] = plan.select_flat
         if support.fixed_yaw is not self._fixed_yaw_block:  # another support than the packer's own
-            o["fixed_yaw"][:] = support.fixed_yaw
-        np.dot(plan.blend[0], support.blend_q, out=o["hip_fixed"])
+            o["fixed_yaw"][...] = support.fixed_yaw
+        plan.blend[0].dot(support.blend_q, o["hip_fixed"])
         runs = self._runs.get(plan)
         if runs is None:
             runs = self._plan_runs(plan)
         # the plan's own blocks: hip_select, hip_low, hip_high | feet_low, feet_high, slot_weight
-        self._hip_run[:] = runs[0]
-        self._feet_run[:] = runs[1]
+        self._hip_run[...] = runs[0]
+        self._feet_run[...] = runs[1]
         o["previous_yaw"][0] = previous[2]
         slot_steps = support.slot_steps
         nominal = o["slot_nominal"]
@@ -240,8 +275,8 @@ class QPPacker:
             self._fov_window(predicted_xy, landmark, fov_half_angle, estimate_offset,
                              trunk_yaw + estimate_offset[2])
         else:
-            o["fov_low"].fill(-INFINITY)
-            o["fov_high"].fill(INFINITY)
+            self._fov[0].fill(-INFINITY)
+            self._fov[1].fill(INFINITY)
 
     def _fov_window(self, predicted_xy, landmark, fov_half_angle: float, estimate_offset,
                     reference_yaw: float) -> None:
@@ -249,13 +284,23 @@ class QPPacker:
 
         The same operations in the same order as ``fov_bounds`` (bit-identical),
         into preallocated arrays: the landmark direction from each predicted
-        (estimated) CoM, unwrapped near the estimated trunk yaw, ``± (φ − margin)``,
-        shifted back into the true frame.
+        (estimated) CoM (:func:`direction_function`), unwrapped near the
+        estimated trunk yaw, ``± (φ − margin)``, shifted back into the true frame.
         """
-        points, angle = self._fov_points, self._fov_angle
-        np.add(predicted_xy, estimate_offset[:2], out=points)
-        np.subtract(landmark, points, out=points)
-        np.arctan2(points[:, 1], points[:, 0], out=angle)
+        angle = self._fov_angle
+        if predicted_xy is self._predicted_xy:
+            terms = self._direction_terms
+            terms[0] = landmark[0]
+            terms[1] = landmark[1]
+            terms[2] = estimate_offset[0]
+            terms[3] = estimate_offset[1]
+            self._direction_eval()
+            np.arctan2(self._direction_y, self._direction_x, out=angle)
+        else:
+            points = self._fov_points
+            np.add(predicted_xy, estimate_offset[:2], out=points)
+            np.subtract(landmark, points, out=points)
+            np.arctan2(points[:, 1], points[:, 0], out=angle)
         terms = self._window_terms
         terms[0] = reference_yaw
         terms[1] = max(fov_half_angle - self._fov_margin, 0.0)
@@ -273,38 +318,47 @@ class QPPacker:
         """
         plan = support.plan
         previous = support.previous
-        slot_steps = support.slot_steps
         v = self.position
-        v["com_x"][:] = com_x
-        v["com_y"][:] = com_y
+        v["com_x"][...] = com_x
+        v["com_y"][...] = com_y
         write = getattr(reference, "write_velocity", None)
         if write is not None:
             write(v["linearization"], v["reference_x"], v["reference_y"])
         else:
             velocity = reference.velocity(trunk_prediction())
-            v["linearization"][:] = velocity.linearization
-            v["reference_x"][:] = velocity.reference_x
-            v["reference_y"][:] = velocity.reference_y
-        v["select"][:] = plan.select_flat
+            v["linearization"][...] = velocity.linearization
+            v["reference_x"][...] = velocity.reference_x
+            v["reference_y"][...] = velocity.reference_y
+        v["select"][...] = plan.select_flat
+        runs = self._runs[plan]
         # fixed_x, fixed_y (known centres on known samples), cos, sin of the support yaw
-        self._trig_buffer.set_arg(1, memoryview(self._runs[plan][3]))
-        self._trig_buffer.set_arg(2, memoryview(slot_yaw))
+        self._structure[...] = runs[3]
+        self._slot_yaw[...] = slot_yaw
         self._trig_eval()
-        fixed_x, fixed_y = v["fixed_x"], v["fixed_y"]
-        for begin, end, slot, lateral in plan.closing:
-            fixed_x[begin:end] = -math.sin(slot_yaw[slot]) * lateral
-            fixed_y[begin:end] = math.cos(slot_yaw[slot]) * lateral
+        if plan.closing:
+            self._closing_centres(plan, slot_yaw)
         if support.half_width is not self._half_width_block:
-            v["half_width"][:] = support.half_width
+            v["half_width"][...] = support.half_width
         previous_xy = v["previous_xy"]
         previous_xy[0], previous_xy[1] = previous[0], previous[1]
         yaw0, yaw1 = previous[2], float(slot_yaw[0])
         kin_cos, kin_sin = v["kin_cos"], v["kin_sin"]
         kin_cos[0], kin_cos[1] = math.cos(yaw0), math.cos(yaw1)
         kin_sin[0], kin_sin[1] = math.sin(yaw0), math.sin(yaw1)
-        self._kin_run[:] = self._runs[plan][2]  # kin_mirror, kin_enable, slot_weight
-        v["cop_weight"][:] = plan.cop_weight
-        nominal_x, nominal_y = v["slot_nominal_x"], v["slot_nominal_y"]
+        self._kin_run[...] = runs[2]  # kin_mirror, kin_enable, slot_weight
+        v["cop_weight"][...] = plan.cop_weight
+        self._slot_guesses(plan, support.slot_steps, previous, last_slots)
+
+    def _closing_centres(self, plan, slot_yaw) -> None:
+        """The final stance around a free slot: hull centre offset ``R(yaw) (0, lateral)`` from the slot."""
+        fixed_x, fixed_y = self.position["fixed_x"], self.position["fixed_y"]
+        for begin, end, slot, lateral in plan.closing:
+            fixed_x[begin:end] = -math.sin(slot_yaw[slot]) * lateral
+            fixed_y[begin:end] = math.cos(slot_yaw[slot]) * lateral
+
+    def _slot_guesses(self, plan, slot_steps, previous, last_slots: dict) -> None:
+        """Each slot's nominal position: its last solution, else beside the step before it."""
+        nominal_x, nominal_y = self.position["slot_nominal_x"], self.position["slot_nominal_y"]
         anchor = previous
         for slot in (0, 1):
             step_index = slot_steps[slot]

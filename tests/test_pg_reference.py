@@ -143,6 +143,31 @@ def test_compiled_support_function_gives_the_numpy_formulas_bits(compiled):
         assert np.array_equal(actual, expected), trial
 
 
+@pytest.mark.parametrize("compiled", [True, False])
+def test_compiled_direction_function_gives_the_numpy_formula_bits(compiled):
+    """pg/packing.direction_function against numpy's ``landmark - (positions + offset)``, bit for bit.
+
+    Random positions and landmarks, offsets zero or not, and signed zeros (-0.0
+    landmark coordinates and positions: ``-0 - (-0 + 0)`` is -0, ``-0 - -0`` is +0).
+    """
+    from visiwalk.pg.packing import direction_function
+
+    horizon = 16
+    function = direction_function(horizon, compiled, wait=True)
+    rng = np.random.default_rng(13)
+    for trial in range(300):
+        positions = rng.uniform(-5.0, 5.0, (horizon, 2))
+        landmark = rng.uniform(-5.0, 5.0, 2)
+        offset = rng.normal(0.0, 0.2, 2) if trial % 3 else np.zeros(2)
+        if trial % 5 == 0:
+            landmark[trial % 2] = -0.0
+            positions[: horizon // 2, trial % 2] = -0.0
+        points = landmark - (positions + offset)
+        actual = np.array(function(positions.ravel(), [*landmark, *offset])).ravel()
+        expected = np.concatenate([points[:, 0], points[:, 1]])
+        assert np.array_equal(actual.view(np.uint64), expected.view(np.uint64)), trial
+
+
 @given(st.floats(-4.0, 4.0), st.floats(-4.0, 4.0), st.sampled_from([1.0, -1.0]))
 def test_lateral_guidance_moves_along_the_circle_about_the_landmark_and_faces_it(x0, y0, sign):
     """Oracle (field docs): velocity direction eps (-sin psi, cos psi), heading psi + pi (facing)."""
