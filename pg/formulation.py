@@ -62,6 +62,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from visiwalk.pg import obstacles
+from visiwalk.pg.daqp_qp import DaqpQP, regular_qp
 from visiwalk.pg.feet import reachability_halfplanes
 from visiwalk.pg.lipm import PredictionMatrices
 from visiwalk.pg.parameters import WalkingParameters
@@ -331,6 +332,11 @@ def orientation_problem(parameters: WalkingParameters) -> OrientationProblem:
                               orientation_variables(n))
 
 
+def _daqp_layout(solver: str, softened: bool | str) -> bool:
+    """Whether a QP's data is compiled in daqp's dense layout: regular daqp QPs (solved by DaqpQP)."""
+    return solver == "daqp" and not softened
+
+
 @functools.lru_cache(maxsize=32)
 def compiled_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
                          compiled: bool = True, softened: bool | str = False,
@@ -347,7 +353,8 @@ def compiled_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SO
     # noisy estimate can make infeasible; the CoP and reachability rows stay hard)
     soft_rows = tuple(problem.qp.row_range("regions")) if softened == "regions" else None
     weight = parameters.softening_weight * parameters.objective_scale if softened else None
-    return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows)
+    return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows,
+                      dense=_daqp_layout(solver, softened))
 
 
 @functools.lru_cache(maxsize=32)
@@ -364,7 +371,8 @@ def compiled_orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT
     soft_rows = tuple(problem.qp.row_range("fov")) if softened == "fov" else None
     weight = (parameters.softening_weight * parameters.orientation_objective_scale
               if softened else None)
-    return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows)
+    return compile_qp(problem.qp, solver, compiled=compiled, soften_weight=weight, soft_rows=soft_rows,
+                      dense=_daqp_layout(solver, softened))
 
 
 @functools.lru_cache(maxsize=32)
@@ -381,25 +389,25 @@ def compiled_position_hard_rows_qp(parameters: WalkingParameters, solver: str = 
     problem = position_problem(parameters, True)
     hard = SymbolicQP("position_hard_rows", problem.qp.variables, problem.qp.parameters, problem.qp.objective,
                       tuple(block for block in problem.qp.blocks if block.name != "regions"))
-    return compile_qp(hard, solver, compiled=compiled)
+    return compile_qp(hard, solver, compiled=compiled, dense=_daqp_layout(solver, False))
 
 
 def position_hard_rows_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER,
-                          compiled: bool = True) -> ParametricQP:
-    """A new (stateful) :func:`compiled_position_hard_rows_qp` user."""
-    return ParametricQP(compiled_position_hard_rows_qp(parameters, solver, compiled))
+                          compiled: bool = True) -> ParametricQP | DaqpQP:
+    """A new (stateful) :func:`compiled_position_hard_rows_qp` user (:func:`.daqp_qp.regular_qp`)."""
+    return regular_qp(compiled_position_hard_rows_qp(parameters, solver, compiled))
 
 
 def position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
-                softened: bool | str = False, regions: bool = False) -> ParametricQP:
-    """A new (stateful) position QP over the cached compiled functions."""
-    return ParametricQP(compiled_position_qp(parameters, solver, compiled, softened, regions))
+                softened: bool | str = False, regions: bool = False) -> ParametricQP | DaqpQP:
+    """A new (stateful) position QP (:func:`.daqp_qp.regular_qp`)."""
+    return regular_qp(compiled_position_qp(parameters, solver, compiled, softened, regions))
 
 
 def orientation_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,
-                   softened: bool | str = False) -> ParametricQP:
-    """A new (stateful) orientation QP over the cached compiled functions."""
-    return ParametricQP(compiled_orientation_qp(parameters, solver, compiled, softened))
+                   softened: bool | str = False) -> ParametricQP | DaqpQP:
+    """A new (stateful) orientation QP (:func:`.daqp_qp.regular_qp`)."""
+    return regular_qp(compiled_orientation_qp(parameters, solver, compiled, softened))
 
 
 def softened_position_qp(parameters: WalkingParameters, solver: str = DEFAULT_SOLVER, compiled: bool = True,

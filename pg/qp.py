@@ -212,6 +212,10 @@ class CompiledQP:
         build_seconds: Time to build it, in s.
         compilation: The background compile of ``data`` (None: ``data`` is final);
             users switch to its result when :meth:`Compilation.poll` gives one.
+        layout: ``"sparse"``: ``data`` gives the nonzeros of ``H`` and ``A`` (CasADi's
+            ``conic`` input); ``"dense"``: every entry, ``H`` and ``Aᵀ`` column-major,
+            i.e. ``H`` and ``A`` row-major, as daqp reads them
+            (:class:`visiwalk.pg.daqp_qp.DaqpQP`; no ``conic`` solver).
     """
 
     name: str
@@ -225,6 +229,7 @@ class CompiledQP:
     softened: bool
     build_seconds: float
     compilation: Compilation | None = None
+    layout: str = "sparse"
 
     def current_data(self) -> ca.Function:
         """The best data function now: the compiled one once the background compile is done."""
@@ -233,7 +238,13 @@ class CompiledQP:
         return self.compilation.poll() or self.data
 
     def new_solver(self) -> ca.Function:
-        """A new CasADi ``conic`` solver for the QP's fixed sparsity (with its own state)."""
+        """A new CasADi ``conic`` solver for the QP's fixed sparsity (with its own state).
+
+        Raises:
+            ValueError: A ``"dense"`` layout (its data is not ``conic``'s input).
+        """
+        if self.layout != "sparse":
+            raise ValueError(f"QP {self.name} has the {self.layout} layout: solve it with DaqpQP")
         sparsity = {"h": self.data.sparsity_out(0), "a": self.data.sparsity_out(2)}
         with quiet_stdout(self.solver_name in _NOISY_CONSTRUCTORS):
             return ca.conic(self.name, self.solver_name, sparsity, self.plugin_options)
@@ -241,8 +252,10 @@ class CompiledQP:
     def matrices(self, parameters: np.ndarray) -> QPMatrices:
         """Numeric QP data for ``parameters`` (dense numpy, for oracles and benchmarks)."""
         hessian, gradient, jacobian, lower, upper = self.data(ca.DM(parameters))
-        return QPMatrices(np.array(ca.densify(hessian)), np.array(gradient).ravel(),
-                          np.array(ca.densify(jacobian)), np.array(lower).ravel(),
+        jacobian = np.array(ca.densify(jacobian))
+        return QPMatrices(np.array(ca.densify(hessian)), np.array(ca.densify(gradient)).ravel(),
+                          jacobian.T.copy() if self.layout == "dense" else jacobian,
+                          np.array(ca.densify(lower)).ravel(),
                           np.array(upper).ravel(), np.full(self.size, -INFINITY),
                           np.full(self.size, INFINITY))
 
@@ -258,7 +271,7 @@ def check_solver(solver: str) -> None:
 
 def compile_qp(problem: SymbolicQP, solver: str = DEFAULT_SOLVER, options: dict | None = None,
                compiled: bool = True, soften_weight: float | None = None,
-               soft_rows: tuple[int, ...] | None = None) -> CompiledQP:
+               soft_rows: tuple[int, ...] | None = None, dense: bool = False) -> CompiledQP:
     """Extract the QP data of ``problem`` as a function of ``p`` (the solver is made per user).
 
     Args:
@@ -272,6 +285,9 @@ def compile_qp(problem: SymbolicQP, solver: str = DEFAULT_SOLVER, options: dict 
             ``lower ≤ constraints − ξ ≤ upper`` holds on those rows.
         soft_rows: Indices of the rows that get a slack (all rows when None);
             the other rows stay hard.
+        dense: Give the data in daqp's dense layout (:attr:`CompiledQP.layout`
+            ``"dense"``): every entry of ``H``, ``g``, ``Aᵀ`` and the bounds, so
+            that the output buffers are daqp's row-major input as they are.
 
     Raises:
         InputError: Unknown solver plugin.
@@ -297,8 +313,10 @@ def compile_qp(problem: SymbolicQP, solver: str = DEFAULT_SOLVER, options: dict 
     jacobian = ca.jacobian(constraints, variables)
     offset = ca.substitute(constraints, variables, zero)
     hessian = ca.densify(hessian) if hessian.nnz() == hessian.numel() else hessian
-    data = ca.Function(f"{problem.name}_data", [problem.parameters],
-                       [hessian, gradient0, jacobian, lower - offset, upper - offset])
+    outputs = [hessian, gradient0, jacobian, lower - offset, upper - offset]
+    if dense:
+        outputs = [ca.densify(output) for output in (hessian, gradient0, jacobian.T, *outputs[3:])]
+    data = ca.Function(f"{problem.name}_{'dense_' if dense else ''}data", [problem.parameters], outputs)
     compilation = None
     if compiled:
         data = compile_function(data)
@@ -311,7 +329,7 @@ def compile_qp(problem: SymbolicQP, solver: str = DEFAULT_SOLVER, options: dict 
     plugin_options["error_on_fail"] = True
     return CompiledQP(problem.name, solver, plugin_options, data, int(variables.numel()), variable_count,
                       int(constraints.numel()), int(problem.parameters.numel()), softened,
-                      time.perf_counter() - started, compilation)
+                      time.perf_counter() - started, compilation, "dense" if dense else "sparse")
 
 
 def _failure_status(buffer, error: Exception) -> str:

@@ -39,10 +39,10 @@ import math
 import time
 from ctypes import c_int
 
-import casadi as ca
 import daqp
 import numpy as np
 
+from visiwalk.pg.daqp_qp import DAQP_EXIT_FLAGS, DAQP_INFINITY, DenseLayoutData, DenseScatter, daqp_status
 from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP, QPDataUser
 
 __all__ = ["DAQP_EXIT_FLAGS", "DAQP_SOFT", "HARD_ROW_TOLERANCE", "DaqpSoftenedQP", "hard_row_violation"]
@@ -53,17 +53,6 @@ DAQP_SOFT = 8
 #: Largest violation of a hard row (in the row's own unit, m for the position
 #: QP) accepted in a solution daqp reports as found.
 HARD_ROW_TOLERANCE = 1e-6
-
-#: daqp's bound magnitude meaning "no bound".
-_DAQP_INFINITY = 1e30
-
-#: daqp's exit flags, for the status of a solve.
-DAQP_EXIT_FLAGS: dict[int, str] = {
-    2: "soft optimal", 1: "optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
-    -4: "iteration limit", -5: "nonconvex", -6: "initial working set overdetermined",
-    -7: "time limit", -8: "unsupported problem",
-}
-
 
 def hard_row_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                        hard: np.ndarray) -> float:
@@ -79,21 +68,6 @@ def hard_row_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
         return 0.0
     values = rows[hard]
     return float(max(0.0, np.max(values - upper[hard]), np.max(lower[hard] - values)))
-
-
-class _DenseScatter:
-    """Writes the nonzeros of a CasADi output (column-major order) into a dense numpy array."""
-
-    def __init__(self, sparsity: ca.Sparsity):
-        rows, columns = sparsity.get_triplet()
-        self.shape = (sparsity.size1(), sparsity.size2())
-        self.dense = np.zeros(self.shape)
-        self._flat = np.asarray(rows, dtype=np.intp) * self.shape[1] + np.asarray(columns, dtype=np.intp)
-
-    def fill(self, nonzeros: np.ndarray) -> np.ndarray:
-        """The dense array holding ``nonzeros`` (structural zeros stay zero)."""
-        self.dense.flat[self._flat] = nonzeros
-        return self.dense
 
 
 class DaqpSoftenedQP(QPDataUser):
@@ -131,8 +105,13 @@ class DaqpSoftenedQP(QPDataUser):
         self.settings = dict(settings or {})
         data = compiled_qp.current_data()
         self.parameters = np.zeros(compiled_qp.parameter_count)
-        self._data_out = [np.zeros(data.sparsity_out(i).nnz()) for i in range(5)]
-        self._scatter = [_DenseScatter(data.sparsity_out(i)) for i in range(5)]
+        if compiled_qp.layout == "dense":
+            self._dense: DenseLayoutData | None = DenseLayoutData(compiled_qp)
+            self._data_out = self._dense.outputs
+        else:  # the nonzeros, scattered into dense arrays at each solve
+            self._dense = None
+            self._data_out = [np.zeros(data.sparsity_out(i).nnz()) for i in range(5)]
+            self._scatter = [DenseScatter(data.sparsity_out(i), i in (0, 2)) for i in range(5)]
         self._bind_data(data)
         self._pending = compiled_qp.compilation if data is compiled_qp.data else None
         self._x = np.zeros(self.size)
@@ -166,11 +145,9 @@ class DaqpSoftenedQP(QPDataUser):
         except RuntimeError as error:
             self.build_time, self.solve_time = clock() - started, 0.0
             return self._fail(f"QP data evaluation failed: {error}")
-        hessian, gradient, jacobian, lower, upper = (
-            scatter.fill(values) for scatter, values in zip(self._scatter, self._data_out, strict=True))
-        gradient, lower, upper = gradient.ravel(), lower.ravel(), upper.ravel()
-        daqp_upper = np.where(upper >= INFINITY, _DAQP_INFINITY, upper)
-        daqp_lower = np.where(lower <= -INFINITY, -_DAQP_INFINITY, lower)
+        hessian, gradient, jacobian, lower, upper = self._dense_data()
+        daqp_upper = np.where(upper >= INFINITY, DAQP_INFINITY, upper)
+        daqp_lower = np.where(lower <= -INFINITY, -DAQP_INFINITY, lower)
         built = clock()
         model = daqp.Model()
         if self.settings:
@@ -186,7 +163,7 @@ class DaqpSoftenedQP(QPDataUser):
         self.build_time = built - started
         self.solve_time = solved - built
         if exitflag < 0:
-            return self._fail(f"daqp exit flag {exitflag} ({DAQP_EXIT_FLAGS.get(exitflag, 'unknown')})")
+            return self._fail(daqp_status(exitflag))
         if not math.isfinite(float(np.sum(x))):
             return self._fail("non-finite solution")
         rows = jacobian @ x
@@ -198,6 +175,14 @@ class DaqpSoftenedQP(QPDataUser):
         self.status = SUCCESS_STATUS
         self.found = True
         return True
+
+    def _dense_data(self) -> tuple[np.ndarray, ...]:
+        """``H``, ``g``, ``A`` (dense, row-major) and the bounds of the last evaluation."""
+        if self._dense is not None:
+            data = self._dense
+            return data.hessian, data.gradient, data.jacobian, data.lower, data.upper
+        pairs = zip(self._scatter, self._data_out, strict=True)
+        return tuple(scatter.fill(values) for scatter, values in pairs)
 
     def _fail(self, status: str) -> bool:
         self._x[:] = 0.0

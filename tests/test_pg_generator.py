@@ -10,6 +10,7 @@ from pg_scenes import region_walker
 
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation
+from visiwalk.pg.daqp_qp import DaqpQP
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import ParametricQP
@@ -367,8 +368,10 @@ def _watch_solves(walker, monkeypatch):
             accepted.append(result[0])
         return result
 
-    # the position QP's softened stages are daqp soft-row solves (pg/soft.py), the rest ParametricQPs
+    # the position QP's softened stages are daqp soft-row solves (pg/soft.py), the regular QPs
+    # direct daqp solves (pg/daqp_qp.py), the orientation QP's softened stages ParametricQPs
     monkeypatch.setattr(ParametricQP, "run", watching(ParametricQP.run))
+    monkeypatch.setattr(DaqpQP, "run", watching(DaqpQP.run))
     monkeypatch.setattr(DaqpSoftenedQP, "run", watching(DaqpSoftenedQP.run))
     monkeypatch.setattr(walker, "_solve", watched_solve)
     return solves, accepted

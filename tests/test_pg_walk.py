@@ -23,6 +23,7 @@ from pg_oracles import (
 
 from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
+from visiwalk.pg import daqp_qp
 from visiwalk.pg import qp as qp_module
 from visiwalk.pg.noise import LocalizationNoise
 from visiwalk.pg.walk import SimulationSettings, simulate, simulate_constant
@@ -110,19 +111,19 @@ def test_lateral_reference_moves_sideways():
 
 
 def test_solver_failure_is_recovered_or_raised(monkeypatch):
-    # the generator solves in place (ParametricQP.run); a forced failure is what
-    # ParametricQP records for a failed solve
-    original = qp_module.ParametricQP.run
+    # the generator solves in place: the regular QPs with DaqpQP.run, the orientation QP's
+    # softened stages with ParametricQP.run; a forced failure is what each records for a failed solve
+    original = daqp_qp.DaqpQP.run
     calls = {"count": 0}
 
     def failing_once(self):
         found = original(self)
-        if self.name == "position" and not self.softened and calls["count"] == 0:
+        if self.name == "position" and calls["count"] == 0:
             calls["count"] += 1
-            return self._fail("forced failure", 0.0, 0.0)
+            return self._fail("forced failure")
         return found
 
-    monkeypatch.setattr(qp_module.ParametricQP, "run", failing_once)
+    monkeypatch.setattr(daqp_qp.DaqpQP, "run", failing_once)
     result = simulate_constant((0.2, 0.0, 0.0), 1.0, stop=False)
     softened = [record for record in result.iterations if record.position.softened]
     assert len(softened) == 1 and "forced failure" in softened[0].position.status
@@ -130,9 +131,16 @@ def test_solver_failure_is_recovered_or_raised(monkeypatch):
 
     def always_failing(self):
         original(self)
+        return self._fail("forced failure")
+
+    original_parametric = qp_module.ParametricQP.run
+
+    def parametric_always_failing(self):
+        original_parametric(self)
         return self._fail("forced failure", 0.0, 0.0)
 
-    monkeypatch.setattr(qp_module.ParametricQP, "run", always_failing)
+    monkeypatch.setattr(daqp_qp.DaqpQP, "run", always_failing)
+    monkeypatch.setattr(qp_module.ParametricQP, "run", parametric_always_failing)
     with pytest.raises(SolverError) as raised:
         simulate_constant((0.2, 0.0, 0.0), 1.0)
     assert raised.value.iteration == 0 and "forced failure" in raised.value.status

@@ -1,0 +1,255 @@
+"""A regular (unsoftened) parametric QP solved by the daqp package directly, warm-started.
+
+:class:`~visiwalk.pg.qp.ParametricQP` calls daqp through CasADi's ``conic``
+interface: each solve converts the sparse QP data to daqp's dense layout and
+starts from an empty working set. A :class:`DaqpQP` evaluates the same
+compiled QP data into its own buffers, scatters the nonzeros into dense
+row-major ``H`` and ``A`` (fixed index arrays, no allocation) and keeps one
+``daqp.Model`` workspace per user:
+
+* the first solve sets the workspace up (``setup``); every later solve
+  replaces all the data (``update`` of ``H``, ``f``, ``A`` and both bounds,
+  which refactorises) and starts from the working set of the previous
+  solution: the *warm start*. In the MPC, consecutive QPs differ by one
+  sample of the horizon, so most of the previous active rows stay active and
+  daqp needs about half the iterations (measured in ``docs/mpc.md``);
+* after a failed solve, or :meth:`DaqpQP.reset_warm_start`, the next solve
+  starts cold (``update`` with every ``sense`` flag cleared), so a failure
+  never seeds the next QP;
+* the QP is strictly convex (``H ≻ 0``), so its minimiser is unique and the
+  working set only changes the path to it, not the point: cold, warm and
+  CasADi's daqp agree to rounding (``tests/test_pg_daqp_qp.py`` checks it
+  against quadprog).
+
+Failure (daqp's exit flag ``< 0``, a non-finite solution) is reported as
+:meth:`visiwalk.pg.qp.ParametricQP.run` does: ``found`` False, ``x`` zero,
+the status naming daqp's exit flag.
+
+Each :class:`DaqpQP` is stateful: one per pattern generator (the compiled
+data function is shared, as for :class:`~visiwalk.pg.qp.ParametricQP`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from ctypes import c_int
+
+import casadi as ca
+import daqp
+import numpy as np
+
+from visiwalk.pg.qp import SUCCESS_STATUS, CompiledQP, ParametricQP, QPDataUser, Solution
+
+__all__ = ["DAQP_EXIT_FLAGS", "DAQP_INFINITY", "DaqpQP", "DenseScatter", "daqp_status", "regular_qp"]
+
+#: daqp's "no bound" magnitude (bounds at :data:`visiwalk.pg.qp.INFINITY` are clipped to it).
+DAQP_INFINITY = 1e30
+
+#: daqp's exit flags, for the status of a solve.
+DAQP_EXIT_FLAGS: dict[int, str] = {
+    2: "soft optimal", 1: "optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+    -4: "iteration limit", -5: "nonconvex", -6: "initial working set overdetermined",
+    -7: "time limit", -8: "unsupported problem",
+}
+
+
+def daqp_status(exitflag: int) -> str:
+    """The status text of a failed daqp solve, e.g. ``"daqp exit flag -1 (infeasible)"``."""
+    return f"daqp exit flag {exitflag} ({DAQP_EXIT_FLAGS.get(exitflag, 'unknown')})"
+
+
+class DenseScatter:
+    """Writes the nonzeros of a CasADi output (its column-major order) into a dense row-major array.
+
+    Structural zeros are never written, so they stay zero. A vector (``matrix``
+    False) is returned flat, and when every entry is a nonzero it is its own
+    buffer: :meth:`fill` returns it unchanged.
+
+    Args:
+        sparsity: The output's sparsity.
+        matrix: Whether the output is a matrix (returned 2-D, e.g. ``H``, ``A``).
+    """
+
+    def __init__(self, sparsity: ca.Sparsity, matrix: bool):
+        rows, columns = sparsity.get_triplet()
+        self.shape = (sparsity.size1(), sparsity.size2())
+        self.dense = np.zeros(self.shape)
+        self._entries = self.dense.reshape(-1)  # a view: 1-D fancy assignment is the fast path
+        self._flat = np.asarray(rows, dtype=np.intp) * self.shape[1] + np.asarray(columns, dtype=np.intp)
+        self.matrix = matrix
+        self.identity = not matrix and sparsity.nnz() == self.shape[0] * self.shape[1]
+
+    def fill(self, nonzeros: np.ndarray) -> np.ndarray:
+        """The dense array holding ``nonzeros`` (``nonzeros`` itself for a dense vector)."""
+        if self.identity:
+            return nonzeros
+        self._entries[self._flat] = nonzeros
+        return self.dense if self.matrix else self._entries
+
+
+class DenseLayoutData:
+    """Numpy views of the outputs of a QP data function in daqp's dense layout.
+
+    The function (:func:`visiwalk.pg.qp.compile_qp` with ``dense=True``)
+    writes every entry of ``H``, ``g``, ``Aᵀ`` (column-major, i.e. ``A``
+    row-major) and the bounds into :attr:`outputs`; :attr:`hessian`,
+    :attr:`gradient`, :attr:`jacobian`, :attr:`lower`, :attr:`upper` are views
+    of them, read by daqp as they are.
+    """
+
+    def __init__(self, compiled_qp: CompiledQP):
+        if compiled_qp.layout != "dense":
+            raise ValueError(f"QP {compiled_qp.name} has the {compiled_qp.layout} layout, not daqp's")
+        size, rows = compiled_qp.size, compiled_qp.rows
+        self.outputs = [np.zeros(count) for count in (size * size, size, rows * size, rows, rows)]
+        self.hessian = self.outputs[0].reshape(size, size)
+        self.gradient = self.outputs[1]
+        self.jacobian = self.outputs[2].reshape(rows, size)
+        self.lower, self.upper = self.outputs[3], self.outputs[4]
+
+
+class DaqpQP(QPDataUser):
+    """A user of an unsoftened compiled QP, solved by the daqp package (see the module docstring).
+
+    It has the interface of :class:`~visiwalk.pg.qp.ParametricQP` that the
+    pattern generator uses: :attr:`parameters`, :meth:`run`, :attr:`x`,
+    :attr:`status`, :attr:`found`, the build and solve times, :meth:`solve`
+    and :meth:`reset_warm_start`.
+
+    Args:
+        compiled_qp: The QP (its solver plugin must be daqp; no slack variables).
+        settings: Extra daqp settings (e.g. ``{"primal_tol": 1e-8}``).
+
+    Raises:
+        ValueError: A softened compiled QP or another solver plugin.
+    """
+
+    softened = False
+
+    def __init__(self, compiled_qp: CompiledQP, settings: dict | None = None):
+        if compiled_qp.softened or compiled_qp.layout != "dense":
+            raise ValueError(f"DaqpQP needs an unsoftened QP in daqp's dense layout, got {compiled_qp.name} "
+                             f"({compiled_qp.layout} layout, softened={compiled_qp.softened})")
+        self.compiled_qp = compiled_qp
+        self.name = compiled_qp.name
+        self.solver_name = "daqp"
+        self.variable_count = compiled_qp.variable_count
+        self.size = compiled_qp.size
+        self.rows = compiled_qp.rows
+        self.settings = dict(settings or {})
+        data = compiled_qp.current_data()
+        self.parameters = np.zeros(compiled_qp.parameter_count)
+        self._dense = DenseLayoutData(compiled_qp)
+        self._data_out = self._dense.outputs
+        self._bind_data(data)
+        self._pending = compiled_qp.compilation if data is compiled_qp.data else None
+        self._cold_sense = np.zeros(self.rows, dtype=c_int)
+        self._model: daqp.Model | None = None
+        self._cold = True
+        self._x = np.zeros(self.size)
+        #: Primal solution of the last solve (zero after a failure).
+        self.x = self._x
+        #: Objective ``½ xᵀHx + gᵀx`` of the last solution (NaN after a failure).
+        self.objective = math.nan
+        #: daqp's exit flag of the last solve (0: not solved) and its iteration count.
+        self.exitflag = 0
+        self.iterations = 0
+        self.build_time = 0.0
+        self.solve_time = 0.0
+        self.status = "not solved"
+        self.found = False
+
+    def reset_warm_start(self) -> None:
+        """Start the next solve from an empty working set."""
+        self._cold = True
+
+    def _evaluate(self) -> None:
+        """Evaluate the QP data for :attr:`parameters` into the dense views."""
+        if self._pending is not None:
+            self._switch_when_compiled()
+        self._data_eval()
+
+    def _call_daqp(self):
+        """Set up or update the workspace and solve: ``(x, objective, exitflag, iterations)``.
+
+        The bounds at ±:data:`visiwalk.pg.qp.INFINITY` reach daqp as they are:
+        finite for daqp (its "no bound" is ±:data:`DAQP_INFINITY`), never active.
+        """
+        model, data = self._model, self._dense
+        if model is None:
+            model = self._model = daqp.Model()
+            if self.settings:
+                model.settings = self.settings
+            flag, _ = model.setup(data.hessian, data.gradient, data.jacobian, data.upper, data.lower,
+                                  self._cold_sense)
+        elif self._cold:
+            flag = model.update(H=data.hessian, f=data.gradient, A=data.jacobian, bupper=data.upper,
+                                blower=data.lower, sense=self._cold_sense)
+        else:
+            flag = model.update(H=data.hessian, f=data.gradient, A=data.jacobian, bupper=data.upper,
+                                blower=data.lower)
+        if flag < 0:
+            return None, math.nan, int(flag), 0
+        x, objective, exitflag, info = model.solve()
+        return x, objective, int(exitflag), int(info["iterations"])
+
+    def run(self) -> bool:
+        """Solve for the parameters already in :attr:`parameters` (the generator's path).
+
+        Returns:
+            Whether daqp reported a solution and it is finite.
+        """
+        clock = time.perf_counter
+        started = clock()
+        try:
+            self._evaluate()
+        except RuntimeError as error:
+            self.build_time, self.solve_time = clock() - started, 0.0
+            return self._fail(f"QP data evaluation failed: {error}")
+        built = clock()
+        x, objective, exitflag, iterations = self._call_daqp()
+        self.solve_time = clock() - built
+        self.build_time = built - started
+        self.exitflag, self.iterations = exitflag, iterations
+        if exitflag < 0:
+            return self._fail(daqp_status(exitflag))
+        if not math.isfinite(float(np.add.reduce(x))):  # any inf or nan makes the sum non-finite
+            return self._fail("non-finite solution")
+        self._x[:] = x
+        self.objective = float(objective)
+        self._cold = False
+        self.status = SUCCESS_STATUS
+        self.found = True
+        return True
+
+    def _fail(self, status: str) -> bool:
+        """Record a failed solve: zeros, the next solve cold."""
+        self._x[:] = 0.0
+        self.objective = math.nan
+        self._cold = True
+        self.status = status
+        self.found = False
+        return False
+
+    def solve(self, parameters: np.ndarray | None = None) -> Solution:
+        """Solve for one parameter vector (warm-started from the previous solution).
+
+        Args:
+            parameters: Flat parameter vector; None means "already written into :attr:`parameters`".
+
+        Returns:
+            The solution (a copy); ``found`` False on a failed solve (never raises for it).
+        """
+        if parameters is not None:
+            self.parameters[:] = parameters
+        found = self.run()
+        return Solution(self.x.copy(), found, self.status, self.objective, self.build_time, self.solve_time,
+                        False)
+
+
+def regular_qp(compiled_qp: CompiledQP):
+    """The user of a compiled QP: a :class:`DaqpQP` in daqp's dense layout, else a ParametricQP."""
+    if compiled_qp.layout == "dense" and not compiled_qp.softened:
+        return DaqpQP(compiled_qp)
+    return ParametricQP(compiled_qp)
