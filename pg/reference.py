@@ -37,8 +37,8 @@ is large, so that the robot performs the plan's in-place rotations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import Protocol, runtime_checkable
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -135,9 +135,11 @@ def heading_into(out: np.ndarray, scratch: np.ndarray, heading: float, gradient,
     np.add(base, out, out=out)
 
 
-@dataclass(frozen=True)
-class FieldGuidance:
+class FieldGuidance(NamedTuple):
     """What the heading field asks for near the current (estimated) CoM.
+
+    An immutable named tuple rather than a frozen dataclass: one is built at
+    every MPC iteration, about three times faster.
 
     Attributes:
         mode: "nonholonomic", "lateral" or "rotation" (v* = 0: turn in place).
@@ -386,9 +388,10 @@ class FieldReference:
         self.guidance = guidance
         self.mode = guidance.mode
         self.offset = np.asarray(offset, dtype=float)
+        offset_x, offset_y, self._offset_yaw = self.offset.tolist()  # floats: the same values, cheaper
         node = guidance.node
         #: The linearisation node in the true frame (m).
-        self.node_true = (node[0] - float(self.offset[0]), node[1] - float(self.offset[1]))
+        self.node_true = (node[0] - offset_x, node[1] - offset_y)
         self.horizon = horizon
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
@@ -405,11 +408,12 @@ class FieldReference:
         estimated trunk yaw, ``δyaw`` the estimate's yaw error.
         """
         g = self.guidance
-        offset_yaw = self.offset[2]
+        offset_yaw = self._offset_yaw
         reference_yaw = trunk_yaw + offset_yaw
         gradient = g.heading_gradient
-        return (self.node_true[0], self.node_true[1], gradient[0], gradient[1],
-                reference_yaw + wrap_angle(g.heading - reference_yaw), offset_yaw)
+        node_x, node_y = self.node_true
+        base = reference_yaw + wrap_angle(g.heading - reference_yaw)
+        return node_x, node_y, gradient[0], gradient[1], base, offset_yaw
 
     def write_orientation(self, out: np.ndarray, predicted_xy: np.ndarray, trunk_yaw: float,
                           scratch: np.ndarray) -> None:
@@ -538,4 +542,4 @@ def turning_guidance(guidance: FieldGuidance, heading_error: float, full_speed_e
     if factor == 1.0:
         return guidance
     mode = "rotation" if factor == 0.0 else guidance.mode
-    return replace(guidance, speed=guidance.speed * factor, mode=mode)
+    return guidance._replace(speed=guidance.speed * factor, mode=mode)
