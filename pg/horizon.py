@@ -20,6 +20,7 @@ place into arrays reused every iteration.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -195,6 +196,17 @@ def build_plan(parameters: WalkingParameters, timeline: SupportTimeline, iterati
 _PlanEntry = tuple[HorizonPlan, tuple, tuple, np.ndarray]
 
 
+@functools.lru_cache(maxsize=1024)
+def cached_plan(parameters: WalkingParameters, timeline: SupportTimeline, iteration: int, first_free: int,
+                horizon: int) -> HorizonPlan:
+    """:func:`build_plan`, kept for the process: a plan is an immutable value of its arguments.
+
+    The generators of one process (``visiwalk paper``'s seeds, a campaign
+    worker's walks) meet the same few dozen structures; each is built once.
+    """
+    return build_plan(parameters, timeline, iteration, first_free, horizon)
+
+
 class HorizonSupport:
     """Support of the predicted samples of one generator (buffers reused every iteration).
 
@@ -274,7 +286,7 @@ class HorizonSupport:
         first_support, parity, iteration, first_free, closing = key
         side = first_support if parity == 0 else other_side(first_support)
         shifted = SupportTimeline(timeline.double_support_samples, timeline.step_samples, side, closing)
-        plan = build_plan(self.parameters, shifted, iteration, first_free, self.horizon)
+        plan = cached_plan(self.parameters, shifted, iteration, first_free, self.horizon)
         center_x, center_y = self.center[:, 0], self.center[:, 1]
         yaw, half_width = self.fixed_yaw, self.half_width
         single = tuple((center_x[begin:end], center_y[begin:end], yaw[begin:end], step)

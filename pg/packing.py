@@ -20,7 +20,7 @@ import numpy as np
 
 from visiwalk.pg import formulation
 from visiwalk.pg.codegen import Compilation, compile_function
-from visiwalk.pg.horizon import HorizonSupport
+from visiwalk.pg.horizon import HorizonPlan, HorizonSupport
 from visiwalk.pg.obstacles import closing_offset
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import INFINITY, ParametricQP
@@ -115,6 +115,26 @@ def direction_function(horizon: int, compiled: bool = True, wait: bool = False):
                            [ca.vertcat(terms[0] - (positions[0::2] + terms[2]),
                                        terms[1] - (positions[1::2] + terms[3]))])
     return compile_function(function, wait) if compiled else function
+
+
+@functools.lru_cache(maxsize=1024)
+def plan_runs(plan: HorizonPlan) -> tuple[np.ndarray, ...]:
+    """The values a plan gives the QPs' runs of adjacent plan-only blocks (kept for the process).
+
+    ``(hip_select, hip_low + shrink, hip_high − shrink)``, ``(feet_low,
+    feet_high, slot_weight)``, ``(kin_mirror, kin_enable, slot_weight)`` and
+    the support trigonometry's ``(select, mask)`` argument. A plan hashes by
+    identity (:func:`visiwalk.pg.horizon.cached_plan` keeps each one).
+    """
+    _, hip_select, shrink = plan.blend
+    hip_low, hip_high = np.add(plan.hip_low, shrink), np.subtract(plan.hip_high, shrink)
+    runs = (np.concatenate([hip_select, hip_low, hip_high]),
+            np.concatenate([plan.feet_low, plan.feet_high, plan.slot_weight]),
+            np.concatenate([plan.kin_mirror, plan.slot_used, plan.slot_weight]),
+            np.concatenate([plan.select_flat, plan.fixed_mask]))
+    for run in runs:
+        run.flags.writeable = False
+    return runs
 
 
 def current(function) -> ca.Function:
@@ -221,14 +241,8 @@ class QPPacker:
             direction, (self._predicted_flat, self._direction_terms), self._directions)
 
     def _plan_runs(self, plan) -> tuple[np.ndarray, ...]:
-        """The values of the plan-only runs of blocks (computed once per plan)."""
-        _, hip_select, shrink = plan.blend
-        hip_low, hip_high = np.add(plan.hip_low, shrink), np.subtract(plan.hip_high, shrink)
-        runs = (np.concatenate([hip_select, hip_low, hip_high]),
-                np.concatenate([plan.feet_low, plan.feet_high, plan.slot_weight]),
-                np.concatenate([plan.kin_mirror, plan.slot_used, plan.slot_weight]),
-                np.concatenate([plan.select_flat, plan.fixed_mask]))
-        self._runs[plan] = runs
+        """The values of the plan-only runs of blocks (:func:`plan_runs`, kept by this packer too)."""
+        runs = self._runs[plan] = plan_runs(plan)
         return runs
 
     # ------------------------------------------------------------------ orientation QP
