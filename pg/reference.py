@@ -216,7 +216,8 @@ class FieldLookup:
 
     Same node choice as ``HeadingField.nearest_index`` (round half to even,
     clipped to the grid) and the same values as ``HeadingField.linearization``,
-    read from one contiguous ``(ny, nx, 6)`` table built once per field.
+    read as Python floats straight from the field's arrays (no per-field copy:
+    building one costs more than a walk's reads).
 
     Args:
         field: A :class:`GuidanceField` (e.g. ``visiwalk.planner.field.HeadingField``).
@@ -233,10 +234,9 @@ class FieldLookup:
         self.last_y = self.y_nodes.size - 1
         self._x_list = self.x_nodes.tolist()
         self._y_list = self.y_nodes.tolist()
-        self.table = np.ascontiguousarray(np.stack([
-            field.theta, field.dtheta_dx, field.dtheta_dy, field.v,
-            np.asarray(field.lateral, dtype=float), np.asarray(field.lateral_sign, dtype=float),
-        ], axis=-1), dtype=float)
+        self._theta, self._gradient_x, self._gradient_y, self._v, self._lateral, self._sign = (
+            np.asarray(values) for values in (field.theta, field.dtheta_dx, field.dtheta_dy, field.v,
+                                              field.lateral, field.lateral_sign))
         self.landmark = tuple(field.landmark) if landmark_xy is None else tuple(landmark_xy)
 
     def guidance(self, x: float, y: float, speed: float) -> FieldGuidance:
@@ -244,9 +244,13 @@ class FieldLookup:
         x, y = float(x), float(y)  # Python floats: the same values, cheaper arithmetic
         ix = min(max(round((x - self.x_first) / self.resolution), 0), self.last_x)
         iy = min(max(round((y - self.y_first) / self.resolution), 0), self.last_y)
-        theta, gradient_x, gradient_y, v, lateral, sign = self.table[iy, ix].tolist()
-        return guidance_at_node(self._x_list[ix], self._y_list[iy], theta, gradient_x,
-                                gradient_y, v, lateral > 0.5, sign, self.landmark, speed)
+        x0, y0 = self._x_list[ix], self._y_list[iy]
+        if self._lateral.item(iy, ix) > 0.5:  # the lateral mode reads only the band's sign
+            return guidance_at_node(x0, y0, 0.0, 0.0, 0.0, 0.0, True, float(self._sign.item(iy, ix)),
+                                    self.landmark, speed)
+        return guidance_at_node(x0, y0, float(self._theta.item(iy, ix)), float(self._gradient_x.item(iy, ix)),
+                                float(self._gradient_y.item(iy, ix)), float(self._v.item(iy, ix)), False, 0.0,
+                                self.landmark, speed)
 
 
 @runtime_checkable
