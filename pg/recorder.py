@@ -24,17 +24,18 @@ class WalkRecorder:
     def __init__(self, generator: PatternGenerator):
         self.generator = generator
         self.states = [self._state()]
-        self.jerks: list[np.ndarray] = []
+        self.jerks: list[tuple[float, float, float]] = []
         self.subsegments: list[int] = []
         self._first_row = len(generator.log)
 
-    def _state(self) -> np.ndarray:
+    def _state(self) -> tuple[float, ...]:
+        """``(t, c_x, ċ_x, c̈_x, c_y, ċ_y, c̈_y, θ, θ̇, θ̈)`` now, as floats (stacked by :meth:`result`)."""
         g = self.generator
-        return np.concatenate([[g.time], g.com_x, g.com_y, g.trunk])
+        return (g.time, *g.com_x.tolist(), *g.com_y.tolist(), *g.trunk.tolist())
 
     def add(self, subsegment: int) -> None:
         """Record the iteration just run by the generator and the sub-segment it served."""
-        self.jerks.append(self.generator.last_jerk.copy())
+        self.jerks.append(tuple(self.generator.last_jerk.tolist()))
         self.states.append(self._state())
         self.subsegments.append(subsegment)
 

@@ -354,13 +354,18 @@ class _FieldWalk:
         self.recorder.add(self.segment_offset + self.active)
 
     def _walk_iteration(self) -> bool:
-        """One iteration on the active field; False (nothing run) when the goal is reached."""
+        """One iteration on the active field; False (nothing run) when the goal is reached.
+
+        The estimate is kept as two floats (``true + offset``, the sums numpy
+        would form): distances, field tests and lookups read them directly.
+        """
         generator = self.generator
         settings = self.settings
         prepared = time.perf_counter()
-        estimate = generator.com_xy + self.offset[:2]
+        offset_x, offset_y, offset_yaw = self.offset.tolist()
+        estimate = (generator.com_x.item(0) + offset_x, generator.com_y.item(0) + offset_y)
         if settings.monitor is not None and not self.turning:
-            pose = Pose2D(float(estimate[0]), float(estimate[1]), float(generator.trunk[0]) + self.offset[2])
+            pose = Pose2D(estimate[0], estimate[1], generator.trunk.item(0) + offset_yaw)
             fresh = settings.monitor(generator.time, pose, self.active)
             if fresh:
                 self._follow(list(fresh))
@@ -381,16 +386,16 @@ class _FieldWalk:
                 return False
             reference = self._goal_turn()
         elif final and distance <= settings.approach_radius:
-            reference = ApproachReference(goals[active].xy, estimate,
+            reference = ApproachReference(goals[active].xy, np.array(estimate),
                                           settings.speed / settings.approach_radius,
                                           self.landmarks[active], self.offset, self.parameters.horizon,
                                           self.approach_heading)
             self.approach_heading = reference.heading
         else:
-            if not self.fields[active].contains(float(estimate[0]), float(estimate[1])):
+            if not self.fields[active].contains(*estimate):
                 self.outside += 1
-            guidance = self.guidance(active, estimate)
-            error = wrap_angle(guidance.heading - (float(generator.trunk[0]) + self.offset[2]))
+            guidance = self.lookups[active].guidance(estimate[0], estimate[1], settings.speed)
+            error = wrap_angle(guidance.heading - (generator.trunk.item(0) + offset_yaw))
             guidance = turning_guidance(guidance, error, settings.full_speed_error,
                                         settings.turn_in_place_error)
             reference = FieldReference(guidance, self.offset, self.parameters.horizon)
