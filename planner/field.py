@@ -323,6 +323,8 @@ class HeadingField:
         Returns:
             ``bool`` for scalars, a boolean array otherwise.
         """
+        if isinstance(x, int | float) and isinstance(y, int | float):  # one point (the walk): no arrays
+            return bool(self.x[0] <= x <= self.x[-1] and self.y[0] <= y <= self.y[-1])
         inside = (
             (np.asarray(x) >= self.x[0]) & (np.asarray(x) <= self.x[-1])
             & (np.asarray(y) >= self.y[0]) & (np.asarray(y) <= self.y[-1])

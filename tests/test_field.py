@@ -575,6 +575,12 @@ def test_contains_checks_each_axis_against_its_own_extent(field):
     np.testing.assert_array_equal(field.contains(x, y), expected)
     assert field.contains(0.0, 3.4) and not field.contains(3.4, 0.0)
     assert field.contains(-5.9, -3.4) and not field.contains(-3.4, -6.0)
+    # one point at a time (Python floats, numpy scalars, the node range's ends, NaN): the same answers
+    edges = [float(field.x[0]), float(field.x[-1]), float(field.y[0]), float(field.y[-1]), math.nan]
+    points = [*zip(x[:300].tolist(), y[:300].tolist(), strict=True),
+              *((a, b) for a in edges for b in edges), *zip(x[300:310], y[300:310], strict=True)]
+    for px, py in points:
+        assert field.contains(px, py) == bool(field.contains(np.array([px]), np.array([py]))[0]), (px, py)
 
 
 def test_no_derivative_is_taken_within_two_grid_steps_of_the_landmark(field):
