@@ -57,8 +57,15 @@ def _check_sigmas(name: str, sigma_xy: float, sigma_yaw: float) -> None:
 
 
 def _gaussian(rng: np.random.Generator, sigma_xy: float, sigma_yaw: float) -> np.ndarray:
-    # Three scalar draws in the order x, y, yaw: the draw sequence of visiwalk 0.1.
-    return np.array([rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)])
+    """``(dx, dy, dyaw)``: the draws of ``rng.normal(0, σ)`` for x, y, yaw in this order (visiwalk 0.1's).
+
+    ``normal(0, σ)`` is ``0 + σ z`` of one standard normal ``z``, and
+    ``standard_normal(3)`` draws the three ``z`` three scalar calls would: the
+    same numbers and the same stream, from one call instead of three.
+    """
+    z_x, z_y, z_yaw = rng.standard_normal(3).tolist()
+    sigma_xy, sigma_yaw = float(sigma_xy), float(sigma_yaw)
+    return np.array([0.0 + sigma_xy * z_x, 0.0 + sigma_xy * z_y, 0.0 + sigma_yaw * z_yaw])
 
 
 @dataclass(frozen=True)

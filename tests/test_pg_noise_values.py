@@ -110,3 +110,17 @@ def test_negative_localisation_levels_are_rejected():
 
 def test_the_tick_model_keeps_its_levels_apart():
     assert NoiseModel.tick(0.3, 0.1, 2) == NoiseModel((TickNoise(0.3, 0.1),), seed=2)
+
+
+@pytest.mark.parametrize(("sigma_xy", "sigma_yaw"), [(0.2, math.radians(10.0)), (0.0, 0.05), (0.03, 0.0),
+                                                     (0.0, 0.0), (1e-300, 7.0)])
+def test_tick_draws_are_three_scalar_normal_draws_bit_for_bit(sigma_xy, sigma_yaw):
+    """visiwalk 0.1's draw sequence, exactly: every offset and the stream left behind (zeros' signs too)."""
+    for seed in range(40):
+        process = NoiseModel.tick(sigma_xy, sigma_yaw, seed).start(PERIOD)
+        oracle = np.random.default_rng(seed)
+        for _ in range(25):
+            expected = np.zeros(3) + np.array([oracle.normal(0.0, sigma_xy), oracle.normal(0.0, sigma_xy),
+                                               oracle.normal(0.0, sigma_yaw)])
+            assert process.estimate().tobytes() == expected.tobytes(), seed
+        assert process._streams["tick"].random() == oracle.random()
