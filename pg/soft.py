@@ -29,8 +29,10 @@ What a :class:`DaqpSoftenedQP` promises:
 
 It has the interface of a :class:`~visiwalk.pg.qp.ParametricQP` the pattern
 generator uses (``parameters``, :meth:`run`, ``x``, ``status``, ``found``,
-``softened``, times): each solve is cold (a new daqp workspace), so the result
-depends on the QP alone.
+``softened``, times). One daqp workspace per user: each solve starts from the
+working set of the previous solution (after a failure: cold, only the soft
+flags). The softened problem is strictly convex (``H ≻ 0``), so the working
+set changes daqp's path, not its minimiser (``tests/test_pg_soft.py``).
 """
 
 from __future__ import annotations
@@ -114,6 +116,8 @@ class DaqpSoftenedQP(QPDataUser):
             self._scatter = [DenseScatter(data.sparsity_out(i), i in (0, 2)) for i in range(5)]
         self._bind_data(data)
         self._pending = compiled_qp.compilation if data is compiled_qp.data else None
+        self._model: daqp.Model | None = None
+        self._cold = True
         self._x = np.zeros(self.size)
         #: Primal solution of the last solve (zero after a failure).
         self.x = self._x
@@ -128,7 +132,32 @@ class DaqpSoftenedQP(QPDataUser):
         self.found = False
 
     def reset_warm_start(self) -> None:
-        """Nothing to forget: every solve starts cold."""
+        """Start the next solve from an empty working set (only the soft flags)."""
+        self._cold = True
+
+    def _call_daqp(self, hessian, gradient, jacobian, upper, lower) -> tuple[int, np.ndarray]:
+        """Set up or update the workspace, soft weights included, and solve: ``(exitflag, x)``.
+
+        One workspace per user: the first solve sets it up, later ones update
+        all the data and start from the previous solution's working set (cold,
+        only the soft flags, after a failure or :meth:`reset_warm_start`).
+        """
+        model = self._model
+        if model is None:
+            model = self._model = daqp.Model()
+            if self.settings:
+                model.settings = self.settings
+            flag, _ = model.setup(hessian, gradient, jacobian, upper, lower, self._sense)
+        elif self._cold:
+            flag = model.update(H=hessian, f=gradient, A=jacobian, bupper=upper, blower=lower,
+                                sense=self._sense)
+        else:
+            flag = model.update(H=hessian, f=gradient, A=jacobian, bupper=upper, blower=lower)
+        if flag < 0:
+            return int(flag), self._x
+        model.soft_weights(rho_l=self._rho, rho_u=self._rho)
+        x, _, exitflag, _ = model.solve()
+        return int(exitflag), x
 
     def run(self) -> bool:
         """Solve for the parameters already in :attr:`parameters` (see the module docstring).
@@ -149,15 +178,7 @@ class DaqpSoftenedQP(QPDataUser):
         daqp_upper = np.where(upper >= INFINITY, DAQP_INFINITY, upper)
         daqp_lower = np.where(lower <= -INFINITY, -DAQP_INFINITY, lower)
         built = clock()
-        model = daqp.Model()
-        if self.settings:
-            model.settings = self.settings
-        setup_flag, _ = model.setup(hessian, gradient, jacobian, daqp_upper, daqp_lower, self._sense)
-        if setup_flag < 0:
-            exitflag, x = setup_flag, self._x
-        else:
-            model.soft_weights(rho_l=self._rho, rho_u=self._rho)
-            x, _, exitflag, _ = model.solve()
+        exitflag, x = self._call_daqp(hessian, gradient, jacobian, daqp_upper, daqp_lower)
         solved = clock()
         self.exitflag = int(exitflag)
         self.build_time = built - started
@@ -172,6 +193,7 @@ class DaqpSoftenedQP(QPDataUser):
             return self._fail(f"daqp exit flag {exitflag} but hard rows violated by {violation:.3g}")
         self._x[:] = x
         np.subtract(rows, np.clip(rows, lower, upper), out=self.slack)
+        self._cold = False
         self.status = SUCCESS_STATUS
         self.found = True
         return True
@@ -185,6 +207,7 @@ class DaqpSoftenedQP(QPDataUser):
         return tuple(scatter.fill(values) for scatter, values in pairs)
 
     def _fail(self, status: str) -> bool:
+        self._cold = True
         self._x[:] = 0.0
         self.slack[:] = 0.0
         self.status = status

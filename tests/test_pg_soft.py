@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import quadprog
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from pg_scenes import region_walker
 from scipy.optimize import linprog
@@ -222,6 +222,9 @@ class _FakeModel:
         self.rows = len(args[3])
         return 0, 0.0
 
+    def update(self, **data):
+        return 0
+
     def soft_weights(self, **weights):
         pass
 
@@ -259,3 +262,31 @@ def test_a_daqp_success_that_breaks_its_promise_is_a_failure(monkeypatch, answer
     assert np.all(qp.x == 0.0)
     monkeypatch.setattr(_FakeModel, "answer", (np.array([1.0]), 0.0, 2, {}))  # keeps u ≥ 1: accepted
     assert qp.run() and qp.found and qp.x[0] == 1.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000))
+def test_a_reused_workspace_gives_each_qps_own_minimiser(seed):
+    """One DaqpSoftenedQP through a sequence of shifted QPs (each solve warm-started from the
+    previous working set, cold after a failure) gives what a new one gives for each QP."""
+    rng = np.random.default_rng(seed)
+    n, m = 4, 8
+    factor = rng.normal(size=(n, n))
+    H = factor @ factor.T + 0.1 * np.eye(n)
+    A = rng.normal(size=(m, n))
+    lower = rng.normal(size=m) - 0.5
+    upper = lower + rng.uniform(0.0, 1.0, m)
+    u = ca.SX.sym("u", n)
+    p = ca.SX.sym("p", n + m)
+    objective = 0.5 * ca.mtimes([u.T, ca.DM(H), u]) + ca.dot(p[:n], u)
+    block = ConstraintBlock("rows", ca.mtimes(ca.DM(A), u), ca.DM(lower) + p[n:], ca.DM(upper) + p[n:])
+    problem = compile_qp(SymbolicQP("shifted", u, p, objective, (block,)), compiled=False)
+    soft_rows = tuple(int(row) for row in np.flatnonzero(rng.random(m) < 0.5))
+    reused = DaqpSoftenedQP(problem, soft_rows, 1e4)
+    for _ in range(12):
+        values = np.concatenate([rng.normal(size=n), rng.normal(scale=0.3, size=m)])
+        reused.parameters[:] = values
+        fresh = DaqpSoftenedQP(problem, soft_rows, 1e4)
+        fresh.parameters[:] = values
+        assert reused.run() == fresh.run()
+        np.testing.assert_allclose(reused.x, fresh.x, atol=1e-7)
