@@ -94,6 +94,10 @@ class PatternGenerator:
         self.packer = QPPacker(parameters, self.orientation_qp, self.position_qp, self.regions is not None,
                                self.predicted_xy, compiled)
         self.support: HorizonSupport = self.packer.support
+        self._heading_block = self.packer.orientation["reference"]
+        #: softened variants tried after a failed position solve (see _solve)
+        self._position_stages = ("regions", True) if self.regions is not None else (True,)
+        self._yaw_jerk = np.zeros(n)  # the last orientation solution's trunk jerks (view)
         self._first_free = 1  # no step below it is unknown (known steps are only ever added)
         self._freeze_threshold = max(parameters.freeze_samples, 1)
         self._predicted_x = np.zeros(n)
@@ -239,13 +243,13 @@ class PatternGenerator:
         """Keep the footstep slots, predict the CoM, integrate the first jerks over ``T``."""
         n = self.horizon
         support = self.support
-        jerk_x, jerk_y = float(position[0]), float(position[n + 2])
+        jerk_x, jerk_y = position.item(0), position.item(n + 2)
         used = support.plan.slots_used
         last_slots = self.last_slots
         for slot, step_index in enumerate(support.slot_steps):
             if used[slot] or step_index not in last_slots:
-                last_slots[step_index] = (float(position[n + slot]), float(position[2 * n + 2 + slot]),
-                                          float(slot_yaw[slot]))
+                last_slots[step_index] = (position.item(n + slot), position.item(2 * n + 2 + slot),
+                                          slot_yaw.item(slot))
         self._predict(position)
         self._integrate(self.com_x, jerk_x)
         self._integrate(self.com_y, jerk_y)
@@ -314,24 +318,24 @@ class PatternGenerator:
         yaw_jerk = yaw_solution[:n]
         slot_yaw = yaw_solution[n:n + 2]
         reference_started = clock()
-
-        def trunk_prediction():
-            return self.prediction.Pps @ self.trunk + self.prediction.Ppu @ yaw_jerk
-
-        packer.fill_position(support, self.com_x, self.com_y, reference, slot_yaw, trunk_prediction,
+        self._yaw_jerk = yaw_jerk
+        packer.fill_position(support, self.com_x, self.com_y, reference, slot_yaw, self._trunk_prediction,
                              self.last_slots)
         if self.regions is not None:
             packer.fill_regions(self.regions, support, self.com_xy, slot_yaw, estimate_offset)
         reference_time += clock() - reference_started
-        position, position_failed = self._solve(
-            self.position_qp, "position", ("regions", True) if self.regions is not None else (True,))
-        heading_reference = float(packer.orientation["reference"][0])
-        self._apply(position.x, float(yaw_jerk[0]), slot_yaw)
+        position, position_failed = self._solve(self.position_qp, "position", self._position_stages)
+        heading_reference = self._heading_block.item(0)
+        self._apply(position.x, yaw_jerk.item(0), slot_yaw)
         self.log.rows.append((
             self.iteration, self.time, reference.mode,
             *_solve_row(orientation, orientation_failed), *_solve_row(position, position_failed),
             reference_time + preparation_time, clock() - started + preparation_time, heading_reference))
         self.iteration += 1
+
+    def _trunk_prediction(self) -> np.ndarray:
+        """The trunk yaw predicted by this iteration's orientation solution (N,), rad."""
+        return self.prediction.Pps @ self.trunk + self.prediction.Ppu @ self._yaw_jerk
 
     def step(self, reference: ReferenceSource, estimate_offset=_ZERO_OFFSET,
              preparation_time: float = 0.0) -> IterationRecord:
