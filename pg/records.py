@@ -9,12 +9,15 @@ from the rows when they are asked for (:meth:`IterationLog.record`,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class SolveRecord:
-    """Summary of one QP solve kept per iteration (times in s)."""
+class SolveRecord(NamedTuple):
+    """Summary of one QP solve kept per iteration (times in s).
+
+    Immutable named tuples, as :class:`IterationRecord`: a walk builds one
+    record per iteration at its end, ~3x cheaper than frozen dataclasses.
+    """
 
     build_time: float
     solve_time: float
@@ -23,8 +26,7 @@ class SolveRecord:
     softened: bool
 
 
-@dataclass(frozen=True)
-class IterationRecord:
+class IterationRecord(NamedTuple):
     """Everything measured in one MPC iteration.
 
     Attributes:
