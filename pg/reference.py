@@ -367,13 +367,31 @@ class StopReference:
         self._velocity = VelocityReference(np.array([k, 0.0, 0.0, k]), self._zeros + k * target[0],
                                            self._zeros + k * target[1])
 
+    @property
+    def settled(self) -> bool:
+        """Whether :meth:`settle_inside` has fixed the resting point (later calls change nothing)."""
+        return self._settled
+
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
         """Hold ``yaw``."""
         return self._zeros + self.yaw
 
+    def write_orientation(self, out: np.ndarray, predicted_xy: np.ndarray, trunk_yaw: float,
+                          scratch: np.ndarray) -> None:
+        """:meth:`orientation` written into ``out`` (``0 + yaw``, as the sum with zeros)."""
+        out.fill(0.0 + self.yaw)
+
     def velocity(self, trunk_prediction: np.ndarray) -> VelocityReference:
         """Stand still, then settle."""
         return self._velocity
+
+    def write_velocity(self, linearization: np.ndarray, reference_x: np.ndarray,
+                       reference_y: np.ndarray) -> None:
+        """:meth:`velocity` written into the position QP's blocks (no trunk prediction needed)."""
+        velocity = self._velocity
+        linearization[...] = velocity.linearization
+        reference_x[...] = velocity.reference_x
+        reference_y[...] = velocity.reference_y
 
 
 class FieldReference:

@@ -177,7 +177,7 @@ def simulate_constant(velocity: tuple[float, float, float], duration: float, *,
         generator.request_stop()
         hold = StopReference(generator.support_yaw(), parameters)
         while not generator.finished:
-            stance = generator.final_stance()
+            stance = None if hold.settled else generator.final_stance()
             if stance is not None:
                 hold.settle_inside(stance)
             generator.advance(hold)
@@ -347,7 +347,7 @@ class _FieldWalk:
             if self.reached:
                 yaw += wrap_angle(goal_yaw - yaw)
             self.hold = StopReference(yaw, self.parameters, target)
-        stance = generator.final_stance()
+        stance = None if self.hold.settled else generator.final_stance()
         if stance is not None:
             self.hold.settle_inside(stance)
         generator.advance(self.hold, self.offset)

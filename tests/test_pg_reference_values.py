@@ -149,6 +149,26 @@ def test_the_stop_settles_on_the_target_clipped_to_the_stance_core_in_its_own_fr
     assert hold.orientation(np.zeros((N, 2)), 1.0).tolist() == [0.2] * N
 
 
+@pytest.mark.parametrize("yaw", [0.2, -0.0, -3.1])
+def test_the_stop_writes_what_its_orientation_and_velocity_give_bit_for_bit(yaw):
+    """write_orientation / write_velocity (the generator's path) against orientation / velocity, before
+    and after settling; a -0.0 yaw is written as the sum with zeros gives it (+0.0)."""
+    hold = StopReference(yaw, PARAMETERS, (0.3, -0.2), gain=1.5)
+    blocks = [np.full(4, np.nan), np.full(N, np.nan), np.full(N, np.nan)]
+    for settle in (False, True):
+        if settle:
+            hold.settle_inside(SupportRegion((0.25, -0.1), 0.4, 0.1, 0.2))
+        assert hold.settled == settle
+        hold.write_velocity(*blocks)
+        velocity = hold.velocity(np.zeros(N))
+        for written, expected in zip(blocks, (velocity.linearization, velocity.reference_x,
+                                              velocity.reference_y), strict=True):
+            assert written.tobytes() == np.asarray(expected, dtype=float).tobytes()
+        out = np.full(N, np.nan)
+        hold.write_orientation(out, np.zeros((N, 2)), 1.0, np.empty(N))
+        assert out.tobytes() == hold.orientation(np.zeros((N, 2)), 1.0).tobytes()
+
+
 @pytest.mark.parametrize(("error", "factor"), [(-0.4, (0.6 - 0.4) / 0.35), (-0.2, 1.0), (-0.7, 0.0)])
 def test_negative_heading_errors_slow_down_like_positive_ones(error, factor):
     assert speed_factor(error, 0.25, 0.6) == pytest.approx(factor)
