@@ -80,6 +80,7 @@ class PatternGenerator:
         self.timeline = SupportTimeline(parameters.initial_double_support_samples,
                                         parameters.step_samples, first_support)
         self.iteration = 0
+        self._time_sample, self._time_value = 0, 0.0
         self.com_x = np.array([start.x, 0.0, 0.0])
         self.com_y = np.array([start.y, 0.0, 0.0])
         self.trunk = np.array([start.yaw, 0.0, 0.0])
@@ -112,8 +113,11 @@ class PatternGenerator:
 
     @property
     def time(self) -> float:
-        """Current time ``k T`` in s."""
-        return round(self.iteration * self.parameters.sampling_period, 9)
+        """Current time ``k T`` in s, rounded to 1 ns (kept for the sample: read twice per iteration)."""
+        if self._time_sample != self.iteration:
+            self._time_sample = self.iteration
+            self._time_value = round(self.iteration * self.parameters.sampling_period, 9)
+        return self._time_value
 
     @property
     def com_xy(self) -> np.ndarray:
