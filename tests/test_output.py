@@ -74,3 +74,93 @@ def test_ctrl_c_during_the_renames_still_writes_all_files(tmp_path, monkeypatch)
     assert len(calls) == 3
     assert sorted(path.name for path in tmp_path.iterdir()) == ["a.json", "b.json", "c.json"]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+# ---------------------------------------------------------------- json_bytes
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_SCALARS = (st.none() | st.booleans() | st.integers(-2**63, 2**63 - 1)
+            | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=8))
+_DOCUMENTS = st.recursive(_SCALARS, lambda children: st.lists(children, max_size=6)
+                          | st.dictionaries(st.text(max_size=6), children, max_size=6), max_leaves=40)
+
+
+def _exact(node):
+    """A JSON document with every float as its exact bits (so -0.0 and 0.0 differ)."""
+    if isinstance(node, float):
+        return ("float", node.hex())
+    if isinstance(node, dict):
+        return {key: _exact(value) for key, value in node.items()}
+    if isinstance(node, list | tuple):
+        return [_exact(value) for value in node]
+    return node
+
+
+@given(_DOCUMENTS)
+def test_json_bytes_reads_back_as_the_same_document_to_the_last_bit(document):
+    import json
+
+    from visiwalk.output import json_bytes
+
+    data = json_bytes(document)
+    assert data.endswith(b"\n")
+    assert _exact(json.loads(data)) == _exact(document)
+    # the same document as the standard library's indented text
+    assert _exact(json.loads(data)) == _exact(json.loads(json.dumps(document, indent=1)))
+
+
+@given(_DOCUMENTS, st.sampled_from([float("nan"), float("inf"), float("-inf")]), st.integers(0, 10**6))
+def test_json_bytes_refuses_a_non_finite_number_anywhere_and_names_it(document, bad, where):
+    """NaN / infinity put at a random place (a list item, a dict value or the whole document)."""
+    from visiwalk.output import json_bytes
+
+    containers = []
+
+    def collect(node, path):
+        if isinstance(node, list):
+            containers.append((node, path))
+            for index, value in enumerate(node):
+                collect(value, f"{path}[{index}]")
+        elif isinstance(node, dict):
+            containers.append((node, path))
+            for key, value in node.items():
+                collect(value, f"{path}.{key}")
+
+    collect(document, "$")
+    if not containers:
+        document, path = bad, "$"
+    else:
+        node, path = containers[where % len(containers)]
+        if isinstance(node, list):
+            node.append(bad)
+            path = f"{path}[{len(node) - 1}]"
+        else:
+            key = "\u2603" * (1 + max((len(key) for key in node), default=0))  # a new key
+            node[key] = bad
+            path = f"{path}.{key}"
+    with pytest.raises(ValueError, match="non-finite number at") as raised:
+        json_bytes(document)
+    assert str(raised.value).endswith(f"at {path}")  # the only one
+
+
+def test_json_bytes_takes_what_the_standard_library_takes():
+    """numpy scalars, non-string keys, big integers: the standard library's rendering, same layout."""
+    import json
+
+    import numpy as np
+
+    from visiwalk.output import json_bytes
+
+    document = {"a": np.float64(0.1), 2: [1, 2**70], "c": (1.5, -0.0)}
+    data = json_bytes(document)
+    assert json.loads(data) == {"a": 0.1, "2": [1, 2**70], "c": [1.5, -0.0]}
+    assert data == (json.dumps(document, indent=2) + "\n").encode()
+    assert json_bytes({"x": [1, 2]}) == b'{\n  "x": [\n    1,\n    2\n  ]\n}\n'
+    with pytest.raises(ValueError):
+        json_bytes({"a": np.float64("nan")})
+    with pytest.raises(TypeError):
+        json_bytes({"a": object()})
+    with pytest.raises(ValueError, match=r"at \$\.b\[1\]"):
+        json_bytes({"a": [1e308, 1e308], "b": [None, float("inf")]})  # a sum that overflows is no NaN
