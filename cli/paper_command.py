@@ -28,6 +28,8 @@ from visiwalk.experiments import (
     NONHOLONOMIC,
     SENSITIVITY_SETTINGS,
     PaperResults,
+    forget_walks,
+    kept_walk,
     paper_settings,
     representative_seed,
     run_paper,
@@ -103,21 +105,28 @@ def run(args: argparse.Namespace) -> int:
             (open_cluster(args.scheduler, workers, walks_total, background_close=True) if engine
              else nullcontext()) as cluster:
         task = bars.add_task("paper experiments", total=walks_total)
+        # on the engine the walks stay in the workers, which draw the figures (in parallel)
         results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
-                            cluster=cluster)
+                            cluster=cluster, keep_walks=engine)
+        drawing = _submit_figures(cluster, results) if engine else None
         rows = (sensitivity(args.seeds, progress=lambda: bars.advance(task), cluster=cluster)
                 if args.sensitivity else None)
         where = f"on {cluster.worker_count} workers" if engine else "in this process"
-    logger.info("stage walks: %d walks %s, %.2f s", walks_total, where, time.perf_counter() - started)
-    started = time.perf_counter()
-    table = results.table()
-    files = [(output / "metrics.json", json_bytes(results.to_json())),
-             (output / "metrics.md", table.encode())]
-    files += [(output / "runs" / f"{key}-{seed}.json", data) for key, seed, data in results.run_files()]
-    if rows is not None:
-        files.append((output / "sensitivity.md", sensitivity_table(rows).encode()))
-    figures = _figures(results)
-    files += [(output / name, figure_bytes(figure, output / name)) for figure, name in figures]
+        logger.info("stage walks: %d walks %s, %.2f s", walks_total, where, time.perf_counter() - started)
+        started = time.perf_counter()
+        table = results.table()
+        files = [(output / "metrics.json", json_bytes(results.to_json())),
+                 (output / "metrics.md", table.encode())]
+        files += [(output / "runs" / f"{key}-{seed}.json", data) for key, seed, data in results.run_files()]
+        if rows is not None:
+            files.append((output / "sensitivity.md", sensitivity_table(rows).encode()))
+        if engine:
+            figures = [(name, future.result()) for name, future in drawing]
+            cluster.broadcast(forget_walks, [task.key for _, task in results.places.values()])
+    if not engine:
+        figures = [(name, render_figure(results.map, name, spec, [results.walk(*walk) for walk in walks]))
+                   for name, spec, walks in figure_specs(results)]
+    files += [(output / name, data) for name, data in figures]
     logger.info("stage figures and tables: %.2f s", time.perf_counter() - started)
     started = time.perf_counter()
     write_files(files)
@@ -131,24 +140,59 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _figures(results: PaperResults) -> list:
-    from visiwalk.cli.paper_plot import robot_frame_velocity_figure, top_view_figure
+def figure_specs(results: PaperResults) -> list[tuple[str, dict, list[tuple[str, int]]]]:
+    """The paper's figures: ``(file name, drawing options, walks drawn)``, walks as ``(experiment, seed)``.
 
+    Fig. 1 draws the noiseless walk; Fig. 4, 5 and 6 the walks (2) and (3) of
+    the seed :func:`visiwalk.experiments.representative_seed` chooses.
+    """
     chosen = {experiment.key: experiment for experiment in results.experiments()}
     seed = representative_seed(results.runs)
-    noiseless = results.walk(NOISELESS, 0)
-    nonholonomic, lateral = results.walk(NONHOLONOMIC, seed), results.walk(LATERAL, seed)
     note = f"\nseed {seed} (median paired difference of in-place rotations)"
     velocity_title = ("Fig. 5: CoM velocity in the robot (trunk) frame and trunk yaw rate, noise "
                       + results.setting.noise_label())
+    top = {NOISELESS: ("Fig. 1: ", False, "locus", ""), NONHOLONOMIC: ("Fig. 4: ", False, "goal", note),
+           LATERAL: ("Fig. 6: ", True, "locus", note)}
+    specs = {key: {"title": prefix + chosen[key].title + extra, "lateral": lateral, "zoom": zoom}
+             for key, (prefix, lateral, zoom, extra) in top.items()}
+    velocities = {"title": velocity_title + note, "labels": ["(2) non-holonomic", "(3) lateral"]}
     return [
-        (top_view_figure(results.map, noiseless, title="Fig. 1: " + chosen[NOISELESS].title, lateral=False,
-                         zoom="locus"), "fig1-noiseless.png"),
-        (top_view_figure(results.map, nonholonomic, title="Fig. 4: " + chosen[NONHOLONOMIC].title + note,
-                         lateral=False, zoom="goal"), "fig4-nonholonomic.png"),
-        (robot_frame_velocity_figure([("(2) non-holonomic", nonholonomic), ("(3) lateral", lateral)],
-                                     title=velocity_title + note),
-         "fig5-velocities.png"),
-        (top_view_figure(results.map, lateral, title="Fig. 6: " + chosen[LATERAL].title + note, lateral=True,
-                         zoom="locus"), "fig6-lateral.png"),
+        ("fig1-noiseless.png", specs[NOISELESS], [(NOISELESS, 0)]),
+        ("fig4-nonholonomic.png", specs[NONHOLONOMIC], [(NONHOLONOMIC, seed)]),
+        ("fig5-velocities.png", velocities, [(NONHOLONOMIC, seed), (LATERAL, seed)]),
+        ("fig6-lateral.png", specs[LATERAL], [(LATERAL, seed)]),
     ]
+
+
+def render_figure(world, name: str, spec: dict, walks) -> bytes:
+    """One figure of :func:`figure_specs` as the bytes of file ``name`` (a top view, or the velocities)."""
+    from visiwalk.cli.paper_plot import robot_frame_velocity_figure, top_view_figure
+
+    if "labels" in spec:
+        figure = robot_frame_velocity_figure(list(zip(spec["labels"], walks, strict=True)),
+                                             title=spec["title"])
+    else:
+        figure = top_view_figure(world, walks[0], title=spec["title"], lateral=spec["lateral"],
+                                 zoom=spec["zoom"])
+    return figure_bytes(figure, name)
+
+
+def render_figure_on_worker(map_path: str, name: str, spec: dict, *walks) -> bytes:
+    """:func:`render_figure` in a campaign worker, on its copy of the map."""
+    from visiwalk.campaign_engine import worker_map
+
+    return render_figure(worker_map(map_path), name, spec, walks)
+
+
+def _submit_figures(cluster, results: PaperResults) -> list:
+    """Draw the figures on the workers that keep their walks; ``(file name, future of its bytes)``."""
+    walks = {}
+    drawing = []
+    for name, spec, wanted in figure_specs(results):
+        for place in wanted:
+            if place not in walks:
+                worker, task = results.places[place]
+                walks[place] = cluster.submit(kept_walk, task, worker=worker)
+        drawing.append((name, cluster.submit(render_figure_on_worker, str(results.map.source), name, spec,
+                                             *(walks[place] for place in wanted))))
+    return drawing

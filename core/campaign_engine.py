@@ -466,6 +466,17 @@ class Cluster:
         finally:
             future.release()
 
+    def submit(self, function: Callable, *args, worker: str | None = None):
+        """A Dask future of ``function(*args)``, preferably on the worker at address ``worker``.
+
+        ``args`` may be futures of earlier calls: the job gets their results
+        (moved between workers by Dask, not through this process). Another
+        worker runs it if that one is gone.
+        """
+        if worker is None:
+            return self.client.submit(function, *args, pure=False)
+        return self.client.submit(function, *args, workers=[worker], allow_other_workers=True, pure=False)
+
     def broadcast(self, function: Callable, *args) -> None:
         """``function(*args)`` on every worker (their per-process state, e.g. to forget kept walks)."""
         self.client.run(function, *args)

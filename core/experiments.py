@@ -238,13 +238,11 @@ def paper_task(task) -> dict:
     ``"_walk"`` (rendered here, in the worker); the :class:`Walk` itself stays
     in this worker process (:func:`take_walk` fetches it for the figures).
     """
-    from visiwalk.campaign_engine import TASK_WALL, WALK_ENTRY, worker_address, worker_map
+    from visiwalk.campaign_engine import TASK_WALL, WALK_ENTRY, worker_address
     from visiwalk.output import json_bytes
 
     started = time.perf_counter()
-    world = worker_map(task.map_path)
-    poses = world.query(task.query)
-    walked = walk(world, poses.start, poses.goal, WalkSettings(**task.settings["walk"]))
+    walked = _task_walk(task)
     while len(_KEPT) >= KEPT_WALKS_MAX:
         del _KEPT[next(iter(_KEPT))]
     _KEPT[task.key] = walked
@@ -252,6 +250,25 @@ def paper_task(task) -> dict:
     return {"task": task.key, "experiment": task.settings["experiment"], "seed": task.seed,
             "metrics": dict(walked.metrics, **wholebody_metrics(walked)), "caps": metric_caps(walked),
             "_worker": worker_address(), TASK_WALL: time.perf_counter() - started, WALK_ENTRY: data}
+
+
+def _task_walk(task) -> Walk:
+    """The walk of a :func:`paper_task` task, walked here."""
+    from visiwalk.campaign_engine import worker_map
+
+    world = worker_map(task.map_path)
+    poses = world.query(task.query)
+    return walk(world, poses.start, poses.goal, WalkSettings(**task.settings["walk"]))
+
+
+def kept_walk(task) -> Walk:
+    """The walk :func:`paper_task` kept for ``task`` in this process (forgotten here), else walked again.
+
+    Walks are deterministic: one walked again (its worker dropped it, or the
+    task ran on another worker) is the same walk.
+    """
+    walked = _KEPT.pop(task.key, None)
+    return _task_walk(task) if walked is None else walked
 
 
 def take_walk(key: str) -> Walk | None:
@@ -317,7 +334,8 @@ def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | No
                            on_result=(lambda row, done, total: progress()) if progress else None)
     rows: dict[str, list[tuple[int, dict]]] = {}
     files: dict[str, list[tuple[int, bytes]]] = {}
-    for (experiment, seed), row in zip(jobs, report.rows, strict=True):
+    for (experiment, seed), row, task in zip(jobs, report.rows, tasks, strict=True):
+        row["_task"] = task  # where the walk is kept: row["_worker"]
         rows.setdefault(experiment.key, []).append((seed, row))
         files.setdefault(experiment.key, []).append((seed, documents[row["task"]]))
     return rows, files
@@ -402,6 +420,11 @@ class PaperResults:
         runs: Per experiment key, each walk's metrics with its ``seed``.
         summaries: Per experiment key and metric, :func:`~visiwalk.statistics.summarise`.
         claim: :func:`compare` of the runs.
+        files: On the engine, per experiment key, the ``(seed, walk JSON bytes)`` pairs the
+            workers rendered.
+        places: With ``run_paper(keep_walks=True)``, per ``(experiment key, seed)``, the
+            worker address that keeps the walk and its task (:func:`kept_walk` of the task on
+            that worker hands it out; :func:`forget_walks` of the task keys drops them).
     """
 
     map: Map = field(repr=False)
@@ -412,6 +435,7 @@ class PaperResults:
     summaries: dict = field(repr=False)
     claim: dict
     files: dict = field(default_factory=dict, repr=False)
+    places: dict = field(default_factory=dict, repr=False)
 
     def experiments(self) -> tuple[Experiment, ...]:
         """The experiments run."""
@@ -488,7 +512,8 @@ class PaperResults:
 
 def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: WalkSettings | None = None,
               progress: Callable[[], None] | None = None, runner=None, *, workers: int | None = None,
-              scheduler: str | None = None, cluster=None, figures: bool = True) -> PaperResults:
+              scheduler: str | None = None, cluster=None, figures: bool = True,
+              keep_walks: bool = False) -> PaperResults:
     """Run the three experiments and check the paper's claim.
 
     Args:
@@ -507,6 +532,10 @@ def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: Wa
             cluster for several calls) instead.
         figures: On the engine, fetch the walks of :func:`figure_runs` from the
             workers into :attr:`PaperResults.walks` (so figures recompute none).
+        keep_walks: On an entered ``cluster``, fetch no walk: every walk stays in
+            the worker that ran it (:attr:`PaperResults.places`), for work on the
+            workers (e.g. drawing the figures there); the caller then makes the
+            workers forget them (:func:`forget_walks`).
 
     Returns:
         The :class:`PaperResults`.
@@ -514,6 +543,7 @@ def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: Wa
     world = as_map(paper_map_path() if map_or_path is None else map_or_path)
     setting = paper_settings() if setting is None else setting
     names = [key for key, _, _ in table_metrics(setting)] + [metric.key for metric in CLAIM_METRICS]
+    places: dict = {}
     if cluster is None and scheduler is None and (workers is None or workers <= 1):
         walks = run_experiments(world, seeds, setting, progress, runner)
         runs = {key: [dict(walked.metrics, seed=seed, **wholebody_metrics(walked)) for seed, walked in pairs]
@@ -530,12 +560,17 @@ def run_paper(map_or_path: Map | str | None = None, seeds: int = 20, setting: Wa
             rows, files = run_experiments_on_engine(world, seeds, setting, cluster=engine, progress=progress)
             runs = {key: [dict(row["metrics"], seed=seed) for seed, row in pairs]
                     for key, pairs in rows.items()}
-            walks = _fetch_walks(engine, rows, figure_runs(runs) if figures else [])
+            if keep_walks and cluster is not None:
+                walks = {}
+                places = {(key, seed): (row.get("_worker"), row["_task"])
+                          for key, pairs in rows.items() for seed, row in pairs}
+            else:
+                walks = _fetch_walks(engine, rows, figure_runs(runs) if figures else [])
         caps = rows[NONHOLONOMIC][0][1]["caps"]
     summaries = {key: {name: summarise([run.get(name) for run in items]) for name in names}
                  for key, items in runs.items()}
     claim = compare(runs, caps)
-    return PaperResults(world, seeds, setting, walks, runs, summaries, claim, files)
+    return PaperResults(world, seeds, setting, walks, runs, summaries, claim, files, places)
 
 
 def _fetch_walks(engine, rows: dict[str, list], wanted: list[tuple[str, int]]) -> dict[str, list]:

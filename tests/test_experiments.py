@@ -269,3 +269,29 @@ def test_the_campaign_engine_gives_the_same_runs_and_documents():
            {NOISELESS: [0], NONHOLONOMIC: [0], LATERAL: [0]}
     assert engine.walk(LATERAL, 0).to_json()["com"] == documents[(LATERAL, 0)]["com"]
     assert engine.walk(NOISELESS, 0).to_json()["footsteps"] == documents[(NOISELESS, 0)]["footsteps"]
+
+
+def test_figures_drawn_on_the_workers_are_the_figures_drawn_here():
+    """`visiwalk paper` on the engine: the workers keep the walks and draw the figures; same bytes as here.
+
+    Also: one walk a worker no longer keeps is walked again there (the same figure).
+    """
+    from visiwalk import experiments
+    from visiwalk.campaign_engine import open_cluster
+    from visiwalk.cli.paper_command import _submit_figures, figure_specs, render_figure
+    from visiwalk.experiments import run_paper
+
+    local = run_paper(seeds=2)
+    expected = {name: render_figure(local.map, name, spec, [local.walk(*walk) for walk in walks])
+                for name, spec, walks in figure_specs(local)}
+    with open_cluster(None, 2, 5) as cluster:
+        engine = run_paper(seeds=2, cluster=cluster, keep_walks=True)
+        assert engine.walks == {} and sorted(engine.places) == sorted(
+            (key, seed) for key, runs in local.runs.items() for seed in range(len(runs)))
+        assert figure_specs(engine) == figure_specs(local)
+        noiseless_worker, noiseless_task = engine.places[(NOISELESS, 0)]
+        cluster.call(noiseless_worker, experiments.forget_walks, [noiseless_task.key])
+        drawn = {name: future.result() for name, future in _submit_figures(cluster, engine)}
+    assert drawn.keys() == expected.keys()
+    for name, data in drawn.items():
+        assert data[:4] == b"\x89PNG" and data == expected[name], name
