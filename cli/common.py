@@ -10,7 +10,7 @@ from pathlib import Path
 from visiwalk.errors import InputError
 from visiwalk.maps import Map, Pose2D
 from visiwalk.maps.io import MAX_MAGNITUDE
-from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
+from visiwalk.planner.limits import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
 
 
 def add_pose_arguments(parser: argparse.ArgumentParser) -> None:

@@ -40,6 +40,9 @@ from visiwalk.output import figure_bytes, json_bytes, write_files
 
 logger = logging.getLogger("visiwalk.cli.paper")
 
+#: What the workers import to draw the figures (:func:`render_figure_on_worker`).
+FIGURE_MODULES = ("matplotlib.figure", "matplotlib.backends.backend_agg", "visiwalk.cli.paper_plot")
+
 
 def register(subparsers) -> None:
     """Add the ``paper`` subcommand."""
@@ -85,18 +88,21 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures, tables and every walk."""
     from contextlib import nullcontext
 
-    from visiwalk.campaign_engine import default_workers, finish_closing, open_cluster
+    from visiwalk.campaign_engine import default_workers, finish_closing, open_cluster, prepare_local_workers
     from visiwalk.cli.campaign_command import quiet_cluster_logs
 
     if not 1 <= args.seeds <= 1000:
         raise InputError(f"--seeds must be in [1, 1000], got {args.seeds}")
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise InputError(f"--workers must be in [1, 256], got {args.workers}")
+    workers = default_workers() if args.workers is None else args.workers
+    if args.scheduler is None and workers > 1:
+        # the workers' fork server imports visiwalk and matplotlib while this process gets ready
+        prepare_local_workers(preload=FIGURE_MODULES)
     setting = settings_from_arguments(args, paper_settings(robot=args.robot, wholebody=args.wholebody))
     output = prepare_output_folder(args.output, force=args.force)
     prepare_output_folder(str(output / "runs"), force=True)
     walks_total = (1 + 2 * args.seeds) * (1 + (len(SENSITIVITY_SETTINGS) if args.sensitivity else 0))
-    workers = default_workers() if args.workers is None else args.workers
     engine = args.scheduler is not None or workers > 1
     if engine:
         quiet_cluster_logs(args)

@@ -257,7 +257,7 @@ def finish_closing() -> None:
 FORKSERVER_PRELOAD = ("distributed", "visiwalk.campaign", "visiwalk.pipeline", "visiwalk.experiments")
 
 
-def _start_forkserver() -> None:
+def _start_forkserver(preload: Sequence[str] = ()) -> None:
     """Start multiprocessing's fork server with visiwalk imported (no-op when it already runs).
 
     Spawned workers each start a fresh interpreter and import Dask and
@@ -269,12 +269,16 @@ def _start_forkserver() -> None:
     """
     from multiprocessing import forkserver
 
-    multiprocessing.get_context("forkserver").set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    multiprocessing.get_context("forkserver").set_forkserver_preload([*FORKSERVER_PRELOAD, *preload])
     forkserver.ensure_running()
 
 
-def prepare_local_workers() -> str:
+def prepare_local_workers(preload: Sequence[str] = ()) -> str:
     """Get ready to start local worker processes; their start method (``forkserver`` or ``spawn``).
+
+    ``preload``: more modules for the fork server to import (the command's
+    tasks need them, e.g. matplotlib to draw figures in the workers); only
+    the first call that starts the server counts.
 
     Sets one BLAS thread per process, starts the resource tracker and, where
     available, the fork server that imports visiwalk once for every worker
@@ -291,7 +295,7 @@ def prepare_local_workers() -> str:
     method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
     if method == "forkserver":
         with _sigint_blocked():
-            _start_forkserver()
+            _start_forkserver(preload)
     return method
 
 

@@ -227,7 +227,7 @@ def walk_settings(seed: int, noise: dict, settings: dict):
     Raises:
         InputError: A value out of range (as ``WalkSettings``).
     """
-    from visiwalk.pipeline import WalkSettings
+    from visiwalk.walk_settings import WalkSettings
 
     values = {}
     walking = []

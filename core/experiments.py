@@ -32,12 +32,16 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from visiwalk.errors import InputError
 from visiwalk.maps.io import as_map
 from visiwalk.maps.model import Map
-from visiwalk.pipeline import Walk, WalkSettings, walk
 from visiwalk.statistics import PairedComparison, judge, paired_comparison, saturated, summarise
+from visiwalk.walk_settings import WalkSettings
+
+if TYPE_CHECKING:  # the pipeline (OMPL, CasADi) is imported by what walks, not by what reads rows
+    from visiwalk.pipeline import Walk
 
 #: Measurement (localisation) noise of experiments 2 and 3 (paper Sec. V: σ = 0.2 m and 10°).
 PAPER_NOISE_XY = 0.2
@@ -183,6 +187,8 @@ def paper_map_path() -> Path:
 
 def run_one(world: Map, experiment: Experiment, seed: int, query: str = "paper") -> Walk:
     """One walk of one experiment with one seed (a plain function: campaigns map it over seeds)."""
+    from visiwalk.pipeline import walk
+
     poses = world.query(query)
     return walk(world, poses.start, poses.goal, replace(experiment.settings, seed=seed))
 
@@ -255,6 +261,7 @@ def paper_task(task) -> dict:
 def _task_walk(task) -> Walk:
     """The walk of a :func:`paper_task` task, walked here."""
     from visiwalk.campaign_engine import worker_map
+    from visiwalk.pipeline import walk
 
     world = worker_map(task.map_path)
     poses = world.query(task.query)

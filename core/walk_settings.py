@@ -16,9 +16,8 @@ from dataclasses import dataclass, replace
 
 from visiwalk.errors import InputError
 from visiwalk.pg.noise import NoiseModel, noise_model
-from visiwalk.pg.obstacles import DEFAULT_MARGIN_SIGMAS
-from visiwalk.pg.parameters import WalkingParameters
-from visiwalk.planner.global_planner import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
+from visiwalk.pg.parameters import DEFAULT_MARGIN_SIGMAS, WalkingParameters
+from visiwalk.planner.limits import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
 
 #: Default grid step of the heading fields, m.
 FIELD_RESOLUTION = 0.02

@@ -42,6 +42,7 @@ import numpy as np
 
 from visiwalk.maps.regions import DEFAULT_REACH, PADDING_OFFSET, ConvexRegion, RegionBuilder
 from visiwalk.pg.feet import rotation, side_sign
+from visiwalk.pg.parameters import DEFAULT_MARGIN_SIGMAS  # noqa: F401 (its default k, kept under this name)
 from visiwalk.pg.qp import INFINITY, ConstraintBlock
 
 if TYPE_CHECKING:
@@ -54,8 +55,6 @@ FOOT_ROWS = 10
 #: Half-plane rows of the CoM region ``K_c`` (one region for every predicted sample).
 COM_ROWS = 8
 
-#: Default k of the localisation margin ``k σ`` (see the module docstring).
-DEFAULT_MARGIN_SIGMAS = 1.0
 
 #: Extra inflation of the CoM region (m): the CoM is constrained at the
 #: samples only; between two samples (0.1 s at 0.2 m/s) it leaves the chord by

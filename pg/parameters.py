@@ -9,6 +9,9 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from visiwalk.maps.model import RobotSpec
 
+#: Default k of the localisation margin ``k σ`` of the obstacle regions (``visiwalk.pg.obstacles``).
+DEFAULT_MARGIN_SIGMAS = 1.0
+
 
 @dataclass(frozen=True)
 class WalkingParameters:

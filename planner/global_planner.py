@@ -85,18 +85,14 @@ from visiwalk.planner.footprints import (
     footstep_poses,
     footsteps_along,
 )
+from visiwalk.planner.limits import DEFAULT_ROADMAP_SIZE, ROADMAP_SIZE_MAX
 from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 from visiwalk.planner.path_check import PathChecker, path_is_valid
 from visiwalk.planner.path_split import split_piece
 from visiwalk.planner.plan_path import heading_offset, sample_plan
 from visiwalk.planner.plan_result import GlobalPlan, PlanStats
 from visiwalk.planner.roadmap_query import LabelledPath
-from visiwalk.planner.roadmap_search import (
-    DEFAULT_ROADMAP_SIZE,
-    ROADMAP_SIZE_MAX,
-    build_map_roadmap,
-    shortest_roadmap_path,
-)
+from visiwalk.planner.roadmap_search import build_map_roadmap, shortest_roadmap_path
 
 __all__ = [
     "DEFAULT_ROADMAP_SIZE",

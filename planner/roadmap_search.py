@@ -18,12 +18,8 @@ from visiwalk.errors import NoPathError
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.coviewability import LandmarkViews
+from visiwalk.planner.limits import DEFAULT_ROADMAP_SIZE
 from visiwalk.planner.roadmap_query import LabelledPath, attach, shortest_labelled_path
-
-#: Default number of roadmap milestones.
-DEFAULT_ROADMAP_SIZE = 2000
-#: Largest roadmap the pipeline and the command line accept.
-ROADMAP_SIZE_MAX = 200_000
 
 
 def build_map_roadmap(world, size: int = DEFAULT_ROADMAP_SIZE, *, seed: int = 0,
