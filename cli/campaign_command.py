@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from visiwalk.campaign import finish_closing, finished_rows, load_campaign, open_cluster, run_campaign
-    from visiwalk.campaign_engine import default_workers, prepare_local_workers
+    from visiwalk.campaign_engine import Cluster, default_workers, import_in_background, prepare_local_workers
     from visiwalk.cli.progress import progress_bar
 
     if args.workers is not None and args.workers < 1:
@@ -81,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(not args.quiet) as progress, \
             open_cluster(args.scheduler, args.workers, pending, background_close=True) as cluster:
         bar = progress.add_task(f"campaign {campaign.name}", total=len(campaign.tasks))
+        if isinstance(cluster, Cluster) and pending:
+            import_in_background("scipy.stats", "pyarrow.parquet")  # for the summary, while the workers walk
 
         def advance(row: dict, done: int, total: int) -> None:
             progress.update(bar, completed=done)

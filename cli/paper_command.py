@@ -88,7 +88,13 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiments and write figures, tables and every walk."""
     from contextlib import nullcontext
 
-    from visiwalk.campaign_engine import default_workers, finish_closing, open_cluster, prepare_local_workers
+    from visiwalk.campaign_engine import (
+        default_workers,
+        finish_closing,
+        import_in_background,
+        open_cluster,
+        prepare_local_workers,
+    )
     from visiwalk.cli.campaign_command import quiet_cluster_logs
 
     if not 1 <= args.seeds <= 1000:
@@ -111,6 +117,8 @@ def run(args: argparse.Namespace) -> int:
             (open_cluster(args.scheduler, workers, walks_total, background_close=True) if engine
              else nullcontext()) as cluster:
         task = bars.add_task("paper experiments", total=walks_total)
+        if engine:
+            import_in_background("scipy.stats")  # for the paired statistics, while the workers walk
         # on the engine the walks stay in the workers, which draw the figures (in parallel)
         results = run_paper(seeds=args.seeds, setting=setting, progress=lambda: bars.advance(task),
                             cluster=cluster, keep_walks=engine)

@@ -243,6 +243,29 @@ def _sigint_blocked():
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
+def import_in_background(*modules: str) -> threading.Thread:
+    """Import ``modules`` in a daemon thread; returns it (started).
+
+    For a command that waits for its workers: what it needs afterwards (e.g.
+    SciPy's statistics for the summary, 0.3 s) is imported meanwhile, off the
+    critical path. An import the main thread starts meanwhile waits for this
+    one (Python's import lock); a failed import is left for the main thread
+    to raise.
+    """
+    import importlib
+
+    def run() -> None:
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001 - the main thread's own import reports it
+                logger.debug("background import of %s failed", name)
+
+    thread = threading.Thread(target=run, name="visiwalk-imports", daemon=True)
+    thread.start()
+    return thread
+
+
 #: Clusters closing in the background (:class:`Cluster` ``background_close``).
 _CLOSING: list[threading.Thread] = []
 
@@ -487,5 +510,5 @@ class Cluster:
 
 
 __all__ = ["TASK_WALL", "WALK_ENTRY", "Cluster", "InProcess", "RunReport", "default_workers",
-           "finish_closing", "finished_rows", "open_cluster", "prepare_local_workers", "row_path",
-           "run_tasks", "worker_address", "worker_map"]
+           "finish_closing", "finished_rows", "import_in_background", "open_cluster", "prepare_local_workers",
+           "row_path", "run_tasks", "worker_address", "worker_map"]
