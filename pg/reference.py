@@ -37,8 +37,8 @@ is large, so that the robot performs the plan's in-place rotations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import Protocol, runtime_checkable
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -135,9 +135,11 @@ def heading_into(out: np.ndarray, scratch: np.ndarray, heading: float, gradient,
     np.add(base, out, out=out)
 
 
-@dataclass(frozen=True)
-class FieldGuidance:
+class FieldGuidance(NamedTuple):
     """What the heading field asks for near the current (estimated) CoM.
+
+    An immutable named tuple rather than a frozen dataclass: one is built at
+    every MPC iteration, about three times faster.
 
     Attributes:
         mode: "nonholonomic", "lateral" or "rotation" (v* = 0: turn in place).
@@ -214,7 +216,8 @@ class FieldLookup:
 
     Same node choice as ``HeadingField.nearest_index`` (round half to even,
     clipped to the grid) and the same values as ``HeadingField.linearization``,
-    read from one contiguous ``(ny, nx, 6)`` table built once per field.
+    read as Python floats straight from the field's arrays (no per-field copy:
+    building one costs more than a walk's reads).
 
     Args:
         field: A :class:`GuidanceField` (e.g. ``visiwalk.planner.field.HeadingField``).
@@ -231,10 +234,9 @@ class FieldLookup:
         self.last_y = self.y_nodes.size - 1
         self._x_list = self.x_nodes.tolist()
         self._y_list = self.y_nodes.tolist()
-        self.table = np.ascontiguousarray(np.stack([
-            field.theta, field.dtheta_dx, field.dtheta_dy, field.v,
-            np.asarray(field.lateral, dtype=float), np.asarray(field.lateral_sign, dtype=float),
-        ], axis=-1), dtype=float)
+        self._theta, self._gradient_x, self._gradient_y, self._v, self._lateral, self._sign = (
+            np.asarray(values) for values in (field.theta, field.dtheta_dx, field.dtheta_dy, field.v,
+                                              field.lateral, field.lateral_sign))
         self.landmark = tuple(field.landmark) if landmark_xy is None else tuple(landmark_xy)
 
     def guidance(self, x: float, y: float, speed: float) -> FieldGuidance:
@@ -242,9 +244,13 @@ class FieldLookup:
         x, y = float(x), float(y)  # Python floats: the same values, cheaper arithmetic
         ix = min(max(round((x - self.x_first) / self.resolution), 0), self.last_x)
         iy = min(max(round((y - self.y_first) / self.resolution), 0), self.last_y)
-        theta, gradient_x, gradient_y, v, lateral, sign = self.table[iy, ix].tolist()
-        return guidance_at_node(self._x_list[ix], self._y_list[iy], theta, gradient_x,
-                                gradient_y, v, lateral > 0.5, sign, self.landmark, speed)
+        x0, y0 = self._x_list[ix], self._y_list[iy]
+        if self._lateral.item(iy, ix) > 0.5:  # the lateral mode reads only the band's sign
+            return guidance_at_node(x0, y0, 0.0, 0.0, 0.0, 0.0, True, float(self._sign.item(iy, ix)),
+                                    self.landmark, speed)
+        return guidance_at_node(x0, y0, float(self._theta.item(iy, ix)), float(self._gradient_x.item(iy, ix)),
+                                float(self._gradient_y.item(iy, ix)), float(self._v.item(iy, ix)), False, 0.0,
+                                self.landmark, speed)
 
 
 @runtime_checkable
@@ -386,9 +392,10 @@ class FieldReference:
         self.guidance = guidance
         self.mode = guidance.mode
         self.offset = np.asarray(offset, dtype=float)
+        offset_x, offset_y, self._offset_yaw = self.offset.tolist()  # floats: the same values, cheaper
         node = guidance.node
         #: The linearisation node in the true frame (m).
-        self.node_true = (node[0] - float(self.offset[0]), node[1] - float(self.offset[1]))
+        self.node_true = (node[0] - offset_x, node[1] - offset_y)
         self.horizon = horizon
 
     def orientation(self, predicted_xy: np.ndarray, trunk_yaw: float) -> np.ndarray:
@@ -405,11 +412,12 @@ class FieldReference:
         estimated trunk yaw, ``δyaw`` the estimate's yaw error.
         """
         g = self.guidance
-        offset_yaw = self.offset[2]
+        offset_yaw = self._offset_yaw
         reference_yaw = trunk_yaw + offset_yaw
         gradient = g.heading_gradient
-        return (self.node_true[0], self.node_true[1], gradient[0], gradient[1],
-                reference_yaw + wrap_angle(g.heading - reference_yaw), offset_yaw)
+        node_x, node_y = self.node_true
+        base = reference_yaw + wrap_angle(g.heading - reference_yaw)
+        return node_x, node_y, gradient[0], gradient[1], base, offset_yaw
 
     def write_orientation(self, out: np.ndarray, predicted_xy: np.ndarray, trunk_yaw: float,
                           scratch: np.ndarray) -> None:
@@ -538,4 +546,4 @@ def turning_guidance(guidance: FieldGuidance, heading_error: float, full_speed_e
     if factor == 1.0:
         return guidance
     mode = "rotation" if factor == 0.0 else guidance.mode
-    return replace(guidance, speed=guidance.speed * factor, mode=mode)
+    return guidance._replace(speed=guidance.speed * factor, mode=mode)
