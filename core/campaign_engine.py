@@ -243,6 +243,29 @@ def _sigint_blocked():
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
+def import_in_background(*modules: str) -> threading.Thread:
+    """Import ``modules`` in a daemon thread; returns it (started).
+
+    For a command that waits for its workers: what it needs afterwards (e.g.
+    SciPy's statistics for the summary, 0.3 s) is imported meanwhile, off the
+    critical path. An import the main thread starts meanwhile waits for this
+    one (Python's import lock); a failed import is left for the main thread
+    to raise.
+    """
+    import importlib
+
+    def run() -> None:
+        for name in modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # noqa: BLE001 - the main thread's own import reports it
+                logger.debug("background import of %s failed", name)
+
+    thread = threading.Thread(target=run, name="visiwalk-imports", daemon=True)
+    thread.start()
+    return thread
+
+
 #: Clusters closing in the background (:class:`Cluster` ``background_close``).
 _CLOSING: list[threading.Thread] = []
 
@@ -257,7 +280,7 @@ def finish_closing() -> None:
 FORKSERVER_PRELOAD = ("distributed", "visiwalk.campaign", "visiwalk.pipeline", "visiwalk.experiments")
 
 
-def _start_forkserver() -> None:
+def _start_forkserver(preload: Sequence[str] = ()) -> None:
     """Start multiprocessing's fork server with visiwalk imported (no-op when it already runs).
 
     Spawned workers each start a fresh interpreter and import Dask and
@@ -269,12 +292,16 @@ def _start_forkserver() -> None:
     """
     from multiprocessing import forkserver
 
-    multiprocessing.get_context("forkserver").set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    multiprocessing.get_context("forkserver").set_forkserver_preload([*FORKSERVER_PRELOAD, *preload])
     forkserver.ensure_running()
 
 
-def prepare_local_workers() -> str:
+def prepare_local_workers(preload: Sequence[str] = ()) -> str:
     """Get ready to start local worker processes; their start method (``forkserver`` or ``spawn``).
+
+    ``preload``: more modules for the fork server to import (the command's
+    tasks need them, e.g. matplotlib to draw figures in the workers); only
+    the first call that starts the server counts.
 
     Sets one BLAS thread per process, starts the resource tracker and, where
     available, the fork server that imports visiwalk once for every worker
@@ -291,7 +318,7 @@ def prepare_local_workers() -> str:
     method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
     if method == "forkserver":
         with _sigint_blocked():
-            _start_forkserver()
+            _start_forkserver(preload)
     return method
 
 
@@ -466,11 +493,22 @@ class Cluster:
         finally:
             future.release()
 
+    def submit(self, function: Callable, *args, worker: str | None = None):
+        """A Dask future of ``function(*args)``, preferably on the worker at address ``worker``.
+
+        ``args`` may be futures of earlier calls: the job gets their results
+        (moved between workers by Dask, not through this process). Another
+        worker runs it if that one is gone.
+        """
+        if worker is None:
+            return self.client.submit(function, *args, pure=False)
+        return self.client.submit(function, *args, workers=[worker], allow_other_workers=True, pure=False)
+
     def broadcast(self, function: Callable, *args) -> None:
         """``function(*args)`` on every worker (their per-process state, e.g. to forget kept walks)."""
         self.client.run(function, *args)
 
 
 __all__ = ["TASK_WALL", "WALK_ENTRY", "Cluster", "InProcess", "RunReport", "default_workers",
-           "finish_closing", "finished_rows", "open_cluster", "prepare_local_workers", "row_path",
-           "run_tasks", "worker_address", "worker_map"]
+           "finish_closing", "finished_rows", "import_in_background", "open_cluster", "prepare_local_workers",
+           "row_path", "run_tasks", "worker_address", "worker_map"]
