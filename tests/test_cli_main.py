@@ -339,8 +339,12 @@ def test_a_signal_while_casadi_compiles_leaves_no_scratch_files(tmp_path, signum
 @pytest.mark.parametrize(("workers", "marker"), [("1", "stage fields"), ("2", "local workers started")])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_paper_removes_the_folder_it_created(tmp_path, signum, workers, marker):
-    """In this process (``--workers 1``) and on the Dask engine (the default on several CPUs)."""
-    process = start(["-v", "paper", "-o", "new/paper", "--seeds", "1", "--quiet", "--workers", workers],
+    """In this process (``--workers 1``) and on the Dask engine (the default on several CPUs).
+
+    Ten seeds (21 walks, seconds of work after the marker): the signal lands while the
+    paper still runs, however fast the walks get (with one seed it could finish first).
+    """
+    process = start(["-v", "paper", "-o", "new/paper", "--seeds", "10", "--quiet", "--workers", workers],
                     tmp_path)
     wait_for(process, marker)
     assert (tmp_path / "new" / "paper").is_dir()
