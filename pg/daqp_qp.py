@@ -2,10 +2,11 @@
 
 :class:`~visiwalk.pg.qp.ParametricQP` calls daqp through CasADi's ``conic``
 interface: each solve converts the sparse QP data to daqp's dense layout and
-starts from an empty working set. A :class:`DaqpQP` evaluates the same
-compiled QP data into its own buffers, scatters the nonzeros into dense
-row-major ``H`` and ``A`` (fixed index arrays, no allocation) and keeps one
-``daqp.Model`` workspace per user:
+starts from an empty working set. A :class:`DaqpQP` evaluates the QP data
+compiled in daqp's own dense layout (:func:`visiwalk.pg.qp.compile_qp` with
+``dense=True``: every entry of ``H``, ``g``, ``Aᵀ`` and the bounds, so that
+the output buffers are row-major ``H`` and ``A`` as daqp reads them, with no
+copy) and keeps one ``daqp.Model`` workspace per user:
 
 * the first solve sets the workspace up (``setup``); every later solve
   replaces all the data (``update`` of ``H``, ``f``, ``A`` and both bounds,
@@ -118,11 +119,11 @@ class DaqpQP(QPDataUser):
     and :meth:`reset_warm_start`.
 
     Args:
-        compiled_qp: The QP (its solver plugin must be daqp; no slack variables).
+        compiled_qp: The QP, compiled in daqp's dense layout, without slack variables.
         settings: Extra daqp settings (e.g. ``{"primal_tol": 1e-8}``).
 
     Raises:
-        ValueError: A softened compiled QP or another solver plugin.
+        ValueError: A softened compiled QP or one in the sparse layout.
     """
 
     softened = False
