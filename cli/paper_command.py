@@ -15,6 +15,7 @@ the locus). ``--sensitivity`` also runs the settings of
 from __future__ import annotations
 
 import argparse
+import itertools
 import logging
 import time
 
@@ -134,23 +135,24 @@ def run(args: argparse.Namespace) -> int:
         files += [(output / "runs" / f"{key}-{seed}.json", data) for key, seed, data in results.run_files()]
         if rows is not None:
             files.append((output / "sensitivity.md", sensitivity_table(rows).encode()))
-        if engine:
-            figures = [(name, future.result()) for name, future in drawing]
+        if engine:  # the tables and runs are written while the workers draw the figures
+            drawn = ((output / name, future.result()) for name, future in drawing)
+            write_files(itertools.chain(files, drawn))
             cluster.broadcast(forget_walks, [task.key for _, task in results.places.values()])
+            figures = len(drawing)
     if not engine:
-        figures = [(name, render_figure(results.map, name, spec, [results.walk(*walk) for walk in walks]))
-                   for name, spec, walks in figure_specs(results)]
-    files += [(output / name, data) for name, data in figures]
-    logger.info("stage figures and tables: %.2f s", time.perf_counter() - started)
-    started = time.perf_counter()
-    write_files(files)
-    logger.info("stage write: %d files, %.2f s", len(files), time.perf_counter() - started)
+        drawn = [(output / name, render_figure(results.map, name, spec, [results.walk(*run) for run in runs]))
+                 for name, spec, runs in figure_specs(results)]
+        write_files([*files, *drawn])
+        figures = len(drawn)
+    logger.info("stage figures, tables and write: %d files, %.2f s", len(files) + figures,
+                time.perf_counter() - started)
     finish_closing()  # the cluster closed meanwhile
     print(table)
     if rows is not None:
         print(sensitivity_table(rows))
-    print(f"wrote {output / 'metrics.json'}, {output / 'metrics.md'}, {len(files) - len(figures) - 2} walk "
-          f"files and {len(figures)} figures")
+    print(f"wrote {output / 'metrics.json'}, {output / 'metrics.md'}, {len(files) - 2 - (rows is not None)} "
+          f"walk files and {figures} figures")
     return 0
 
 

@@ -47,22 +47,24 @@ def write_files(files: Iterable[tuple[str | os.PathLike, bytes]]) -> None:
 
     Args:
         files: ``(path, data)`` pairs; render JSON with :func:`json_bytes` and
-            figures with :func:`figure_bytes` first.
+            figures with :func:`figure_bytes` first. Each temporary is written
+            as its pair comes, so an iterator whose last pairs take time (e.g.
+            figures drawn elsewhere) overlaps that time with writing the
+            first ones; nothing is renamed before the last pair is written.
 
     Raises:
         InputError: A folder is missing or a file cannot be written (one line,
             naming the file); nothing is left behind.
 
     """
-    files = [(Path(path), bytes(data)) for path, data in files]
-    for path, _ in files:
-        if not output_folder(path).is_dir():
-            raise InputError(f"{path}: output folder {output_folder(path)} does not exist")
     temporaries: list[tuple[str, Path]] = []
-    current = files[0][0] if files else Path(".")
+    current = Path(".")
     try:
-        for current, data in files:
-            temporaries.append((_write_temporary(current, data), current))
+        for path, data in files:
+            current = Path(path)
+            if not output_folder(current).is_dir():
+                raise InputError(f"{current}: output folder {output_folder(current)} does not exist")
+            temporaries.append((_write_temporary(current, bytes(data)), current))
         with deferred_signals():
             while temporaries:
                 temporary, current = temporaries[0]

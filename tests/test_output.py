@@ -35,6 +35,31 @@ def test_write_files_touches_nothing_when_one_file_fails(tmp_path):
         assert (tmp_path / "keep.json").read_bytes() == b"old"
 
 
+def test_write_files_writes_each_temporary_as_its_pair_comes_and_renames_after_the_last(tmp_path):
+    """A lazy iterator of pairs: the first temporaries exist (and no destination) before the last pair
+    is produced; a pair that fails to come (the iterator raises) leaves nothing behind."""
+    from visiwalk.output import write_files
+
+    seen = []
+
+    def pairs(fail: bool):
+        yield tmp_path / "a.json", b"a"
+        yield tmp_path / "b.json", b"b"
+        seen.append(sorted(path.name for path in tmp_path.iterdir()))
+        if fail:
+            raise RuntimeError("the figure could not be drawn")
+        yield tmp_path / "c.png", b"c"
+
+    with pytest.raises(RuntimeError, match="could not be drawn"):
+        write_files(pairs(fail=True))
+    assert list(tmp_path.iterdir()) == []
+    write_files(pairs(fail=False))
+    for names in seen:
+        assert len(names) == 2 and all(name.startswith((".a.json.", ".b.json.")) for name in names), names
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["a.json", "b.json", "c.png"]
+    assert (tmp_path / "c.png").read_bytes() == b"c"
+
+
 def test_figure_bytes_follows_the_suffix():
     from matplotlib.figure import Figure
 
