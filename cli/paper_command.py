@@ -200,15 +200,40 @@ def render_figure_on_worker(map_path: str, name: str, spec: dict, *walks) -> byt
     return render_figure(worker_map(map_path), name, spec, walks)
 
 
+#: Relative drawing cost of a figure (CPU, measured: ~0.7 s, ~0.45 s, ~0.23 s): a top view with its
+#: inset and the lateral band, one without the band, the velocity panels.
+_LATERAL_VIEW_COST, _TOP_VIEW_COST, _VELOCITIES_COST = 3.0, 2.0, 1.0
+
+
+def _figure_cost(spec: dict) -> float:
+    if "labels" in spec:
+        return _VELOCITIES_COST
+    return _LATERAL_VIEW_COST if spec["lateral"] else _TOP_VIEW_COST
+
+
 def _submit_figures(cluster, results: PaperResults) -> list:
-    """Draw the figures on the workers that keep their walks; ``(file name, future of its bytes)``."""
+    """Draw the figures on the workers, balanced; ``(file name, future of its bytes)`` in spec order.
+
+    Each walk is handed out by the worker that keeps it; the figures go to
+    the least loaded worker, costliest first (a tie: the one holding the
+    walk), and Dask moves a walk to another worker when needed (~7 MB).
+    """
+    specs = figure_specs(results)
     walks = {}
-    drawing = []
-    for name, spec, wanted in figure_specs(results):
+    for _, _, wanted in specs:
         for place in wanted:
             if place not in walks:
                 worker, task = results.places[place]
                 walks[place] = cluster.submit(kept_walk, task, worker=worker)
-        drawing.append((name, cluster.submit(render_figure_on_worker, str(results.map.source), name, spec,
-                                             *(walks[place] for place in wanted))))
-    return drawing
+    load = dict.fromkeys(cluster.worker_addresses, 0.0)
+    placed = {}
+    costs = [(_figure_cost(spec), index) for index, (_, spec, _) in enumerate(specs)]
+    for cost, index in sorted(costs, key=lambda item: -item[0]):
+        holder = results.places[specs[index][2][0]][0]
+        worker = min(load, key=lambda address: (load[address], address != holder)) if load else None
+        if worker is not None:
+            load[worker] += cost
+        placed[index] = worker
+    return [(name, cluster.submit(render_figure_on_worker, str(results.map.source), name, spec,
+                                  *(walks[place] for place in wanted), worker=placed[index]))
+            for index, (name, spec, wanted) in enumerate(specs)]

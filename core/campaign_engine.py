@@ -462,6 +462,11 @@ class Cluster:
         """Workers connected now."""
         return len(self.client.scheduler_info()["workers"])
 
+    @property
+    def worker_addresses(self) -> list[str]:
+        """Addresses of the workers connected now, sorted."""
+        return sorted(self.client.scheduler_info()["workers"])
+
     def as_completed(self, function: Callable, items: Sequence, keys: Sequence[str] | None = None):
         """Submit ``function(item)`` for every item; yield ``(index, result, error)`` as each finishes.
 
