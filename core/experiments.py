@@ -322,7 +322,8 @@ def run_experiments_on_engine(world: Map, seeds: int, setting: WalkSettings | No
         progress: Called after each walk.
 
     Returns:
-        Per experiment key, the ``(seed, row)`` pairs and the ``(seed, walk JSON bytes)`` pairs.
+        Per experiment key, the ``(seed, row)`` pairs (each row with its task in ``"_task"``) and
+        the ``(seed, walk JSON bytes)`` pairs.
 
     Raises:
         InputError: The scene is not a file.
