@@ -42,7 +42,8 @@ import numpy as np
 
 from visiwalk.pg.qp import SUCCESS_STATUS, CompiledQP, ParametricQP, QPDataUser, Solution
 
-__all__ = ["DAQP_EXIT_FLAGS", "DAQP_INFINITY", "DaqpQP", "DenseScatter", "daqp_status", "regular_qp"]
+__all__ = ["DAQP_EXIT_FLAGS", "DAQP_INFINITY", "DaqpQP", "DaqpWorkspaceUser", "DenseLayoutData",
+           "DenseScatter", "daqp_status", "regular_qp"]
 
 #: daqp's "no bound" magnitude (bounds at :data:`visiwalk.pg.qp.INFINITY` are clipped to it).
 DAQP_INFINITY = 1e30
@@ -110,7 +111,33 @@ class DenseLayoutData:
         self.lower, self.upper = self.outputs[3], self.outputs[4]
 
 
-class DaqpQP(QPDataUser):
+class DaqpWorkspaceUser(QPDataUser):
+    """What the daqp-package QP users share: one workspace, warm-started, and the solve's result state.
+
+    :attr:`x` holds the last solution (zero after a failure), :attr:`exitflag`
+    daqp's exit flag (0: not solved); the next solve starts cold after a
+    failure or :meth:`reset_warm_start`.
+    """
+
+    def _init_workspace(self, size: int) -> None:
+        """No workspace yet (the first solve sets it up); no solution yet."""
+        self._model: daqp.Model | None = None
+        self._cold = True
+        self._x = np.zeros(size)
+        #: Primal solution of the last solve (zero after a failure).
+        self.x = self._x
+        self.exitflag = 0
+        self.build_time = 0.0
+        self.solve_time = 0.0
+        self.status = "not solved"
+        self.found = False
+
+    def reset_warm_start(self) -> None:
+        """Start the next solve from an empty working set."""
+        self._cold = True
+
+
+class DaqpQP(DaqpWorkspaceUser):
     """A user of an unsoftened compiled QP, solved by the daqp package (see the module docstring).
 
     It has the interface of :class:`~visiwalk.pg.qp.ParametricQP` that the
@@ -146,24 +173,11 @@ class DaqpQP(QPDataUser):
         self._bind_data(data)
         self._pending = compiled_qp.compilation if data is compiled_qp.data else None
         self._cold_sense = np.zeros(self.rows, dtype=c_int)
-        self._model: daqp.Model | None = None
-        self._cold = True
-        self._x = np.zeros(self.size)
-        #: Primal solution of the last solve (zero after a failure).
-        self.x = self._x
+        self._init_workspace(self.size)
         #: Objective ``½ xᵀHx + gᵀx`` of the last solution (NaN after a failure).
         self.objective = math.nan
-        #: daqp's exit flag of the last solve (0: not solved) and its iteration count.
-        self.exitflag = 0
+        #: daqp's iteration count of the last solve.
         self.iterations = 0
-        self.build_time = 0.0
-        self.solve_time = 0.0
-        self.status = "not solved"
-        self.found = False
-
-    def reset_warm_start(self) -> None:
-        """Start the next solve from an empty working set."""
-        self._cold = True
 
     def _evaluate(self) -> None:
         """Evaluate the QP data for :attr:`parameters` into the dense views."""

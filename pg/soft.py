@@ -44,8 +44,15 @@ from ctypes import c_int
 import daqp
 import numpy as np
 
-from visiwalk.pg.daqp_qp import DAQP_EXIT_FLAGS, DAQP_INFINITY, DenseLayoutData, DenseScatter, daqp_status
-from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP, QPDataUser
+from visiwalk.pg.daqp_qp import (
+    DAQP_EXIT_FLAGS,
+    DAQP_INFINITY,
+    DaqpWorkspaceUser,
+    DenseLayoutData,
+    DenseScatter,
+    daqp_status,
+)
+from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP
 
 __all__ = ["DAQP_EXIT_FLAGS", "DAQP_SOFT", "HARD_ROW_TOLERANCE", "DaqpSoftenedQP", "hard_row_violation"]
 
@@ -72,7 +79,7 @@ def hard_row_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     return float(max(0.0, np.max(values - upper[hard]), np.max(lower[hard] - values)))
 
 
-class DaqpSoftenedQP(QPDataUser):
+class DaqpSoftenedQP(DaqpWorkspaceUser):
     """A softened variant of a compiled QP, solved by daqp with soft rows (see the module docstring).
 
     Stateful like a :class:`~visiwalk.pg.qp.ParametricQP` (own parameter and
@@ -116,24 +123,10 @@ class DaqpSoftenedQP(QPDataUser):
             self._scatter = [DenseScatter(data.sparsity_out(i), i in (0, 2)) for i in range(5)]
         self._bind_data(data)
         self._pending = compiled_qp.compilation if data is compiled_qp.data else None
-        self._model: daqp.Model | None = None
-        self._cold = True
-        self._x = np.zeros(self.size)
-        #: Primal solution of the last solve (zero after a failure).
-        self.x = self._x
+        self._init_workspace(self.size)
         #: Row values ``A u − clip(A u, l, r)`` of the last solution: the slacks ``ξ``
         #: (zero on the rows the solution satisfies).
         self.slack = np.zeros(self.rows)
-        #: daqp's exit flag of the last solve (0: not solved).
-        self.exitflag = 0
-        self.build_time = 0.0
-        self.solve_time = 0.0
-        self.status = "not solved"
-        self.found = False
-
-    def reset_warm_start(self) -> None:
-        """Start the next solve from an empty working set (only the soft flags)."""
-        self._cold = True
 
     def _call_daqp(self, hessian, gradient, jacobian, upper, lower) -> tuple[int, np.ndarray]:
         """Set up or update the workspace, soft weights included, and solve: ``(exitflag, x)``.
