@@ -76,8 +76,12 @@ def test_figure_bytes_follows_the_suffix():
 
 
 def test_ctrl_c_during_the_renames_still_writes_all_files(tmp_path, monkeypatch):
-    """SIGINT sent to the process while the first file is renamed: every file is in place
-    when the KeyboardInterrupt arrives (right after the last rename), no temporary is left."""
+    """SIGINT raised while the first file is renamed: every file is in place when the
+    KeyboardInterrupt arrives (right after the last rename), no temporary is left.
+
+    ``signal.raise_signal`` delivers it to this (the main) thread at once; ``os.kill`` to the
+    process may land on another thread left by an earlier test, and the main thread then
+    runs the handler some bytecodes later (seen failing once under load)."""
     import os
     import signal
 
@@ -88,7 +92,7 @@ def test_ctrl_c_during_the_renames_still_writes_all_files(tmp_path, monkeypatch)
 
     def replace_and_interrupt(source, destination):
         if not calls:
-            os.kill(os.getpid(), signal.SIGINT)
+            signal.raise_signal(signal.SIGINT)
         calls.append(destination)
         real_replace(source, destination)
 
