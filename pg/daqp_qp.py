@@ -190,6 +190,9 @@ class DaqpQP(DaqpWorkspaceUser):
 
         The bounds at ±:data:`visiwalk.pg.qp.INFINITY` reach daqp as they are:
         finite for daqp (its "no bound" is ±:data:`DAQP_INFINITY`), never active.
+        ``update`` takes its arrays by position (``H, f, A, bupper, blower,
+        sense``: a keyword call costs ~1.5 µs more), and every array every time
+        (it refactorises what is given; all of it changes).
         """
         model, data = self._model, self._dense
         if model is None:
@@ -198,16 +201,15 @@ class DaqpQP(DaqpWorkspaceUser):
                 model.settings = self.settings
             flag, _ = model.setup(data.hessian, data.gradient, data.jacobian, data.upper, data.lower,
                                   self._cold_sense)
-        elif self._cold:
-            flag = model.update(H=data.hessian, f=data.gradient, A=data.jacobian, bupper=data.upper,
-                                blower=data.lower, sense=self._cold_sense)
-        else:
-            flag = model.update(H=data.hessian, f=data.gradient, A=data.jacobian, bupper=data.upper,
-                                blower=data.lower)
+        elif self._cold:  # the sense flags cleared: an empty working set
+            flag = model.update(data.hessian, data.gradient, data.jacobian, data.upper, data.lower,
+                                self._cold_sense)
+        else:  # no sense: daqp keeps the previous working set
+            flag = model.update(data.hessian, data.gradient, data.jacobian, data.upper, data.lower)
         if flag < 0:
             return None, math.nan, int(flag), 0
         x, objective, exitflag, info = model.solve()
-        return x, objective, int(exitflag), int(info["iterations"])
+        return x, objective, exitflag, info["iterations"]
 
     def run(self) -> bool:
         """Solve for the parameters already in :attr:`parameters` (the generator's path).
@@ -229,10 +231,10 @@ class DaqpQP(DaqpWorkspaceUser):
         self.exitflag, self.iterations = exitflag, iterations
         if exitflag < 0:
             return self._fail(daqp_status(exitflag))
-        if not math.isfinite(float(np.add.reduce(x))):  # any inf or nan makes the sum non-finite
+        if not math.isfinite(np.add.reduce(x)):  # any inf or nan makes the sum non-finite
             return self._fail("non-finite solution")
         self._x[:] = x
-        self.objective = float(objective)
+        self.objective = objective
         self._cold = False
         self.status = SUCCESS_STATUS
         self.found = True

@@ -142,10 +142,9 @@ class DaqpSoftenedQP(DaqpWorkspaceUser):
                 model.settings = self.settings
             flag, _ = model.setup(hessian, gradient, jacobian, upper, lower, self._sense)
         elif self._cold:
-            flag = model.update(H=hessian, f=gradient, A=jacobian, bupper=upper, blower=lower,
-                                sense=self._sense)
+            flag = model.update(hessian, gradient, jacobian, upper, lower, self._sense)
         else:
-            flag = model.update(H=hessian, f=gradient, A=jacobian, bupper=upper, blower=lower)
+            flag = model.update(hessian, gradient, jacobian, upper, lower)
         if flag < 0:
             return int(flag), self._x
         model.soft_weights(rho_l=self._rho, rho_u=self._rho)

@@ -222,7 +222,7 @@ class _FakeModel:
         self.rows = len(args[3])
         return 0, 0.0
 
-    def update(self, **data):
+    def update(self, *data):
         return 0
 
     def soft_weights(self, **weights):
@@ -289,4 +289,6 @@ def test_a_reused_workspace_gives_each_qps_own_minimiser(seed):
         fresh = DaqpSoftenedQP(problem, soft_rows, 1e4)
         fresh.parameters[:] = values
         assert reused.run() == fresh.run()
-        np.testing.assert_allclose(reused.x, fresh.x, atol=1e-7)
+        # both are daqp's minimiser to its tolerances (1e-6 on the rows), scaled by the
+        # penalised problem's conditioning (slack weight 1e4)
+        np.testing.assert_allclose(reused.x, fresh.x, rtol=1e-6, atol=1e-6)
