@@ -54,16 +54,24 @@ EDGE_CASES = ["inverted y bounds", "inverted x bounds", "too wide", "too tall", 
 
 @pytest.mark.parametrize("case", EDGE_CASES)
 def test_documents_just_beyond_a_limit_name_file_field_and_problem(case, tmp_path, capsys):
-    document, field, problem = _edge_documents()[case]
+    _assert_rejected(*_edge_documents()[case], tmp_path, capsys)
+
+
+def _assert_rejected(document: dict, field: str, problem: str, tmp_path, capsys) -> None:
+    """The loader raises a MapError naming ``field`` and ``problem``; ``map validate`` exits 2 with
+    one stderr line naming the file, the field and the problem, and no traceback."""
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(document))
     with pytest.raises(MapError) as caught:
         load_map(path)
     assert caught.value.field == field
     assert problem in caught.value.problem
-    assert main(["map", "validate", str(path)]) == 2
-    lines = capsys.readouterr().err.strip().splitlines()
+    code = main(["map", "validate", str(path)])
+    captured = capsys.readouterr()
+    assert code == 2
+    lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and field in lines[0] and problem in lines[0]
+    assert "Traceback" not in captured.err
 
 
 def test_a_rectangle_turned_by_yaw_deg_90_stands_along_y():
@@ -337,19 +345,7 @@ def test_edge_values_that_are_valid_load_as_written():
 
 @pytest.mark.parametrize("case", sorted(BAD_DOCUMENTS))
 def test_bad_documents_name_file_field_and_problem(case, tmp_path, capsys):
-    document, field, problem = BAD_DOCUMENTS[case]
-    path = tmp_path / "bad.json"
-    path.write_text(json.dumps(document))
-    with pytest.raises(MapError) as caught:
-        load_map(path)
-    assert caught.value.field == field
-    assert problem in caught.value.problem
-    code = main(["map", "validate", str(path)])
-    captured = capsys.readouterr()
-    assert code == 2
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1 and str(path) in lines[0] and field in lines[0] and problem in lines[0]
-    assert "Traceback" not in captured.err
+    _assert_rejected(*BAD_DOCUMENTS[case], tmp_path, capsys)
 
 
 def test_unlimited_range_is_the_one_infinity_allowed(tmp_path):
