@@ -97,16 +97,27 @@ def test_standing_still_replans_for_no_progress(room, room_plan):
     assert hook.replans[0].reason == "no progress"
 
 
-def test_a_hidden_landmark_replans_after_the_plans_blind_time(room, room_plan):
-    replanner = FakeReplanner(room_plan)
-    hook = monitor(room, room_plan, replanner)
+def _walk_east(hook, yaw_of) -> list:
+    """The hook's answers over VIEW_GRACE_S + 1 s of progress along y = 3 m in free space, heading
+    ``yaw_of(x)``."""
     answers = []
     for k in range(round((VIEW_GRACE_S + 1.0) / T)):
-        x = 3.0 + 0.02 * k  # progressing, in free space, but looking away from the landmark
-        answers.append(hook(k * T, Pose2D(x, 3.0, -math.pi / 2), 0))
+        x = 3.0 + 0.02 * k
+        answers.append(hook(k * T, Pose2D(x, 3.0, yaw_of(x)), 0))
+    return answers
+
+
+def _assert_replans_once_out_of_view_for_the_grace_time(room, room_plan, yaw_of) -> None:
+    hook = monitor(room, room_plan, FakeReplanner(room_plan))
+    answers = _walk_east(hook, yaw_of)
     first = next(k for k, answer in enumerate(answers) if answer is not None)
     assert first * T > VIEW_GRACE_S - 1e-9 and first * T <= VIEW_GRACE_S + T + 1e-9
     assert hook.replans[0].reason == "landmark out of view"
+
+
+def test_a_hidden_landmark_replans_after_the_plans_blind_time(room, room_plan):
+    # progressing, in free space, but looking away from the landmark
+    _assert_replans_once_out_of_view_for_the_grace_time(room, room_plan, lambda x: -math.pi / 2)
 
 
 def test_a_failed_replan_is_recorded_and_the_walk_goes_on_after_a_cooldown(room, room_plan):
@@ -178,20 +189,11 @@ def test_the_monitor_windows_follow_the_plan():
 
 def test_a_landmark_hidden_on_the_right_replans_too(room, room_plan):
     """The mirror of test_a_hidden_landmark_replans_after_the_plans_blind_time: the landmark at -100°."""
-    replanner = FakeReplanner(room_plan)
-    hook = monitor(room, room_plan, replanner)
-    answers = []
-    for k in range(round((VIEW_GRACE_S + 1.0) / T)):
-        x = 3.0 + 0.02 * k
-        answers.append(hook(k * T, Pose2D(x, 3.0, facing(x, 3.0).yaw + math.radians(100)), 0))
-    first = next(k for k, answer in enumerate(answers) if answer is not None)
-    assert first * T > VIEW_GRACE_S - 1e-9 and first * T <= VIEW_GRACE_S + T + 1e-9
-    assert hook.replans[0].reason == "landmark out of view"
+    _assert_replans_once_out_of_view_for_the_grace_time(
+        room, room_plan, lambda x: facing(x, 3.0).yaw + math.radians(100))
     # at -30° the landmark is in view: no replanning
     calm = monitor(room, room_plan, FakeReplanner(room_plan))
-    for k in range(round((VIEW_GRACE_S + 1.0) / T)):
-        x = 3.0 + 0.02 * k
-        assert calm(k * T, Pose2D(x, 3.0, facing(x, 3.0).yaw + math.radians(30)), 0) is None
+    assert all(answer is None for answer in _walk_east(calm, lambda x: facing(x, 3.0).yaw + math.radians(30)))
 
 
 @pytest.fixture(scope="module")
