@@ -20,6 +20,7 @@ REQUEST = FieldRequest.make(goal=(-2.0, 0.5, 0.3), fov=FOV(math.radians(45.0)), 
                             extent=(-3.0, 1.0, -1.5, 2.0), resolution=0.05, lateral_width=0.3)
 GRIDS = ("x", "y", "theta", "dtheta_dx", "dtheta_dy", "derivative_valid", "v", "omega", "length",
          "region", "side", "locus_distance", "lateral", "lateral_sign")
+SMALL = replace(REQUEST, extent=(-3.0, -2.0, -1.5, -0.5))  # 21 x 21 nodes: fast
 
 
 def assert_same_field(first: HeadingField, second: HeadingField) -> None:
@@ -37,10 +38,8 @@ def _size(request: FieldRequest) -> int:
 
 def test_a_memory_hit_makes_the_field_the_most_recently_used(tmp_path):
     """LRU order by use, not by insertion: A, B, A (hit), C evicts B and keeps A."""
-    small = replace(REQUEST, extent=(-3.0, -2.0, -1.5, -0.5))  # 21 x 21 nodes: fast
-    size = _size(small)
-    cache = FieldCache(tmp_path, disk=False, memory_limit=2 * size + 1)
-    a, b, c = (replace(small, lateral_width=width) for width in (0.1, 0.2, 0.3))
+    cache = FieldCache(tmp_path, disk=False, memory_limit=2 * _size(SMALL) + 1)
+    a, b, c = (replace(SMALL, lateral_width=width) for width in (0.1, 0.2, 0.3))
     first = cache.get(a)
     cache.get(b)
     assert cache.get(a) is first and cache.stats.memory_hits == 1
@@ -51,14 +50,13 @@ def test_a_memory_hit_makes_the_field_the_most_recently_used(tmp_path):
 
 
 def test_a_field_larger_than_the_memory_bound_is_not_kept_and_evicts_nothing(tmp_path):
-    small = replace(REQUEST, extent=(-3.0, -2.0, -1.5, -0.5))  # 21 x 21 nodes
     large = replace(REQUEST, extent=(-3.0, -1.0, -1.5, 0.5))  # 41 x 41 nodes
-    cache = FieldCache(tmp_path, disk=False, memory_limit=_size(small) + 1)
-    kept = cache.get(small)
+    cache = FieldCache(tmp_path, disk=False, memory_limit=_size(SMALL) + 1)
+    kept = cache.get(SMALL)
     cache.get(large)
     cache.get(large)
     assert cache.stats.misses == 3  # the large field is never remembered
-    assert cache.get(small) is kept and cache.stats.memory_hits == 1
+    assert cache.get(SMALL) is kept and cache.stats.memory_hits == 1
 
 
 def test_the_code_version_hashes_every_module_the_field_values_come_from():
@@ -161,8 +159,7 @@ def test_a_file_of_other_inputs_under_the_key_is_ignored(tmp_path):
 
 
 def test_memory_limit_evicts_the_least_recently_used(tmp_path):
-    size = sum(getattr(REQUEST.compute(), name).nbytes for name in GRIDS)
-    cache = FieldCache(tmp_path, disk=False, memory_limit=2 * size + 1)
+    cache = FieldCache(tmp_path, disk=False, memory_limit=2 * _size(REQUEST) + 1)
     requests = [replace(REQUEST, lateral_width=width) for width in (0.1, 0.2, 0.3)]
     for request in requests:
         cache.get(request)
@@ -197,10 +194,6 @@ def test_two_processes_share_one_folder(tmp_path):
     cache = FieldCache(tmp_path)
     assert_same_field(cache.get(REQUEST), field)
     assert cache.stats.disk_hits == 1
-
-
-
-SMALL = replace(REQUEST, extent=(-3.0, -2.0, -1.5, -0.5))  # 21 x 21 nodes: fast
 
 
 def test_every_shared_array_is_read_only_and_clearing_memory_falls_back_to_disk(tmp_path):
