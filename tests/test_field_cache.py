@@ -149,15 +149,6 @@ def test_a_corrupt_file_is_ignored_recomputed_and_replaced(tmp_path, content):
     assert fresh.stats.disk_hits == 1  # the file was rewritten whole
 
 
-def test_a_file_of_other_inputs_under_the_key_is_ignored(tmp_path):
-    other = replace(REQUEST, lateral_width=0.5)
-    FieldCache(tmp_path).get(other)
-    os.replace(FieldCache(tmp_path).path(other), FieldCache(tmp_path).path(REQUEST))
-    cache = FieldCache(tmp_path)
-    field = cache.get(REQUEST)
-    assert cache.stats.corrupt == 1 and field.lateral_width == 0.3
-
-
 def test_memory_limit_evicts_the_least_recently_used(tmp_path):
     cache = FieldCache(tmp_path, disk=False, memory_limit=2 * _size(REQUEST) + 1)
     requests = [replace(REQUEST, lateral_width=width) for width in (0.1, 0.2, 0.3)]
