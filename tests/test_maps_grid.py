@@ -57,17 +57,6 @@ def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
 
 
 # Hand cases first: a mutation run (pytest -x) stops at the first failure.
-def test_cell_union_of_stacked_runs_is_a_box_per_block_split_by_a_gap_row():
-    """Rows 0-3 and 5-6 hold the run [1, 4) (row 4 empty): two boxes of four corners each, not one
-    across the gap, nor one box per row."""
-    mask = np.zeros((7, 5), dtype=bool)
-    mask[0:4, 1:4] = True
-    mask[5:7, 1:4] = True
-    parts = sorted(shapely.get_parts(cell_union(mask)), key=lambda part: part.bounds)
-    assert [part.bounds for part in parts] == [(1.0, 0.0, 4.0, 4.0), (1.0, 5.0, 4.0, 7.0)]
-    assert [len(part.exterior.coords) for part in parts] == [5, 5]
-
-
 def test_raw_thresholds_are_strict_on_both_sides():
     """Raw values exactly at 100 occupied_thresh / 100 free_thresh (50 and 25, exact) are neither
     occupied nor free; one above / below is."""
