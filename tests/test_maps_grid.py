@@ -39,7 +39,8 @@ def oracle_value(pixel: int, mode: str, negate: bool, occupied: float, free: flo
 
 
 def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
-    """A map_server YAML + image of 8-bit pixels (rows top to bottom); returns the YAML path."""
+    """A map_server YAML + image of 8-bit pixels (rows top to bottom; a png may have RGBA pixels,
+    shape (rows, columns, 4)); returns the YAML path."""
     name = {"p5": "grid.pgm", "p2": "grid.pgm", "png": "grid.png"}[fmt]
     if fmt == "p5":
         (folder / name).write_bytes(write_pgm(pixels / 255.0))
@@ -48,7 +49,7 @@ def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
         body = "\n".join(" ".join(str(int(v)) for v in row) for row in pixels)
         (folder / name).write_text(f"P2\n# a comment\n{width} {height}\n255\n{body}\n")
     else:
-        Image.fromarray(pixels.astype(np.uint8), mode="L").save(folder / name)
+        Image.fromarray(pixels.astype(np.uint8), mode="L" if pixels.ndim == 2 else "RGBA").save(folder / name)
     document = {"image": name, "resolution": 0.1, "origin": [0.0, 0.0, 0.0], "negate": 0,
                 "occupied_thresh": 0.65, "free_thresh": 0.196, **fields}
     path = folder / "grid.yaml"
@@ -83,12 +84,9 @@ def test_a_partly_transparent_pixel_is_unknown_in_scale_mode(tmp_path):
     rgba = np.zeros((1, 4, 4), dtype=np.uint8)
     rgba[0, :, :3] = 128
     rgba[0, :, 3] = (255, 254, 200, 0)
-    Image.fromarray(rgba, mode="RGBA").save(tmp_path / "grid.png")
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
-        {"image": "grid.png", "resolution": 1.0, "origin": [0, 0, 0], "negate": 0, "occupied_thresh": 0.65,
-         "free_thresh": 0.25, "mode": "scale"}))
+    path = write_grid(tmp_path, rgba, "png", resolution=1.0, free_thresh=0.25, mode="scale")
     between = round(100 * ((1 - 128 / 255) - 0.25) / 0.4)
-    assert load_occupancy_grid(tmp_path / "grid.yaml").data.tolist() == [[between, -1, -1, -1]]
+    assert load_occupancy_grid(path).data.tolist() == [[between, -1, -1, -1]]
 
 
 def test_grid_to_world_and_extent_of_a_turned_non_square_grid():
@@ -167,11 +165,8 @@ def test_png_colour_and_alpha(tmp_path):
     rgba[0, 1, :3] = (255, 0, 0)              # mean 85: occupancy 0.67, occupied
     rgba[0, 2] = (128, 128, 128, 100)         # grey, transparent: unknown in scale mode
     rgba[1, :, :3] = 128                      # grey: in between
-    Image.fromarray(rgba, mode="RGBA").save(tmp_path / "grid.png")
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
-        {"image": "grid.png", "resolution": 1.0, "origin": [0, 0, 0], "negate": 0, "occupied_thresh": 0.65,
-         "free_thresh": 0.25, "mode": "scale"}))
-    grid = load_occupancy_grid(tmp_path / "grid.yaml")
+    path = write_grid(tmp_path, rgba, "png", resolution=1.0, free_thresh=0.25, mode="scale")
+    grid = load_occupancy_grid(path)
     between = round(100 * ((1 - 128 / 255) - 0.25) / 0.4)
     np.testing.assert_array_equal(grid.data, [[between] * 3, [0, 100, -1]])
 
