@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from visiwalk.maps.io import load_map
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg.generator import PatternGenerator
@@ -24,3 +26,13 @@ def region_walker(parameters: WalkingParameters) -> tuple[PatternGenerator, Cons
         walker.step(reference)
     assert not walker.log.record().position.softened  # a regular walk so far
     return walker, reference
+
+
+def normal_draws(rng: np.random.Generator, count: int, sigma_xy: float, sigma_yaw: float) -> np.ndarray:
+    """The oracle of pg/noise.py's draws: ``count`` rows of three scalar normal draws x, y, yaw.
+
+    Drawn in that order from ``rng`` (a ``numpy.random.default_rng`` on the stream key of the
+    component); returns an array of shape ``(count, 3)``.
+    """
+    return np.array([[rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)]
+                     for _ in range(count)]).reshape(count, 3)

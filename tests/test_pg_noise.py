@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from pg_scenes import normal_draws
 
 from visiwalk.errors import InputError
 from visiwalk.maps.types import Pose2D
@@ -30,10 +31,9 @@ PERIOD = 0.1
 def test_tick_draws_the_sequence_of_visiwalk_0_1(seed, sigma_xy, sigma_yaw):
     """Oracle: default_rng(seed), three scalar normal draws x, y, yaw per tick (the 0.1 loop)."""
     process = NoiseModel.tick(sigma_xy, sigma_yaw, seed).start(PERIOD)
-    rng = np.random.default_rng(seed)
+    expected = normal_draws(np.random.default_rng(seed), 20, sigma_xy, sigma_yaw)
     for tick in range(20):
-        expected = [rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)]
-        assert process.estimate(landed=tick % 8 == 0).tolist() == expected
+        assert process.estimate(landed=tick % 8 == 0).tolist() == expected[tick].tolist()
         assert process.perturb_truth(landed=tick % 8 == 0) is None
 
 

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from pg_scenes import normal_draws
 
 from visiwalk.errors import InputError
 from visiwalk.pg.noise import (
@@ -25,11 +26,6 @@ from visiwalk.pg.noise import (
 PERIOD = 0.1
 
 
-def _draws(rng, count, sigma_xy, sigma_yaw):
-    return [np.array([rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)])
-            for _ in range(count)]
-
-
 def test_zero_levels_are_valid_and_a_zero_time_constant_is_not():
     for component in (TickNoise(0.0, 0.0), StepNoise(0.0, 0.1), SlipNoise(0.1, 0.0), DriftNoise(0.0, 0.0),
                       CorrelatedNoise(0.0, 0.0, 0.5)):
@@ -41,8 +37,8 @@ def test_zero_levels_are_valid_and_a_zero_time_constant_is_not():
 def test_measurement_components_add_their_own_streams():
     seed = 11
     process = NoiseModel((TickNoise(0.1, 0.02), StepNoise(0.05, 0.01)), seed=seed).start(PERIOD)
-    tick = _draws(np.random.default_rng(seed), 3, 0.1, 0.02)
-    step = _draws(np.random.default_rng([seed, 1]), 2, 0.05, 0.01)
+    tick = normal_draws(np.random.default_rng(seed), 3, 0.1, 0.02)
+    step = normal_draws(np.random.default_rng([seed, 1]), 2, 0.05, 0.01)
     for k, landed in enumerate((False, False, True)):
         held = step[1] if landed else step[0]
         np.testing.assert_allclose(process.estimate(landed), tick[k] + held, rtol=0, atol=1e-15)
@@ -51,7 +47,7 @@ def test_measurement_components_add_their_own_streams():
 def test_ar1_starts_stationary_and_then_filters_its_innovations():
     seed, tau = 6, 2.0
     process = NoiseModel((CorrelatedNoise(0.1, 0.05, tau),), seed=seed).start(PERIOD)
-    w = _draws(np.random.default_rng([seed, 2]), 3, 0.1, 0.05)
+    w = normal_draws(np.random.default_rng([seed, 2]), 3, 0.1, 0.05)
     a = math.exp(-PERIOD / tau)
     expected = [w[0]]
     for innovation in w[1:]:
@@ -63,8 +59,8 @@ def test_ar1_starts_stationary_and_then_filters_its_innovations():
 def test_process_components_draw_from_the_slip_and_drift_streams_and_add_up():
     seed = 13
     process = NoiseModel((DriftNoise(0.01, 0.004), SlipNoise(0.03, 0.02)), seed=seed).start(PERIOD)
-    drift = _draws(np.random.default_rng([seed, 4]), 2, 0.01, 0.004)
-    slip = _draws(np.random.default_rng([seed, 3]), 1, 0.03, 0.02)
+    drift = normal_draws(np.random.default_rng([seed, 4]), 2, 0.01, 0.004)
+    slip = normal_draws(np.random.default_rng([seed, 3]), 1, 0.03, 0.02)
     push = process.perturb_truth(False)
     assert push == Displacement(*map(float, drift[0]), feet=False)
     both = process.perturb_truth(True)

@@ -17,6 +17,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from pg_scenes import normal_draws
 
 from visiwalk.errors import InputError
 from visiwalk.maps.types import FOV, Pose2D
@@ -103,11 +104,6 @@ def _poses(calls):
     return monitor
 
 
-def _gaussians(rng, count, sigma_xy, sigma_yaw):
-    return np.array([[rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)]
-                     for _ in range(count)])
-
-
 def _same_angle(a, b, tolerance=1e-12):
     return abs(math.remainder(a - b, 2 * math.pi)) <= tolerance
 
@@ -123,7 +119,7 @@ def test_the_monitor_sees_the_true_com_plus_the_tick_noise_draws():
                                   max_duration=1.5, monitor=_poses(calls))
     result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
     # one draw before the first iteration, then one after every iteration (x, y, yaw in that order)
-    offsets = _gaussians(np.random.default_rng(seed), len(calls), sigma_xy, sigma_yaw)
+    offsets = normal_draws(np.random.default_rng(seed), len(calls), sigma_xy, sigma_yaw)
     assert len(calls) == 15  # the monitor is asked at the walking iterations 0 .. 14
     for k, (t, pose, active) in enumerate(calls):
         assert t == pytest.approx(k * T, abs=1e-12) and active == 0
@@ -157,7 +153,7 @@ def test_step_noise_offsets_follow_the_landings():
                                   max_duration=3.0, monitor=_poses(calls))
     result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
     landings = sorted(round(step.t_start / T) for step in result.footsteps if step.index >= 2)
-    draws = _gaussians(np.random.default_rng([seed, 1]), len(landings) + 1, sigma_xy, sigma_yaw)
+    draws = normal_draws(np.random.default_rng([seed, 1]), len(landings) + 1, sigma_xy, sigma_yaw)
     assert len(calls) == 30 and sum(k < 30 for k in landings) >= 2
     for k, (_, pose, _) in enumerate(calls):
         held = draws[sum(landing <= k for landing in landings)]
@@ -178,7 +174,7 @@ def test_drift_moves_the_recorded_true_com_by_its_draws_while_walking():
     settings = SimulationSettings(noise=noise_model("drift", drift_xy=sigma, drift_yaw=0.002, seed=seed),
                                   max_duration=1.0, monitor=_poses(calls))
     result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
-    draws = _gaussians(np.random.default_rng([seed, 4]), 10, sigma, 0.002)
+    draws = normal_draws(np.random.default_rng([seed, 4]), 10, sigma, 0.002)
     for k in range(len(result.com) - 1):
         residual = result.com[k + 1, 1:] - _integrated(result, k)
         expected = draws[k, :2] if k < 10 else np.zeros(2)  # pushed after iterations 0 .. 9 only
@@ -208,7 +204,7 @@ def test_process_noise_displaces_the_generator_by_its_draws(monkeypatch, kind):
     steps = {round(step.t_start / T): step.index - 1 for step in result.footsteps if step.index >= 2}
     ticks = [k for k in range(1, stop + 1) if kind == "drift" or k in steps]
     assert len(ticks) >= 2
-    draws = _gaussians(np.random.default_rng([seed, 3 if kind == "slip" else 4]), len(ticks), 0.004, 0.003)
+    draws = normal_draws(np.random.default_rng([seed, 3 if kind == "slip" else 4]), len(ticks), 0.004, 0.003)
     expected = [(k, *draw, steps[k] if kind == "slip" else None)
                 for k, draw in zip(ticks, draws, strict=True)]
     assert [(call[0], call[4]) for call in calls] == [(item[0], item[4]) for item in expected]
