@@ -108,6 +108,20 @@ def _same_angle(a, b, tolerance=1e-12):
     return abs(math.remainder(a - b, 2 * math.pi)) <= tolerance
 
 
+def _bearings(result, landmark):
+    """Bearing of ``landmark`` from the recorded trunk at every sample, wrapped to [-pi, pi)."""
+    delta = np.asarray(landmark) - result.com[:, 1:]
+    angles = np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[:, 1]
+    return np.remainder(angles + np.pi, 2 * np.pi) - np.pi
+
+
+def _assert_seen(pose, result, k, offset):
+    """The monitor's pose at sample k is the recorded true CoM and trunk yaw plus the estimate offset."""
+    assert pose.x == pytest.approx(result.com[k, 1] + offset[0], abs=1e-12)
+    assert pose.y == pytest.approx(result.com[k, 2] + offset[1], abs=1e-12)
+    assert _same_angle(pose.yaw, result.trunk_yaw[k, 1] + offset[2])
+
+
 # ---------------------------------------------------------------------- estimates seen by the loop
 
 
@@ -123,9 +137,7 @@ def test_the_monitor_sees_the_true_com_plus_the_tick_noise_draws():
     assert len(calls) == 15  # the monitor is asked at the walking iterations 0 .. 14
     for k, (t, pose, active) in enumerate(calls):
         assert t == pytest.approx(k * T, abs=1e-12) and active == 0
-        assert pose.x == pytest.approx(result.com[k, 1] + offsets[k, 0], abs=1e-12)
-        assert pose.y == pytest.approx(result.com[k, 2] + offsets[k, 1], abs=1e-12)
-        assert _same_angle(pose.yaw, result.trunk_yaw[k, 1] + offsets[k, 2])
+        _assert_seen(pose, result, k, offsets[k])
     # max_duration 1.5 s: the stop is requested at sample 15 exactly
     modes = [record.mode for record in result.iterations]
     assert "stop" not in modes[:15] and modes[15] == "stop"
@@ -156,9 +168,7 @@ def test_step_noise_offsets_follow_the_landings():
     draws = normal_draws(np.random.default_rng([seed, 1]), len(landings) + 1, sigma_xy, sigma_yaw)
     assert len(calls) == 30 and sum(k < 30 for k in landings) >= 2
     for k, (_, pose, _) in enumerate(calls):
-        held = draws[sum(landing <= k for landing in landings)]
-        assert pose.x == pytest.approx(result.com[k, 1] + held[0], abs=1e-12)
-        assert pose.y == pytest.approx(result.com[k, 2] + held[1], abs=1e-12)
+        _assert_seen(pose, result, k, draws[sum(landing <= k for landing in landings)])
 
 
 def _integrated(result, k):
@@ -182,8 +192,7 @@ def test_drift_moves_the_recorded_true_com_by_its_draws_while_walking():
     # no measurement noise: the monitor sees the true state, which is what was recorded
     assert len(calls) == 10
     for k, (_, pose, _) in enumerate(calls):
-        assert (pose.x, pose.y) == pytest.approx(tuple(result.com[k, 1:]), abs=1e-12)
-        assert _same_angle(pose.yaw, result.trunk_yaw[k, 1])
+        _assert_seen(pose, result, k, np.zeros(3))
 
 
 @pytest.mark.parametrize("kind", ["slip", "drift"])
@@ -347,10 +356,7 @@ def test_a_sub_goal_switches_at_the_first_sample_within_its_tolerance_to_the_nex
     # the first landmark, straight ahead, lets the trunk follow the field heading until the switch
     assert np.all(np.abs(result.trunk_yaw[:switch, 1]) <= 0.05)
     # the second landmark (55 deg to the right at the switch) is brought into the FOV
-    later = slice(switch + 25, None)
-    delta = np.array([2.0, -2.0]) - result.com[later, 1:]
-    bearings = np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[later, 1]
-    bearings = np.remainder(bearings + np.pi, 2 * np.pi) - np.pi
+    bearings = _bearings(result, (2.0, -2.0))[switch + 25:]
     assert np.all(np.abs(bearings) <= math.radians(45.0) + 1e-6)
 
 
@@ -399,9 +405,7 @@ def test_a_replan_numbers_its_fields_after_the_whole_first_chain():
     result = simulate(chain, Pose2D(0.0, 0.0, 0.0), SimulationSettings(max_duration=2.0, monitor=monitor))
     np.testing.assert_array_equal(result.subsegment, [0] * 10 + [2] * (len(result.subsegment) - 10))
     assert asked == [0] * 20
-    delta = np.array([6.0, -1.0]) - result.com[10:, 1:]
-    bearings = np.remainder(np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[10:, 1] + np.pi,
-                            2 * np.pi) - np.pi
+    bearings = _bearings(result, (6.0, -1.0))[10:]
     assert result.stats.max_abs_bearing_rad >= float(np.max(np.abs(bearings))) - 1e-12
 
 
@@ -455,12 +459,6 @@ def test_the_start_must_lie_in_the_first_field_only():
 
 
 # ---------------------------------------------------------------------- the estimate offset in the MPC
-
-
-def _bearings(result, landmark):
-    delta = np.asarray(landmark) - result.com[:, 1:]
-    angles = np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[:, 1]
-    return np.remainder(angles + np.pi, 2 * np.pi) - np.pi
 
 
 def test_a_fixed_yaw_error_turns_the_true_trunk_away_from_the_field_heading():
