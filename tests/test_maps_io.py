@@ -129,21 +129,27 @@ def test_an_unlimited_range_and_an_unreachable_query_survive_a_round_trip(suffix
     assert [query.reachable for query in again.queries] == [True, False]
 
 
-def test_grid_obstacles_grown_past_the_bounds_are_clipped_to_them(tmp_path):
-    """A grid whose occupied cells touch its edge: the default growth (half a cell) reaches past
-    the map bounds (the grid's extent), and the obstacle is cut back to the bounds, not refused."""
+def _grid_world(folder, shade: np.ndarray, landmark: list, **obstacle) -> Map:
+    """A 3 m x 2 m map with one landmark whose only obstacle is the map_server grid of ``shade``
+    (occupancy shades, rows top to bottom, 0.5 m cells from the origin), written into ``folder``."""
     from visiwalk.maps.grid import write_pgm
 
-    shade = np.ones((4, 6))
-    shade[:, 0] = 0.0  # the left column occupied, touching the border x = 0
-    (tmp_path / "grid.pgm").write_bytes(write_pgm(shade))
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
+    (folder / "grid.pgm").write_bytes(write_pgm(shade))
+    (folder / "grid.yaml").write_text(yaml.safe_dump(
         {"image": "grid.pgm", "resolution": 0.5, "origin": [0.0, 0.0, 0.0], "negate": 0,
          "occupied_thresh": 0.65, "free_thresh": 0.25}))
     document = {"schema_version": 1, "bounds": [0, 0, 3, 2],
-                "landmarks": [{"name": "L", "position": [2.5, 1.0]}],
-                "obstacles": [{"type": "occupancy_grid", "file": "grid.yaml"}]}
-    world = Map.from_dict(document, base_dir=tmp_path)
+                "landmarks": [{"name": "L", "position": landmark}],
+                "obstacles": [{"type": "occupancy_grid", "file": "grid.yaml", **obstacle}]}
+    return Map.from_dict(document, base_dir=folder)
+
+
+def test_grid_obstacles_grown_past_the_bounds_are_clipped_to_them(tmp_path):
+    """A grid whose occupied cells touch its edge: the default growth (half a cell) reaches past
+    the map bounds (the grid's extent), and the obstacle is cut back to the bounds, not refused."""
+    shade = np.ones((4, 6))
+    shade[:, 0] = 0.0  # the left column occupied, touching the border x = 0
+    world = _grid_world(tmp_path, shade, [2.5, 1.0])
     polygon = world.obstacles[0].polygon
     assert polygon.bounds == pytest.approx((0.0, 0.0, 0.5 + 0.5 * 0.501, 2.0), abs=1e-9)
     assert shapely.box(0, 0, 3, 2).covers(polygon)
@@ -480,20 +486,11 @@ def test_unknown_grid_cells_are_obstacles_unless_the_map_says_free(tmp_path):
     a grid whose middle column is unknown (occupancy 0.5, between the thresholds) and whose
     other cells are free loads with an obstacle over that column; with ``unknown: free`` the grid
     has no obstacle cell, which the loader refuses."""
-    from visiwalk.maps.grid import write_pgm
-
     shade = np.ones((4, 6))
     shade[:, 3] = 0.5  # x in [1.5, 2.0]: unknown
-    (tmp_path / "grid.pgm").write_bytes(write_pgm(shade))
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
-        {"image": "grid.pgm", "resolution": 0.5, "origin": [0.0, 0.0, 0.0], "negate": 0,
-         "occupied_thresh": 0.65, "free_thresh": 0.25}))
 
     def load(**unknown):
-        document = {"schema_version": 1, "bounds": [0, 0, 3, 2],
-                    "landmarks": [{"name": "L", "position": [0.5, 1.0]}],
-                    "obstacles": [{"type": "occupancy_grid", "file": "grid.yaml", **unknown}]}
-        return Map.from_dict(document, base_dir=tmp_path)
+        return _grid_world(tmp_path, shade, [0.5, 1.0], **unknown)
 
     for world in (load(), load(unknown="obstacle")):
         covered = shapely.union_all([obstacle.polygon for obstacle in world.obstacles])
