@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 UNWRITABLE = "/proc/visiwalk-output"  # an existing folder nobody may create files in
 
@@ -106,9 +108,6 @@ def test_ctrl_c_during_the_renames_still_writes_all_files(tmp_path, monkeypatch)
 
 
 # ---------------------------------------------------------------- json_bytes
-
-from hypothesis import given  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 _SCALARS = (st.none() | st.booleans() | st.integers(-2**63, 2**63 - 1)
             | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=8))
