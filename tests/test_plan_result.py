@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner.optimal_path import optimal_path
@@ -40,7 +39,5 @@ def test_a_sub_segment_reports_its_path_length_and_word():
     for segment, (a, b) in zip(result.subsegments, zip(POSES[:-1], POSES[1:], strict=False), strict=True):
         path = optimal_path(a.xy, b.xy, FOV(math.radians(45.0)), LANDMARK)
         assert segment.length == path.length and segment.word == path.word
+        # at least the distance (the last one, (3, -1) -> (1, -2.5), goes back in x: not an x extent)
         assert segment.length >= math.dist(a.xy, b.xy) - 1e-12
-    # (3, -1) -> (1, -2.5): 2.5 m apart, going back in x: the length is not an x extent
-    assert result.subsegments[2].length == pytest.approx(result.subsegments[2].path.length)
-    assert result.subsegments[2].length >= 2.5 - 1e-12
