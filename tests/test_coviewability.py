@@ -14,24 +14,19 @@ import math
 
 import numpy as np
 import pytest
+from lens_scene import A, B, lens_map
 
-from visiwalk.maps import Map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner.coviewability import HEADING_MARGIN, LandmarkViews
 from visiwalk.planner.optimal_path import OptimalPath
 from visiwalk.planner.primitives import Line
 from visiwalk.planner.roadmap import Roadmap
 
-A, B = (-3.0, 3.0), (3.0, 3.0)
-
 
 def views_of(fov_deg: float, extra=(), switch: str = "rotate") -> LandmarkViews:
-    specs = [{"name": "A", "position": list(A), "range_min": 0.5, "range_max": 5.0},
-             {"name": "B", "position": list(B), "range_min": 0.5, "range_max": 5.0}]
-    specs += [{"name": name, "position": list(xy), "range_min": 0.5, "range_max": 9.0} for name, xy in extra]
-    world = Map.from_dict({"schema_version": 1, "bounds": [-6.0, -2.0, 6.0, 8.0], "robot": {"radius": 0.2},
-                           "sensor": {"fov_half_angle_deg": fov_deg}, "landmarks": specs})
-    return LandmarkViews(world, [world.free_space(index) for index in range(len(specs))], switch)
+    """The lens scene's views, with further landmarks ``extra`` (name, position) of range 9 m."""
+    world = lens_map(fov_deg, [(name, xy, 9.0) for name, xy in extra])
+    return LandmarkViews(world, [world.free_space(index) for index in range(len(world.landmarks))], switch)
 
 
 def direction(landmark, xy) -> float:

@@ -13,24 +13,13 @@ import math
 
 import numpy as np
 import pytest
+from lens_scene import A, B, lens_map
 
 from visiwalk.errors import NoPathError
 from visiwalk.maps import Map
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner import global_planner
 from visiwalk.planner.roadmap_query import LabelledPath
-
-A, B = (-3.0, 3.0), (3.0, 3.0)
-
-
-def lens_map(fov_deg: float, landmarks=()) -> Map:
-    """Landmarks A (-3, 3) and B (3, 3), range 5 m, plus ``landmarks`` (name, position, range)."""
-    specs = [{"name": "A", "position": list(A), "range_min": 0.5, "range_max": 5.0},
-             {"name": "B", "position": list(B), "range_min": 0.5, "range_max": 5.0}]
-    specs += [{"name": name, "position": list(xy), "range_min": 0.5, "range_max": reach}
-              for name, xy, reach in landmarks]
-    return Map.from_dict({"schema_version": 1, "bounds": [-6.0, -2.0, 6.0, 8.0], "robot": {"radius": 0.2},
-                          "sensor": {"fov_half_angle_deg": fov_deg}, "landmarks": specs})
 
 
 def piece(points, labels) -> LabelledPath:

@@ -19,6 +19,7 @@ import yaml
 from conftest import EXAMPLES
 from hypothesis import given
 from hypothesis import strategies as st
+from lens_scene import lens_map
 from random_maps import random_scene
 from test_landmark_switch import switch_report
 
@@ -169,20 +170,6 @@ def test_heading_offset_brings_a_heading_within_pi_of_the_reference(reference, h
 
 
 # ------------------------------------------------------------------ coviewable switches
-def lens_map(fov_deg: float = 45.0) -> Map:
-    """Two range-limited landmarks whose free spaces meet only in a lens below and above them.
-
-    A (-3, 3) and B (3, 3), range 5 m: the lens is x^2 + (y - 3)^2 <= 16, |x| small; seen from a
-    lens point the two landmarks are 74 to 180 degrees apart (74 at its tips (0, -1), (0, 7)).
-    """
-    return Map.from_dict({
-        "schema_version": 1, "bounds": [-6.0, -2.0, 6.0, 8.0], "robot": {"radius": 0.2},
-        "sensor": {"fov_half_angle_deg": fov_deg},
-        "landmarks": [{"name": "A", "position": [-3.0, 3.0], "range_min": 0.5, "range_max": 5.0},
-                      {"name": "B", "position": [3.0, 3.0], "range_min": 0.5, "range_max": 5.0}],
-    })
-
-
 def test_a_switch_where_the_landmarks_are_up_to_2phi_apart_is_found_and_keeps_both_in_view():
     """FOV 2 x 45 degrees: one heading sees both landmarks where they are <= 90 degrees apart, i.e.
     in the lens below the circle through A and B centred at (0, 3); the planner must use that band

@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 import pytest
+from lens_scene import lens_map
 
 from visiwalk.errors import NoPathError
-from visiwalk.maps import Map
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner import roadmap as roadmaps
 from visiwalk.planner.coviewability import LandmarkViews
@@ -23,13 +23,7 @@ from visiwalk.planner.roadmap_search import build_map_roadmap, shortest_roadmap_
 
 
 def world_and_views(obstacles=(), fov_deg: float = 80.0, switch: str = "rotate"):
-    world = Map.from_dict({
-        "schema_version": 1, "bounds": [-6.0, -2.0, 6.0, 8.0], "robot": {"radius": 0.2},
-        "sensor": {"fov_half_angle_deg": fov_deg},
-        "landmarks": [{"name": "A", "position": [-3.0, 3.0], "range_min": 0.5, "range_max": 5.0},
-                      {"name": "B", "position": [3.0, 3.0], "range_min": 0.5, "range_max": 5.0}],
-        "obstacles": list(obstacles),
-    }).build_geometry()
+    world = lens_map(fov_deg, obstacles=obstacles).build_geometry()
     return world, LandmarkViews(world, [world.free_space(index) for index in range(2)], switch)
 
 
