@@ -12,30 +12,16 @@ from __future__ import annotations
 import math
 
 import pytest
+from test_global_planner_validity import PHI, hand_made, open_map
 
-from visiwalk.maps import Map
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner.optimal_path import OptimalPath, optimal_path
 from visiwalk.planner.path_check import PathChecker, path_is_valid
 from visiwalk.planner.primitives import Line
 
-PHI = math.radians(45.0)
-
-
-def open_map(obstacles=()) -> Map:
-    return Map.from_dict({
-        "schema_version": 1, "bounds": [-6.0, -6.0, 6.0, 6.0], "robot": {"radius": 0.2},
-        "sensor": {"fov_half_angle_deg": 45},
-        "landmarks": [{"name": "L", "position": [0.0, 0.0], "range_min": 0.5, "range_max": 8.0}],
-        "obstacles": list(obstacles),
-    })
-
 
 def line_path(start: Pose2D, end_xy, direction: int) -> OptimalPath:
-    length = math.dist(start.xy, end_xy)
-    segment = Line(start, length, direction, end_xy=tuple(end_xy))
-    return OptimalPath(word="S", segments=(segment,), length=length, start=start.xy, goal=tuple(end_xy),
-                       landmark=(0.0, 0.0), fov=FOV(PHI))
+    return hand_made("S", [Line(start, math.dist(start.xy, end_xy), direction, end_xy=tuple(end_xy))])
 
 
 @pytest.mark.parametrize(("start", "end", "box"), [
@@ -47,13 +33,13 @@ def test_an_axis_aligned_line_is_checked_between_its_ends(start, end, box):
     (radius 0.2 m) on the middle of the line touches it, both ends are free."""
     path = line_path(start, end, -1)
     assert path_is_valid(open_map(), 0, path)
-    blocked = open_map([{"type": "rectangle", "rect": box}])
+    blocked = open_map(obstacles=[{"type": "rectangle", "rect": box}])
     assert blocked.is_free(0, start.xy) and blocked.is_free(0, end)
     assert not path_is_valid(blocked, 0, path)
 
 
 def test_a_path_without_segments_is_valid_exactly_where_its_point_is_free():
-    world = open_map([{"type": "rectangle", "rect": [2.0, 2.0, 0.3, 0.3]}])
+    world = open_map(obstacles=[{"type": "rectangle", "rect": [2.0, 2.0, 0.3, 0.3]}])
     checker = PathChecker(world)
     fov = FOV(PHI)
     for xy, free in (((3.0, -1.0), True), ((2.0, 2.05), False), ((0.2, 0.1), False), ((7.5, 0.0), False)):
@@ -74,5 +60,5 @@ def test_a_path_with_spirals_is_valid_in_open_space_and_not_through_a_post_on_a_
     assert PathChecker(open_map()).valid(0, path)
     spiral = path.segments[1].sample(0.01)
     x, y = spiral[len(spiral) // 2, :2]
-    post = open_map([{"type": "circle", "center": [float(x), float(y)], "radius": 0.05}])
+    post = open_map(obstacles=[{"type": "circle", "center": [float(x), float(y)], "radius": 0.05}])
     assert not path_is_valid(post, 0, path)
