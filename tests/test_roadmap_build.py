@@ -10,6 +10,7 @@ first), replayed here in plain Python from the sampled milestones.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 from conftest import EXAMPLES
 
@@ -42,9 +43,15 @@ def test_the_validity_predicate_filters_the_samples():
                   | shapely.contains_xy(RIGHT, points[:, 0], points[:, 1]))
 
 
-def test_vertices_and_edges_are_numbered_as_ompl_lists_them():
+@pytest.fixture(scope="module")
+def office():
+    """The office example and its landmarks' free spaces."""
     world = load_map(EXAMPLES / "office.yaml").build_geometry()
-    spaces = [world.free_space(index) for index in range(len(world.landmarks))]
+    return world, [world.free_space(index) for index in range(len(world.landmarks))]
+
+
+def test_vertices_and_edges_are_numbered_as_ompl_lists_them(office):
+    world, spaces = office
     built = roadmaps.build_roadmap(spaces, world.bounds, 150, seed=11, neighbors=5)
     assert built.landmark_count == len(spaces) == 2 and built.size > 100
     for space in spaces:
@@ -69,9 +76,8 @@ def test_vertices_and_edges_are_numbered_as_ompl_lists_them():
                        atol=1e-15)
 
 
-def test_vertex_and_edge_landmark_masks_are_the_exact_memberships():
-    world = load_map(EXAMPLES / "office.yaml").build_geometry()
-    spaces = [world.free_space(index) for index in range(len(world.landmarks))]
+def test_vertex_and_edge_landmark_masks_are_the_exact_memberships(office):
+    world, spaces = office
     built = roadmaps.build_roadmap(spaces, world.bounds, 120, seed=3, neighbors=6)
     segments = [shapely.LineString([built.vertices[i], built.vertices[j]]) for i, j in built.edges]
     for landmark, space in enumerate(spaces):
