@@ -242,11 +242,17 @@ def test_the_plans_blind_handover_is_not_promised_but_a_late_turn_is_lost():
     assert (~in_view[promised]).sum() == oracle_blind[50:70].sum()
 
 
-def test_the_goal_turn_is_promised_only_when_the_goal_yaw_sees_the_landmark(room, room_plan):
-    """room_plan's goal yaw 2.4 faces L; with the final 20 samples blind the walk loses view."""
+def _blind_goal_turn() -> Walked:
+    """A walk along y = 3 m from x = 2 m to 8 m (200 samples) whose goal turn starts at sample 180
+    and whose final 20 samples look 120 degrees away."""
     walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200),
                     stats=Stats(goal_turn_start_s=0.1 * 180))
-    blind_end = walked.turned_away(range(180, 200), math.radians(120))
+    return walked.turned_away(range(180, 200), math.radians(120))
+
+
+def test_the_goal_turn_is_promised_only_when_the_goal_yaw_sees_the_landmark(room, room_plan):
+    """room_plan's goal yaw 2.4 faces L; with the final 20 samples blind the walk loses view."""
+    blind_end = _blind_goal_turn()
     assert check(room, room_plan, blind_end, metrics()).outcome == "lost_view"
     looking_away = replace(room_plan, goal=Pose2D(8.0, 3.0, -math.pi / 2))  # L is behind that goal yaw
     verdict = check(room, looking_away, blind_end, metrics())
@@ -363,9 +369,7 @@ def test_a_failed_replanning_owns_no_field(room, room_plan):
 
 def test_a_replanning_without_fields_does_not_own_the_goal_turn(room, room_plan):
     """The goal turn belongs to the last plan that drives fields: a plan with no field is not it."""
-    walked = Walked(stance(8, 3, 0), line_of_com((2.0, 3.0), (8.0, 3.0), count=200),
-                    stats=Stats(goal_turn_start_s=0.1 * 180))
-    blind_end = walked.turned_away(range(180, 200), math.radians(120))
+    blind_end = _blind_goal_turn()
     looking_away = replace(room_plan, goal=Pose2D(8.0, 3.0, -math.pi / 2))  # its goal yaw cannot see L
     unused = SimpleNamespace(plan=looking_away, fields=(), t=5.0, reason="no progress")
     assert check(room, room_plan, blind_end, metrics(), replans=(unused,)).outcome == "lost_view"
