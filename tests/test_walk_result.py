@@ -6,6 +6,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from visiwalk.maps.types import Pose2D
 from visiwalk.walk_result import Walk
@@ -48,10 +49,14 @@ def test_the_subsegments_follow_the_plan_then_every_successful_replanning_in_ord
     assert [s.landmark for s in walked.subsegments()] == ["A", "B", "C", "D", "E"]
 
 
-def test_the_title_names_the_field_kind_and_the_noise():
-    assert made(WalkSettings(lateral=True)).title() == "room: lateral field"
-    noisy = made(WalkSettings(lateral=False, noise_xy=0.2))
-    assert noisy.title() == "room: non-holonomic field, noise tick 0.2 m"
+@pytest.mark.parametrize(("settings", "title"), [
+    (WalkSettings(lateral=True), "room: lateral field"),
+    (WalkSettings(lateral=False), "room: non-holonomic field"),
+    (WalkSettings(lateral=False, noise_xy=0.2), "room: non-holonomic field, noise tick 0.2 m"),
+    (WalkSettings(noise_yaw=math.radians(10)), "room: lateral field, noise tick 0 m / 10°"),
+])
+def test_the_title_names_the_field_kind_and_the_noise_only_for_a_noisy_walk(settings, title):
+    assert made(settings).title() == title
 
 
 def test_the_summary_line_by_hand():
@@ -66,8 +71,3 @@ def test_the_summary_line_by_hand():
                      "0.012 m / 0.046 rad, no obstacles, landmark in FOV 98.8 % of 20.0 s, in-place "
                      "rotations 1, peak foot yaw rate 11.5 °/s")
 
-
-def test_the_noise_is_named_only_for_a_noisy_walk():
-    assert made(WalkSettings(lateral=False)).title() == "room: non-holonomic field"
-    yaw_noise = made(WalkSettings(noise_yaw=math.radians(10)))
-    assert yaw_noise.title() == "room: lateral field, noise tick 0 m / 10°"
