@@ -64,8 +64,7 @@ def test_the_summary_line_by_hand():
     assert line == ("missed: 12 steps, 20.0 s, CoM path 3.46 m (plan 3.20 m, 2 sub-segments), final error "
                     "0.012 m / 0.046 rad, clearance soles 0.123 m, CoM -0.050 m beyond the radius, "
                     "landmark in FOV 98.8 % of 20.0 s (99.1 % where the plan keeps it in view, 80 % of the "
-                    "walk), in-place rotations 1, peak foot yaw rate 11.5 °/s")
-    assert math.isclose(math.degrees(0.2), 11.459, abs_tol=1e-3)
+                    "walk), in-place rotations 1, peak foot yaw rate 11.5 °/s")  # 0.2 rad/s = 11.459 °/s
     plain = made(metrics=dict(METRICS, min_clearance_m=None)).summary()
     assert plain == ("reached: 12 steps, 20.0 s, CoM path 3.46 m (plan 3.20 m, 2 sub-segments), final error "
                      "0.012 m / 0.046 rad, no obstacles, landmark in FOV 98.8 % of 20.0 s, in-place "
