@@ -36,16 +36,16 @@ import math
 import time
 from ctypes import c_int
 
-import casadi as ca
 import daqp
 import numpy as np
 
 from visiwalk.pg.qp import SUCCESS_STATUS, CompiledQP, ParametricQP, QPDataUser, Solution
 
 __all__ = ["DAQP_EXIT_FLAGS", "DAQP_INFINITY", "DaqpQP", "DaqpWorkspaceUser", "DenseLayoutData",
-           "DenseScatter", "daqp_status", "regular_qp"]
+           "daqp_status", "regular_qp"]
 
-#: daqp's "no bound" magnitude (bounds at :data:`visiwalk.pg.qp.INFINITY` are clipped to it).
+#: daqp's "no bound" magnitude (:class:`~visiwalk.pg.soft.DaqpSoftenedQP` maps the bounds at
+#: :data:`visiwalk.pg.qp.INFINITY` to it; :class:`DaqpQP` passes them as they are).
 DAQP_INFINITY = 1e30
 
 #: daqp's exit flags, for the status of a solve.
@@ -59,35 +59,6 @@ DAQP_EXIT_FLAGS: dict[int, str] = {
 def daqp_status(exitflag: int) -> str:
     """The status text of a failed daqp solve, e.g. ``"daqp exit flag -1 (infeasible)"``."""
     return f"daqp exit flag {exitflag} ({DAQP_EXIT_FLAGS.get(exitflag, 'unknown')})"
-
-
-class DenseScatter:
-    """Writes the nonzeros of a CasADi output (its column-major order) into a dense row-major array.
-
-    Structural zeros are never written, so they stay zero. A vector (``matrix``
-    False) is returned flat, and when every entry is a nonzero it is its own
-    buffer: :meth:`fill` returns it unchanged.
-
-    Args:
-        sparsity: The output's sparsity.
-        matrix: Whether the output is a matrix (returned 2-D, e.g. ``H``, ``A``).
-    """
-
-    def __init__(self, sparsity: ca.Sparsity, matrix: bool):
-        rows, columns = sparsity.get_triplet()
-        self.shape = (sparsity.size1(), sparsity.size2())
-        self.dense = np.zeros(self.shape)
-        self._entries = self.dense.reshape(-1)  # a view: 1-D fancy assignment is the fast path
-        self._flat = np.asarray(rows, dtype=np.intp) * self.shape[1] + np.asarray(columns, dtype=np.intp)
-        self.matrix = matrix
-        self.identity = not matrix and sparsity.nnz() == self.shape[0] * self.shape[1]
-
-    def fill(self, nonzeros: np.ndarray) -> np.ndarray:
-        """The dense array holding ``nonzeros`` (``nonzeros`` itself for a dense vector)."""
-        if self.identity:
-            return nonzeros
-        self._entries[self._flat] = nonzeros
-        return self.dense if self.matrix else self._entries
 
 
 class DenseLayoutData:
@@ -112,18 +83,35 @@ class DenseLayoutData:
 
 
 class DaqpWorkspaceUser(QPDataUser):
-    """What the daqp-package QP users share: one workspace, warm-started, and the solve's result state.
+    """What the daqp-package QP users share: the dense data, one warm-started workspace, the result state.
 
     :attr:`x` holds the last solution (zero after a failure), :attr:`exitflag`
     daqp's exit flag (0: not solved); the next solve starts cold after a
     failure or :meth:`reset_warm_start`.
     """
 
-    def _init_workspace(self, size: int) -> None:
-        """No workspace yet (the first solve sets it up); no solution yet."""
+    def _init_daqp_user(self, compiled_qp: CompiledQP, settings: dict | None) -> None:
+        """Bind the QP data (daqp's dense layout) to this user's buffers; no workspace, no solution yet.
+
+        Raises:
+            ValueError: A compiled QP in the sparse layout.
+        """
+        self.compiled_qp = compiled_qp
+        self.name = compiled_qp.name
+        self.solver_name = "daqp"
+        self.variable_count = compiled_qp.variable_count
+        self.size = compiled_qp.size
+        self.rows = compiled_qp.rows
+        self.settings = dict(settings or {})
+        data = compiled_qp.current_data()
+        self.parameters = np.zeros(compiled_qp.parameter_count)
+        self._dense = DenseLayoutData(compiled_qp)
+        self._data_out = self._dense.outputs
+        self._bind_data(data)
+        self._pending = compiled_qp.compilation if data is compiled_qp.data else None
         self._model: daqp.Model | None = None
         self._cold = True
-        self._x = np.zeros(size)
+        self._x = np.zeros(self.size)
         #: Primal solution of the last solve (zero after a failure).
         self.x = self._x
         self.exitflag = 0
@@ -132,9 +120,30 @@ class DaqpWorkspaceUser(QPDataUser):
         self.status = "not solved"
         self.found = False
 
+    def _evaluate(self) -> None:
+        """Evaluate the QP data for :attr:`parameters` into the dense views."""
+        if self._pending is not None:
+            self._switch_when_compiled()
+        self._data_eval()
+
+    def _new_model(self) -> daqp.Model:
+        """This user's daqp workspace, with its settings (set up by the caller)."""
+        model = self._model = daqp.Model()
+        if self.settings:
+            model.settings = self.settings
+        return model
+
     def reset_warm_start(self) -> None:
         """Start the next solve from an empty working set."""
         self._cold = True
+
+    def _fail(self, status: str) -> bool:
+        """Record a failed solve: ``x`` zero, the next solve cold."""
+        self._x[:] = 0.0
+        self._cold = True
+        self.status = status
+        self.found = False
+        return False
 
 
 class DaqpQP(DaqpWorkspaceUser):
@@ -159,31 +168,12 @@ class DaqpQP(DaqpWorkspaceUser):
         if compiled_qp.softened or compiled_qp.layout != "dense":
             raise ValueError(f"DaqpQP needs an unsoftened QP in daqp's dense layout, got {compiled_qp.name} "
                              f"({compiled_qp.layout} layout, softened={compiled_qp.softened})")
-        self.compiled_qp = compiled_qp
-        self.name = compiled_qp.name
-        self.solver_name = "daqp"
-        self.variable_count = compiled_qp.variable_count
-        self.size = compiled_qp.size
-        self.rows = compiled_qp.rows
-        self.settings = dict(settings or {})
-        data = compiled_qp.current_data()
-        self.parameters = np.zeros(compiled_qp.parameter_count)
-        self._dense = DenseLayoutData(compiled_qp)
-        self._data_out = self._dense.outputs
-        self._bind_data(data)
-        self._pending = compiled_qp.compilation if data is compiled_qp.data else None
+        self._init_daqp_user(compiled_qp, settings)
         self._cold_sense = np.zeros(self.rows, dtype=c_int)
-        self._init_workspace(self.size)
         #: Objective ``½ xᵀHx + gᵀx`` of the last solution (NaN after a failure).
         self.objective = math.nan
         #: daqp's iteration count of the last solve.
         self.iterations = 0
-
-    def _evaluate(self) -> None:
-        """Evaluate the QP data for :attr:`parameters` into the dense views."""
-        if self._pending is not None:
-            self._switch_when_compiled()
-        self._data_eval()
 
     def _call_daqp(self):
         """Set up or update the workspace and solve: ``(x, objective, exitflag, iterations)``.
@@ -196,9 +186,7 @@ class DaqpQP(DaqpWorkspaceUser):
         """
         model, data = self._model, self._dense
         if model is None:
-            model = self._model = daqp.Model()
-            if self.settings:
-                model.settings = self.settings
+            model = self._new_model()
             flag, _ = model.setup(data.hessian, data.gradient, data.jacobian, data.upper, data.lower,
                                   self._cold_sense)
         elif self._cold:  # the sense flags cleared: an empty working set
@@ -241,13 +229,9 @@ class DaqpQP(DaqpWorkspaceUser):
         return True
 
     def _fail(self, status: str) -> bool:
-        """Record a failed solve: zeros, the next solve cold."""
-        self._x[:] = 0.0
+        """Record a failed solve: zeros, no objective, the next solve cold."""
         self.objective = math.nan
-        self._cold = True
-        self.status = status
-        self.found = False
-        return False
+        return super()._fail(status)
 
     def solve(self, parameters: np.ndarray | None = None) -> Solution:
         """Solve for one parameter vector (warm-started from the previous solution).

@@ -41,17 +41,9 @@ import math
 import time
 from ctypes import c_int
 
-import daqp
 import numpy as np
 
-from visiwalk.pg.daqp_qp import (
-    DAQP_EXIT_FLAGS,
-    DAQP_INFINITY,
-    DaqpWorkspaceUser,
-    DenseLayoutData,
-    DenseScatter,
-    daqp_status,
-)
+from visiwalk.pg.daqp_qp import DAQP_EXIT_FLAGS, DAQP_INFINITY, DaqpWorkspaceUser, daqp_status
 from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP
 
 __all__ = ["DAQP_EXIT_FLAGS", "DAQP_SOFT", "HARD_ROW_TOLERANCE", "DaqpSoftenedQP", "hard_row_violation"]
@@ -62,6 +54,7 @@ DAQP_SOFT = 8
 #: Largest violation of a hard row (in the row's own unit, m for the position
 #: QP) accepted in a solution daqp reports as found.
 HARD_ROW_TOLERANCE = 1e-6
+
 
 def hard_row_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                        hard: np.ndarray) -> float:
@@ -86,10 +79,14 @@ class DaqpSoftenedQP(DaqpWorkspaceUser):
     evaluation buffers): one per pattern generator.
 
     Args:
-        compiled_qp: The QP *without* slacks (its data function is shared).
+        compiled_qp: The QP *without* slacks, in daqp's dense layout
+            (:func:`visiwalk.pg.qp.compile_qp` with ``dense=True``; its data function is shared).
         soft_rows: Indices of the softened rows (None: every row).
         weight: Slack penalty ``w`` (the ``soften_weight`` of :func:`visiwalk.pg.qp.compile_qp`).
         settings: Extra daqp settings (e.g. ``{"primal_tol": 1e-8}``).
+
+    Raises:
+        ValueError: A weight that is not positive and finite, or the sparse layout.
     """
 
     softened = True
@@ -98,32 +95,14 @@ class DaqpSoftenedQP(DaqpWorkspaceUser):
                  settings: dict | None = None):
         if not weight > 0.0 or not math.isfinite(weight):
             raise ValueError(f"the slack weight must be positive and finite, got {weight}")
-        self.compiled_qp = compiled_qp
-        self.name = compiled_qp.name
-        self.solver_name = "daqp"
+        self._init_daqp_user(compiled_qp, settings)
         self.weight = float(weight)
-        self.variable_count = compiled_qp.variable_count
-        self.size = compiled_qp.size
-        self.rows = compiled_qp.rows
         soft = np.zeros(self.rows, dtype=bool)
         soft[list(range(self.rows)) if soft_rows is None else list(soft_rows)] = True
         self.soft = soft
         self.hard = ~soft
         self._sense = np.where(soft, DAQP_SOFT, 0).astype(c_int)
         self._rho = np.full(self.rows, 1.0 / self.weight)
-        self.settings = dict(settings or {})
-        data = compiled_qp.current_data()
-        self.parameters = np.zeros(compiled_qp.parameter_count)
-        if compiled_qp.layout == "dense":
-            self._dense: DenseLayoutData | None = DenseLayoutData(compiled_qp)
-            self._data_out = self._dense.outputs
-        else:  # the nonzeros, scattered into dense arrays at each solve
-            self._dense = None
-            self._data_out = [np.zeros(data.sparsity_out(i).nnz()) for i in range(5)]
-            self._scatter = [DenseScatter(data.sparsity_out(i), i in (0, 2)) for i in range(5)]
-        self._bind_data(data)
-        self._pending = compiled_qp.compilation if data is compiled_qp.data else None
-        self._init_workspace(self.size)
         #: Row values ``A u − clip(A u, l, r)`` of the last solution: the slacks ``ξ``
         #: (zero on the rows the solution satisfies).
         self.slack = np.zeros(self.rows)
@@ -137,9 +116,7 @@ class DaqpSoftenedQP(DaqpWorkspaceUser):
         """
         model = self._model
         if model is None:
-            model = self._model = daqp.Model()
-            if self.settings:
-                model.settings = self.settings
+            model = self._new_model()
             flag, _ = model.setup(hessian, gradient, jacobian, upper, lower, self._sense)
         elif self._cold:
             flag = model.update(hessian, gradient, jacobian, upper, lower, self._sense)
@@ -159,14 +136,14 @@ class DaqpSoftenedQP(DaqpWorkspaceUser):
         """
         clock = time.perf_counter
         started = clock()
-        if self._pending is not None:
-            self._switch_when_compiled()
         try:
-            self._data_eval()
+            self._evaluate()
         except RuntimeError as error:
             self.build_time, self.solve_time = clock() - started, 0.0
             return self._fail(f"QP data evaluation failed: {error}")
-        hessian, gradient, jacobian, lower, upper = self._dense_data()
+        data = self._dense
+        hessian, gradient, jacobian = data.hessian, data.gradient, data.jacobian
+        lower, upper = data.lower, data.upper
         daqp_upper = np.where(upper >= INFINITY, DAQP_INFINITY, upper)
         daqp_lower = np.where(lower <= -INFINITY, -DAQP_INFINITY, lower)
         built = clock()
@@ -190,18 +167,7 @@ class DaqpSoftenedQP(DaqpWorkspaceUser):
         self.found = True
         return True
 
-    def _dense_data(self) -> tuple[np.ndarray, ...]:
-        """``H``, ``g``, ``A`` (dense, row-major) and the bounds of the last evaluation."""
-        if self._dense is not None:
-            data = self._dense
-            return data.hessian, data.gradient, data.jacobian, data.lower, data.upper
-        pairs = zip(self._scatter, self._data_out, strict=True)
-        return tuple(scatter.fill(values) for scatter, values in pairs)
-
     def _fail(self, status: str) -> bool:
-        self._cold = True
-        self._x[:] = 0.0
+        """Record a failed solve: ``x`` and the slacks zero, the next solve cold."""
         self.slack[:] = 0.0
-        self.status = status
-        self.found = False
-        return False
+        return super()._fail(status)

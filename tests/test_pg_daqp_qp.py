@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from pg_scenes import region_walker
 
 from visiwalk.pg import formulation
-from visiwalk.pg.daqp_qp import DaqpQP, DenseScatter, regular_qp
+from visiwalk.pg.daqp_qp import DaqpQP, regular_qp
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import INFINITY, ConstraintBlock, ParametricQP, SymbolicQP, compile_qp
 
@@ -150,17 +150,6 @@ def test_both_layouts_give_the_same_matrices():
     for name in ("H", "g", "A", "lba", "uba", "lbx", "ubx"):
         np.testing.assert_array_equal(getattr(one, name), getattr(other, name), err_msg=name)
     np.testing.assert_allclose(dense.matrices(g).A, A, atol=1e-15)
-
-
-def test_dense_scatter_keeps_matrices_two_dimensional_and_structural_zeros_zero():
-    sparsity = ca.Sparsity.triplet(2, 2, [0, 1], [1, 0])
-    scatter = DenseScatter(sparsity, matrix=True)
-    np.testing.assert_array_equal(scatter.fill(np.array([3.0, 4.0])), [[0.0, 4.0], [3.0, 0.0]])
-    single = DenseScatter(ca.Sparsity.dense(1, 1), matrix=True)
-    assert single.fill(np.array([2.0])).shape == (1, 1)
-    vector = DenseScatter(ca.Sparsity.dense(3, 1), matrix=False)
-    values = np.array([1.0, 2.0, 3.0])
-    assert vector.fill(values) is values
 
 
 def test_the_generators_position_qp_matches_casadis_daqp_with_regions():

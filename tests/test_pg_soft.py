@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from pg_scenes import region_walker
 from scipy.optimize import linprog
 
-from visiwalk.pg import formulation, soft
+from visiwalk.pg import daqp_qp, formulation, soft
 from visiwalk.pg.parameters import WalkingParameters
 from visiwalk.pg.qp import INFINITY, ConstraintBlock, ParametricQP, SymbolicQP, compile_qp
 from visiwalk.pg.soft import DaqpSoftenedQP, hard_row_violation
@@ -108,7 +108,7 @@ def test_soft_rows_give_the_slack_formulations_minimiser(qp):
     """Same minimiser and slacks as quadprog on the explicit slack QP; hard rows kept; an
     infeasible set of hard rows is reported as a failure, never as a solution."""
     H, g, A, lower, upper, soft_mask, weight = qp
-    solver = DaqpSoftenedQP(compile_qp(_problem(H, g, A, lower, upper), compiled=False),
+    solver = DaqpSoftenedQP(compile_qp(_problem(H, g, A, lower, upper), compiled=False, dense=True),
                             tuple(np.flatnonzero(soft_mask)), weight)
     found = solver.run()
     oracle = _slack_oracle(H, g, A, lower, upper, soft_mask, weight)
@@ -134,7 +134,8 @@ def test_a_single_global_soft_weight_is_a_different_problem():
     A = np.array([[1.0, 0.0], [0.0, 10.0]])
     lower, upper = np.array([1.0, 1.0]), np.array([INFINITY, INFINITY])  # u₁ ≥ 1, 10 u₂ ≥ 1
     weight = 1.0
-    per_row = DaqpSoftenedQP(compile_qp(_problem(H, g, A, lower, upper), compiled=False), None, weight)
+    problem = compile_qp(_problem(H, g, A, lower, upper), compiled=False, dense=True)
+    per_row = DaqpSoftenedQP(problem, None, weight)
     assert per_row.run()
     u, _ = _slack_oracle(H, g, A, lower, upper, np.ones(2, dtype=bool), weight)
     np.testing.assert_allclose(per_row.x, u, atol=1e-9)  # u₁ = w/(1+w), u₂ = 10w/(1+100w)
@@ -236,7 +237,7 @@ def _infeasible_hard_rows_qp(stage_rows):
     """``u ≥ 1`` and ``u ≤ −1`` (rows 0, 1) and a third row ``u ≤ 5``; ``stage_rows`` softened."""
     problem = _problem(np.eye(1), np.zeros(1), np.array([[1.0], [1.0], [1.0]]),
                        np.array([1.0, -INFINITY, -INFINITY]), np.array([INFINITY, -1.0, 5.0]))
-    return DaqpSoftenedQP(compile_qp(problem, compiled=False), stage_rows, 1e4)
+    return DaqpSoftenedQP(compile_qp(problem, compiled=False, dense=True), stage_rows, 1e4)
 
 
 def test_infeasible_hard_rows_are_a_reported_failure():
@@ -255,7 +256,7 @@ def test_infeasible_hard_rows_are_a_reported_failure():
 ])
 def test_a_daqp_success_that_breaks_its_promise_is_a_failure(monkeypatch, answer, status):
     """The hard rows are re-checked: daqp reporting success is not enough."""
-    monkeypatch.setattr(soft.daqp, "Model", _FakeModel)
+    monkeypatch.setattr(daqp_qp.daqp, "Model", _FakeModel)
     monkeypatch.setattr(_FakeModel, "answer", answer)
     qp = _infeasible_hard_rows_qp((1, 2))  # row 0 (u ≥ 1) hard
     assert not qp.run() and status in qp.status and not qp.found
@@ -280,7 +281,7 @@ def test_a_reused_workspace_gives_each_qps_own_minimiser(seed):
     p = ca.SX.sym("p", n + m)
     objective = 0.5 * ca.mtimes([u.T, ca.DM(H), u]) + ca.dot(p[:n], u)
     block = ConstraintBlock("rows", ca.mtimes(ca.DM(A), u), ca.DM(lower) + p[n:], ca.DM(upper) + p[n:])
-    problem = compile_qp(SymbolicQP("shifted", u, p, objective, (block,)), compiled=False)
+    problem = compile_qp(SymbolicQP("shifted", u, p, objective, (block,)), compiled=False, dense=True)
     soft_rows = tuple(int(row) for row in np.flatnonzero(rng.random(m) < 0.5))
     reused = DaqpSoftenedQP(problem, soft_rows, 1e4)
     for _ in range(12):
@@ -292,3 +293,9 @@ def test_a_reused_workspace_gives_each_qps_own_minimiser(seed):
         # both are daqp's minimiser to its tolerances (1e-6 on the rows), scaled by the
         # penalised problem's conditioning (slack weight 1e4)
         np.testing.assert_allclose(reused.x, fresh.x, rtol=1e-6, atol=1e-6)
+
+
+def test_the_softened_qp_needs_daqps_dense_layout():
+    H, g, A = np.eye(1), np.zeros(1), np.ones((1, 1))
+    with pytest.raises(ValueError, match="layout"):
+        DaqpSoftenedQP(compile_qp(_problem(H, g, A, np.zeros(1), np.ones(1)), compiled=False), None, 1e4)
