@@ -19,6 +19,7 @@ import numpy as np
 from visiwalk.errors import SolverError
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg import formulation
+from visiwalk.pg.daqp_qp import DaqpQP
 from visiwalk.pg.feet import closing_foot, double_support_region, initial_feet, other_side
 from visiwalk.pg.horizon import HorizonSupport
 from visiwalk.pg.lipm import PredictionMatrices, transition_matrices
@@ -69,7 +70,7 @@ class PatternGenerator:
         self.position_qp = formulation.position_qp(parameters, solver, compiled, **regions)
         self.orientation_qp = formulation.orientation_qp(parameters, solver, compiled)
         self._softened: dict[tuple[str, object], ParametricQP | DaqpSoftenedQP] = {}
-        self._hard_rows: ParametricQP | None = None  # built on the first "regions" re-solve
+        self._hard_rows: ParametricQP | DaqpQP | None = None  # built on the first "regions" re-solve
         self.prediction = PredictionMatrices.build(parameters.sampling_period, n,
                                                    parameters.com_height, parameters.gravity)
         self.state_matrix, self.control_vector = transition_matrices(parameters.sampling_period)
@@ -369,7 +370,7 @@ class PatternGenerator:
                                                                  stage)
         return self._softened[key]
 
-    def _hard_rows_feasible(self, qp: ParametricQP) -> bool:
+    def _hard_rows_feasible(self, qp: ParametricQP | DaqpQP) -> bool:
         """Whether the position QP's rows other than the region rows have a solution (``qp``'s parameters).
 
         The ``"regions"`` stage softens only the region rows (free slacks), so
@@ -385,7 +386,7 @@ class PatternGenerator:
         self._hard_rows.parameters[:] = qp.parameters
         return self._hard_rows.run()
 
-    def _solve(self, qp: ParametricQP, label: str, stages: tuple):
+    def _solve(self, qp: ParametricQP | DaqpQP, label: str, stages: tuple):
         """Solve ``qp`` (the ``label`` QP); on failure re-solve with softened constraints, stage by stage.
 
         ``stages`` are the ``softened`` variants tried in order (e.g. the

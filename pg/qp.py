@@ -253,9 +253,9 @@ class CompiledQP:
         """Numeric QP data for ``parameters`` (dense numpy, for oracles and benchmarks)."""
         hessian, gradient, jacobian, lower, upper = self.data(ca.DM(parameters))
         jacobian = np.array(ca.densify(jacobian))
-        return QPMatrices(np.array(ca.densify(hessian)), np.array(ca.densify(gradient)).ravel(),
-                          jacobian.T.copy() if self.layout == "dense" else jacobian,
-                          np.array(ca.densify(lower)).ravel(),
+        return QPMatrices(np.array(ca.densify(hessian)), np.array(gradient).ravel(),
+                          jacobian.T.copy() if self.layout == "dense" else jacobian,  # dense: Aᵀ
+                          np.array(lower).ravel(),
                           np.array(upper).ravel(), np.full(self.size, -INFINITY),
                           np.full(self.size, INFINITY))
 
