@@ -202,9 +202,14 @@ def cached_plan(parameters: WalkingParameters, timeline: SupportTimeline, iterat
     """:func:`build_plan`, kept for the process: a plan is an immutable value of its arguments.
 
     The generators of one process (``visiwalk paper``'s seeds, a campaign
-    worker's walks) meet the same few dozen structures; each is built once.
+    worker's walks) meet the same few dozen structures; each is built once,
+    its arrays made read-only (a generator that wrote into one would raise).
     """
-    return build_plan(parameters, timeline, iteration, first_free, horizon)
+    plan = build_plan(parameters, timeline, iteration, first_free, horizon)
+    for value in vars(plan).values():  # shared by every generator of the process: read-only
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return plan
 
 
 class HorizonSupport:

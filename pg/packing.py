@@ -202,7 +202,6 @@ class QPPacker:
         self._feet_run = _run(orientation_vector, orientation_slices,
                               ("feet_low", "feet_high", "slot_weight"))
         self._kin_run = _run(position_vector, position_slices, ("kin_mirror", "kin_enable", "slot_weight"))
-        self._runs: dict = {}
         # heading target, FOV window and directions, support trigonometry: compiled
         # functions on buffers bound once
         self._angle_functions = (*angle_functions(n, compiled), support_function(n, compiled),
@@ -240,11 +239,6 @@ class QPPacker:
         self._direction_buffer, self._direction_eval = _bind(
             direction, (self._predicted_flat, self._direction_terms), self._directions)
 
-    def _plan_runs(self, plan) -> tuple[np.ndarray, ...]:
-        """The values of the plan-only runs of blocks (:func:`plan_runs`, kept by this packer too)."""
-        runs = self._runs[plan] = plan_runs(plan)
-        return runs
-
     # ------------------------------------------------------------------ orientation QP
 
     def fill_orientation(self, support: HorizonSupport, trunk: np.ndarray, predicted_xy: np.ndarray,
@@ -274,9 +268,7 @@ class QPPacker:
         if support.fixed_yaw is not self._fixed_yaw_block:  # another support than the packer's own
             o["fixed_yaw"][...] = support.fixed_yaw
         plan.blend[0].dot(support.blend_q, o["hip_fixed"])
-        runs = self._runs.get(plan)
-        if runs is None:
-            runs = self._plan_runs(plan)
+        runs = plan_runs(plan)
         # the plan's own blocks: hip_select, hip_low, hip_high | feet_low, feet_high, slot_weight
         self._hip_run[...] = runs[0]
         self._feet_run[...] = runs[1]
@@ -344,7 +336,7 @@ class QPPacker:
             v["reference_x"][...] = velocity.reference_x
             v["reference_y"][...] = velocity.reference_y
         v["select"][...] = plan.select_flat
-        runs = self._runs[plan]
+        runs = plan_runs(plan)
         # fixed_x, fixed_y (known centres on known samples), cos, sin of the support yaw
         self._structure[...] = runs[3]
         self._slot_yaw[...] = slot_yaw
