@@ -86,8 +86,11 @@ class DaqpWorkspaceUser(QPDataUser):
     """What the daqp-package QP users share: the dense data, one warm-started workspace, the result state.
 
     :attr:`x` holds the last solution (zero after a failure), :attr:`exitflag`
-    daqp's exit flag (0: not solved); the next solve starts cold after a
-    failure or :meth:`reset_warm_start`.
+    daqp's exit flag (0: not solved) and :attr:`iterations` its iteration
+    count; the next solve starts cold after a failure or
+    :meth:`reset_warm_start`. A user sets :attr:`_cold_sense` (daqp's
+    ``sense`` flags of a cold start) and may override :meth:`_bounds`,
+    :meth:`_before_solve` and :meth:`_refusal`.
     """
 
     def _init_daqp_user(self, compiled_qp: CompiledQP, settings: dict | None) -> None:
@@ -115,6 +118,7 @@ class DaqpWorkspaceUser(QPDataUser):
         #: Primal solution of the last solve (zero after a failure).
         self.x = self._x
         self.exitflag = 0
+        self.iterations = 0
         self.build_time = 0.0
         self.solve_time = 0.0
         self.status = "not solved"
@@ -136,6 +140,77 @@ class DaqpWorkspaceUser(QPDataUser):
     def reset_warm_start(self) -> None:
         """Start the next solve from an empty working set."""
         self._cold = True
+
+    def run(self) -> bool:
+        """Solve for the parameters already in :attr:`parameters` (the generator's path).
+
+        Evaluate the data (*build*: with :meth:`_bounds`), solve in the
+        workspace (*solve*), then accept the solution if daqp found one, it is
+        finite and :meth:`_refusal` has nothing against it.
+
+        Returns:
+            Whether the solution was accepted (:attr:`found`).
+        """
+        clock = time.perf_counter
+        started = clock()
+        try:
+            self._evaluate()
+        except RuntimeError as error:
+            self.build_time, self.solve_time = clock() - started, 0.0
+            return self._fail(f"QP data evaluation failed: {error}")
+        upper, lower = self._bounds()
+        built = clock()
+        exitflag, x, objective, self.iterations = self._solve_workspace(upper, lower)
+        self.solve_time = clock() - built
+        self.build_time = built - started
+        self.exitflag = exitflag
+        if exitflag < 0:
+            return self._fail(daqp_status(exitflag))
+        if not math.isfinite(np.add.reduce(x)):  # any inf or nan makes the sum non-finite
+            return self._fail("non-finite solution")
+        refused = self._refusal(x, objective)
+        if refused is not None:
+            return self._fail(refused)
+        self._x[:] = x
+        self._cold = False
+        self.status = SUCCESS_STATUS
+        self.found = True
+        return True
+
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(upper, lower)`` as daqp gets them: the evaluated bounds, as they are."""
+        return self._dense.upper, self._dense.lower
+
+    def _solve_workspace(self, upper: np.ndarray, lower: np.ndarray):
+        """Set up or update the workspace and solve: ``(exitflag, x, objective, iterations)``.
+
+        The first solve sets the workspace up; later ones update all the data
+        (``update`` by position, ``H, f, A, bupper, blower, sense``: a keyword
+        call costs ~1.5 µs more in a micro-benchmark) and start from the
+        previous solution's working set, or from :attr:`_cold_sense` (the
+        sense flags without any active bit) after a failure.
+        """
+        data, model = self._dense, self._model
+        hessian, gradient, jacobian = data.hessian, data.gradient, data.jacobian
+        if model is None:
+            model = self._new_model()
+            flag, _ = model.setup(hessian, gradient, jacobian, upper, lower, self._cold_sense)
+        elif self._cold:
+            flag = model.update(hessian, gradient, jacobian, upper, lower, self._cold_sense)
+        else:  # no sense: daqp keeps the previous working set
+            flag = model.update(hessian, gradient, jacobian, upper, lower)
+        if flag < 0:
+            return int(flag), None, math.nan, 0
+        self._before_solve(model)
+        x, objective, exitflag, info = model.solve()
+        return exitflag, x, objective, info["iterations"]
+
+    def _before_solve(self, model: daqp.Model) -> None:
+        """What the workspace needs after each setup or update (nothing here)."""
+
+    def _refusal(self, x: np.ndarray, objective: float) -> str | None:
+        """Why a finite solution daqp found is not accepted (None: accepted; keeps what it needs)."""
+        return None
 
     def _fail(self, status: str) -> bool:
         """Record a failed solve: ``x`` zero, the next solve cold."""
@@ -169,64 +244,16 @@ class DaqpQP(DaqpWorkspaceUser):
             raise ValueError(f"DaqpQP needs an unsoftened QP in daqp's dense layout, got {compiled_qp.name} "
                              f"({compiled_qp.layout} layout, softened={compiled_qp.softened})")
         self._init_daqp_user(compiled_qp, settings)
+        #: The bounds at ±:data:`visiwalk.pg.qp.INFINITY` reach daqp as they are: finite
+        #: for daqp (its "no bound" is ±:data:`DAQP_INFINITY`), never active.
         self._cold_sense = np.zeros(self.rows, dtype=c_int)
         #: Objective ``½ xᵀHx + gᵀx`` of the last solution (NaN after a failure).
         self.objective = math.nan
-        #: daqp's iteration count of the last solve.
-        self.iterations = 0
 
-    def _call_daqp(self):
-        """Set up or update the workspace and solve: ``(x, objective, exitflag, iterations)``.
-
-        The bounds at ±:data:`visiwalk.pg.qp.INFINITY` reach daqp as they are:
-        finite for daqp (its "no bound" is ±:data:`DAQP_INFINITY`), never active.
-        ``update`` takes its arrays by position (``H, f, A, bupper, blower,
-        sense``: a keyword call costs ~1.5 µs more), and every array every time
-        (it refactorises what is given; all of it changes).
-        """
-        model, data = self._model, self._dense
-        if model is None:
-            model = self._new_model()
-            flag, _ = model.setup(data.hessian, data.gradient, data.jacobian, data.upper, data.lower,
-                                  self._cold_sense)
-        elif self._cold:  # the sense flags cleared: an empty working set
-            flag = model.update(data.hessian, data.gradient, data.jacobian, data.upper, data.lower,
-                                self._cold_sense)
-        else:  # no sense: daqp keeps the previous working set
-            flag = model.update(data.hessian, data.gradient, data.jacobian, data.upper, data.lower)
-        if flag < 0:
-            return None, math.nan, int(flag), 0
-        x, objective, exitflag, info = model.solve()
-        return x, objective, exitflag, info["iterations"]
-
-    def run(self) -> bool:
-        """Solve for the parameters already in :attr:`parameters` (the generator's path).
-
-        Returns:
-            Whether daqp reported a solution and it is finite.
-        """
-        clock = time.perf_counter
-        started = clock()
-        try:
-            self._evaluate()
-        except RuntimeError as error:
-            self.build_time, self.solve_time = clock() - started, 0.0
-            return self._fail(f"QP data evaluation failed: {error}")
-        built = clock()
-        x, objective, exitflag, iterations = self._call_daqp()
-        self.solve_time = clock() - built
-        self.build_time = built - started
-        self.exitflag, self.iterations = exitflag, iterations
-        if exitflag < 0:
-            return self._fail(daqp_status(exitflag))
-        if not math.isfinite(np.add.reduce(x)):  # any inf or nan makes the sum non-finite
-            return self._fail("non-finite solution")
-        self._x[:] = x
+    def _refusal(self, x: np.ndarray, objective: float) -> str | None:
+        """Nothing to refuse; keeps the objective."""
         self.objective = objective
-        self._cold = False
-        self.status = SUCCESS_STATUS
-        self.found = True
-        return True
+        return None
 
     def _fail(self, status: str) -> bool:
         """Record a failed solve: zeros, no objective, the next solve cold."""

@@ -38,13 +38,12 @@ set changes daqp's path, not its minimiser (``tests/test_pg_soft.py``).
 from __future__ import annotations
 
 import math
-import time
 from ctypes import c_int
 
 import numpy as np
 
-from visiwalk.pg.daqp_qp import DAQP_EXIT_FLAGS, DAQP_INFINITY, DaqpWorkspaceUser, daqp_status
-from visiwalk.pg.qp import INFINITY, SUCCESS_STATUS, CompiledQP
+from visiwalk.pg.daqp_qp import DAQP_EXIT_FLAGS, DAQP_INFINITY, DaqpWorkspaceUser
+from visiwalk.pg.qp import INFINITY, CompiledQP
 
 __all__ = ["DAQP_EXIT_FLAGS", "DAQP_SOFT", "HARD_ROW_TOLERANCE", "DaqpSoftenedQP", "hard_row_violation"]
 
@@ -101,71 +100,31 @@ class DaqpSoftenedQP(DaqpWorkspaceUser):
         soft[list(range(self.rows)) if soft_rows is None else list(soft_rows)] = True
         self.soft = soft
         self.hard = ~soft
-        self._sense = np.where(soft, DAQP_SOFT, 0).astype(c_int)
+        self._cold_sense = np.where(soft, DAQP_SOFT, 0).astype(c_int)  # the soft flags only
         self._rho = np.full(self.rows, 1.0 / self.weight)
         #: Row values ``A u − clip(A u, l, r)`` of the last solution: the slacks ``ξ``
         #: (zero on the rows the solution satisfies).
         self.slack = np.zeros(self.rows)
 
-    def _call_daqp(self, hessian, gradient, jacobian, upper, lower) -> tuple[int, np.ndarray]:
-        """Set up or update the workspace, soft weights included, and solve: ``(exitflag, x)``.
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds at ±:data:`visiwalk.pg.qp.INFINITY` given to daqp as its own "no bound"."""
+        upper, lower = self._dense.upper, self._dense.lower
+        return (np.where(upper >= INFINITY, DAQP_INFINITY, upper),
+                np.where(lower <= -INFINITY, -DAQP_INFINITY, lower))
 
-        One workspace per user: the first solve sets it up, later ones update
-        all the data and start from the previous solution's working set (cold,
-        only the soft flags, after a failure or :meth:`reset_warm_start`).
-        """
-        model = self._model
-        if model is None:
-            model = self._new_model()
-            flag, _ = model.setup(hessian, gradient, jacobian, upper, lower, self._sense)
-        elif self._cold:
-            flag = model.update(hessian, gradient, jacobian, upper, lower, self._sense)
-        else:
-            flag = model.update(hessian, gradient, jacobian, upper, lower)
-        if flag < 0:
-            return int(flag), self._x
+    def _before_solve(self, model) -> None:
+        """The per-row soft weights ``ρ = 1/w`` (after every setup or update)."""
         model.soft_weights(rho_l=self._rho, rho_u=self._rho)
-        x, _, exitflag, _ = model.solve()
-        return int(exitflag), x
 
-    def run(self) -> bool:
-        """Solve for the parameters already in :attr:`parameters` (see the module docstring).
-
-        Returns:
-            Whether daqp reported a solution that is finite and keeps the hard rows.
-        """
-        clock = time.perf_counter
-        started = clock()
-        try:
-            self._evaluate()
-        except RuntimeError as error:
-            self.build_time, self.solve_time = clock() - started, 0.0
-            return self._fail(f"QP data evaluation failed: {error}")
+    def _refusal(self, x: np.ndarray, objective: float) -> str | None:
+        """A solution breaking a hard row is refused; an accepted one keeps its slacks."""
         data = self._dense
-        hessian, gradient, jacobian = data.hessian, data.gradient, data.jacobian
-        lower, upper = data.lower, data.upper
-        daqp_upper = np.where(upper >= INFINITY, DAQP_INFINITY, upper)
-        daqp_lower = np.where(lower <= -INFINITY, -DAQP_INFINITY, lower)
-        built = clock()
-        exitflag, x = self._call_daqp(hessian, gradient, jacobian, daqp_upper, daqp_lower)
-        solved = clock()
-        self.exitflag = int(exitflag)
-        self.build_time = built - started
-        self.solve_time = solved - built
-        if exitflag < 0:
-            return self._fail(daqp_status(exitflag))
-        if not math.isfinite(float(np.sum(x))):
-            return self._fail("non-finite solution")
-        rows = jacobian @ x
-        violation = hard_row_violation(rows, lower, upper, self.hard)
+        rows = data.jacobian @ x
+        violation = hard_row_violation(rows, data.lower, data.upper, self.hard)
         if violation > HARD_ROW_TOLERANCE:
-            return self._fail(f"daqp exit flag {exitflag} but hard rows violated by {violation:.3g}")
-        self._x[:] = x
-        np.subtract(rows, np.clip(rows, lower, upper), out=self.slack)
-        self._cold = False
-        self.status = SUCCESS_STATUS
-        self.found = True
-        return True
+            return f"daqp exit flag {self.exitflag} but hard rows violated by {violation:.3g}"
+        np.subtract(rows, np.clip(rows, data.lower, data.upper), out=self.slack)
+        return None
 
     def _fail(self, status: str) -> bool:
         """Record a failed solve: ``x`` and the slacks zero, the next solve cold."""
