@@ -261,7 +261,8 @@ def test_a_daqp_success_that_breaks_its_promise_is_a_failure(monkeypatch, answer
     qp = _infeasible_hard_rows_qp((1, 2))  # row 0 (u ≥ 1) hard
     assert not qp.run() and status in qp.status and not qp.found
     assert np.all(qp.x == 0.0)
-    monkeypatch.setattr(_FakeModel, "answer", (np.array([1.0]), 0.0, 2, {"iterations": 1}))  # keeps u ≥ 1: accepted
+    accepted = (np.array([1.0]), 0.0, 2, {"iterations": 1})  # keeps u ≥ 1: accepted
+    monkeypatch.setattr(_FakeModel, "answer", accepted)
     assert qp.run() and qp.found and qp.x[0] == 1.0
 
 
