@@ -17,6 +17,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from pg_scenes import normal_draws
 
 from visiwalk.errors import InputError
 from visiwalk.maps.types import FOV, Pose2D
@@ -103,13 +104,22 @@ def _poses(calls):
     return monitor
 
 
-def _gaussians(rng, count, sigma_xy, sigma_yaw):
-    return np.array([[rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)]
-                     for _ in range(count)])
-
-
 def _same_angle(a, b, tolerance=1e-12):
     return abs(math.remainder(a - b, 2 * math.pi)) <= tolerance
+
+
+def _bearings(result, landmark):
+    """Bearing of ``landmark`` from the recorded trunk at every sample, wrapped to [-pi, pi)."""
+    delta = np.asarray(landmark) - result.com[:, 1:]
+    angles = np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[:, 1]
+    return np.remainder(angles + np.pi, 2 * np.pi) - np.pi
+
+
+def _assert_seen(pose, result, k, offset):
+    """The monitor's pose at sample k is the recorded true CoM and trunk yaw plus the estimate offset."""
+    assert pose.x == pytest.approx(result.com[k, 1] + offset[0], abs=1e-12)
+    assert pose.y == pytest.approx(result.com[k, 2] + offset[1], abs=1e-12)
+    assert _same_angle(pose.yaw, result.trunk_yaw[k, 1] + offset[2])
 
 
 # ---------------------------------------------------------------------- estimates seen by the loop
@@ -123,13 +133,11 @@ def test_the_monitor_sees_the_true_com_plus_the_tick_noise_draws():
                                   max_duration=1.5, monitor=_poses(calls))
     result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
     # one draw before the first iteration, then one after every iteration (x, y, yaw in that order)
-    offsets = _gaussians(np.random.default_rng(seed), len(calls), sigma_xy, sigma_yaw)
+    offsets = normal_draws(np.random.default_rng(seed), len(calls), sigma_xy, sigma_yaw)
     assert len(calls) == 15  # the monitor is asked at the walking iterations 0 .. 14
     for k, (t, pose, active) in enumerate(calls):
         assert t == pytest.approx(k * T, abs=1e-12) and active == 0
-        assert pose.x == pytest.approx(result.com[k, 1] + offsets[k, 0], abs=1e-12)
-        assert pose.y == pytest.approx(result.com[k, 2] + offsets[k, 1], abs=1e-12)
-        assert _same_angle(pose.yaw, result.trunk_yaw[k, 1] + offsets[k, 2])
+        _assert_seen(pose, result, k, offsets[k])
     # max_duration 1.5 s: the stop is requested at sample 15 exactly
     modes = [record.mode for record in result.iterations]
     assert "stop" not in modes[:15] and modes[15] == "stop"
@@ -157,12 +165,10 @@ def test_step_noise_offsets_follow_the_landings():
                                   max_duration=3.0, monitor=_poses(calls))
     result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
     landings = sorted(round(step.t_start / T) for step in result.footsteps if step.index >= 2)
-    draws = _gaussians(np.random.default_rng([seed, 1]), len(landings) + 1, sigma_xy, sigma_yaw)
+    draws = normal_draws(np.random.default_rng([seed, 1]), len(landings) + 1, sigma_xy, sigma_yaw)
     assert len(calls) == 30 and sum(k < 30 for k in landings) >= 2
     for k, (_, pose, _) in enumerate(calls):
-        held = draws[sum(landing <= k for landing in landings)]
-        assert pose.x == pytest.approx(result.com[k, 1] + held[0], abs=1e-12)
-        assert pose.y == pytest.approx(result.com[k, 2] + held[1], abs=1e-12)
+        _assert_seen(pose, result, k, draws[sum(landing <= k for landing in landings)])
 
 
 def _integrated(result, k):
@@ -178,7 +184,7 @@ def test_drift_moves_the_recorded_true_com_by_its_draws_while_walking():
     settings = SimulationSettings(noise=noise_model("drift", drift_xy=sigma, drift_yaw=0.002, seed=seed),
                                   max_duration=1.0, monitor=_poses(calls))
     result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
-    draws = _gaussians(np.random.default_rng([seed, 4]), 10, sigma, 0.002)
+    draws = normal_draws(np.random.default_rng([seed, 4]), 10, sigma, 0.002)
     for k in range(len(result.com) - 1):
         residual = result.com[k + 1, 1:] - _integrated(result, k)
         expected = draws[k, :2] if k < 10 else np.zeros(2)  # pushed after iterations 0 .. 9 only
@@ -186,8 +192,7 @@ def test_drift_moves_the_recorded_true_com_by_its_draws_while_walking():
     # no measurement noise: the monitor sees the true state, which is what was recorded
     assert len(calls) == 10
     for k, (_, pose, _) in enumerate(calls):
-        assert (pose.x, pose.y) == pytest.approx(tuple(result.com[k, 1:]), abs=1e-12)
-        assert _same_angle(pose.yaw, result.trunk_yaw[k, 1])
+        _assert_seen(pose, result, k, np.zeros(3))
 
 
 @pytest.mark.parametrize("kind", ["slip", "drift"])
@@ -208,7 +213,7 @@ def test_process_noise_displaces_the_generator_by_its_draws(monkeypatch, kind):
     steps = {round(step.t_start / T): step.index - 1 for step in result.footsteps if step.index >= 2}
     ticks = [k for k in range(1, stop + 1) if kind == "drift" or k in steps]
     assert len(ticks) >= 2
-    draws = _gaussians(np.random.default_rng([seed, 3 if kind == "slip" else 4]), len(ticks), 0.004, 0.003)
+    draws = normal_draws(np.random.default_rng([seed, 3 if kind == "slip" else 4]), len(ticks), 0.004, 0.003)
     expected = [(k, *draw, steps[k] if kind == "slip" else None)
                 for k, draw in zip(ticks, draws, strict=True)]
     assert [(call[0], call[4]) for call in calls] == [(item[0], item[4]) for item in expected]
@@ -351,10 +356,7 @@ def test_a_sub_goal_switches_at_the_first_sample_within_its_tolerance_to_the_nex
     # the first landmark, straight ahead, lets the trunk follow the field heading until the switch
     assert np.all(np.abs(result.trunk_yaw[:switch, 1]) <= 0.05)
     # the second landmark (55 deg to the right at the switch) is brought into the FOV
-    later = slice(switch + 25, None)
-    delta = np.array([2.0, -2.0]) - result.com[later, 1:]
-    bearings = np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[later, 1]
-    bearings = np.remainder(bearings + np.pi, 2 * np.pi) - np.pi
+    bearings = _bearings(result, (2.0, -2.0))[switch + 25:]
     assert np.all(np.abs(bearings) <= math.radians(45.0) + 1e-6)
 
 
@@ -403,9 +405,7 @@ def test_a_replan_numbers_its_fields_after_the_whole_first_chain():
     result = simulate(chain, Pose2D(0.0, 0.0, 0.0), SimulationSettings(max_duration=2.0, monitor=monitor))
     np.testing.assert_array_equal(result.subsegment, [0] * 10 + [2] * (len(result.subsegment) - 10))
     assert asked == [0] * 20
-    delta = np.array([6.0, -1.0]) - result.com[10:, 1:]
-    bearings = np.remainder(np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[10:, 1] + np.pi,
-                            2 * np.pi) - np.pi
+    bearings = _bearings(result, (6.0, -1.0))[10:]
     assert result.stats.max_abs_bearing_rad >= float(np.max(np.abs(bearings))) - 1e-12
 
 
@@ -459,12 +459,6 @@ def test_the_start_must_lie_in_the_first_field_only():
 
 
 # ---------------------------------------------------------------------- the estimate offset in the MPC
-
-
-def _bearings(result, landmark):
-    delta = np.asarray(landmark) - result.com[:, 1:]
-    angles = np.arctan2(delta[:, 1], delta[:, 0]) - result.trunk_yaw[:, 1]
-    return np.remainder(angles + np.pi, 2 * np.pi) - np.pi
 
 
 def test_a_fixed_yaw_error_turns_the_true_trunk_away_from_the_field_heading():
