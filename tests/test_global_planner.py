@@ -470,3 +470,11 @@ def test_direct_step_keeps_the_shortest_valid_path_among_landmarks(ahead_first):
     assert [segment.landmark for segment in result.subsegments] == ["ahead"]
     assert result.length == pytest.approx(4.0, abs=1e-9)
     assert result.roadmap is None
+    # the recursion's direct step on its own: the shorter path's landmark, then the other's longer path
+    solver = global_planner._Recursion(world, 0, 100, 10, "rotate")
+    landmark, path = solver.try_direct(start, [0, 1], goal, [0, 1])
+    assert landmark == (0 if ahead_first else 1)
+    assert path.length == pytest.approx(4.0, abs=1e-12) and path.word == "S"
+    other, longer = solver.try_direct(start, [1 - landmark], goal, [1 - landmark])
+    assert other == 1 - landmark and longer.length > 4.0 + 1e-3
+    assert solver.optimal_paths == 3

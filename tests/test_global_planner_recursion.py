@@ -16,7 +16,6 @@ import pytest
 from lens_scene import A, B, lens_map
 
 from visiwalk.errors import NoPathError
-from visiwalk.maps import Map
 from visiwalk.maps.types import Pose2D
 from visiwalk.planner import global_planner
 from visiwalk.planner.roadmap_query import LabelledPath
@@ -137,24 +136,6 @@ def test_the_depth_and_subproblem_limits_are_inclusive(monkeypatch):
     solver.subproblems = 0
     with pytest.raises(NoPathError, match="recursion limit"):
         solver.solve(p, [0], q, [0], tiny, 1)
-
-
-@pytest.mark.parametrize("ahead_first", [True, False])
-def test_the_direct_step_keeps_the_shorter_of_two_valid_paths(ahead_first):
-    """(-2, 0) -> (2, 0): "ahead" (4.5, 0) on the line is kept dead ahead by the 4 m segment;
-    "beside" (0, -1) needs a longer path (walking straight past it would see it at 90 deg)."""
-    ahead = {"name": "ahead", "position": [4.5, 0.0]}
-    beside = {"name": "beside", "position": [0.0, -1.0]}
-    world = Map.from_dict({"schema_version": 1, "bounds": [-3, -3, 5, 3], "robot": {"radius": 0.2},
-                           "landmarks": [ahead, beside] if ahead_first else [beside, ahead]})
-    solver = global_planner._Recursion(world, 0, 100, 10, "rotate")
-    p, q = Pose2D(-2.0, 0.0, 0.0), Pose2D(2.0, 0.0, 0.0)
-    landmark, path = solver.try_direct(p, [0, 1], q, [0, 1])
-    assert landmark == (0 if ahead_first else 1)
-    assert path.length == pytest.approx(4.0, abs=1e-12) and path.word == "S"
-    other, longer = solver.try_direct(p, [1 - landmark], q, [1 - landmark])
-    assert other == 1 - landmark and longer.length > 4.0 + 1e-3
-    assert solver.optimal_paths == 3
 
 
 def test_the_end_headings_are_checked_against_the_first_and_last_landmark():
