@@ -15,12 +15,12 @@ import math
 import numpy as np
 import pytest
 from lens_scene import A, B, lens_map
+from test_roadmap_query import roadmap
 
 from visiwalk.maps.types import FOV, Pose2D
 from visiwalk.planner.coviewability import HEADING_MARGIN, LandmarkViews
 from visiwalk.planner.optimal_path import OptimalPath
 from visiwalk.planner.primitives import Line
-from visiwalk.planner.roadmap import Roadmap
 
 
 def views_of(fov_deg: float, extra=(), switch: str = "rotate") -> LandmarkViews:
@@ -217,10 +217,7 @@ def test_switch_rows_by_policy():
     c = (2.0, -1.0)
     vertices = np.array([[0.0, -0.5], [0.3, 0.9], [-4.0, 1.0], [1.0, 1.0], [-1.0, 0.0]])
     member = np.array([[1, 1, 0], [1, 1, 0], [1, 0, 0], [0, 1, 1], [1, 0, 1]], dtype=bool)
-    built = Roadmap(vertices=vertices, edges=np.zeros((0, 2), np.int64), edge_lengths=np.zeros(0),
-                    edge_landmarks=np.zeros((0, 3), bool), vertex_landmarks=member,
-                    components=np.zeros(5, np.int64), seed=0, build_time=0.0, checked_motions=0,
-                    milestones=5)
+    built = roadmap(vertices, [], np.zeros((0, 3)), member)
     rotate = views_of(45.0, [("C", c)], "rotate").switches(built)
     assert rotate.tolist() == [[0, 0, 1], [1, 0, 1], [4, 0, 2], [3, 1, 2]]
     fov = views_of(45.0, [("C", c)], "fov").switches(built)
