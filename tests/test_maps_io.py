@@ -160,11 +160,9 @@ def test_a_yaml_syntax_error_names_its_line_and_column_counted_from_one(tmp_path
     path.write_text("schema_version: 1\nname: x\nbounds: [0, 0, 1, 1\nlandmarks: []\n")
     with pytest.raises(MapError) as caught:
         load_map(path)
-    import yaml as pyyaml
-
     try:
-        pyyaml.safe_load(path.read_text())
-    except pyyaml.MarkedYAMLError as error:
+        yaml.safe_load(path.read_text())
+    except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
     assert f"at line {mark.line + 1}, column {mark.column + 1}" in caught.value.problem
     assert mark.line + 1 >= 3  # the bracket opened on line 3 is never closed
