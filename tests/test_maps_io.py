@@ -19,42 +19,63 @@ from visiwalk.cli.main import main
 from visiwalk.errors import MapError
 from visiwalk.maps import Map, load_map, map_schema
 
+BASE = {
+    "schema_version": 1,
+    "bounds": [0, 0, 10, 10],
+    "landmarks": [{"name": "L", "position": [1, 1]}],
+    "obstacles": [{"type": "rectangle", "rect": [5, 5, 1, 1]}],
+}
+
+
+def variant(**changes):
+    document = json.loads(json.dumps(BASE))
+    for path, value in changes.items():
+        node = document
+        keys = path.split("__")
+        for key in keys[:-1]:
+            node = node[int(key)] if key.isdigit() else node[key]
+        last = keys[-1]
+        if value is DELETE:
+            del node[last]
+        elif last.isdigit():
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return document
+
+
+DELETE = object()
+
 
 # Hand cases first: a mutation run (pytest -x) stops at the first failure, and the shipped-map
 # tests below take most of this file's time.
-def _edge_documents() -> dict:
-    """Bad documents just beyond a limit (built on call: ``variant`` is defined further down)."""
-    return {
-        "inverted y bounds": (variant(bounds=[0, 10, 10, 0]), "$.bounds", "ymin < ymax"),
-        "inverted x bounds": (variant(bounds=[10, 0, 0, 10]), "$.bounds", "xmin < xmax"),
-        "too wide": (variant(bounds=[-60000, 0, 60000, 10]), "$.bounds", "extent"),
-        "too tall": (variant(bounds=[0, -60000, 10, 60000]), "$.bounds", "extent"),
-        "hip min half turn": (variant(robot={"hip_yaw_min": -math.pi}), "$.robot.hip_yaw_min", "(-pi, 0)"),
-        "hip max half turn": (variant(robot={"hip_yaw_max": math.pi}), "$.robot.hip_yaw_max", "(0, pi)"),
-        "huge negative coordinate": (variant(landmarks=[{"name": "L", "position": [-2e5, 1]}]),
-                                     "$.landmarks[0].position[0]", "largest supported magnitude"),
-        "infinite landmark position": (variant(landmarks=[{"name": "L", "position": [1, math.inf]}]),
-                                       "$.landmarks[0].position[1]", "finite"),
-        "huge range_min": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 2e5}]),
-                           "$.landmarks[0].range_min", "largest supported magnitude"),
-        "third landmark repeats the first": (
-            variant(landmarks=[{"name": "L", "position": [1, 1]}, {"name": "M", "position": [2, 1]},
-                               {"name": "L", "position": [3, 1]}]),
-            "$.landmarks[2].name", "duplicate landmark name"),
-        "duplicate query": (variant(queries=[{"name": "q", "start": [2, 2, 0], "goal": [8, 8, 0]},
-                                             {"name": "q", "start": [8, 2, 0], "goal": [2, 8, 0]}]),
-                            "$.queries[1].name", "duplicate query name"),
-    }
+#: Bad documents just beyond a limit: (document, field, problem).
+EDGE_DOCUMENTS = {
+    "inverted y bounds": (variant(bounds=[0, 10, 10, 0]), "$.bounds", "ymin < ymax"),
+    "inverted x bounds": (variant(bounds=[10, 0, 0, 10]), "$.bounds", "xmin < xmax"),
+    "too wide": (variant(bounds=[-60000, 0, 60000, 10]), "$.bounds", "extent"),
+    "too tall": (variant(bounds=[0, -60000, 10, 60000]), "$.bounds", "extent"),
+    "hip min half turn": (variant(robot={"hip_yaw_min": -math.pi}), "$.robot.hip_yaw_min", "(-pi, 0)"),
+    "hip max half turn": (variant(robot={"hip_yaw_max": math.pi}), "$.robot.hip_yaw_max", "(0, pi)"),
+    "huge negative coordinate": (variant(landmarks=[{"name": "L", "position": [-2e5, 1]}]),
+                                 "$.landmarks[0].position[0]", "largest supported magnitude"),
+    "infinite landmark position": (variant(landmarks=[{"name": "L", "position": [1, math.inf]}]),
+                                   "$.landmarks[0].position[1]", "finite"),
+    "huge range_min": (variant(landmarks=[{"name": "L", "position": [1, 1], "range_min": 2e5}]),
+                       "$.landmarks[0].range_min", "largest supported magnitude"),
+    "third landmark repeats the first": (
+        variant(landmarks=[{"name": "L", "position": [1, 1]}, {"name": "M", "position": [2, 1]},
+                           {"name": "L", "position": [3, 1]}]),
+        "$.landmarks[2].name", "duplicate landmark name"),
+    "duplicate query": (variant(queries=[{"name": "q", "start": [2, 2, 0], "goal": [8, 8, 0]},
+                                         {"name": "q", "start": [8, 2, 0], "goal": [2, 8, 0]}]),
+                        "$.queries[1].name", "duplicate query name"),
+}
 
 
-EDGE_CASES = ["inverted y bounds", "inverted x bounds", "too wide", "too tall", "hip min half turn",
-              "hip max half turn", "huge negative coordinate", "infinite landmark position", "huge range_min",
-              "third landmark repeats the first", "duplicate query"]
-
-
-@pytest.mark.parametrize("case", EDGE_CASES)
+@pytest.mark.parametrize("case", list(EDGE_DOCUMENTS))
 def test_documents_just_beyond_a_limit_name_file_field_and_problem(case, tmp_path, capsys):
-    _assert_rejected(*_edge_documents()[case], tmp_path, capsys)
+    _assert_rejected(*EDGE_DOCUMENTS[case], tmp_path, capsys)
 
 
 def _assert_rejected(document: dict, field: str, problem: str, tmp_path, capsys) -> None:
@@ -235,33 +256,6 @@ def test_mesh_slicing_keeps_every_loop(examples_dir):
     assert 1.4 < parts[0].area < math.pi * (0.8**2 - 0.35**2)
     assert not world.is_free(0, (5.5, 3.5))  # inside the table's hole: too narrow for the robot
 
-
-BASE = {
-    "schema_version": 1,
-    "bounds": [0, 0, 10, 10],
-    "landmarks": [{"name": "L", "position": [1, 1]}],
-    "obstacles": [{"type": "rectangle", "rect": [5, 5, 1, 1]}],
-}
-
-
-def variant(**changes):
-    document = json.loads(json.dumps(BASE))
-    for path, value in changes.items():
-        node = document
-        keys = path.split("__")
-        for key in keys[:-1]:
-            node = node[int(key)] if key.isdigit() else node[key]
-        last = keys[-1]
-        if value is DELETE:
-            del node[last]
-        elif last.isdigit():
-            node[int(last)] = value
-        else:
-            node[last] = value
-    return document
-
-
-DELETE = object()
 
 BAD_DOCUMENTS = {
     "schema violation": (variant(bounds=[0, 0, 10]), "$.bounds", "too short"),
