@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import quadprog
 
 from visiwalk.maps.io import load_map
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg.generator import PatternGenerator
 from visiwalk.pg.obstacles import ObstacleAvoidance
 from visiwalk.pg.parameters import WalkingParameters
+from visiwalk.pg.qp import INFINITY
 from visiwalk.pg.reference import ConstantReference
 
 
@@ -36,3 +38,24 @@ def normal_draws(rng: np.random.Generator, count: int, sigma_xy: float, sigma_ya
     """
     return np.array([[rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_xy), rng.normal(0.0, sigma_yaw)]
                      for _ in range(count)]).reshape(count, 3)
+
+
+def quadprog_minimiser(H: np.ndarray, g: np.ndarray, A: np.ndarray, lower: np.ndarray,
+                       upper: np.ndarray) -> np.ndarray:
+    """quadprog's minimiser of ``½uᵀHu + gᵀu`` s.t. ``lower ≤ A u ≤ upper`` (±INFINITY: no bound).
+
+    Each finite bound becomes one ``C u ≥ b`` column of quadprog's form.
+
+    Raises:
+        ValueError: quadprog finds the constraints inconsistent.
+    """
+    columns, bounds = [], []
+    for row, low, high in zip(A, lower, upper, strict=True):
+        if high < INFINITY:
+            columns.append(-row)
+            bounds.append(-high)
+        if low > -INFINITY:
+            columns.append(row)
+            bounds.append(low)
+    C = np.array(columns).T if columns else np.zeros((len(g), 0))
+    return quadprog.solve_qp(H, -g, C, np.array(bounds))[0]

@@ -11,10 +11,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-import quadprog
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from pg_scenes import region_walker
+from pg_scenes import quadprog_minimiser, region_walker
 
 from visiwalk.pg import formulation
 from visiwalk.pg.daqp_qp import DaqpQP, DenseScatter, regular_qp
@@ -49,19 +48,6 @@ def _parametric_problem(H, A, lower, upper) -> SymbolicQP:
     return SymbolicQP("random", u, p, objective, (block,))
 
 
-def _quadprog(H, g, A, lower, upper) -> np.ndarray:
-    """quadprog's minimiser of ``½uᵀHu + gᵀu`` s.t. ``lower ≤ A u ≤ upper`` (±INFINITY: no bound)."""
-    columns, bounds = [], []
-    for row, low, high in zip(A, lower, upper, strict=True):
-        if high < INFINITY:
-            columns.append(-row)
-            bounds.append(-high)
-        if low > -INFINITY:
-            columns.append(row)
-            bounds.append(low)
-    return quadprog.solve_qp(H, -g, np.array(columns).T, np.array(bounds))[0]
-
-
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 10_000), st.integers(1, 8), st.integers(1, 20))
 def test_the_solution_is_quadprogs_on_random_strictly_convex_qps(seed, n, m):
@@ -69,7 +55,7 @@ def test_the_solution_is_quadprogs_on_random_strictly_convex_qps(seed, n, m):
     qp = DaqpQP(compile_qp(_parametric_problem(H, A, lower, upper), compiled=False, dense=True))
     solution = qp.solve(g)
     assert solution.found and solution.status == "SOLVER_RET_SUCCESS"
-    expected = _quadprog(H, g, A, lower, upper)
+    expected = quadprog_minimiser(H, g, A, lower, upper)
     # daqp's primal tolerance is 1e-6 (scaled in the minimiser by the Hessian's conditioning)
     np.testing.assert_allclose(solution.x, expected, atol=1e-5 * (1.0 + np.abs(expected).max()))
     assert solution.objective == pytest.approx(0.5 * expected @ H @ expected + g @ expected, abs=1e-5)
@@ -93,7 +79,7 @@ def test_warm_started_solves_equal_cold_ones_along_a_parametric_sequence(seed):
         np.testing.assert_allclose(found_warm.x, cold.x, atol=1e-8)
         # daqp accepts rows violated by its primal tolerance (1e-6); the Hessian's condition
         # number (up to ~300 here) scales that in the minimiser
-        np.testing.assert_allclose(found_warm.x, _quadprog(H, gradient, A, lower, upper), atol=1e-5)
+        np.testing.assert_allclose(found_warm.x, quadprog_minimiser(H, gradient, A, lower, upper), atol=1e-5)
     assert not warm._cold  # the sequence did run warm-started
 
 

@@ -13,10 +13,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-import quadprog
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from pg_scenes import region_walker
+from pg_scenes import quadprog_minimiser, region_walker
 from scipy.optimize import linprog
 
 from visiwalk.pg import formulation, soft
@@ -50,17 +49,8 @@ def _slack_oracle(H, g, A, lower, upper, soft_mask, weight):
     rows = np.zeros((m, n + k))  # a_i u − ξ_i
     rows[:, :n] = A
     rows[soft_rows, n + np.arange(k)] = -1.0
-    columns, bounds = [], []
-    for i in range(m):
-        if upper[i] < INFINITY:
-            columns.append(-rows[i])
-            bounds.append(-upper[i])
-        if lower[i] > -INFINITY:
-            columns.append(rows[i])
-            bounds.append(lower[i])
-    C = np.array(columns).T if columns else np.zeros((n + k, 0))
     try:
-        z = quadprog.solve_qp(G, -np.concatenate([g, np.zeros(k)]), C, np.array(bounds))[0]
+        z = quadprog_minimiser(G, np.concatenate([g, np.zeros(k)]), rows, lower, upper)
     except ValueError:  # "constraints are inconsistent, no solution"
         return None
     slack = np.zeros(m)
