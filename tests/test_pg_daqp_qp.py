@@ -156,6 +156,7 @@ def test_the_generators_position_qp_matches_casadis_daqp_with_regions():
     assert isinstance(walker.position_qp, DaqpQP)
     oracle = ParametricQP(compile_qp(formulation.position_problem(PARAMETERS, True).qp, "daqp",
                                      compiled=False))
+    compared = 0
     for _ in range(12):
         walker.step(reference)
         direct = walker.position_qp
@@ -165,3 +166,5 @@ def test_the_generators_position_qp_matches_casadis_daqp_with_regions():
         assert expected.found
         np.testing.assert_allclose(direct.x, expected.x, atol=1e-6)
         assert direct.objective == pytest.approx(expected.objective, rel=1e-7, abs=1e-9)
+        compared += 1
+    assert compared > 0  # the comparison did run
