@@ -14,6 +14,20 @@ from visiwalk.pg.qp import INFINITY
 from visiwalk.pg.reference import ConstantReference
 
 
+def walked(parameters: WalkingParameters, start: Pose2D, steps: int, reference=None,
+           **keywords) -> tuple[PatternGenerator, ConstantReference]:
+    """A daqp generator from ``start`` after ``steps`` iterations with ``reference``.
+
+    ``reference`` defaults to 0.1 m/s forward; ``keywords`` go to the generator.
+    Returns the generator and the reference it walked with.
+    """
+    walker = PatternGenerator(parameters, start, "daqp", **keywords)
+    reference = reference or ConstantReference(0.1, 0.0, 0.0, parameters)
+    for _ in range(steps):
+        walker.step(reference)
+    return walker, reference
+
+
 def region_walker(parameters: WalkingParameters) -> tuple[PatternGenerator, ConstantReference]:
     """A daqp generator on the paper's scene with its map's regions (borders), 20 iterations in.
 
@@ -21,11 +35,8 @@ def region_walker(parameters: WalkingParameters) -> tuple[PatternGenerator, Cons
     no QP of those iterations was softened.
     """
     world = load_map("maps/examples/garcia2013.yaml")
-    walker = PatternGenerator(parameters, Pose2D(0.5, 2.5, -1.7), "daqp",
-                              obstacles=ObstacleAvoidance.for_map(world, parameters))
-    reference = ConstantReference(0.1, 0.0, 0.0, parameters)
-    for _ in range(20):
-        walker.step(reference)
+    walker, reference = walked(parameters, Pose2D(0.5, 2.5, -1.7), 20,
+                               obstacles=ObstacleAvoidance.for_map(world, parameters))
     assert not walker.log.record().position.softened  # a regular walk so far
     return walker, reference
 

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 from herdt_model import lipm_predict
+from pg_scenes import walked
 
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg.generator import PatternGenerator
@@ -25,11 +26,8 @@ START = Pose2D(1.0, 2.0, 0.3)
 
 
 def walker_after(steps: int, reference=None, **keywords) -> tuple[PatternGenerator, object]:
-    walker = PatternGenerator(PARAMETERS, START, "daqp", **keywords)
-    reference = reference or ConstantReference(0.15, 0.02, 0.2, PARAMETERS)
-    for _ in range(steps):
-        walker.step(reference)
-    return walker, reference
+    return walked(PARAMETERS, START, steps, reference or ConstantReference(0.15, 0.02, 0.2, PARAMETERS),
+                  **keywords)
 
 
 @pytest.mark.parametrize("first_support", ["left", "right"])
@@ -91,10 +89,8 @@ def test_footsteps_freeze_when_they_land_in_fewer_than_freeze_samples():
 
 def test_with_freeze_samples_zero_a_step_is_frozen_at_its_landing():
     parameters = WalkingParameters(freeze_samples=0)
-    walker = PatternGenerator(parameters, START, "daqp")
-    reference = ConstantReference(0.15, 0.0, 0.0, parameters)
-    for _ in range(16):  # iterations 0..15: step 1 lands at 16
-        walker.step(reference)
+    # iterations 0..15: step 1 lands at 16
+    walker, reference = walked(parameters, START, 16, ConstantReference(0.15, 0.0, 0.0, parameters))
     assert 1 not in walker.known
     walker.step(reference)
     assert 1 in walker.known

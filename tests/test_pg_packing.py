@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from pg_scenes import walked
 
 from visiwalk.maps.types import Pose2D
 from visiwalk.pg.generator import PatternGenerator
@@ -97,12 +98,7 @@ START = Pose2D(1.0, 2.0, 0.3)
 
 
 def _walker(steps: int, **keywords):
-    parameters = WalkingParameters()
-    walker = PatternGenerator(parameters, START, "daqp", **keywords)
-    reference = ConstantReference(0.1, 0.0, 0.0, parameters)
-    for _ in range(steps):
-        walker.step(reference)
-    return walker, reference
+    return walked(WalkingParameters(), START, steps, **keywords)
 
 
 def _left_foot():
