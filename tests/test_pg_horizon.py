@@ -84,7 +84,7 @@ def _first_free(D, S, closing, iteration, threshold):
     return step
 
 
-def _walk_cases(parameters, first_support, closing, rng):
+def _walk_cases(parameters, closing, rng):
     """(iteration, first_free, known) along a walk, with random feet and yaws (steps up to 0.5 rad
     apart: some neighbours within feet_yaw_step_max, some beyond)."""
     D, S = parameters.initial_double_support_samples, parameters.step_samples
@@ -193,7 +193,7 @@ def test_every_plan_of_a_walk_matches_the_rederived_support(parameters, first_su
     timeline = SupportTimeline(D, S, first_support, closing)
     support = HorizonSupport(parameters, parameters.horizon)
     checked = {"as_previous": 0, "closing": 0, "shift": 0}
-    for iteration, first_free, known in _walk_cases(parameters, first_support, closing, rng):
+    for iteration, first_free, known in _walk_cases(parameters, closing, rng):
         slot_yaw = rng.uniform(-1.0, 1.0, 2)
         support.update(timeline, iteration, known, first_free)
         plan = support.plan
@@ -213,11 +213,10 @@ def test_every_plan_of_a_walk_matches_the_rederived_support(parameters, first_su
         np.testing.assert_allclose(support.half_width, rows["width"], atol=1e-15, err_msg=where)
         np.testing.assert_array_equal(plan.fixed_mask, rows["mask"], err_msg=where)
         np.testing.assert_array_equal(plan.cop_weight, rows["weight"], err_msg=where)
-        shifted = [(begin, end, slot, lateral) for begin, end, slot, lateral in plan.closing]
         expected_runs = _runs(closing_runs)
         # pytest >= 9.2 refuses approx() of nested tuples: the indices exactly, the offsets approximately
-        assert [run[:3] for run in shifted] == [run[:3] for run in expected_runs], where
-        assert [run[3] for run in shifted] == pytest.approx([run[3] for run in expected_runs]), where
+        assert [run[:3] for run in plan.closing] == [run[:3] for run in expected_runs], where
+        assert [run[3] for run in plan.closing] == pytest.approx([run[3] for run in expected_runs]), where
         assert support.slot_steps == (first_free, first_free + 1), where
         assert support.previous == slots["previous"], where
         assert plan.slot_used.tolist() == slots["used"], where
