@@ -118,17 +118,25 @@ def test_field_reference_moves_the_node_and_the_heading_into_the_true_frame():
     assert velocity.reference_x[0] == pytest.approx(0.2 * math.cos(0.4))
 
 
-def test_the_approach_moves_the_goal_into_the_true_frame_and_heads_to_it():
+def test_the_approach_moves_the_goal_into_the_true_frame_and_heads_to_it_returned_and_written():
+    """What orientation / velocity return and what write_orientation / write_velocity write."""
     offset = (0.1, -0.2, 0.05)
     approach = ApproachReference((1.0, 2.0), (0.0, 0.0), 0.4, None, offset, N)
     np.testing.assert_allclose(approach.goal_true, [0.9, 2.2])
     assert approach.heading == pytest.approx(math.atan2(2.0, 1.0))
-    np.testing.assert_allclose(approach.orientation(np.zeros((N, 2)), 1.0),
-                               np.full(N, math.atan2(2.0, 1.0) - 0.05))
+    returned = approach.orientation(np.zeros((N, 2)), 1.0)
+    written = np.zeros(N)
+    approach.write_orientation(written, np.zeros((N, 2)), 1.0, np.zeros(N))
+    for orientation in (returned, written):
+        np.testing.assert_allclose(orientation, np.full(N, math.atan2(2.0, 1.0) - 0.05))
     velocity = approach.velocity()
-    assert velocity.linearization.tolist() == [0.4, 0.0, 0.0, 0.4]
-    np.testing.assert_allclose(velocity.reference_x, np.full(N, 0.4 * 0.9))
-    np.testing.assert_allclose(velocity.reference_y, np.full(N, 0.4 * 2.2))
+    blocks = np.zeros(4), np.zeros(N), np.zeros(N)
+    approach.write_velocity(*blocks)
+    for linearization, reference_x, reference_y in (
+            (velocity.linearization, velocity.reference_x, velocity.reference_y), blocks):
+        assert linearization.tolist() == [0.4, 0.0, 0.0, 0.4]
+        np.testing.assert_allclose(reference_x, np.full(N, 0.4 * 0.9))
+        np.testing.assert_allclose(reference_y, np.full(N, 0.4 * 2.2))
 
 
 def test_the_stop_settles_on_the_target_clipped_to_the_stance_core_in_its_own_frame():
@@ -200,18 +208,6 @@ def test_the_packed_heading_terms_and_velocity_writes_of_a_field_reference():
     np.testing.assert_array_equal(reference_y, velocity.reference_y)
     expected = linearized_velocity(3.0, (0.7, -0.2), 0.2, (0.9, -1.8))
     assert reference_y[0] == pytest.approx(expected[5]) and linearization[0] == pytest.approx(expected[0])
-
-
-def test_the_approach_writes_the_same_data_as_it_returns():
-    approach = ApproachReference((1.0, 2.0), (0.0, 0.0), 0.4, None, (0.1, -0.2, 0.05), N)
-    out = np.zeros(N)
-    approach.write_orientation(out, np.zeros((N, 2)), 1.0, np.zeros(N))
-    np.testing.assert_allclose(out, np.full(N, math.atan2(2.0, 1.0) - 0.05))
-    linearization, reference_x, reference_y = np.zeros(4), np.zeros(N), np.zeros(N)
-    approach.write_velocity(linearization, reference_x, reference_y)
-    assert linearization.tolist() == [0.4, 0.0, 0.0, 0.4]
-    np.testing.assert_allclose(reference_x, np.full(N, 0.4 * 0.9))
-    np.testing.assert_allclose(reference_y, np.full(N, 0.4 * 2.2))
 
 
 def test_the_goal_turn_holds_the_goal_position_and_heads_to_the_goal_yaw():
