@@ -206,6 +206,30 @@ def _random_decisions(rng, variables, count, around=(0.0, 0.0)):
     return draws
 
 
+def _herdt_case(which):
+    """(problem, independent model, parameter layout, decision layout) of the position or orientation QP."""
+    import herdt_model
+
+    n = PARAMETERS.horizon
+    if which == "position":
+        return (formulation.position_problem(PARAMETERS), herdt_model.position_model,
+                formulation.position_layout(n), formulation.position_variables(n))
+    return (formulation.orientation_problem(PARAMETERS), herdt_model.orientation_model,
+            formulation.orientation_layout(n), formulation.orientation_variables(n))
+
+
+def _assert_bounds_match_model(problem, matrices, base_rows):
+    """The rows' constant parts (at u = 0) are moved into the bounds: lba <= A u <= uba."""
+    for name, (constant, lower, upper) in base_rows.items():
+        index = list(problem.qp.row_range(name))
+        assert len(index) == len(constant), name
+        for bound, wanted in ((matrices.lba[index], lower), (matrices.uba[index], upper)):
+            finite = np.abs(wanted) < 1e19
+            np.testing.assert_allclose(bound[finite], (wanted - constant)[finite], rtol=1e-9, atol=1e-9,
+                                       err_msg=name)
+            assert np.all(bound[~finite] * np.sign(wanted[~finite]) >= 1e19), name  # same infinite side
+
+
 def _assert_matches_model(model, layout, variables, problem, matrices, p, u, base, base_rows):
     """At decision ``u``: the QP objective and rows equal the model's, less their values at u = 0."""
     objective, rows = model(PARAMETERS, layout, variables, p, u)
@@ -219,31 +243,14 @@ def _assert_matches_model(model, layout, variables, problem, matrices, p, u, bas
 
 @pytest.mark.parametrize("which", ["position", "orientation"])
 def test_qp_objective_and_rows_match_the_independent_model(generator, which):
-    import herdt_model
-
-    n = PARAMETERS.horizon
-    if which == "position":
-        qp, problem, model = generator.position_qp, formulation.position_problem(PARAMETERS), \
-            herdt_model.position_model
-        layout, variables = formulation.position_layout(n), formulation.position_variables(n)
-    else:
-        qp, problem, model = generator.orientation_qp, formulation.orientation_problem(PARAMETERS), \
-            herdt_model.orientation_model
-        layout, variables = formulation.orientation_layout(n), formulation.orientation_variables(n)
+    problem, model, layout, variables = _herdt_case(which)
+    qp = generator.position_qp if which == "position" else generator.orientation_qp
     p = np.array(qp.parameters, dtype=float)
     matrices = qp.matrices(p)
     rng = np.random.default_rng(31)
     zero = np.zeros(variables.size)
     base, base_rows = model(PARAMETERS, layout, variables, p, zero)
-    # the rows' constant parts (at u = 0) are moved into the bounds: lba <= A u <= uba
-    for name, (constant, lower, upper) in base_rows.items():
-        index = list(problem.qp.row_range(name))
-        assert len(index) == len(constant), name
-        for bound, wanted in ((matrices.lba[index], lower), (matrices.uba[index], upper)):
-            finite = np.abs(wanted) < 1e19
-            np.testing.assert_allclose(bound[finite], (wanted - constant)[finite], rtol=1e-9, atol=1e-9,
-                                       err_msg=name)
-            assert np.all(np.abs(bound[~finite]) >= 1e19), name
+    _assert_bounds_match_model(problem, matrices, base_rows)
     support = generator.known[max(generator.known)][:2]
     for u in _random_decisions(rng, variables, 6, around=support):
         _assert_matches_model(model, layout, variables, problem, matrices, p, u, base, base_rows)
@@ -284,17 +291,8 @@ def test_qp_objective_and_rows_match_the_model_for_any_parameter_vector(which, s
     """The same comparison on random parameter vectors: every block (slot weights and nominals
     of both slots, both linearisation couplings, per-sample CoP weights, asymmetric x/y) takes
     values a generator's state may leave at zero or equal."""
-    import herdt_model
-
-    n = PARAMETERS.horizon
-    if which == "position":
-        qp, problem, model = formulation.position_qp(PARAMETERS), formulation.position_problem(PARAMETERS), \
-            herdt_model.position_model
-        layout, variables = formulation.position_layout(n), formulation.position_variables(n)
-    else:
-        qp, problem, model = formulation.orientation_qp(PARAMETERS), \
-            formulation.orientation_problem(PARAMETERS), herdt_model.orientation_model
-        layout, variables = formulation.orientation_layout(n), formulation.orientation_variables(n)
+    problem, model, layout, variables = _herdt_case(which)
+    qp = (formulation.position_qp if which == "position" else formulation.orientation_qp)(PARAMETERS)
     rng = np.random.default_rng(seed)
     p = rng.normal(0.0, 1.0, layout.size)
     views = layout.views(p)
@@ -304,10 +302,7 @@ def test_qp_objective_and_rows_match_the_model_for_any_parameter_vector(which, s
     matrices = qp.matrices(p)
     zero = np.zeros(variables.size)
     base, base_rows = model(PARAMETERS, layout, variables, p, zero)
-    for name, (constant, lower, upper) in base_rows.items():
-        index = list(problem.qp.row_range(name))
-        np.testing.assert_allclose(matrices.lba[index], lower - constant, rtol=1e-9, atol=1e-9, err_msg=name)
-        np.testing.assert_allclose(matrices.uba[index], upper - constant, rtol=1e-9, atol=1e-9, err_msg=name)
+    _assert_bounds_match_model(problem, matrices, base_rows)
     for u in _random_decisions(rng, variables, 4):
         _assert_matches_model(model, layout, variables, problem, matrices, p, u, base, base_rows)
 
