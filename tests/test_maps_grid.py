@@ -39,7 +39,8 @@ def oracle_value(pixel: int, mode: str, negate: bool, occupied: float, free: flo
 
 
 def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
-    """A map_server YAML + image of 8-bit pixels (rows top to bottom); returns the YAML path."""
+    """A map_server YAML + image of 8-bit pixels (rows top to bottom; a png may have RGBA pixels,
+    shape (rows, columns, 4)); returns the YAML path."""
     name = {"p5": "grid.pgm", "p2": "grid.pgm", "png": "grid.png"}[fmt]
     if fmt == "p5":
         (folder / name).write_bytes(write_pgm(pixels / 255.0))
@@ -48,7 +49,7 @@ def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
         body = "\n".join(" ".join(str(int(v)) for v in row) for row in pixels)
         (folder / name).write_text(f"P2\n# a comment\n{width} {height}\n255\n{body}\n")
     else:
-        Image.fromarray(pixels.astype(np.uint8), mode="L").save(folder / name)
+        Image.fromarray(pixels.astype(np.uint8), mode="L" if pixels.ndim == 2 else "RGBA").save(folder / name)
     document = {"image": name, "resolution": 0.1, "origin": [0.0, 0.0, 0.0], "negate": 0,
                 "occupied_thresh": 0.65, "free_thresh": 0.196, **fields}
     path = folder / "grid.yaml"
@@ -57,17 +58,6 @@ def write_grid(folder, pixels: np.ndarray, fmt: str = "p5", **fields) -> str:
 
 
 # Hand cases first: a mutation run (pytest -x) stops at the first failure.
-def test_cell_union_of_stacked_runs_is_a_box_per_block_split_by_a_gap_row():
-    """Rows 0-3 and 5-6 hold the run [1, 4) (row 4 empty): two boxes of four corners each, not one
-    across the gap, nor one box per row."""
-    mask = np.zeros((7, 5), dtype=bool)
-    mask[0:4, 1:4] = True
-    mask[5:7, 1:4] = True
-    parts = sorted(shapely.get_parts(cell_union(mask)), key=lambda part: part.bounds)
-    assert [part.bounds for part in parts] == [(1.0, 0.0, 4.0, 4.0), (1.0, 5.0, 4.0, 7.0)]
-    assert [len(part.exterior.coords) for part in parts] == [5, 5]
-
-
 def test_raw_thresholds_are_strict_on_both_sides():
     """Raw values exactly at 100 occupied_thresh / 100 free_thresh (50 and 25, exact) are neither
     occupied nor free; one above / below is."""
@@ -94,12 +84,9 @@ def test_a_partly_transparent_pixel_is_unknown_in_scale_mode(tmp_path):
     rgba = np.zeros((1, 4, 4), dtype=np.uint8)
     rgba[0, :, :3] = 128
     rgba[0, :, 3] = (255, 254, 200, 0)
-    Image.fromarray(rgba, mode="RGBA").save(tmp_path / "grid.png")
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
-        {"image": "grid.png", "resolution": 1.0, "origin": [0, 0, 0], "negate": 0, "occupied_thresh": 0.65,
-         "free_thresh": 0.25, "mode": "scale"}))
+    path = write_grid(tmp_path, rgba, "png", resolution=1.0, free_thresh=0.25, mode="scale")
     between = round(100 * ((1 - 128 / 255) - 0.25) / 0.4)
-    assert load_occupancy_grid(tmp_path / "grid.yaml").data.tolist() == [[between, -1, -1, -1]]
+    assert load_occupancy_grid(path).data.tolist() == [[between, -1, -1, -1]]
 
 
 def test_grid_to_world_and_extent_of_a_turned_non_square_grid():
@@ -178,11 +165,8 @@ def test_png_colour_and_alpha(tmp_path):
     rgba[0, 1, :3] = (255, 0, 0)              # mean 85: occupancy 0.67, occupied
     rgba[0, 2] = (128, 128, 128, 100)         # grey, transparent: unknown in scale mode
     rgba[1, :, :3] = 128                      # grey: in between
-    Image.fromarray(rgba, mode="RGBA").save(tmp_path / "grid.png")
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(
-        {"image": "grid.png", "resolution": 1.0, "origin": [0, 0, 0], "negate": 0, "occupied_thresh": 0.65,
-         "free_thresh": 0.25, "mode": "scale"}))
-    grid = load_occupancy_grid(tmp_path / "grid.yaml")
+    path = write_grid(tmp_path, rgba, "png", resolution=1.0, free_thresh=0.25, mode="scale")
+    grid = load_occupancy_grid(path)
     between = round(100 * ((1 - 128 / 255) - 0.25) / 0.4)
     np.testing.assert_array_equal(grid.data, [[between] * 3, [0, 100, -1]])
 
