@@ -122,16 +122,19 @@ def _assert_seen(pose, result, k, offset):
     assert _same_angle(pose.yaw, result.trunk_yaw[k, 1] + offset[2])
 
 
+def _monitored(noise, max_duration):
+    """A walk on the forward field with ``noise``: the monitor's calls ``(t, pose, active)``, the result."""
+    calls = []
+    settings = SimulationSettings(noise=noise, max_duration=max_duration, monitor=_poses(calls))
+    return calls, simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
+
+
 # ---------------------------------------------------------------------- estimates seen by the loop
 
 
 def test_the_monitor_sees_the_true_com_plus_the_tick_noise_draws():
-    calls = []
     sigma_xy, sigma_yaw, seed = 0.01, 0.03, 5
-    noise = noise_model("tick", sigma_xy=sigma_xy, sigma_yaw=sigma_yaw, seed=seed)
-    settings = SimulationSettings(noise=noise,
-                                  max_duration=1.5, monitor=_poses(calls))
-    result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
+    calls, result = _monitored(noise_model("tick", sigma_xy=sigma_xy, sigma_yaw=sigma_yaw, seed=seed), 1.5)
     # one draw before the first iteration, then one after every iteration (x, y, yaw in that order)
     offsets = normal_draws(np.random.default_rng(seed), len(calls), sigma_xy, sigma_yaw)
     assert len(calls) == 15  # the monitor is asked at the walking iterations 0 .. 14
@@ -158,12 +161,8 @@ def test_step_noise_is_redrawn_at_every_landing_including_those_after_the_stop_r
 
 
 def test_step_noise_offsets_follow_the_landings():
-    calls = []
     sigma_xy, sigma_yaw, seed = 0.01, 0.02, 3
-    noise = noise_model("step", sigma_xy=sigma_xy, sigma_yaw=sigma_yaw, seed=seed)
-    settings = SimulationSettings(noise=noise,
-                                  max_duration=3.0, monitor=_poses(calls))
-    result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
+    calls, result = _monitored(noise_model("step", sigma_xy=sigma_xy, sigma_yaw=sigma_yaw, seed=seed), 3.0)
     landings = sorted(round(step.t_start / T) for step in result.footsteps if step.index >= 2)
     draws = normal_draws(np.random.default_rng([seed, 1]), len(landings) + 1, sigma_xy, sigma_yaw)
     assert len(calls) == 30 and sum(k < 30 for k in landings) >= 2
@@ -179,11 +178,8 @@ def _integrated(result, k):
 
 
 def test_drift_moves_the_recorded_true_com_by_its_draws_while_walking():
-    calls = []
     seed, sigma = 4, 0.003
-    settings = SimulationSettings(noise=noise_model("drift", drift_xy=sigma, drift_yaw=0.002, seed=seed),
-                                  max_duration=1.0, monitor=_poses(calls))
-    result = simulate([_forward_field()], Pose2D(0.0, 0.0, 0.0), settings)
+    calls, result = _monitored(noise_model("drift", drift_xy=sigma, drift_yaw=0.002, seed=seed), 1.0)
     draws = normal_draws(np.random.default_rng([seed, 4]), 10, sigma, 0.002)
     for k in range(len(result.com) - 1):
         residual = result.com[k + 1, 1:] - _integrated(result, k)
