@@ -27,9 +27,12 @@ PERIOD = 0.1
 
 
 def test_zero_levels_are_valid_and_a_zero_time_constant_is_not():
-    for component in (TickNoise(0.0, 0.0), StepNoise(0.0, 0.1), SlipNoise(0.1, 0.0), DriftNoise(0.0, 0.0),
-                      CorrelatedNoise(0.0, 0.0, 0.5)):
-        assert component.sigma_xy >= 0.0
+    StepNoise(0.0, 0.1), SlipNoise(0.1, 0.0), DriftNoise(0.0, 0.0)  # accepted (none raises)
+    # zero-level measurement components are accepted and their estimates are zero
+    for component in (TickNoise(0.0, 0.0), CorrelatedNoise(0.0, 0.0, 0.5)):
+        process = NoiseModel((component,), seed=1).start(PERIOD)
+        for landed in (False, True, False):
+            assert not np.any(process.estimate(landed))
     with pytest.raises(InputError, match="time_constant"):
         CorrelatedNoise(0.1, 0.1, 0.0)
 
