@@ -78,6 +78,15 @@ _NPZ_MAGIC = b"PK\x03\x04"
 LATERAL_RADIUS_SQUARED_MIN = 1e-6
 
 
+def node_count(lower: float, upper: float, resolution: float) -> int:
+    """Grid nodes from ``lower`` to ``upper`` (m) at step ``resolution`` (m), both ends included.
+
+    ``upper`` counts as reached within 1e-9 steps, so a float extent that is a
+    whole number of steps (e.g. 6.3 m at 0.02 m) keeps its last node.
+    """
+    return math.floor((upper - lower) / resolution + 1e-9) + 1
+
+
 def lateral_polar_angle(x0: float, y0: float, landmark_xy) -> tuple[float, tuple[float, float]]:
     """Polar angle ``psi`` of a node about the landmark and its gradient (Sec. IV lateral motion).
 
@@ -235,8 +244,7 @@ class HeadingField:
             raise ValueError(f"resolution must be a positive number of metres, got {resolution}")
         if not (math.isfinite(lateral_width) and lateral_width >= 0.0):
             raise ValueError(f"lateral width must be >= 0 m, got {lateral_width}")
-        count_x = math.floor((xmax - xmin) / resolution + 1e-9) + 1
-        count_y = math.floor((ymax - ymin) / resolution + 1e-9) + 1
+        count_x, count_y = node_count(xmin, xmax, resolution), node_count(ymin, ymax, resolution)
         if count_x * count_y > MAX_NODES:
             raise ValueError(
                 f"grid of {count_x} x {count_y} nodes is too large (max {MAX_NODES}): "

@@ -24,7 +24,6 @@ import hashlib
 import importlib.util
 import json
 import logging
-import math
 import os
 import tempfile
 import threading
@@ -36,7 +35,7 @@ import numpy as np
 
 from visiwalk.errors import InputError
 from visiwalk.maps.types import FOV, Pose2D
-from visiwalk.planner.field import _GRID_NAMES, HeadingField
+from visiwalk.planner.field import _GRID_NAMES, HeadingField, node_count
 
 logger = logging.getLogger(__name__)
 
@@ -121,8 +120,7 @@ class FieldRequest:
     def matches(self, field: HeadingField) -> bool:
         """Whether a field read from disk was computed for this request (inputs and node counts)."""
         xmin, xmax, ymin, ymax = self.extent
-        count_x = math.floor((xmax - xmin) / self.resolution + 1e-9) + 1  # as HeadingField.compute
-        count_y = math.floor((ymax - ymin) / self.resolution + 1e-9) + 1
+        count_x, count_y = node_count(xmin, xmax, self.resolution), node_count(ymin, ymax, self.resolution)
         return (field.goal == self.goal and field.landmark == self.landmark and field.fov == self.fov
                 and field.resolution == self.resolution and field.lateral_width == self.lateral_width
                 and field.x.size == count_x and field.y.size == count_y
